@@ -1,0 +1,122 @@
+//! The command line (clap derive): one subcommand per job.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Learn multimodal reward functions from rankings of robot trajectories.
+#[derive(Debug, Parser)]
+#[command(name = "mixrank", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulated experts answer queries; compare query methods (paper Sec. 5).
+    Simulate(SimulateArgs),
+    /// Time one learning step (posterior update + next IG query) and print medians.
+    Bench(BenchArgs),
+    /// List, show or export the bundled trajectory sets.
+    Datasets(DatasetsArgs),
+}
+
+/// `mixrank simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// A bundled set's name, or a JSON/CSV file, or a set folder.
+    #[arg(long)]
+    pub dataset: String,
+    /// Comma-separated methods: ig, random, volume.
+    #[arg(long, default_value = "ig,random,volume")]
+    pub methods: String,
+    /// Independent runs (simulated experts).
+    #[arg(long, default_value_t = 75)]
+    pub runs: usize,
+    /// Queries per run.
+    #[arg(long, default_value_t = 15)]
+    pub queries: usize,
+    /// Mixture components the learner fits.
+    #[arg(long, default_value_t = 2)]
+    pub modes: usize,
+    /// Mixture components of the simulated truth.
+    #[arg(long, default_value_t = 2)]
+    pub true_modes: usize,
+    /// Items per query K.
+    #[arg(long, default_value_t = 6)]
+    pub query_size: usize,
+    /// Evaluation queries per run for the log-likelihood metric.
+    #[arg(long, default_value_t = 20)]
+    pub eval_queries: usize,
+    /// Seed of everything.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write every curve and the config as JSON here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Score each annealing proposal against freshly simulated answers, as the paper does,
+    /// instead of common random numbers.
+    #[arg(long)]
+    pub fresh_answers: bool,
+}
+
+/// `mixrank bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// A bundled set's name, or a file (default: lunar_lander when bundled, else synthetic).
+    #[arg(long)]
+    pub dataset: Option<String>,
+    /// Answered queries before the timed step.
+    #[arg(long, default_value_t = 15)]
+    pub history: usize,
+    /// Posterior samples N (Metropolis–Hastings chains).
+    #[arg(long, default_value_t = 100)]
+    pub samples: usize,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 20)]
+    pub repeats: usize,
+    /// Mixture components.
+    #[arg(long, default_value_t = 2)]
+    pub modes: usize,
+    /// Items per query K.
+    #[arg(long, default_value_t = 6)]
+    pub query_size: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `mixrank datasets`.
+#[derive(Debug, Args)]
+pub struct DatasetsArgs {
+    /// What to do; without one, list the bundled sets.
+    #[command(subcommand)]
+    pub action: Option<DatasetsAction>,
+}
+
+/// `mixrank datasets show|export`.
+#[derive(Debug, Subcommand)]
+pub enum DatasetsAction {
+    /// Feature names, instructions and per-feature summary statistics of a set.
+    Show {
+        /// A bundled set's name or a file.
+        name: String,
+    },
+    /// Write a set in the single-file JSON import format.
+    Export {
+        /// A bundled set's name or a file.
+        name: String,
+        /// Output file (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}

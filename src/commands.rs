@@ -1,0 +1,242 @@
+//! What each subcommand does: read its inputs, call the library, print or write the result.
+
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::bench::{self, BenchConfig};
+use crate::cli::{BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, SimulateArgs};
+use crate::dataset::{self, Dataset};
+use crate::engine::EngineConfig;
+use crate::experiment::stats::{mean, quantile, std_dev};
+use crate::experiment::{simulate, SimConfig};
+use crate::fsutil::write_atomic;
+use crate::query::Method;
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Simulate(args) => simulate_command(args),
+        Command::Bench(args) => bench_command(args),
+        Command::Datasets(args) => datasets_command(args),
+    }
+}
+
+/// Parses a comma-separated list of methods, rejecting unknown and repeated names.
+pub fn parse_methods(list: &str) -> Result<Vec<Method>> {
+    let mut methods = Vec::new();
+    for name in list.split(',').filter(|s| !s.trim().is_empty()) {
+        let m: Method = name.parse()?;
+        if methods.contains(&m) {
+            bail!("method `{}` is listed twice", m);
+        }
+        methods.push(m);
+    }
+    if methods.is_empty() {
+        bail!("--methods names no method (expected some of ig, random, volume)");
+    }
+    Ok(methods)
+}
+
+/// Runs `f` on a pool of `threads` workers (all cores when `None`).
+fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("cannot start the worker threads")?
+            .install(f)),
+        None => Ok(f()),
+    }
+}
+
+fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} (eta {{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn simulate_command(args: SimulateArgs) -> Result<()> {
+    let set = dataset::load(&args.dataset)?;
+    let methods = parse_methods(&args.methods)?;
+    let mut engine = EngineConfig {
+        modes: args.modes,
+        query_size: args.query_size,
+        ..Default::default()
+    };
+    engine.anneal.common_random_numbers = !args.fresh_answers;
+    let config = SimConfig {
+        dataset: set.name.clone(),
+        methods,
+        runs: args.runs,
+        queries: args.queries,
+        true_modes: args.true_modes,
+        eval_queries: args.eval_queries,
+        seed: args.seed,
+        engine,
+    };
+    for warning in config.validate(set.len())? {
+        eprintln!("{warning}");
+    }
+    let features = Arc::new(set.features(&set.standardizer()));
+    let bar = progress_bar((config.runs * config.methods.len()) as u64, "simulate");
+    let results = with_threads(args.threads, || {
+        simulate(features, &config, &|| bar.inc(1))
+    })??;
+    bar.finish_and_clear();
+    print!("{}", results.table());
+    if let Some(out) = &args.out {
+        let json = serde_json::to_vec_pretty(&results.to_json())?;
+        write_atomic(out, &json)?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+fn bench_command(args: BenchArgs) -> Result<()> {
+    let name = args.dataset.clone().unwrap_or_else(|| {
+        if dataset::bundled_names().iter().any(|n| n == "lunar_lander") {
+            "lunar_lander".into()
+        } else {
+            "synthetic".into()
+        }
+    });
+    let set = dataset::load(&name)?;
+    let mut engine = EngineConfig {
+        modes: args.modes,
+        query_size: args.query_size,
+        ..Default::default()
+    };
+    engine.mh.chains = args.samples;
+    for warning in engine.validate(set.len())? {
+        eprintln!("{warning}");
+    }
+    let config = BenchConfig {
+        history: args.history,
+        engine,
+        repeats: args.repeats,
+        seed: args.seed,
+    };
+    let features = Arc::new(set.features(&set.standardizer()));
+    let report = bench::run(&set.name, features, &config)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "{}: {} items × {} features · history {} · N = {} · M = {} · K = {} · {} repeats · {} threads",
+            report.dataset,
+            report.items,
+            report.features,
+            report.history,
+            report.samples,
+            report.modes,
+            report.query_size,
+            report.repeats,
+            report.threads
+        );
+        for (what, t) in [
+            ("posterior update", report.posterior_ms),
+            ("next IG query", report.query_ms),
+            ("total", report.total_ms),
+        ] {
+            println!("{what:<17} median {:>8.2} ms   p95 {:>8.2} ms", t.median, t.p95);
+        }
+        match report.peak_rss_mb {
+            Some(mb) => println!("peak memory       {mb:.1} MB"),
+            None => println!("peak memory       unknown (no /proc/self/status)"),
+        }
+    }
+    Ok(())
+}
+
+fn datasets_command(args: DatasetsArgs) -> Result<()> {
+    match args.action {
+        None => {
+            let names = dataset::bundled_names();
+            if names.is_empty() {
+                println!(
+                    "no bundled sets under {}",
+                    dataset::bundled_dir().display()
+                );
+            }
+            println!("{:<14} {:>6} {:>9}  description", "name", "items", "features");
+            for name in names {
+                let set = dataset::load(&name)?;
+                let first_line = set.description.lines().next().unwrap_or("");
+                println!(
+                    "{:<14} {:>6} {:>9}  {}",
+                    set.name,
+                    set.len(),
+                    set.dim(),
+                    first_line
+                );
+            }
+            Ok(())
+        }
+        Some(DatasetsAction::Show { name }) => {
+            let set = dataset::load(&name)?;
+            print!("{}", describe(&set));
+            Ok(())
+        }
+        Some(DatasetsAction::Export { name, out }) => {
+            let set = dataset::load(&name)?;
+            let json = serde_json::to_vec_pretty(&set.to_json())?;
+            match out {
+                Some(path) => {
+                    write_atomic(&path, &json)?;
+                    eprintln!("wrote {} ({} trajectories)", path.display(), set.len());
+                }
+                None => println!("{}", String::from_utf8_lossy(&json)),
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The text of `mixrank datasets show`.
+pub fn describe(set: &Dataset) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "{} ({} items, {} features)", set.name, set.len(), set.dim());
+    let _ = writeln!(s, "source: {}", set.source.display());
+    if !set.description.is_empty() {
+        let _ = writeln!(s, "\n{}", set.description.trim_end());
+    }
+    if !set.instructions.is_empty() {
+        let _ = writeln!(s, "\ninstructions:");
+        for i in &set.instructions {
+            let _ = writeln!(s, "  {:>4.0}%  {}", i.probability * 100.0, i.text);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<26} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "feature", "mean", "std", "min", "median", "max"
+    );
+    for (f, name) in set.feature_names.iter().enumerate() {
+        let col: Vec<f64> = set.trajectories.iter().map(|t| t.features[f]).collect();
+        let _ = writeln!(
+            s,
+            "{:<26} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4}",
+            name,
+            mean(&col),
+            std_dev(&col),
+            quantile(&col, 0.0),
+            quantile(&col, 0.5),
+            quantile(&col, 1.0)
+        );
+    }
+    let motion = match &set.motion_path {
+        Some(p) => format!("motion: {}", p.display()),
+        None => "motion: none (items can be shown as points only)".into(),
+    };
+    let _ = writeln!(s, "\n{motion}");
+    s
+}

@@ -1,0 +1,137 @@
+//! Trajectory sets: the format, loading and validation, standardisation, and the generators
+//! (paper App. G; SPEC §5).
+//!
+//! A set is loaded from one of:
+//! - a bundled name (`trajectories/<name>/manifest.json`, see the README for the format);
+//! - a directory holding such a manifest;
+//! - a single JSON file `{"name", "feature_names", "trajectories": [{"id", "features", ...}]}`
+//!   (extra fields are kept as metadata);
+//! - a CSV file with the header row `id,<feature name>,...`.
+//!
+//! One loader serves every command and validates every set the same way.
+
+mod load;
+mod standardize;
+pub mod synthetic;
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+pub use load::{bundled_dir, bundled_names, load, load_file};
+pub use standardize::Standardizer;
+
+use crate::model::Features;
+
+/// A task instruction shown to the annotator with some probability (never given to the learner).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Instruction {
+    /// What the annotator reads.
+    pub text: String,
+    /// How often it is drawn, per query.
+    pub probability: f64,
+}
+
+/// One trajectory: an id, its raw feature vector, and any metadata fields of its source.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Unique within its set.
+    pub id: String,
+    /// Raw (unstandardised) features, one per feature name.
+    pub features: Vec<f64>,
+    /// Every other field of the source record, kept as is.
+    #[serde(flatten)]
+    pub metadata: Map<String, Value>,
+}
+
+/// A validated trajectory set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dataset {
+    /// The set's name.
+    pub name: String,
+    /// What the set is and how it was made.
+    pub description: String,
+    /// One name per feature column.
+    pub feature_names: Vec<String>,
+    /// The items.
+    pub trajectories: Vec<Trajectory>,
+    /// Task instructions with their probabilities (may be empty).
+    pub instructions: Vec<Instruction>,
+    /// How the set was generated (generator, seed, parameters), when known.
+    pub generator: Option<Value>,
+    /// The motion file of a bundled set, when it has one.
+    pub motion_path: Option<std::path::PathBuf>,
+    /// Where the set was read from (for messages).
+    pub source: std::path::PathBuf,
+}
+
+impl Dataset {
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.trajectories.len()
+    }
+
+    /// Whether the set has no items.
+    pub fn is_empty(&self) -> bool {
+        self.trajectories.is_empty()
+    }
+
+    /// Number of features.
+    pub fn dim(&self) -> usize {
+        self.feature_names.len()
+    }
+
+    /// The index of the trajectory with this id.
+    pub fn index_of(&self, id: &str) -> Option<usize> {
+        self.trajectories.iter().position(|t| t.id == id)
+    }
+
+    /// The raw feature rows.
+    pub fn raw_rows(&self) -> Vec<Vec<f64>> {
+        self.trajectories.iter().map(|t| t.features.clone()).collect()
+    }
+
+    /// The standardisation fitted to this set.
+    pub fn standardizer(&self) -> Standardizer {
+        Standardizer::fit(&self.raw_rows())
+    }
+
+    /// Features standardised by `standardizer`, as the model sees them.
+    pub fn features(&self, standardizer: &Standardizer) -> Features {
+        Features::from_rows(
+            &self
+                .trajectories
+                .iter()
+                .map(|t| standardizer.apply(&t.features))
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// A hash of ids and raw features, so a session can tell whether it sees the same set.
+    pub fn content_hash(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        for name in &self.feature_names {
+            h.update(name.as_bytes());
+            h.update([0]);
+        }
+        for t in &self.trajectories {
+            h.update(t.id.as_bytes());
+            h.update([0]);
+            for f in &t.features {
+                h.update(f.to_le_bytes());
+            }
+        }
+        format!("{:x}", h.finalize())
+    }
+
+    /// The set in the single-file JSON import format (each trajectory keeps its metadata).
+    pub fn to_json(&self) -> Value {
+        serde_json::json!({
+            "name": self.name,
+            "description": self.description,
+            "feature_names": self.feature_names,
+            "instructions": self.instructions,
+            "trajectories": self.trajectories,
+        })
+    }
+}

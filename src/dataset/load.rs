@@ -1,0 +1,313 @@
+//! The one loader every command uses, and its validation.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::{synthetic, Dataset, Instruction, Trajectory};
+use crate::{Error, Result};
+
+/// The version of the manifest format this build reads and writes.
+pub const FORMAT_VERSION: u64 = 1;
+
+/// The folder of bundled sets: `$MIXRANK_TRAJECTORIES`, else `trajectories/` of this checkout.
+pub fn bundled_dir() -> PathBuf {
+    std::env::var_os("MIXRANK_TRAJECTORIES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("trajectories"))
+}
+
+/// Names of the bundled sets (folders with a manifest), sorted.
+pub fn bundled_names() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(bundled_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().join("manifest.json").is_file())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Loads a set by bundled name or path (see the module docs of [`crate::dataset`]).
+pub fn load(spec: &str) -> Result<Dataset> {
+    let bundled = bundled_dir().join(spec);
+    if !spec.contains(['/', '\\']) && bundled.join("manifest.json").is_file() {
+        return load_dir(&bundled);
+    }
+    let path = Path::new(spec);
+    if path.is_dir() {
+        return load_dir(path);
+    }
+    if path.exists() {
+        return load_file(path);
+    }
+    if spec == "synthetic" {
+        return Ok(synthetic::generate(synthetic::DEFAULT_SEED));
+    }
+    if spec.ends_with(".json") || spec.ends_with(".csv") || spec.contains(['/', '\\']) {
+        return Err(Error::data(path, "no such file"));
+    }
+    Err(Error::UnknownDataset(spec.to_string()))
+}
+
+/// The manifest of a bundled set (documented in the README).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Manifest {
+    format_version: u64,
+    name: String,
+    #[serde(default)]
+    description: String,
+    feature_names: Vec<String>,
+    #[serde(default)]
+    instructions: Vec<Instruction>,
+    #[serde(default)]
+    generator: Option<Value>,
+    /// The feature table: a single-file JSON or CSV set, relative to the manifest.
+    features: String,
+    /// The motion data, relative to the manifest (optional).
+    #[serde(default)]
+    motion: Option<String>,
+}
+
+fn load_dir(dir: &Path) -> Result<Dataset> {
+    let manifest_path = dir.join("manifest.json");
+    let text = read(&manifest_path)?;
+    let manifest: Manifest = serde_json::from_str(&text)
+        .map_err(|e| Error::data(&manifest_path, format!("invalid manifest: {e}")))?;
+    if manifest.format_version > FORMAT_VERSION {
+        return Err(Error::data(
+            &manifest_path,
+            format!(
+                "format_version {} is newer than this mixrank reads ({FORMAT_VERSION})",
+                manifest.format_version
+            ),
+        ));
+    }
+    let table_path = dir.join(&manifest.features);
+    let table = load_file(&table_path)?;
+    if table.feature_names != manifest.feature_names {
+        return Err(Error::data(
+            &table_path,
+            format!(
+                "feature names {:?} differ from the manifest's {:?}",
+                table.feature_names, manifest.feature_names
+            ),
+        ));
+    }
+    let motion_path = match &manifest.motion {
+        Some(m) => {
+            let p = dir.join(m);
+            if !p.is_file() {
+                return Err(Error::data(&manifest_path, format!("motion file {m} is missing")));
+            }
+            Some(p)
+        }
+        None => None,
+    };
+    let dataset = Dataset {
+        name: manifest.name,
+        description: manifest.description,
+        feature_names: manifest.feature_names,
+        trajectories: table.trajectories,
+        instructions: manifest.instructions,
+        generator: manifest.generator,
+        motion_path,
+        source: dir.to_path_buf(),
+    };
+    validate(&dataset, &manifest_path)?;
+    Ok(dataset)
+}
+
+/// The single-file JSON import format.
+#[derive(Debug, Deserialize)]
+struct JsonSet {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    feature_names: Vec<String>,
+    #[serde(default)]
+    instructions: Vec<Instruction>,
+    trajectories: Vec<Trajectory>,
+}
+
+/// Loads a single JSON or CSV file (by extension; anything but `.csv` is read as JSON).
+pub fn load_file(path: &Path) -> Result<Dataset> {
+    let text = read(path)?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let dataset = if is_csv {
+        parse_csv(path, &text, stem)?
+    } else {
+        let set: JsonSet = serde_json::from_str(&text)
+            .map_err(|e| Error::data(path, format!("invalid JSON set: {e}")))?;
+        Dataset {
+            name: set.name.unwrap_or(stem),
+            description: set.description.unwrap_or_default(),
+            feature_names: set.feature_names,
+            trajectories: set.trajectories,
+            instructions: set.instructions,
+            generator: None,
+            motion_path: None,
+            source: path.to_path_buf(),
+        }
+    };
+    validate(&dataset, path)?;
+    Ok(dataset)
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))
+}
+
+fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| Error::data(path, format!("line 1: unreadable header: {e}")))?
+        .clone();
+    if header.get(0) != Some("id") {
+        return Err(Error::data(
+            path,
+            "line 1: the header must start with `id`, then one name per feature",
+        ));
+    }
+    let feature_names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
+    let mut trajectories = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            Error::data(path, format!("line {line}: unreadable CSV: {e}"))
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        let id = record.get(0).unwrap_or_default().to_string();
+        if record.len() != feature_names.len() + 1 {
+            return Err(Error::data(
+                path,
+                format!(
+                    "line {line} (id `{id}`): {} values, expected {} (id and {} features)",
+                    record.len(),
+                    feature_names.len() + 1,
+                    feature_names.len()
+                ),
+            ));
+        }
+        let mut features = Vec::with_capacity(feature_names.len());
+        for (value, column) in record.iter().skip(1).zip(&feature_names) {
+            let x: f64 = value.parse().map_err(|_| {
+                Error::data(
+                    path,
+                    format!("line {line} (id `{id}`), column `{column}`: `{value}` is not a number"),
+                )
+            })?;
+            if !x.is_finite() {
+                return Err(Error::data(
+                    path,
+                    format!("line {line} (id `{id}`), column `{column}`: {value} is not finite"),
+                ));
+            }
+            features.push(x);
+        }
+        trajectories.push(Trajectory {
+            id,
+            features,
+            metadata: Default::default(),
+        });
+    }
+    Ok(Dataset {
+        name,
+        description: String::new(),
+        feature_names,
+        trajectories,
+        instructions: Vec::new(),
+        generator: None,
+        motion_path: None,
+        source: path.to_path_buf(),
+    })
+}
+
+/// The checks every set passes, whatever its source.
+pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
+    let d = dataset.feature_names.len();
+    if d == 0 {
+        return Err(Error::data(path, "no feature names"));
+    }
+    let mut names = HashSet::new();
+    for name in &dataset.feature_names {
+        if !names.insert(name) {
+            return Err(Error::data(path, format!("feature name `{name}` appears twice")));
+        }
+    }
+    if dataset.trajectories.len() < 2 {
+        return Err(Error::data(
+            path,
+            format!(
+                "{} trajectories: a set needs at least 2",
+                dataset.trajectories.len()
+            ),
+        ));
+    }
+    let mut ids = HashSet::new();
+    for (row, t) in dataset.trajectories.iter().enumerate() {
+        if t.id.is_empty() {
+            return Err(Error::data(path, format!("trajectory {row}: empty id")));
+        }
+        if !ids.insert(t.id.as_str()) {
+            return Err(Error::data(
+                path,
+                format!("trajectory {row}: duplicate id `{}`", t.id),
+            ));
+        }
+        if t.features.len() != d {
+            return Err(Error::data(
+                path,
+                format!(
+                    "trajectory {row} (id `{}`): {} features, expected {d} (one per feature name)",
+                    t.id,
+                    t.features.len()
+                ),
+            ));
+        }
+        if let Some(f) = t.features.iter().position(|x| !x.is_finite()) {
+            return Err(Error::data(
+                path,
+                format!(
+                    "trajectory {row} (id `{}`): feature `{}` is not finite",
+                    t.id, dataset.feature_names[f]
+                ),
+            ));
+        }
+    }
+    for (i, ins) in dataset.instructions.iter().enumerate() {
+        if !(ins.probability.is_finite() && ins.probability >= 0.0) {
+            return Err(Error::data(
+                path,
+                format!("instruction {i}: probability must be a non-negative number"),
+            ));
+        }
+    }
+    if !dataset.instructions.is_empty() {
+        let total: f64 = dataset.instructions.iter().map(|i| i.probability).sum();
+        if (total - 1.0).abs() > 1e-6 {
+            return Err(Error::data(
+                path,
+                format!("instruction probabilities sum to {total}, expected 1"),
+            ));
+        }
+    }
+    Ok(())
+}

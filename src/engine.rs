@@ -1,0 +1,215 @@
+//! The learner as one object: the standardised features, the answers so far, the posterior, and
+//! the next query. `simulate`, `bench`, the annotation worker and the tests all drive this type.
+
+use std::sync::Arc;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::inference::{map_estimate, sample_posterior, MapParams, MhParams, Posterior};
+use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
+use crate::query::{select_query, AnnealParams, AskedQueries, Method, Selection};
+use crate::{Error, Result};
+
+/// Everything that configures learning; the defaults are the paper's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EngineConfig {
+    /// Number of mixture components M the learner fits.
+    pub modes: usize,
+    /// Items per query K.
+    pub query_size: usize,
+    /// The prior over Θ.
+    pub prior: Prior,
+    /// Metropolis–Hastings settings.
+    pub mh: MhParams,
+    /// Simulated-annealing settings.
+    pub anneal: AnnealParams,
+    /// MAP search settings.
+    pub map: MapParams,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        EngineConfig {
+            modes: 2,
+            query_size: 6,
+            prior: Prior::default(),
+            mh: MhParams::default(),
+            anneal: AnnealParams::default(),
+            map: MapParams::default(),
+        }
+    }
+}
+
+impl EngineConfig {
+    /// Checks the configuration against a set of `n_items`; returns warnings that do not stop a
+    /// run (a mixture beyond the identifiability bound).
+    pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
+        if self.modes == 0 {
+            return Err(Error::param("modes", "must be at least 1"));
+        }
+        if self.query_size < 2 {
+            return Err(Error::param(
+                "query size",
+                format!("{} is too small: a query ranks at least 2 items", self.query_size),
+            ));
+        }
+        if self.query_size > n_items {
+            return Err(Error::param(
+                "query size",
+                format!(
+                    "{} is more than the {n_items} items of the set",
+                    self.query_size
+                ),
+            ));
+        }
+        self.prior.validate()?;
+        self.mh.validate()?;
+        self.anneal.validate()?;
+        Ok(identifiability_warning(self.modes, self.query_size)
+            .into_iter()
+            .collect())
+    }
+}
+
+/// The warning for a mixture beyond M ≤ ⌊(K−2)/2⌋! (paper Sec. 4.4), if any.
+pub fn identifiability_warning(modes: usize, query_size: usize) -> Option<String> {
+    let bound = identifiable_modes(query_size);
+    (modes > bound).then(|| {
+        format!(
+            "warning: {modes} modes with queries of {query_size} items is beyond the \
+             identifiability bound M <= floor((K-2)/2)! = {bound}; the mixture may not be \
+             identifiable"
+        )
+    })
+}
+
+/// The learner's state.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    features: Arc<Features>,
+    config: EngineConfig,
+    answers: Vec<Answer>,
+    likelihood: LnLikelihood,
+    asked: AskedQueries,
+    posterior: Option<Posterior>,
+}
+
+impl Engine {
+    /// A learner with no answers. Fails on an invalid configuration.
+    pub fn new(features: Arc<Features>, config: EngineConfig) -> Result<Self> {
+        config.validate(features.n())?;
+        let likelihood = LnLikelihood::new(&features, &[]);
+        Ok(Engine {
+            features,
+            config,
+            answers: Vec::new(),
+            likelihood,
+            asked: AskedQueries::default(),
+            posterior: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// The features the learner sees.
+    pub fn features(&self) -> &Features {
+        &self.features
+    }
+
+    /// The answers so far.
+    pub fn answers(&self) -> &[Answer] {
+        &self.answers
+    }
+
+    /// The compiled likelihood of the answers.
+    pub fn likelihood(&self) -> &LnLikelihood {
+        &self.likelihood
+    }
+
+    /// The latest posterior, if [`Engine::update_posterior`] ran.
+    pub fn posterior(&self) -> Option<&Posterior> {
+        self.posterior.as_ref()
+    }
+
+    /// Marks a query as asked without an answer (so it is not asked again).
+    pub fn mark_asked(&mut self, query: &[usize]) {
+        self.asked.insert(query);
+    }
+
+    /// Adds an answer after checking it: items in range and distinct, ranking within the query.
+    pub fn add_answer(&mut self, answer: Answer) -> Result<()> {
+        let n = self.features.n();
+        let k = answer.query.len();
+        if k < 2 {
+            return Err(Error::param("answer", "a query holds at least 2 items"));
+        }
+        if let Some(&bad) = answer.query.iter().find(|&&i| i >= n) {
+            return Err(Error::param("answer", format!("item {bad} is not in the set of {n}")));
+        }
+        let mut seen = answer.query.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        if seen.len() != k {
+            return Err(Error::param("answer", "a query lists an item twice"));
+        }
+        let mut ranked = answer.ranking.clone();
+        ranked.sort_unstable();
+        ranked.dedup();
+        if ranked.len() != answer.ranking.len()
+            || answer.ranking.iter().any(|r| !answer.query.contains(r))
+        {
+            return Err(Error::param(
+                "answer",
+                "the ranking must list distinct items of its query",
+            ));
+        }
+        self.asked.insert(&answer.query);
+        self.likelihood.push(&self.features, &answer);
+        self.answers.push(answer);
+        Ok(())
+    }
+
+    /// Resamples the posterior from all answers.
+    pub fn update_posterior<R: Rng + ?Sized>(&mut self, rng: &mut R) -> &Posterior {
+        let posterior = sample_posterior(
+            &self.likelihood,
+            &self.config.prior,
+            self.config.modes,
+            self.features.d(),
+            &self.config.mh,
+            self.posterior.as_ref(),
+            rng,
+        );
+        self.posterior.insert(posterior)
+    }
+
+    /// Chooses the next query with `method` from the current posterior (random while there is
+    /// none). The query is not marked as asked until it is answered.
+    pub fn next_query<R: Rng + ?Sized>(&self, method: Method, rng: &mut R) -> Result<Selection> {
+        let posterior = if self.answers.is_empty() {
+            None
+        } else {
+            self.posterior.as_ref()
+        };
+        select_query(
+            method,
+            posterior,
+            &self.features,
+            self.config.query_size,
+            &self.asked,
+            &self.config.anneal,
+            rng,
+        )
+    }
+
+    /// The MAP estimate from the current posterior (modes sorted by decreasing α).
+    pub fn map(&self) -> Option<(Params, f64)> {
+        let posterior = self.posterior.as_ref()?;
+        map_estimate(&self.likelihood, &self.config.prior, posterior, &self.config.map)
+    }
+}

@@ -1,0 +1,8 @@
+//! Simulated experts, the paper's metrics (App. H), statistics, and the simulated experiments
+//! (Sec. 5, App. J, K).
+
+pub mod metrics;
+pub mod simulate;
+pub mod stats;
+
+pub use simulate::{simulate, SimConfig, SimResults};

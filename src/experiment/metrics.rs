@@ -1,0 +1,239 @@
+//! The paper's metrics (App. H): Hungarian-matched MSE of the reward weights, the log-likelihood
+//! of the true expert's answers under the posterior predictive, and the area under a curve.
+
+use rand::Rng;
+
+use crate::inference::Posterior;
+use crate::model::{ln_mixture, Answer, Features, Params};
+use crate::query::{random_query, AskedQueries, Objective, ObjectiveKind};
+use crate::Result;
+
+/// An optimal assignment for a square cost matrix (Kuhn–Munkres with potentials, O(n³)):
+/// `result[row] = column`, minimising Σ cost[row][result[row]].
+pub fn hungarian(cost: &[Vec<f64>]) -> Vec<usize> {
+    let n = cost.len();
+    // 1-based potentials u (rows), v (columns); p[col] = row matched to col; way = predecessor.
+    let mut u = vec![0.0; n + 1];
+    let mut v = vec![0.0; n + 1];
+    let mut p = vec![0usize; n + 1];
+    let mut way = vec![0usize; n + 1];
+    for i in 1..=n {
+        p[0] = i;
+        let mut j0 = 0;
+        let mut minv = vec![f64::INFINITY; n + 1];
+        let mut used = vec![false; n + 1];
+        loop {
+            used[j0] = true;
+            let i0 = p[j0];
+            let mut delta = f64::INFINITY;
+            let mut j1 = 0;
+            for j in 1..=n {
+                if !used[j] {
+                    let cur = cost[i0 - 1][j - 1] - u[i0] - v[j];
+                    if cur < minv[j] {
+                        minv[j] = cur;
+                        way[j] = j0;
+                    }
+                    if minv[j] < delta {
+                        delta = minv[j];
+                        j1 = j;
+                    }
+                }
+            }
+            for j in 0..=n {
+                if used[j] {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+            if p[j0] == 0 {
+                break;
+            }
+        }
+        loop {
+            let j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+            if j0 == 0 {
+                break;
+            }
+        }
+    }
+    let mut result = vec![0; n];
+    for j in 1..=n {
+        if p[j] > 0 {
+            result[p[j] - 1] = j - 1;
+        }
+    }
+    result
+}
+
+fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+/// Σ_m ‖ω*_m − ω̂_m‖² with modes matched by the Hungarian algorithm (App. H.1); for a unimodal
+/// estimate, Σ_m ‖ω*_m − ω̂‖². `None` when the mode counts differ otherwise (not defined).
+pub fn mse(truth: &Params, estimate: &Params) -> Option<f64> {
+    if estimate.modes() == 1 {
+        return Some(
+            (0..truth.modes())
+                .map(|m| squared_distance(truth.omega(m), estimate.omega(0)))
+                .sum(),
+        );
+    }
+    if estimate.modes() != truth.modes() {
+        return None;
+    }
+    let cost: Vec<Vec<f64>> = (0..truth.modes())
+        .map(|i| {
+            (0..estimate.modes())
+                .map(|j| squared_distance(truth.omega(i), estimate.omega(j)))
+                .collect()
+        })
+        .collect();
+    let assignment = hungarian(&cost);
+    Some(assignment.iter().enumerate().map(|(i, &j)| cost[i][j]).sum())
+}
+
+/// Largest query size whose K! orderings are enumerated exactly; larger queries use samples.
+const EXACT_MAX_K: usize = 6;
+/// Answers sampled per evaluation query when K! is too large to enumerate.
+const SAMPLED_ANSWERS: usize = 200;
+
+/// A fixed set of evaluation queries with the true expert's answer distribution, shared by all
+/// methods of a run so their log-likelihoods are paired (App. H.2).
+#[derive(Debug, Clone)]
+pub struct EvalSet {
+    /// Per query: its items, and (ranking of positions, weight) pairs whose weights sum to 1.
+    queries: Vec<(Vec<usize>, Vec<(Vec<usize>, f64)>)>,
+}
+
+impl EvalSet {
+    /// `count` random queries of `query_size` items, with the answer distribution of `truth`:
+    /// exact over all K! rankings for K ≤ 6, else `SAMPLED_ANSWERS` sampled answers.
+    pub fn new<R: Rng + ?Sized>(
+        features: &Features,
+        truth: &Params,
+        count: usize,
+        query_size: usize,
+        rng: &mut R,
+    ) -> Result<Self> {
+        let mut asked = AskedQueries::default();
+        let mut queries = Vec::with_capacity(count);
+        for _ in 0..count {
+            let query = random_query(features.n(), query_size, &asked, rng)?;
+            asked.insert(&query);
+            let answers = if query_size <= EXACT_MAX_K {
+                permutations(query_size)
+                    .into_iter()
+                    .map(|perm| {
+                        let answer = Answer {
+                            query: query.clone(),
+                            ranking: perm.iter().map(|&p| query[p]).collect(),
+                        };
+                        let p = ln_mixture(truth, features, &answer).exp();
+                        (perm, p)
+                    })
+                    .collect()
+            } else {
+                let w = 1.0 / SAMPLED_ANSWERS as f64;
+                (0..SAMPLED_ANSWERS)
+                    .map(|_| {
+                        let ranking = truth.sample_ranking(features, &query, rng);
+                        let perm = ranking
+                            .iter()
+                            .map(|item| query.iter().position(|q| q == item).unwrap_or(0))
+                            .collect();
+                        (perm, w)
+                    })
+                    .collect()
+            };
+            queries.push((query, answers));
+        }
+        Ok(EvalSet { queries })
+    }
+
+    /// The queries.
+    pub fn queries(&self) -> impl Iterator<Item = &[usize]> {
+        self.queries.iter().map(|(q, _)| q.as_slice())
+    }
+
+    /// E_Q E_{x ~ P(x|Q,Θ*)} ln E_{θ ~ P(θ|D)} P(x | Q, θ): the log of the posterior mean
+    /// probability, not the mean of logs.
+    pub fn log_likelihood(&self, features: &Features, posterior: &Posterior) -> f64 {
+        let objective = Objective::new(features, posterior, ObjectiveKind::InfoGain);
+        let mut ln_pred = Vec::new();
+        let mut total = 0.0;
+        for (query, answers) in &self.queries {
+            let rankings: Vec<Vec<usize>> = answers.iter().map(|(r, _)| r.clone()).collect();
+            objective.ln_predictive(query, &rankings, &mut ln_pred);
+            let expected: f64 = answers.iter().zip(&ln_pred).map(|((_, w), l)| w * l).sum();
+            total += expected;
+        }
+        total / self.queries.len().max(1) as f64
+    }
+}
+
+/// All orderings of `0..k` (lexicographic).
+pub fn permutations(k: usize) -> Vec<Vec<usize>> {
+    let mut current: Vec<usize> = (0..k).collect();
+    let mut all = vec![current.clone()];
+    loop {
+        // Next lexicographic permutation.
+        let Some(i) = (0..k.saturating_sub(1)).rev().find(|&i| current[i] < current[i + 1]) else {
+            return all;
+        };
+        let j = (i + 1..k).rev().find(|&j| current[j] > current[i]).unwrap_or(i + 1);
+        current.swap(i, j);
+        current[i + 1..].reverse();
+        all.push(current.clone());
+    }
+}
+
+/// The area under a curve sampled at unit spacing (trapezoidal rule over queries 1..T).
+pub fn auc(curve: &[f64]) -> f64 {
+    curve.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hungarian_finds_the_optimum() {
+        let cost = vec![
+            vec![4.0, 1.0, 3.0],
+            vec![2.0, 0.0, 5.0],
+            vec![3.0, 2.0, 2.0],
+        ];
+        let a = hungarian(&cost);
+        let total: f64 = a.iter().enumerate().map(|(i, &j)| cost[i][j]).sum();
+        assert_eq!(total, 5.0);
+        assert_eq!(a, vec![1, 0, 2]);
+    }
+
+    #[test]
+    fn mse_matches_modes() {
+        let truth = Params { alpha: vec![0.5, 0.5], omega: vec![1.0, 0.0, 0.0, 1.0], d: 2 };
+        let swapped = Params { alpha: vec![0.5, 0.5], omega: vec![0.0, 1.0, 1.0, 0.0], d: 2 };
+        assert_eq!(mse(&truth, &swapped), Some(0.0));
+        let uni = Params { alpha: vec![1.0], omega: vec![0.0, 0.0], d: 2 };
+        assert_eq!(mse(&truth, &uni), Some(2.0));
+    }
+
+    #[test]
+    fn permutations_count() {
+        assert_eq!(permutations(3).len(), 6);
+        assert_eq!(permutations(6).len(), 720);
+        assert_eq!(permutations(1), vec![vec![0]]);
+    }
+
+    #[test]
+    fn auc_trapezoid() {
+        assert_eq!(auc(&[1.0, 3.0, 5.0]), 6.0);
+    }
+}

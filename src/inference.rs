@@ -1,0 +1,8 @@
+//! Posterior inference over Θ (paper Sec. 4.1, App. C): multi-chain Metropolis–Hastings keeping
+//! only the last state of each chain, and a maximum a posteriori estimate.
+
+mod map;
+mod metropolis;
+
+pub use map::{map_estimate, MapParams};
+pub use metropolis::{sample_posterior, MhParams, Posterior};

@@ -1,0 +1,154 @@
+//! Multi-chain Metropolis–Hastings (App. C).
+//!
+//! N chains run H_MH steps each and only the last state of each chain is kept, which spreads the
+//! samples over the modes of a multimodal posterior far better than one long chain. The proposal
+//! is a Gaussian random walk on every ω_m with standard deviation σ_MH; α is redrawn from its
+//! Dirichlet prior as an independence proposal (as in the paper's companion code), so the
+//! prior-of-α terms cancel in the acceptance ratio.
+
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::model::{LnLikelihood, Params, Prior};
+use crate::rng;
+use crate::{Error, Result};
+
+/// Sampler settings; the defaults are the paper's (App. E, Table 2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MhParams {
+    /// Number of chains N, which is also the number of posterior samples.
+    pub chains: usize,
+    /// Steps per chain H_MH; the last state is the sample.
+    pub steps: usize,
+    /// Standard deviation σ_MH of the random-walk proposal on each ω coordinate.
+    pub step_size: f64,
+    /// Start each chain from the previous posterior's sample instead of the prior (an option,
+    /// not the paper's scheme; it needs fewer steps once the posterior concentrates).
+    pub warm_start: bool,
+}
+
+impl Default for MhParams {
+    fn default() -> Self {
+        MhParams {
+            chains: 100,
+            steps: 200,
+            step_size: 0.15,
+            warm_start: false,
+        }
+    }
+}
+
+impl MhParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.chains == 0 {
+            return Err(Error::param("mh chains", "must be at least 1"));
+        }
+        if self.steps == 0 {
+            return Err(Error::param("mh steps", "must be at least 1"));
+        }
+        if !(self.step_size.is_finite() && self.step_size > 0.0) {
+            return Err(Error::param("mh step_size", "must be positive and finite"));
+        }
+        Ok(())
+    }
+}
+
+/// Samples from P(Θ | D): one per chain, with their unnormalised log posteriors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Posterior {
+    /// The last state of each chain.
+    pub samples: Vec<Params>,
+    /// ln P(D | θ) + ln P(θ) (up to a constant) of each sample.
+    pub ln_posterior: Vec<f64>,
+    /// Share of accepted proposals over all chains and steps.
+    pub acceptance: f64,
+}
+
+impl Posterior {
+    /// Number of modes of the samples.
+    pub fn modes(&self) -> usize {
+        self.samples.first().map_or(0, Params::modes)
+    }
+}
+
+/// Runs the chains in parallel. Each chain has its own generator seeded from `rng`, so the result
+/// is the same whatever the number of threads. `previous` is used for warm starts only.
+pub fn sample_posterior<R: Rng + ?Sized>(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    modes: usize,
+    d: usize,
+    params: &MhParams,
+    previous: Option<&Posterior>,
+    rng: &mut R,
+) -> Posterior {
+    let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
+    let starts: Vec<Option<&Params>> = (0..params.chains)
+        .map(|c| match previous {
+            Some(p) if params.warm_start && !p.samples.is_empty() => {
+                Some(&p.samples[c % p.samples.len()])
+            }
+            _ => None,
+        })
+        .collect();
+    let results: Vec<(Params, f64, usize)> = seeds
+        .par_iter()
+        .zip(starts.par_iter())
+        .map(|(&seed, start)| {
+            let mut chain_rng = rng::Rng::seed_from_u64(seed);
+            run_chain(
+                likelihood,
+                prior,
+                modes,
+                d,
+                params,
+                start.cloned(),
+                &mut chain_rng,
+            )
+        })
+        .collect();
+    let accepted: usize = results.iter().map(|r| r.2).sum();
+    let (samples, ln_posterior) = results.into_iter().map(|(p, l, _)| (p, l)).unzip();
+    Posterior {
+        samples,
+        ln_posterior,
+        acceptance: accepted as f64 / (params.chains * params.steps) as f64,
+    }
+}
+
+fn run_chain<R: Rng>(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    modes: usize,
+    d: usize,
+    params: &MhParams,
+    start: Option<Params>,
+    rng: &mut R,
+) -> (Params, f64, usize) {
+    let mut current = start.unwrap_or_else(|| prior.sample(modes, d, rng));
+    // The acceptance target leaves out ln P(α): it cancels against the independence proposal.
+    let mut current_target = likelihood.ln_likelihood(&current) + prior.ln_omega(&current.omega);
+    let mut proposal = current.clone();
+    let mut accepted = 0;
+    for _ in 0..params.steps {
+        for (p, c) in proposal.omega.iter_mut().zip(&current.omega) {
+            *p = c + params.step_size * rng.sample::<f64, _>(StandardNormal);
+        }
+        if modes > 1 {
+            prior.sample_alpha(modes, rng, &mut proposal.alpha);
+        }
+        let target = likelihood.ln_likelihood(&proposal) + prior.ln_omega(&proposal.omega);
+        let ln_u = rng.gen::<f64>().ln();
+        if ln_u < target - current_target {
+            std::mem::swap(&mut current, &mut proposal);
+            current_target = target;
+            accepted += 1;
+        }
+    }
+    let ln_post = current_target + prior.ln_alpha(&current.alpha);
+    (current, ln_post, accepted)
+}

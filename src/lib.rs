@@ -1,0 +1,23 @@
+//! mixrank: learn multimodal reward functions from rankings of robot trajectories.
+//!
+//! Implements "Learning Multimodal Rewards from Rankings" (Myers, Bıyık, Anari, Sadigh, CoRL 2021):
+//! a mixture of Plackett–Luce models over linear rewards ([`model`]), a multi-chain
+//! Metropolis–Hastings posterior ([`inference`]), information-gain queries found by simulated
+//! annealing ([`query`]), the trajectory sets ([`dataset`]) and the paper's simulated experiments
+//! ([`experiment`]). The engine is synchronous and every stochastic function takes `&mut R: Rng`,
+//! so all results follow from a seed.
+
+pub mod bench;
+pub mod cli;
+pub mod commands;
+pub mod dataset;
+pub mod engine;
+pub mod error;
+pub mod experiment;
+pub mod fsutil;
+pub mod inference;
+pub mod model;
+pub mod query;
+pub mod rng;
+
+pub use error::{Error, Result};

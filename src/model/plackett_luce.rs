@@ -1,0 +1,411 @@
+//! Plackett–Luce probabilities in log space, the mixture likelihood, and sampling rankings.
+
+use rand::Rng;
+
+use super::features::{dot, Answer, Features};
+use super::params::Params;
+
+/// Below this shifted log-weight the fast exponential path could underflow; use the exact one.
+const FAST_PATH_MIN_LOG: f64 = -600.0;
+
+/// ln Σ exp(x_i), exact for any finite input (−∞ for an empty slice).
+pub fn ln_sum_exp(xs: &[f64]) -> f64 {
+    let mx = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !mx.is_finite() {
+        return mx;
+    }
+    mx + xs.iter().map(|x| (x - mx).exp()).sum::<f64>().ln()
+}
+
+/// ln of the Plackett–Luce probability of ranking the items best first in the order given, using
+/// the first `factors` factors: Σ_{i<factors} [r_i − ln Σ_{j≥i} exp r_j]. `rewards` lists the
+/// ranked items best first, then the unranked rest (a top-k answer is the truncated product).
+///
+/// ```
+/// use mixrank::model::ln_plackett_luce;
+/// // Two items with equal reward: either order has probability 1/2.
+/// let p = ln_plackett_luce(&[0.3, 0.3], 1).exp();
+/// assert!((p - 0.5).abs() < 1e-12);
+/// ```
+pub fn ln_plackett_luce(rewards: &[f64], factors: usize) -> f64 {
+    let k = rewards.len();
+    let factors = factors.min(k.saturating_sub(1));
+    if factors == 0 {
+        return 0.0;
+    }
+    let mx = rewards.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut min_ranked = 0.0f64;
+    let mut numerator = 0.0;
+    for &r in &rewards[..factors] {
+        numerator += r - mx;
+        min_ranked = min_ranked.min(r - mx);
+    }
+    if min_ranked > FAST_PATH_MIN_LOG && k <= 16 {
+        // Shifted weights lie in (0, 1] with the maximum at 1; suffix sums S_i ≥ e_i stay normal.
+        let mut e = [0.0f64; 16];
+        for (ej, &r) in e.iter_mut().zip(rewards) {
+            *ej = (r - mx).exp();
+        }
+        let mut suffix: f64 = e[factors..k].iter().sum();
+        let mut prod = 1.0;
+        for i in (0..factors).rev() {
+            suffix += e[i];
+            prod *= suffix;
+        }
+        if prod > 1e-280 && prod.is_finite() {
+            return numerator - prod.ln();
+        }
+    }
+    exact_ln_plackett_luce(rewards, factors)
+}
+
+/// The slow path: running log-sum-exp of the suffixes, exact for any finite rewards.
+fn exact_ln_plackett_luce(rewards: &[f64], factors: usize) -> f64 {
+    let k = rewards.len();
+    let mut suffix = ln_sum_exp(&rewards[factors..k]);
+    let mut total = 0.0;
+    for i in (0..factors).rev() {
+        suffix = log_add_exp(suffix, rewards[i]);
+        total += rewards[i] - suffix;
+    }
+    total
+}
+
+#[inline]
+fn log_add_exp(a: f64, b: f64) -> f64 {
+    if a == f64::NEG_INFINITY {
+        return b;
+    }
+    let (hi, lo) = if a > b { (a, b) } else { (b, a) };
+    hi + (lo - hi).exp().ln_1p()
+}
+
+/// ln P(answer | Θ) under the mixture (paper Eq. 2), for one answer.
+pub fn ln_mixture(params: &Params, features: &Features, answer: &Answer) -> f64 {
+    let items = answer.ordered_items();
+    let factors = answer.factors();
+    let mut terms = Vec::with_capacity(params.modes());
+    let mut rewards = vec![0.0; items.len()];
+    for m in 0..params.modes() {
+        for (r, &i) in rewards.iter_mut().zip(&items) {
+            *r = features.reward(i, params.omega(m));
+        }
+        terms.push(params.alpha[m].ln() + ln_plackett_luce(&rewards, factors));
+    }
+    ln_sum_exp(&terms)
+}
+
+/// Draws a full ranking of positions `0..rewards.len()` from Plackett–Luce with these rewards
+/// (Gumbel-max: sorting rewards plus Gumbel noise gives an exact sample).
+pub fn sample_plackett_luce<R: Rng + ?Sized>(rewards: &[f64], rng: &mut R) -> Vec<usize> {
+    let mut keyed: Vec<(f64, usize)> = rewards
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| {
+            let u: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
+            (r - (-u.ln()).ln(), i)
+        })
+        .collect();
+    keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+impl Params {
+    /// Draws the answer of an expert following these parameters: a mode by α, then a full
+    /// Plackett–Luce ranking of the query's items under that mode's reward.
+    pub fn sample_ranking<R: Rng + ?Sized>(
+        &self,
+        features: &Features,
+        query: &[usize],
+        rng: &mut R,
+    ) -> Vec<usize> {
+        let mode = sample_index(&self.alpha, rng);
+        let rewards: Vec<f64> = query
+            .iter()
+            .map(|&i| features.reward(i, self.omega(mode)))
+            .collect();
+        sample_plackett_luce(&rewards, rng)
+            .into_iter()
+            .map(|p| query[p])
+            .collect()
+    }
+}
+
+/// Draws an index with probability proportional to `weights` (non-negative, not all zero).
+pub(crate) fn sample_index<R: Rng + ?Sized>(weights: &[f64], rng: &mut R) -> usize {
+    let total: f64 = weights.iter().sum();
+    let mut u = rng.gen::<f64>() * total;
+    for (i, &w) in weights.iter().enumerate() {
+        u -= w;
+        if u < 0.0 {
+            return i;
+        }
+    }
+    weights.iter().rposition(|&w| w > 0.0).unwrap_or(0)
+}
+
+/// Answers compiled for fast repeated likelihood evaluation (the Metropolis–Hastings hot loop):
+/// each answer's feature rows are stored contiguously in likelihood order.
+#[derive(Debug, Clone, Default)]
+pub struct LnLikelihood {
+    d: usize,
+    rows: Vec<f64>,
+    /// (first row, number of items, number of factors) per answer.
+    spans: Vec<(usize, usize, usize)>,
+}
+
+impl LnLikelihood {
+    /// Compiles `answers` over `features`.
+    pub fn new(features: &Features, answers: &[Answer]) -> Self {
+        let mut compiled = LnLikelihood {
+            d: features.d(),
+            ..Default::default()
+        };
+        for answer in answers {
+            compiled.push(features, answer);
+        }
+        compiled
+    }
+
+    /// Adds one answer.
+    pub fn push(&mut self, features: &Features, answer: &Answer) {
+        let items = answer.ordered_items();
+        let first = self.rows.len() / self.d.max(1);
+        for &i in &items {
+            self.rows.extend_from_slice(features.row(i));
+        }
+        self.spans.push((first, items.len(), answer.factors()));
+    }
+
+    /// Number of answers.
+    pub fn len(&self) -> usize {
+        self.spans.len()
+    }
+
+    /// Whether there are no answers.
+    pub fn is_empty(&self) -> bool {
+        self.spans.is_empty()
+    }
+
+    /// Σ_t ln P(x_t | Q_t, Θ).
+    pub fn ln_likelihood(&self, params: &Params) -> f64 {
+        let modes = params.modes();
+        let d = self.d;
+        let mut ln_alpha = [0.0f64; 32];
+        let mut per_mode = [0.0f64; 32];
+        let mut rewards = [0.0f64; 64];
+        if modes > 32 {
+            return self.ln_likelihood_general(params);
+        }
+        for (la, a) in ln_alpha.iter_mut().zip(&params.alpha) {
+            *la = a.ln();
+        }
+        let mut total = 0.0;
+        for &(first, k, factors) in &self.spans {
+            if k > 64 {
+                return self.ln_likelihood_general(params);
+            }
+            let block = &self.rows[first * d..(first + k) * d];
+            for m in 0..modes {
+                let omega = params.omega(m);
+                for (r, row) in rewards[..k].iter_mut().zip(block.chunks_exact(d)) {
+                    *r = dot(row, omega);
+                }
+                per_mode[m] = ln_alpha[m] + ln_plackett_luce(&rewards[..k], factors);
+            }
+            total += if modes == 1 {
+                per_mode[0]
+            } else {
+                ln_sum_exp(&per_mode[..modes])
+            };
+        }
+        total
+    }
+
+    /// Σ_t ln P(x_t | Q_t, Θ) and its gradient with respect to every ω_m (`grad_omega`, mode-major)
+    /// and to the logits ln α_m of the mixing weights (`grad_logit`). Both buffers are overwritten.
+    pub fn ln_likelihood_grad(
+        &self,
+        params: &Params,
+        grad_omega: &mut [f64],
+        grad_logit: &mut [f64],
+    ) -> f64 {
+        let modes = params.modes();
+        let d = self.d;
+        grad_omega.fill(0.0);
+        grad_logit.fill(0.0);
+        let mut ln_terms = vec![0.0; modes];
+        let mut grads = vec![0.0; modes * d];
+        let mut rewards = Vec::new();
+        let mut lse = Vec::new();
+        let mut total = 0.0;
+        for &(first, k, factors) in &self.spans {
+            let block = &self.rows[first * d..(first + k) * d];
+            for m in 0..modes {
+                rewards.clear();
+                rewards.extend(block.chunks_exact(d).map(|row| dot(row, params.omega(m))));
+                // lse[i] = ln Σ_{j≥i} exp r_j, by a running log-sum-exp from the end.
+                lse.clear();
+                lse.resize(k, 0.0);
+                let mut acc = f64::NEG_INFINITY;
+                for i in (0..k).rev() {
+                    acc = log_add_exp(acc, rewards[i]);
+                    lse[i] = acc;
+                }
+                let g = &mut grads[m * d..(m + 1) * d];
+                g.fill(0.0);
+                let mut ln_pl = 0.0;
+                for i in 0..factors.min(k.saturating_sub(1)) {
+                    ln_pl += rewards[i] - lse[i];
+                    for (gf, xf) in g.iter_mut().zip(&block[i * d..(i + 1) * d]) {
+                        *gf += xf;
+                    }
+                    for (j, row) in block.chunks_exact(d).enumerate().skip(i) {
+                        let w = (rewards[j] - lse[i]).exp();
+                        for (gf, xf) in g.iter_mut().zip(row) {
+                            *gf -= w * xf;
+                        }
+                    }
+                }
+                ln_terms[m] = params.alpha[m].ln() + ln_pl;
+            }
+            let ln_p = ln_sum_exp(&ln_terms);
+            total += ln_p;
+            for m in 0..modes {
+                let resp = (ln_terms[m] - ln_p).exp();
+                for (go, g) in grad_omega[m * d..(m + 1) * d]
+                    .iter_mut()
+                    .zip(&grads[m * d..(m + 1) * d])
+                {
+                    *go += resp * g;
+                }
+                grad_logit[m] += resp - params.alpha[m];
+            }
+        }
+        total
+    }
+
+    fn ln_likelihood_general(&self, params: &Params) -> f64 {
+        let d = self.d;
+        let mut total = 0.0;
+        for &(first, k, factors) in &self.spans {
+            let block = &self.rows[first * d..(first + k) * d];
+            let terms: Vec<f64> = (0..params.modes())
+                .map(|m| {
+                    let r: Vec<f64> = block
+                        .chunks_exact(d)
+                        .map(|row| dot(row, params.omega(m)))
+                        .collect();
+                    params.alpha[m].ln() + ln_plackett_luce(&r, factors)
+                })
+                .collect();
+            total += ln_sum_exp(&terms);
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Hand computation for three items with rewards (1, 0, −1) ranked in that order:
+    /// P = e¹/(e¹+e⁰+e⁻¹) · e⁰/(e⁰+e⁻¹).
+    #[test]
+    fn hand_computed_three_items() {
+        let e = std::f64::consts::E;
+        let expected = (e / (e + 1.0 + 1.0 / e)) * (1.0 / (1.0 + 1.0 / e));
+        let got = ln_plackett_luce(&[1.0, 0.0, -1.0], 2).exp();
+        assert!((got - expected).abs() < 1e-14, "{got} vs {expected}");
+        // The reverse order.
+        let expected_rev = ((1.0 / e) / (e + 1.0 + 1.0 / e)) * (1.0 / (1.0 + e));
+        let got_rev = ln_plackett_luce(&[-1.0, 0.0, 1.0], 2).exp();
+        assert!((got_rev - expected_rev).abs() < 1e-14);
+        // A top-1 answer is the first factor alone.
+        let top1 = ln_plackett_luce(&[1.0, 0.0, -1.0], 1).exp();
+        assert!((top1 - e / (e + 1.0 + 1.0 / e)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn hand_computed_mixture() {
+        // Items on a line: φ = 1, 0, −1; modes ω = +1 and −1 with α = (0.25, 0.75).
+        let features = Features::new(3, 1, vec![1.0, 0.0, -1.0]);
+        let params = Params {
+            alpha: vec![0.25, 0.75],
+            omega: vec![1.0, -1.0],
+            d: 1,
+        };
+        let answer = Answer {
+            query: vec![0, 1, 2],
+            ranking: vec![0, 1, 2],
+        };
+        let e = std::f64::consts::E;
+        let p_up = (e / (e + 1.0 + 1.0 / e)) * (1.0 / (1.0 + 1.0 / e));
+        let p_down = ((1.0 / e) / (e + 1.0 + 1.0 / e)) * (1.0 / (1.0 + e));
+        let expected = 0.25 * p_up + 0.75 * p_down;
+        let got = ln_mixture(&params, &features, &answer).exp();
+        assert!((got - expected).abs() < 1e-14);
+        let compiled = LnLikelihood::new(&features, &[answer]);
+        assert!((compiled.ln_likelihood(&params).exp() - expected).abs() < 1e-14);
+    }
+
+    #[test]
+    fn finite_for_extreme_rewards() {
+        for rewards in [
+            [1e300, -1e300, 0.0],
+            [-1e300, 1e300, 0.0],
+            [-800.0, 800.0, 0.0],
+            [0.0, 0.0, 0.0],
+        ] {
+            let v = ln_plackett_luce(&rewards, 2);
+            assert!(v.is_finite() && v <= 0.0, "{rewards:?}: {v}");
+        }
+        let v = ln_plackett_luce(&[-800.0, 800.0, 0.0], 2);
+        assert!(v.is_finite());
+        assert!((v - (-1600.0)).abs() < 1e-6, "{v}");
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let features = Features::new(
+            5,
+            2,
+            vec![1.0, 0.5, -0.3, 0.2, 0.8, -1.0, 0.0, 0.4, -0.6, -0.9],
+        );
+        let answers = vec![
+            Answer { query: vec![0, 1, 2, 3], ranking: vec![2, 0, 3, 1] },
+            Answer { query: vec![1, 2, 3, 4], ranking: vec![4, 1] },
+        ];
+        let lik = LnLikelihood::new(&features, &answers);
+        let params = Params { alpha: vec![0.3, 0.7], omega: vec![0.5, -1.0, 1.5, 0.2], d: 2 };
+        let mut go = vec![0.0; 4];
+        let mut gl = vec![0.0; 2];
+        let f0 = lik.ln_likelihood_grad(&params, &mut go, &mut gl);
+        assert!((f0 - lik.ln_likelihood(&params)).abs() < 1e-12);
+        let h = 1e-6;
+        for i in 0..4 {
+            let mut p = params.clone();
+            p.omega[i] += h;
+            let num = (lik.ln_likelihood(&p) - f0) / h;
+            assert!((num - go[i]).abs() < 1e-4, "omega {i}: {num} vs {}", go[i]);
+        }
+        for m in 0..2 {
+            let mut logits: Vec<f64> = params.alpha.iter().map(|a| a.ln()).collect();
+            logits[m] += h;
+            let z: f64 = logits.iter().map(|l| l.exp()).sum();
+            let p = Params { alpha: logits.iter().map(|l| l.exp() / z).collect(), ..params.clone() };
+            let num = (lik.ln_likelihood(&p) - f0) / h;
+            assert!((num - gl[m]).abs() < 1e-4, "logit {m}: {num} vs {}", gl[m]);
+        }
+    }
+
+    #[test]
+    fn fast_and_exact_paths_agree() {
+        let r = [0.3, -1.2, 2.5, 0.0, -0.7, 1.1];
+        for f in 1..6 {
+            let a = ln_plackett_luce(&r, f);
+            let b = exact_ln_plackett_luce(&r, f);
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! Choosing the next query (paper Sec. 4.2–4.3, App. A, D, F): information gain (Eq. 5) or volume
+//! removal, optimised by simulated annealing over queries; and random queries.
+
+mod anneal;
+mod objective;
+
+use std::collections::HashSet;
+use std::fmt;
+use std::str::FromStr;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+pub use anneal::AnnealParams;
+pub use objective::{Objective, ObjectiveKind, Scratch};
+
+use crate::inference::Posterior;
+use crate::model::Features;
+use crate::{Error, Result};
+
+/// How the next query is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Maximise the estimated mutual information I(X; Θ | Q, D) (Eq. 5).
+    #[serde(rename = "ig")]
+    InfoGain,
+    /// Minimise the expected posterior predictive probability of the answer (App. F.2).
+    Volume,
+    /// K distinct items uniformly at random (App. F.1).
+    Random,
+}
+
+impl Method {
+    /// Every method, in the order tables list them.
+    pub const ALL: [Method; 3] = [Method::InfoGain, Method::Random, Method::Volume];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::InfoGain => "ig",
+            Method::Volume => "volume",
+            Method::Random => "random",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "ig" | "infogain" | "info-gain" | "information-gain" => Ok(Method::InfoGain),
+            "volume" | "volume-removal" | "vr" => Ok(Method::Volume),
+            "random" => Ok(Method::Random),
+            other => Err(Error::param(
+                "method",
+                format!("unknown method `{other}` (expected ig, random or volume)"),
+            )),
+        }
+    }
+}
+
+/// The queries asked so far, as sorted item sets, so none is asked twice.
+#[derive(Debug, Clone, Default)]
+pub struct AskedQueries(HashSet<Vec<usize>>);
+
+impl AskedQueries {
+    /// Records a query.
+    pub fn insert(&mut self, query: &[usize]) {
+        self.0.insert(key(query));
+    }
+
+    /// Whether a query with these items was asked.
+    pub fn contains(&self, query: &[usize]) -> bool {
+        !self.0.is_empty() && self.0.contains(&key(query))
+    }
+
+    /// How many queries were asked.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether none was asked.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+fn key(query: &[usize]) -> Vec<usize> {
+    let mut k = query.to_vec();
+    k.sort_unstable();
+    k
+}
+
+/// A chosen query.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Selection {
+    /// Item indices, in display order.
+    pub query: Vec<usize>,
+    /// The method that chose it.
+    pub method: Method,
+    /// Estimated information of the query about Θ in nats (None before any posterior exists).
+    pub information: Option<f64>,
+}
+
+/// Chooses the next query. Without a posterior (no answers yet) every method asks at random, as
+/// the paper does. Never returns a query in `asked`.
+pub fn select_query<R: Rng + ?Sized>(
+    method: Method,
+    posterior: Option<&Posterior>,
+    features: &Features,
+    query_size: usize,
+    asked: &AskedQueries,
+    anneal: &AnnealParams,
+    rng: &mut R,
+) -> Result<Selection> {
+    let posterior = match posterior {
+        Some(p) if method != Method::Random => p,
+        _ => {
+            let query = random_query(features.n(), query_size, asked, rng)?;
+            let information = posterior.map(|p| {
+                Objective::new(features, p, ObjectiveKind::InfoGain).information(&query, rng)
+            });
+            return Ok(Selection {
+                query,
+                method,
+                information,
+            });
+        }
+    };
+    let kind = match method {
+        Method::Volume => ObjectiveKind::Volume,
+        _ => ObjectiveKind::InfoGain,
+    };
+    let objective = Objective::new(features, posterior, kind);
+    let (query, _) = anneal::anneal(&objective, features.n(), query_size, asked, anneal, rng)?;
+    let information = Some(objective.information(&query, rng));
+    Ok(Selection {
+        query,
+        method,
+        information,
+    })
+}
+
+/// K distinct items uniformly at random, not asked before.
+pub fn random_query<R: Rng + ?Sized>(
+    n: usize,
+    query_size: usize,
+    asked: &AskedQueries,
+    rng: &mut R,
+) -> Result<Vec<usize>> {
+    if query_size > n {
+        return Err(Error::param(
+            "query size",
+            format!("{query_size} is more than the {n} items of the set"),
+        ));
+    }
+    for _ in 0..10_000 {
+        let q = rand::seq::index::sample(rng, n, query_size).into_vec();
+        if !asked.contains(&q) {
+            return Ok(q);
+        }
+    }
+    Err(Error::QueriesExhausted(binomial(n, query_size)))
+}
+
+/// C(n, k), saturating.
+pub fn binomial(n: usize, k: usize) -> u128 {
+    let k = k.min(n - k.min(n));
+    (0..k).fold(1u128, |acc, i| {
+        acc.saturating_mul((n - i) as u128) / (i as u128 + 1)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for m in Method::ALL {
+            assert_eq!(m.name().parse::<Method>().ok(), Some(m));
+        }
+        assert!("dqn".parse::<Method>().is_err());
+    }
+
+    #[test]
+    fn binomial_values() {
+        assert_eq!(binomial(6, 6), 1);
+        assert_eq!(binomial(10, 3), 120);
+        assert_eq!(binomial(1000, 6), 1_368_173_298_991_500);
+    }
+
+    #[test]
+    fn random_query_exhausts() {
+        let mut rng = crate::rng::seeded(1);
+        let mut asked = AskedQueries::default();
+        let q = random_query(3, 3, &asked, &mut rng).unwrap();
+        asked.insert(&q);
+        assert!(matches!(
+            random_query(3, 3, &asked, &mut rng),
+            Err(Error::QueriesExhausted(1))
+        ));
+    }
+}

@@ -1,0 +1,317 @@
+//! The query objectives, evaluated over fixed posterior samples (paper Eq. 5 and App. F.2).
+//!
+//! For samples θ_1..θ_N and one simulated answer x_i ~ P(X | Q, θ_i) per sample:
+//! - information gain minimises L(Q) = Σ_i [ln Σ_j P(x_i | Q, θ_j) − ln P(x_i | Q, θ_i)]; the
+//!   estimated mutual information is ln N − L/N;
+//! - volume removal minimises (1/N²) Σ_i Σ_j P(x_i | Q, θ_j).
+//!
+//! The N² probabilities are the hot loop. Each (sample, mode) pair is a "lane"; with per-lane
+//! shifted weights e_k = exp(r_k − max r) ∈ (0, 1], P_m(x) = Π_k e_k / Π_i S_i where S_i is the
+//! suffix sum of the ranked weights, so one answer costs K additions and K multiplications per
+//! lane, vectorised over lanes, with no exponential or logarithm. Queries whose rewards spread so
+//! far that these products could underflow take an exact log-space path instead.
+
+use rand::Rng;
+
+use crate::inference::Posterior;
+use crate::model::{ln_sum_exp, Features};
+
+/// Which objective to minimise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectiveKind {
+    /// L(Q) of Eq. 5.
+    InfoGain,
+    /// The expected posterior predictive probability of the answer.
+    Volume,
+}
+
+/// Posterior samples laid out for fast query evaluation.
+pub struct Objective<'a> {
+    features: &'a Features,
+    kind: ObjectiveKind,
+    samples: usize,
+    modes: usize,
+    /// ω of lane l = i·M + m at `lanes[l*d..(l+1)*d]`.
+    lanes: Vec<f64>,
+    /// α of lane l.
+    alpha: Vec<f64>,
+}
+
+/// Reusable buffers for one evaluation at a time.
+#[derive(Default)]
+pub struct Scratch {
+    rewards: Vec<f64>,
+    weights: Vec<f64>,
+    lane_max: Vec<f64>,
+    scaled: Vec<f64>,
+    suffix: Vec<f64>,
+    product: Vec<f64>,
+    ranking: Vec<usize>,
+    remaining: Vec<usize>,
+}
+
+impl<'a> Objective<'a> {
+    /// Lays out the posterior's samples.
+    pub fn new(features: &'a Features, posterior: &Posterior, kind: ObjectiveKind) -> Self {
+        let samples = posterior.samples.len();
+        let modes = posterior.modes();
+        let mut lanes = Vec::with_capacity(samples * modes * features.d());
+        let mut alpha = Vec::with_capacity(samples * modes);
+        for s in &posterior.samples {
+            lanes.extend_from_slice(&s.omega);
+            alpha.extend_from_slice(&s.alpha);
+        }
+        Objective {
+            features,
+            kind,
+            samples,
+            modes,
+            lanes,
+            alpha,
+        }
+    }
+
+    /// Number of posterior samples N.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// How many uniforms one evaluation consumes for a query of size `k`.
+    pub fn noise_len(&self, k: usize) -> usize {
+        self.samples * k
+    }
+
+    /// The loss to minimise for `query`, with the answers x_i simulated from `noise` (uniforms in
+    /// [0, 1), `noise_len` of them): one picks the mode of sample i, the rest pick the ranking.
+    pub fn loss(&self, query: &[usize], noise: &[f64], scratch: &mut Scratch) -> f64 {
+        self.loss_of(self.kind, query, noise, scratch)
+    }
+
+    fn loss_of(
+        &self,
+        kind: ObjectiveKind,
+        query: &[usize],
+        noise: &[f64],
+        scratch: &mut Scratch,
+    ) -> f64 {
+        debug_assert!(noise.len() >= self.noise_len(query.len()));
+        let k = query.len();
+        let n_lanes = self.samples * self.modes;
+        if n_lanes == 0 {
+            return 0.0;
+        }
+        let safe = self.prepare(query, scratch);
+        let Scratch {
+            rewards,
+            weights,
+            scaled,
+            suffix,
+            product,
+            ranking,
+            remaining,
+            ..
+        } = scratch;
+        let mut total = 0.0;
+        for i in 0..self.samples {
+            let u = &noise[i * k..(i + 1) * k];
+            // The answer of sample i: a mode by α_i, then a ranking by that mode's weights.
+            let alpha_i = &self.alpha[i * self.modes..(i + 1) * self.modes];
+            let mode = pick(alpha_i, u[0]);
+            let lane = i * self.modes + mode;
+            ranking.clear();
+            remaining.clear();
+            remaining.extend(0..k);
+            for &uj in &u[1..] {
+                let total_w: f64 = remaining.iter().map(|&p| scaled[p * n_lanes + lane]).sum();
+                let mut target = uj * total_w;
+                let mut chosen = remaining.len() - 1;
+                for (idx, &p) in remaining.iter().enumerate() {
+                    target -= scaled[p * n_lanes + lane];
+                    if target < 0.0 {
+                        chosen = idx;
+                        break;
+                    }
+                }
+                ranking.push(remaining.remove(chosen));
+            }
+            ranking.extend(remaining.iter().copied());
+
+            let (ln_sum, ln_own) = if safe {
+                suffix.iter_mut().for_each(|s| *s = 0.0);
+                product.iter_mut().for_each(|p| *p = 1.0);
+                for &pos in ranking.iter().rev() {
+                    let row = &scaled[pos * n_lanes..(pos + 1) * n_lanes];
+                    for ((s, p), e) in suffix.iter_mut().zip(product.iter_mut()).zip(row) {
+                        *s += e;
+                        *p *= *s;
+                    }
+                }
+                let mut sum = 0.0;
+                for (w, p) in weights.iter().zip(product.iter()) {
+                    sum += w / p;
+                }
+                let own: f64 = (0..self.modes)
+                    .map(|m| {
+                        let l = i * self.modes + m;
+                        weights[l] / product[l]
+                    })
+                    .sum();
+                if own > 1e-280 && sum.is_finite() {
+                    (sum.ln(), own.ln())
+                } else {
+                    self.ln_probabilities(rewards, ranking, i)
+                }
+            } else {
+                self.ln_probabilities(rewards, ranking, i)
+            };
+            total += match kind {
+                ObjectiveKind::InfoGain => ln_sum - ln_own,
+                ObjectiveKind::Volume => ln_sum.exp(),
+            };
+        }
+        match kind {
+            ObjectiveKind::InfoGain => total,
+            ObjectiveKind::Volume => total / (self.samples * self.samples) as f64,
+        }
+    }
+
+    /// ln of the posterior predictive probability (1/N) Σ_j P(x | Q, θ_j) of each answer in
+    /// `rankings` (each a full ranking of query positions `0..K`), written into `out`.
+    pub fn ln_predictive(&self, query: &[usize], rankings: &[Vec<usize>], out: &mut Vec<f64>) {
+        out.clear();
+        let mut scratch = Scratch::default();
+        let safe = self.prepare(query, &mut scratch);
+        let ln_n = (self.samples as f64).ln();
+        for ranking in rankings {
+            let fast = if safe {
+                let sum = self.fast_sum(ranking, &mut scratch);
+                (sum > 1e-280 && sum.is_finite()).then(|| sum.ln())
+            } else {
+                None
+            };
+            let ln_sum = fast.unwrap_or_else(|| self.ln_probabilities(&scratch.rewards, ranking, 0).0);
+            out.push(ln_sum - ln_n);
+        }
+    }
+
+    /// Σ_l α_l P_l(ranking) over all lanes by the fast path (after `prepare`).
+    fn fast_sum(&self, ranking: &[usize], scratch: &mut Scratch) -> f64 {
+        let n_lanes = self.samples * self.modes;
+        scratch.suffix.iter_mut().for_each(|s| *s = 0.0);
+        scratch.product.iter_mut().for_each(|p| *p = 1.0);
+        for &pos in ranking.iter().rev() {
+            let row = &scratch.scaled[pos * n_lanes..(pos + 1) * n_lanes];
+            for ((s, p), e) in scratch.suffix.iter_mut().zip(scratch.product.iter_mut()).zip(row) {
+                *s += e;
+                *p *= *s;
+            }
+        }
+        scratch
+            .weights
+            .iter()
+            .zip(&scratch.product)
+            .map(|(w, p)| w / p)
+            .sum()
+    }
+
+    /// The estimated mutual information ln N − L/N of `query`, in nats, from fresh answers.
+    pub fn information<R: Rng + ?Sized>(&self, query: &[usize], rng: &mut R) -> f64 {
+        let noise: Vec<f64> = (0..self.noise_len(query.len())).map(|_| rng.gen()).collect();
+        let loss = self.loss_of(ObjectiveKind::InfoGain, query, &noise, &mut Scratch::default());
+        self.information_from_loss(loss)
+    }
+
+    /// Converts an information-gain loss into nats of information.
+    pub fn information_from_loss(&self, loss: f64) -> f64 {
+        (self.samples as f64).ln() - loss / self.samples as f64
+    }
+
+    /// Fills rewards, shifted weights and lane weights; returns whether the fast path is safe.
+    fn prepare(&self, query: &[usize], scratch: &mut Scratch) -> bool {
+        let k = query.len();
+        let d = self.features.d();
+        let n_lanes = self.samples * self.modes;
+        scratch.rewards.resize(k * n_lanes, 0.0);
+        scratch.scaled.resize(k * n_lanes, 0.0);
+        scratch.lane_max.clear();
+        scratch.lane_max.resize(n_lanes, f64::NEG_INFINITY);
+        scratch.weights.resize(n_lanes, 0.0);
+        scratch.suffix.resize(n_lanes, 0.0);
+        scratch.product.resize(n_lanes, 0.0);
+        for (pos, &item) in query.iter().enumerate() {
+            let phi = self.features.row(item);
+            let out = &mut scratch.rewards[pos * n_lanes..(pos + 1) * n_lanes];
+            for (r, omega) in out.iter_mut().zip(self.lanes.chunks_exact(d)) {
+                *r = phi.iter().zip(omega).map(|(x, w)| x * w).sum();
+            }
+            for (mx, &r) in scratch.lane_max.iter_mut().zip(out.iter()) {
+                *mx = mx.max(r);
+            }
+        }
+        let floor = -600.0 / k as f64;
+        let mut safe = true;
+        for pos in 0..k {
+            let range = pos * n_lanes..(pos + 1) * n_lanes;
+            for ((e, &r), &mx) in scratch.scaled[range.clone()]
+                .iter_mut()
+                .zip(&scratch.rewards[range])
+                .zip(&scratch.lane_max)
+            {
+                let shifted = r - mx;
+                safe &= shifted > floor;
+                *e = shifted.exp();
+            }
+        }
+        // Lane weight α_l Π_k e_k: the permutation-invariant numerator of every answer's probability.
+        for (l, w) in scratch.weights.iter_mut().enumerate() {
+            *w = self.alpha[l];
+        }
+        for pos in 0..k {
+            let row = &scratch.scaled[pos * n_lanes..(pos + 1) * n_lanes];
+            for (w, e) in scratch.weights.iter_mut().zip(row) {
+                *w *= e;
+            }
+        }
+        safe
+    }
+
+    /// Exact log-space (ln Σ_j P(x | θ_j), ln P(x | θ_i)) for the answer `ranking` (positions).
+    fn ln_probabilities(&self, rewards: &[f64], ranking: &[usize], own: usize) -> (f64, f64) {
+        let n_lanes = self.samples * self.modes;
+        let k = ranking.len();
+        let mut per_sample = Vec::with_capacity(self.samples);
+        let mut r = vec![0.0; k];
+        let mut own_value = f64::NEG_INFINITY;
+        for j in 0..self.samples {
+            let terms: Vec<f64> = (0..self.modes)
+                .map(|m| {
+                    let l = j * self.modes + m;
+                    for (rv, &pos) in r.iter_mut().zip(ranking) {
+                        *rv = rewards[pos * n_lanes + l];
+                    }
+                    self.alpha[l].ln() + crate::model::ln_plackett_luce(&r, k - 1)
+                })
+                .collect();
+            let v = ln_sum_exp(&terms);
+            if j == own {
+                own_value = v;
+            }
+            per_sample.push(v);
+        }
+        (ln_sum_exp(&per_sample), own_value)
+    }
+}
+
+/// The index whose cumulative weight first exceeds `u` times the total.
+#[inline]
+fn pick(weights: &[f64], u: f64) -> usize {
+    let total: f64 = weights.iter().sum();
+    let mut target = u * total;
+    for (i, w) in weights.iter().enumerate() {
+        target -= w;
+        if target < 0.0 {
+            return i;
+        }
+    }
+    weights.len() - 1
+}
