@@ -5,12 +5,14 @@
 //! is P(x | Q, Θ) = Σ_m α_m Π_i exp(R_m(ξ_ai)) / Σ_{j≥i} exp(R_m(ξ_aj)). Everything is computed in
 //! log space with log-sum-exp, so it stays finite for any finite input.
 
+mod fast_exp;
 mod features;
 mod params;
 mod plackett_luce;
 
+pub use fast_exp::{exp_nonpositive, exp_nonpositive_in_place};
 pub use features::{Answer, Features};
 pub use params::{identifiable_modes, Params, Prior};
 pub use plackett_luce::{
-    ln_mixture, ln_plackett_luce, ln_sum_exp, sample_plackett_luce, LnLikelihood,
+    ln_mixture, ln_plackett_luce, ln_sum_exp, sample_plackett_luce, LikelihoodScratch, LnLikelihood,
 };

@@ -11,7 +11,7 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{LnLikelihood, Params, Prior};
+use crate::model::{LikelihoodScratch, LnLikelihood, Params, Prior};
 use crate::rng;
 use crate::{Error, Result};
 
@@ -130,8 +130,10 @@ fn run_chain<R: Rng>(
     rng: &mut R,
 ) -> (Params, f64, usize) {
     let mut current = start.unwrap_or_else(|| prior.sample(modes, d, rng));
+    let mut scratch = LikelihoodScratch::default();
     // The acceptance target leaves out ln P(α): it cancels against the independence proposal.
-    let mut current_target = likelihood.ln_likelihood(&current) + prior.ln_omega(&current.omega);
+    let mut current_target =
+        likelihood.ln_likelihood_with(&current, &mut scratch) + prior.ln_omega(&current.omega);
     let mut proposal = current.clone();
     let mut accepted = 0;
     for _ in 0..params.steps {
@@ -141,7 +143,8 @@ fn run_chain<R: Rng>(
         if modes > 1 {
             prior.sample_alpha(modes, rng, &mut proposal.alpha);
         }
-        let target = likelihood.ln_likelihood(&proposal) + prior.ln_omega(&proposal.omega);
+        let target = likelihood.ln_likelihood_with(&proposal, &mut scratch)
+            + prior.ln_omega(&proposal.omega);
         let ln_u = rng.gen::<f64>().ln();
         if ln_u < target - current_target {
             std::mem::swap(&mut current, &mut proposal);

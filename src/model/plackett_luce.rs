@@ -2,6 +2,7 @@
 
 use rand::Rng;
 
+use super::fast_exp::exp_nonpositive_in_place;
 use super::features::{dot, Answer, Features};
 use super::params::Params;
 
@@ -145,13 +146,23 @@ pub(crate) fn sample_index<R: Rng + ?Sized>(weights: &[f64], rng: &mut R) -> usi
 }
 
 /// Answers compiled for fast repeated likelihood evaluation (the Metropolis–Hastings hot loop):
-/// each answer's feature rows are stored contiguously in likelihood order.
+/// the feature rows of every answer, in likelihood order, stored feature-major so rewards are
+/// computed for all rows at once.
 #[derive(Debug, Clone, Default)]
 pub struct LnLikelihood {
     d: usize,
-    rows: Vec<f64>,
+    /// `columns[f][row]`: feature f of every stored row.
+    columns: Vec<Vec<f64>>,
     /// (first row, number of items, number of factors) per answer.
     spans: Vec<(usize, usize, usize)>,
+}
+
+/// Buffers for [`LnLikelihood::ln_likelihood_with`], reused across calls.
+#[derive(Debug, Clone, Default)]
+pub struct LikelihoodScratch {
+    weights: Vec<f64>,
+    per_mode: Vec<f64>,
+    exact: Vec<bool>,
 }
 
 impl LnLikelihood {
@@ -159,7 +170,8 @@ impl LnLikelihood {
     pub fn new(features: &Features, answers: &[Answer]) -> Self {
         let mut compiled = LnLikelihood {
             d: features.d(),
-            ..Default::default()
+            columns: vec![Vec::new(); features.d()],
+            spans: Vec::new(),
         };
         for answer in answers {
             compiled.push(features, answer);
@@ -170,11 +182,22 @@ impl LnLikelihood {
     /// Adds one answer.
     pub fn push(&mut self, features: &Features, answer: &Answer) {
         let items = answer.ordered_items();
-        let first = self.rows.len() / self.d.max(1);
+        let first = self.rows();
         for &i in &items {
-            self.rows.extend_from_slice(features.row(i));
+            for (column, &x) in self.columns.iter_mut().zip(features.row(i)) {
+                column.push(x);
+            }
         }
         self.spans.push((first, items.len(), answer.factors()));
+    }
+
+    fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// The stored features of `row`.
+    fn row(&self, row: usize) -> Vec<f64> {
+        self.columns.iter().map(|c| c[row]).collect()
     }
 
     /// Number of answers.
@@ -189,37 +212,90 @@ impl LnLikelihood {
 
     /// Σ_t ln P(x_t | Q_t, Θ).
     pub fn ln_likelihood(&self, params: &Params) -> f64 {
+        self.ln_likelihood_with(params, &mut LikelihoodScratch::default())
+    }
+
+    /// Σ_t ln P(x_t | Q_t, Θ) with caller-owned buffers.
+    ///
+    /// Fast path: per answer and mode, rewards shifted by their maximum give weights in (0, 1], and
+    /// the Plackett–Luce probability is Π_i e_ai / Π_i S_i in plain arithmetic; the mixture is summed
+    /// in probability space and the log taken once per ~10^200 of accumulated probability. An
+    /// answer whose weights or probability could underflow is recomputed exactly in log space.
+    pub fn ln_likelihood_with(&self, params: &Params, scratch: &mut LikelihoodScratch) -> f64 {
         let modes = params.modes();
-        let d = self.d;
-        let mut ln_alpha = [0.0f64; 32];
-        let mut per_mode = [0.0f64; 32];
-        let mut rewards = [0.0f64; 64];
-        if modes > 32 {
-            return self.ln_likelihood_general(params);
-        }
-        for (la, a) in ln_alpha.iter_mut().zip(&params.alpha) {
-            *la = a.ln();
+        let n_rows = self.rows();
+        let n_spans = self.spans.len();
+        scratch.weights.resize(n_rows, 0.0);
+        scratch.per_mode.resize(n_spans * modes, 0.0);
+        scratch.exact.clear();
+        scratch.exact.resize(n_spans, false);
+        for m in 0..modes {
+            let omega = params.omega(m);
+            let w = &mut scratch.weights[..n_rows];
+            w.fill(0.0);
+            for (column, &wf) in self.columns.iter().zip(omega) {
+                for (r, &x) in w.iter_mut().zip(column) {
+                    *r += x * wf;
+                }
+            }
+            for (t, &(first, k, _)) in self.spans.iter().enumerate() {
+                let block = &mut w[first..first + k];
+                let mx = block.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let mut lowest = 0.0f64;
+                for r in block.iter_mut() {
+                    *r -= mx;
+                    lowest = lowest.min(*r);
+                }
+                if !(lowest > FAST_PATH_MIN_LOG) {
+                    scratch.exact[t] = true;
+                }
+            }
+            exp_nonpositive_in_place(w);
+            for (t, &(first, k, factors)) in self.spans.iter().enumerate() {
+                let e = &w[first..first + k];
+                let mut suffix: f64 = e[factors..].iter().sum();
+                let (mut num, mut den) = (1.0, 1.0);
+                for i in (0..factors).rev() {
+                    suffix += e[i];
+                    num *= e[i];
+                    den *= suffix;
+                }
+                scratch.per_mode[t * modes + m] = num / den;
+            }
         }
         let mut total = 0.0;
-        for &(first, k, factors) in &self.spans {
-            if k > 64 {
-                return self.ln_likelihood_general(params);
+        let mut product = 1.0;
+        for t in 0..n_spans {
+            let p: f64 = params
+                .alpha
+                .iter()
+                .zip(&scratch.per_mode[t * modes..(t + 1) * modes])
+                .map(|(a, p)| a * p)
+                .sum();
+            if scratch.exact[t] || !(p > 1e-250) {
+                total += self.ln_answer_exact(params, t);
+                continue;
             }
-            let block = &self.rows[first * d..(first + k) * d];
-            for m in 0..modes {
-                let omega = params.omega(m);
-                for (r, row) in rewards[..k].iter_mut().zip(block.chunks_exact(d)) {
-                    *r = dot(row, omega);
-                }
-                per_mode[m] = ln_alpha[m] + ln_plackett_luce(&rewards[..k], factors);
+            product *= p;
+            if product < 1e-200 {
+                total += product.ln();
+                product = 1.0;
             }
-            total += if modes == 1 {
-                per_mode[0]
-            } else {
-                ln_sum_exp(&per_mode[..modes])
-            };
         }
-        total
+        total + product.ln()
+    }
+
+    /// ln P(x_t | Q_t, Θ) of answer `t` in log space, exact for any finite rewards.
+    fn ln_answer_exact(&self, params: &Params, t: usize) -> f64 {
+        let (first, k, factors) = self.spans[t];
+        let rows: Vec<Vec<f64>> = (first..first + k).map(|r| self.row(r)).collect();
+        let terms: Vec<f64> = (0..params.modes())
+            .map(|m| {
+                let r: Vec<f64> = rows.iter().map(|row| dot(row, params.omega(m))).collect();
+                params.alpha[m].ln() + ln_plackett_luce(&r, factors)
+            })
+            .collect();
+        ln_sum_exp(&terms)
     }
 
     /// Σ_t ln P(x_t | Q_t, Θ) and its gradient with respect to every ω_m (`grad_omega`, mode-major)
@@ -240,7 +316,8 @@ impl LnLikelihood {
         let mut lse = Vec::new();
         let mut total = 0.0;
         for &(first, k, factors) in &self.spans {
-            let block = &self.rows[first * d..(first + k) * d];
+            let block: Vec<f64> = (first..first + k).flat_map(|r| self.row(r)).collect();
+            let block = block.as_slice();
             for m in 0..modes {
                 rewards.clear();
                 rewards.extend(block.chunks_exact(d).map(|row| dot(row, params.omega(m))));
@@ -281,25 +358,6 @@ impl LnLikelihood {
                 }
                 grad_logit[m] += resp - params.alpha[m];
             }
-        }
-        total
-    }
-
-    fn ln_likelihood_general(&self, params: &Params) -> f64 {
-        let d = self.d;
-        let mut total = 0.0;
-        for &(first, k, factors) in &self.spans {
-            let block = &self.rows[first * d..(first + k) * d];
-            let terms: Vec<f64> = (0..params.modes())
-                .map(|m| {
-                    let r: Vec<f64> = block
-                        .chunks_exact(d)
-                        .map(|row| dot(row, params.omega(m)))
-                        .collect();
-                    params.alpha[m].ln() + ln_plackett_luce(&r, factors)
-                })
-                .collect();
-            total += ln_sum_exp(&terms);
         }
         total
     }

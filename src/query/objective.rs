@@ -14,7 +14,7 @@
 use rand::Rng;
 
 use crate::inference::Posterior;
-use crate::model::{ln_sum_exp, Features};
+use crate::model::{exp_nonpositive_in_place, ln_sum_exp, Features};
 
 /// Which objective to minimise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,7 +31,7 @@ pub struct Objective<'a> {
     kind: ObjectiveKind,
     samples: usize,
     modes: usize,
-    /// ω of lane l = i·M + m at `lanes[l*d..(l+1)*d]`.
+    /// ω of lane l = i·M + m, feature-major: feature f of lane l at `lanes[f * L + l]`.
     lanes: Vec<f64>,
     /// α of lane l.
     alpha: Vec<f64>,
@@ -55,10 +55,16 @@ impl<'a> Objective<'a> {
     pub fn new(features: &'a Features, posterior: &Posterior, kind: ObjectiveKind) -> Self {
         let samples = posterior.samples.len();
         let modes = posterior.modes();
-        let mut lanes = Vec::with_capacity(samples * modes * features.d());
-        let mut alpha = Vec::with_capacity(samples * modes);
-        for s in &posterior.samples {
-            lanes.extend_from_slice(&s.omega);
+        let d = features.d();
+        let n_lanes = samples * modes;
+        let mut lanes = vec![0.0; n_lanes * d];
+        let mut alpha = Vec::with_capacity(n_lanes);
+        for (i, s) in posterior.samples.iter().enumerate() {
+            for m in 0..modes {
+                for (f, &w) in s.omega(m).iter().enumerate() {
+                    lanes[f * n_lanes + i * modes + m] = w;
+                }
+            }
             alpha.extend_from_slice(&s.alpha);
         }
         Objective {
@@ -112,6 +118,7 @@ impl<'a> Objective<'a> {
             ..
         } = scratch;
         let mut total = 0.0;
+        let mut ratio_product = 1.0f64;
         for i in 0..self.samples {
             let u = &noise[i * k..(i + 1) * k];
             // The answer of sample i: a mode by α_i, then a ranking by that mode's weights.
@@ -136,45 +143,43 @@ impl<'a> Objective<'a> {
             }
             ranking.extend(remaining.iter().copied());
 
-            let (ln_sum, ln_own) = if safe {
-                suffix.iter_mut().for_each(|s| *s = 0.0);
-                product.iter_mut().for_each(|p| *p = 1.0);
-                for &pos in ranking.iter().rev() {
-                    let row = &scaled[pos * n_lanes..(pos + 1) * n_lanes];
-                    for ((s, p), e) in suffix.iter_mut().zip(product.iter_mut()).zip(row) {
-                        *s += e;
-                        *p *= *s;
-                    }
-                }
-                let mut sum = 0.0;
-                for (w, p) in weights.iter().zip(product.iter()) {
-                    sum += w / p;
-                }
+            let fast = if safe {
+                let sum = lane_sum(ranking, n_lanes, scaled, weights, suffix, product);
                 let own: f64 = (0..self.modes)
                     .map(|m| {
                         let l = i * self.modes + m;
                         weights[l] / product[l]
                     })
                     .sum();
-                if own > 1e-280 && sum.is_finite() {
-                    (sum.ln(), own.ln())
-                } else {
-                    self.ln_probabilities(rewards, ranking, i)
-                }
+                (own > 1e-280 && sum.is_finite()).then_some((sum, own))
             } else {
-                self.ln_probabilities(rewards, ranking, i)
+                None
             };
-            total += match kind {
-                ObjectiveKind::InfoGain => ln_sum - ln_own,
-                ObjectiveKind::Volume => ln_sum.exp(),
-            };
+            match (kind, fast) {
+                (ObjectiveKind::InfoGain, Some((sum, own))) => {
+                    // Σ_i ln(sum_i / own_i) as the log of a product, renormalised now and then.
+                    ratio_product *= sum / own;
+                    if ratio_product > 1e200 {
+                        total += ratio_product.ln();
+                        ratio_product = 1.0;
+                    }
+                }
+                (ObjectiveKind::Volume, Some((sum, _))) => total += sum,
+                (_, None) => {
+                    let (ln_sum, ln_own) = self.ln_probabilities(rewards, ranking, i);
+                    total += match kind {
+                        ObjectiveKind::InfoGain => ln_sum - ln_own,
+                        ObjectiveKind::Volume => ln_sum.exp(),
+                    };
+                }
+            }
         }
+        let total = total + ratio_product.ln();
         match kind {
             ObjectiveKind::InfoGain => total,
             ObjectiveKind::Volume => total / (self.samples * self.samples) as f64,
         }
     }
-
     /// ln of the posterior predictive probability (1/N) Σ_j P(x | Q, θ_j) of each answer in
     /// `rankings` (each a full ranking of query positions `0..K`), written into `out`.
     pub fn ln_predictive(&self, query: &[usize], rankings: &[Vec<usize>], out: &mut Vec<f64>) {
@@ -197,21 +202,14 @@ impl<'a> Objective<'a> {
     /// Σ_l α_l P_l(ranking) over all lanes by the fast path (after `prepare`).
     fn fast_sum(&self, ranking: &[usize], scratch: &mut Scratch) -> f64 {
         let n_lanes = self.samples * self.modes;
-        scratch.suffix.iter_mut().for_each(|s| *s = 0.0);
-        scratch.product.iter_mut().for_each(|p| *p = 1.0);
-        for &pos in ranking.iter().rev() {
-            let row = &scratch.scaled[pos * n_lanes..(pos + 1) * n_lanes];
-            for ((s, p), e) in scratch.suffix.iter_mut().zip(scratch.product.iter_mut()).zip(row) {
-                *s += e;
-                *p *= *s;
-            }
-        }
-        scratch
-            .weights
-            .iter()
-            .zip(&scratch.product)
-            .map(|(w, p)| w / p)
-            .sum()
+        lane_sum(
+            ranking,
+            n_lanes,
+            &scratch.scaled,
+            &scratch.weights,
+            &mut scratch.suffix,
+            &mut scratch.product,
+        )
     }
 
     /// The estimated mutual information ln N − L/N of `query`, in nats, from fresh answers.
@@ -229,7 +227,6 @@ impl<'a> Objective<'a> {
     /// Fills rewards, shifted weights and lane weights; returns whether the fast path is safe.
     fn prepare(&self, query: &[usize], scratch: &mut Scratch) -> bool {
         let k = query.len();
-        let d = self.features.d();
         let n_lanes = self.samples * self.modes;
         scratch.rewards.resize(k * n_lanes, 0.0);
         scratch.scaled.resize(k * n_lanes, 0.0);
@@ -241,8 +238,11 @@ impl<'a> Objective<'a> {
         for (pos, &item) in query.iter().enumerate() {
             let phi = self.features.row(item);
             let out = &mut scratch.rewards[pos * n_lanes..(pos + 1) * n_lanes];
-            for (r, omega) in out.iter_mut().zip(self.lanes.chunks_exact(d)) {
-                *r = phi.iter().zip(omega).map(|(x, w)| x * w).sum();
+            out.fill(0.0);
+            for (&x, omega_f) in phi.iter().zip(self.lanes.chunks_exact(n_lanes)) {
+                for (r, w) in out.iter_mut().zip(omega_f) {
+                    *r += x * w;
+                }
             }
             for (mx, &r) in scratch.lane_max.iter_mut().zip(out.iter()) {
                 *mx = mx.max(r);
@@ -259,9 +259,10 @@ impl<'a> Objective<'a> {
             {
                 let shifted = r - mx;
                 safe &= shifted > floor;
-                *e = shifted.exp();
+                *e = shifted;
             }
         }
+        exp_nonpositive_in_place(&mut scratch.scaled[..k * n_lanes]);
         // Lane weight α_l Π_k e_k: the permutation-invariant numerator of every answer's probability.
         for (l, w) in scratch.weights.iter_mut().enumerate() {
             *w = self.alpha[l];
@@ -300,6 +301,44 @@ impl<'a> Objective<'a> {
         }
         (ln_sum_exp(&per_sample), own_value)
     }
+}
+
+/// Σ_l w_l / Π_i S_i,l for the answer `ranking` (positions), over all lanes; leaves each lane's
+/// Π_i S_i in `product`. Eight partial sums keep the reduction vectorisable.
+#[inline]
+fn lane_sum(
+    ranking: &[usize],
+    n_lanes: usize,
+    scaled: &[f64],
+    weights: &[f64],
+    suffix: &mut [f64],
+    product: &mut [f64],
+) -> f64 {
+    suffix.fill(0.0);
+    product.fill(1.0);
+    for &pos in ranking.iter().rev() {
+        let row = &scaled[pos * n_lanes..(pos + 1) * n_lanes];
+        for ((s, p), e) in suffix.iter_mut().zip(product.iter_mut()).zip(row) {
+            *s += e;
+            *p *= *s;
+        }
+    }
+    let mut acc = [0.0f64; 8];
+    let chunks = n_lanes / 8 * 8;
+    for (w8, p8) in weights[..chunks]
+        .chunks_exact(8)
+        .zip(product[..chunks].chunks_exact(8))
+    {
+        for j in 0..8 {
+            acc[j] += w8[j] / p8[j];
+        }
+    }
+    let tail: f64 = weights[chunks..]
+        .iter()
+        .zip(&product[chunks..])
+        .map(|(w, p)| w / p)
+        .sum();
+    acc.iter().sum::<f64>() + tail
 }
 
 /// The index whose cumulative weight first exceeds `u` times the total.

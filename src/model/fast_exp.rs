@@ -1,0 +1,64 @@
+//! A branch-free exponential for the hot loops, written so the compiler vectorises it.
+//!
+//! Cody–Waite range reduction x = k·ln 2 + r with |r| ≤ ln 2 / 2, a degree-12 Taylor polynomial
+//! for e^r (truncation error below 2e-16 relative), and 2^k assembled from the exponent bits.
+//! Inputs below −708 return e^−708 (tiny but normal, so later divisions stay finite); the callers
+//! only pass shifted values x ≤ 0 and check separately that nothing that small matters.
+
+const LOG2E: f64 = std::f64::consts::LOG2_E;
+const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+/// 1.5·2^52: adding it rounds to an integer held in the low mantissa bits.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+/// e^x for x ≤ 0 (larger x are clamped to 0).
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    let x = x.clamp(-708.0, 0.0);
+    let t = x * LOG2E + ROUNDER;
+    let k = t - ROUNDER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let mut p = 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    // The low bits of t hold k; move k + 1023 into the exponent field.
+    let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
+    p * scale
+}
+
+/// Replaces every value x of `xs` (all ≤ 0) by e^x.
+#[inline]
+pub fn exp_nonpositive_in_place(xs: &mut [f64]) {
+    for x in xs.iter_mut() {
+        *x = exp_nonpositive(*x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_the_standard_exponential() {
+        let mut worst: f64 = 0.0;
+        let mut x = -707.0;
+        while x <= 0.0 {
+            let rel = (exp_nonpositive(x) - x.exp()).abs() / x.exp();
+            worst = worst.max(rel);
+            x += 0.0137;
+        }
+        assert!(worst < 1e-14, "worst relative error {worst}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(-1e9) > 0.0);
+    }
+}
