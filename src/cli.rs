@@ -22,6 +22,28 @@ pub enum Command {
     Bench(BenchArgs),
     /// List, show or export the bundled trajectory sets.
     Datasets(DatasetsArgs),
+    /// Regenerate a bundled trajectory set with mixrank's own simulators.
+    Generate(GenerateArgs),
+}
+
+/// `mixrank generate`.
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// Which set: lunar_lander, fetch or synthetic.
+    pub name: String,
+    /// Seed (the Fetch grid is deterministic and ignores it).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder (default: the bundled `trajectories/<name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// LunarLander only: instead of generating, run the fidelity check of the ported heuristic
+    /// controller and print one JSON line.
+    #[arg(long)]
+    pub check: bool,
+    /// Episodes of the fidelity check.
+    #[arg(long, default_value_t = 1000)]
+    pub episodes: usize,
 }
 
 /// `mixrank simulate`.

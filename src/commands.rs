@@ -6,7 +6,9 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::bench::{self, BenchConfig};
-use crate::cli::{BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, SimulateArgs};
+use crate::cli::{
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, GenerateArgs, SimulateArgs,
+};
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;
 use crate::experiment::stats::{mean, quantile, std_dev};
@@ -20,6 +22,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Simulate(args) => simulate_command(args),
         Command::Bench(args) => bench_command(args),
         Command::Datasets(args) => datasets_command(args),
+        Command::Generate(args) => generate_command(args),
     }
 }
 
@@ -198,6 +201,40 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn generate_command(args: GenerateArgs) -> Result<()> {
+    if args.check {
+        if args.name != "lunar_lander" {
+            bail!("--check is the LunarLander fidelity check; it needs `generate lunar_lander`");
+        }
+        let check = dataset::lunar_lander::check(args.episodes, args.seed);
+        println!(
+            "{}",
+            serde_json::json!({
+                "episodes": check.episodes,
+                "heuristic_mean_return": check.mean_return,
+                "heuristic_success_rate": check.success_rate,
+            })
+        );
+        return Ok(());
+    }
+    let started = std::time::Instant::now();
+    let generated = dataset::bundle::generate(&args.name, args.seed)?;
+    let dir = args
+        .out
+        .unwrap_or_else(|| dataset::bundled_dir().join(&args.name));
+    dataset::bundle::write(&dir, &generated)?;
+    // Read it back through the one loader, so what was written is known to load.
+    let set = dataset::load(&dir.to_string_lossy())?;
+    set.motion()?;
+    eprintln!(
+        "wrote {} ({} trajectories) in {:.1} s",
+        dir.display(),
+        set.len(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 /// The text of `mixrank datasets show`.

@@ -10,7 +10,11 @@
 //!
 //! One loader serves every command and validates every set the same way.
 
+pub mod bundle;
+pub mod fetch;
 mod load;
+pub mod lunar_lander;
+pub mod motion;
 mod standardize;
 pub mod synthetic;
 
@@ -18,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 pub use load::{bundled_dir, bundled_names, load, load_file};
+pub use motion::{Motion, MotionSet};
 pub use standardize::Standardizer;
 
 use crate::model::Features;

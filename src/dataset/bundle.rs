@@ -1,0 +1,198 @@
+//! Writing a bundled set (`trajectories/<name>/`) and regenerating the shipped ones.
+//!
+//! A set folder holds `manifest.json` (name, description, feature names, instructions, how it
+//! was generated), `trajectories.json` (the single-file JSON import format, each trajectory with
+//! its metadata) and, when the set has motion, `motion.json.gz`.
+
+use std::path::Path;
+
+use serde_json::{json, Map, Value};
+
+use super::load::FORMAT_VERSION;
+use super::motion::MotionSet;
+use super::{fetch, lunar_lander, synthetic, Dataset, Instruction, Trajectory};
+use crate::fsutil::write_atomic;
+use crate::{Error, Result};
+
+/// The sets mixrank can generate.
+pub const GENERATORS: [&str; 3] = ["lunar_lander", "fetch", "synthetic"];
+
+/// The LunarLander instructions of the paper's user study (Sec. 6).
+pub fn lunar_lander_instructions() -> Vec<Instruction> {
+    vec![
+        Instruction {
+            text: "Land softly on the landing pad".into(),
+            probability: 0.6,
+        },
+        Instruction {
+            text: "Stay in the air as long as possible".into(),
+            probability: 0.4,
+        },
+    ]
+}
+
+/// The Fetch instruction: the task with the three shelf descriptions of App. I.1.
+pub fn fetch_instructions() -> Vec<Instruction> {
+    let shelves = ["Top", "Middle", "Bottom"];
+    let mut text = String::from("Put the banana on a shelf.");
+    for (shelf, desc) in shelves.iter().zip(fetch::INSTRUCTIONS) {
+        text.push_str(&format!(" {shelf}: {desc}"));
+    }
+    vec![Instruction {
+        text,
+        probability: 1.0,
+    }]
+}
+
+/// A generated set and its motion, ready to be written.
+pub struct Generated {
+    /// The set (its `source` is meaningless until written).
+    pub dataset: Dataset,
+    /// Its motion, if any.
+    pub motion: Option<MotionSet>,
+}
+
+/// Generates a named set with `seed` (ignored by the deterministic Fetch grid).
+pub fn generate(name: &str, seed: u64) -> Result<Generated> {
+    match name {
+        "lunar_lander" => Ok(generate_lunar_lander(seed)),
+        "fetch" => Ok(generate_fetch()),
+        "synthetic" => Ok(Generated {
+            dataset: synthetic::generate(seed),
+            motion: None,
+        }),
+        other => Err(Error::param(
+            "generator",
+            format!("unknown set `{other}` (expected one of {})", GENERATORS.join(", ")),
+        )),
+    }
+}
+
+fn generate_lunar_lander(seed: u64) -> Generated {
+    let set = lunar_lander::generate(seed);
+    let mut motions = std::collections::BTreeMap::new();
+    let trajectories = set
+        .trajectories
+        .into_iter()
+        .map(|t| {
+            let mut metadata = Map::new();
+            metadata.insert("policy".into(), json!(t.policy));
+            metadata.insert("seed".into(), json!(t.seed));
+            metadata.insert("landed_on_pad".into(), json!(t.landed_on_pad));
+            metadata.insert("episode_return".into(), json!(t.episode_return));
+            motions.insert(t.id.clone(), t.motion);
+            Trajectory {
+                id: t.id,
+                features: t.features,
+                metadata,
+            }
+        })
+        .collect();
+    let description = format!(
+        "LunarLander (our Gymnasium port on box2d-rs): 10 policies x 100 rollouts, 8 features (App. G.1).\n{}",
+        set.description
+    );
+    Generated {
+        dataset: Dataset {
+            name: "lunar_lander".into(),
+            description,
+            feature_names: set.feature_names,
+            trajectories,
+            instructions: lunar_lander_instructions(),
+            generator: Some(json!({"generator": "lunar_lander", "seed": seed, "parameters": set.parameters})),
+            motion_path: None,
+            source: "generated".into(),
+        },
+        motion: Some(MotionSet::LunarLander {
+            trajectories: motions,
+        }),
+    }
+}
+
+fn generate_fetch() -> Generated {
+    let set = fetch::generate();
+    let mut motions = std::collections::BTreeMap::new();
+    let trajectories = set
+        .trajectories
+        .into_iter()
+        .map(|t| {
+            let mut metadata = Map::new();
+            metadata.insert("shelf".into(), json!(t.shelf));
+            metadata.insert("speed".into(), json!(t.speed));
+            metadata.insert("grasp".into(), json!(t.grasp));
+            metadata.insert("height".into(), json!(t.height));
+            metadata.insert("width".into(), json!(t.width));
+            metadata.insert("success".into(), json!(t.success));
+            motions.insert(t.id.clone(), t.motion);
+            Trajectory {
+                id: t.id,
+                features: t.features,
+                metadata,
+            }
+        })
+        .collect();
+    let description = format!(
+        "Fetch-like arm placing a banana on a shelf (kinematic re-creation of App. G.2, not the paper's robot recordings): 351 trajectories, 13 features.\n{}",
+        set.description
+    );
+    Generated {
+        dataset: Dataset {
+            name: "fetch".into(),
+            description,
+            feature_names: set.feature_names,
+            trajectories,
+            instructions: fetch_instructions(),
+            generator: Some(json!({"generator": "fetch", "parameters": set.parameters})),
+            motion_path: None,
+            source: "generated".into(),
+        },
+        motion: Some(MotionSet::Fetch {
+            trajectories: motions,
+        }),
+    }
+}
+
+/// Writes a generated set into `dir` (created if needed), each file atomically.
+pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create", e))?;
+    let set = &generated.dataset;
+    let mut manifest = json!({
+        "format_version": FORMAT_VERSION,
+        "name": set.name,
+        "description": set.description,
+        "feature_names": set.feature_names,
+        "instructions": set.instructions,
+        "generator": set.generator.clone().unwrap_or(Value::Null),
+        "features": "trajectories.json",
+    });
+    if let Some(motion) = &generated.motion {
+        manifest["motion"] = json!("motion.json.gz");
+        write_atomic(&dir.join("motion.json.gz"), &motion.to_gzip()?)?;
+    }
+    let table = json!({
+        "name": set.name,
+        "feature_names": set.feature_names,
+        "trajectories": set.trajectories,
+    });
+    write_atomic(&dir.join("trajectories.json"), &to_json_lines(&table)?)?;
+    let mut text = serde_json::to_vec_pretty(&manifest).map_err(|e| Error::param("manifest", e.to_string()))?;
+    text.push(b'\n');
+    write_atomic(&dir.join("manifest.json"), &text)
+}
+
+/// JSON with one trajectory per line, so diffs of a regenerated set stay readable.
+fn to_json_lines(table: &Value) -> Result<Vec<u8>> {
+    let err = |e: serde_json::Error| Error::param("trajectories", e.to_string());
+    let mut out = format!(
+        "{{\"name\":{},\"feature_names\":{},\"trajectories\":[\n",
+        serde_json::to_string(&table["name"]).map_err(err)?,
+        serde_json::to_string(&table["feature_names"]).map_err(err)?
+    );
+    let rows = table["trajectories"].as_array().cloned().unwrap_or_default();
+    for (i, row) in rows.iter().enumerate() {
+        out.push_str(&serde_json::to_string(row).map_err(err)?);
+        out.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
+    }
+    out.push_str("]}\n");
+    Ok(out.into_bytes())
+}

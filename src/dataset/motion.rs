@@ -1,0 +1,222 @@
+//! Motion data: the time series of each trajectory's state, enough to redraw it (for replay).
+//!
+//! A bundled set stores it as one gzip-compressed JSON file,
+//! `{"format_version": 1, "kind": "lunar_lander" | "fetch", "trajectories": {id: motion}}`.
+
+use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::fetch::FetchMotion;
+use super::lunar_lander::LunarMotion;
+use super::Dataset;
+use crate::{Error, Result};
+
+/// The motion version this build reads and writes.
+pub const MOTION_FORMAT_VERSION: u64 = 1;
+
+/// The motions of a whole set, by trajectory id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum MotionSet {
+    /// LunarLander episodes.
+    LunarLander {
+        /// Motion per id.
+        trajectories: BTreeMap<String, LunarMotion>,
+    },
+    /// Fetch-like arm motions.
+    Fetch {
+        /// Motion per id.
+        trajectories: BTreeMap<String, FetchMotion>,
+    },
+}
+
+/// One trajectory's motion.
+#[derive(Debug, Clone, Copy)]
+pub enum Motion<'a> {
+    /// A LunarLander episode.
+    LunarLander(&'a LunarMotion),
+    /// A Fetch arm motion.
+    Fetch(&'a FetchMotion),
+}
+
+#[derive(Serialize, Deserialize)]
+struct MotionFile {
+    format_version: u64,
+    #[serde(flatten)]
+    set: MotionSet,
+}
+
+impl MotionSet {
+    /// The motion of trajectory `id`.
+    pub fn get(&self, id: &str) -> Option<Motion<'_>> {
+        match self {
+            MotionSet::LunarLander { trajectories } => trajectories.get(id).map(Motion::LunarLander),
+            MotionSet::Fetch { trajectories } => trajectories.get(id).map(Motion::Fetch),
+        }
+    }
+
+    /// How many trajectories have a motion.
+    pub fn len(&self) -> usize {
+        match self {
+            MotionSet::LunarLander { trajectories } => trajectories.len(),
+            MotionSet::Fetch { trajectories } => trajectories.len(),
+        }
+    }
+
+    /// Whether no trajectory has a motion.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Reads and checks a motion file against its set: a motion for every id, every value finite,
+    /// every series of one motion equally long.
+    pub fn read(path: &Path, dataset: &Dataset) -> Result<Self> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(file)
+            .read_to_string(&mut text)
+            .map_err(|e| Error::data(path, format!("not a gzip-compressed JSON file: {e}")))?;
+        let parsed: MotionFile = serde_json::from_str(&text)
+            .map_err(|e| Error::data(path, format!("invalid motion JSON: {e}")))?;
+        if parsed.format_version > MOTION_FORMAT_VERSION {
+            return Err(Error::data(
+                path,
+                format!(
+                    "motion format_version {} is newer than this mixrank reads ({MOTION_FORMAT_VERSION})",
+                    parsed.format_version
+                ),
+            ));
+        }
+        let set = parsed.set;
+        for t in &dataset.trajectories {
+            let Some(motion) = set.get(&t.id) else {
+                return Err(Error::data(path, format!("no motion for trajectory `{}`", t.id)));
+            };
+            motion
+                .check()
+                .map_err(|m| Error::data(path, format!("trajectory `{}`: {m}", t.id)))?;
+        }
+        Ok(set)
+    }
+
+    /// Writes the set as gzip-compressed JSON (deterministic bytes: no timestamp in the header).
+    pub fn to_gzip(&self) -> Result<Vec<u8>> {
+        let file = MotionFile {
+            format_version: MOTION_FORMAT_VERSION,
+            set: self.clone(),
+        };
+        let json = serde_json::to_vec(&file).map_err(|e| Error::param("motion", e.to_string()))?;
+        let mut enc = flate2::GzBuilder::new()
+            .mtime(0)
+            .write(Vec::new(), flate2::Compression::best());
+        enc.write_all(&json)
+            .and_then(|_| enc.finish())
+            .map_err(|e| Error::param("motion", e.to_string()))
+    }
+}
+
+impl Motion<'_> {
+    /// Duration in seconds.
+    pub fn duration(&self) -> f64 {
+        let (frames, rate) = match self {
+            Motion::LunarLander(m) => (m.x.len(), m.rate_hz),
+            Motion::Fetch(m) => (m.joints.len(), m.rate_hz),
+        };
+        frames.saturating_sub(1) as f64 / rate
+    }
+
+    /// Checks lengths and finiteness; the message says what is wrong.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        fn finite(name: &str, xs: &mut dyn Iterator<Item = f64>) -> std::result::Result<(), String> {
+            for x in xs {
+                if !x.is_finite() {
+                    return Err(format!("motion field `{name}` has a value that is not finite"));
+                }
+            }
+            Ok(())
+        }
+        match self {
+            Motion::LunarLander(m) => {
+                let n = m.x.len();
+                if n == 0 {
+                    return Err("motion has no frames".into());
+                }
+                for (name, len) in [
+                    ("y", m.y.len()),
+                    ("angle", m.angle.len()),
+                    ("vx", m.vx.len()),
+                    ("vy", m.vy.len()),
+                    ("leg_left", m.leg_left.len()),
+                    ("leg_right", m.leg_right.len()),
+                    ("engine", m.engine.len()),
+                ] {
+                    if len != n {
+                        return Err(format!("motion field `{name}` has {len} frames, `x` has {n}"));
+                    }
+                }
+                if m.terrain_x.len() != m.terrain_y.len() || m.terrain_x.len() < 2 {
+                    return Err("terrain_x and terrain_y must be equally long (at least 2)".into());
+                }
+                for (name, xs) in [
+                    ("x", &m.x),
+                    ("y", &m.y),
+                    ("angle", &m.angle),
+                    ("vx", &m.vx),
+                    ("vy", &m.vy),
+                    ("terrain_x", &m.terrain_x),
+                    ("terrain_y", &m.terrain_y),
+                ] {
+                    finite(name, &mut xs.iter().copied())?;
+                }
+                finite("helipad", &mut m.helipad.iter().copied())?;
+                (m.rate_hz > 0.0 && m.rate_hz.is_finite())
+                    .then_some(())
+                    .ok_or_else(|| "rate_hz must be positive".to_string())
+            }
+            Motion::Fetch(m) => {
+                let n = m.joints.len();
+                if n == 0 {
+                    return Err("motion has no frames".into());
+                }
+                for (name, len) in [
+                    ("torso", m.torso.len()),
+                    ("gripper", m.gripper.len()),
+                    ("banana", m.banana.len()),
+                    ("banana_held", m.banana_held.len()),
+                ] {
+                    if len != n {
+                        return Err(format!(
+                            "motion field `{name}` has {len} frames, `joints` has {n}"
+                        ));
+                    }
+                }
+                finite("torso", &mut m.torso.iter().copied())?;
+                finite("gripper", &mut m.gripper.iter().copied())?;
+                finite("joints", &mut m.joints.iter().flatten().copied())?;
+                finite("banana", &mut m.banana.iter().flatten().copied())?;
+                if let Some(f) = &m.falling_object {
+                    if f.positions.len() != n {
+                        return Err("falling_object.positions must have one entry per frame".into());
+                    }
+                    finite("falling_object", &mut f.positions.iter().flatten().copied())?;
+                }
+                (m.rate_hz > 0.0 && m.rate_hz.is_finite())
+                    .then_some(())
+                    .ok_or_else(|| "rate_hz must be positive".to_string())
+            }
+        }
+    }
+}
+
+impl Dataset {
+    /// Reads and checks this set's motion, if it has any.
+    pub fn motion(&self) -> Result<Option<MotionSet>> {
+        match &self.motion_path {
+            Some(p) => MotionSet::read(p, self).map(Some),
+            None => Ok(None),
+        }
+    }
+}
