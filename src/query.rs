@@ -11,7 +11,7 @@ use std::str::FromStr;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-pub use anneal::AnnealParams;
+pub use anneal::{anneal, AnnealParams, Annealed};
 pub use objective::{Objective, ObjectiveKind, Scratch};
 
 use crate::inference::Posterior;
@@ -139,7 +139,7 @@ pub fn select_query<R: Rng + ?Sized>(
         _ => ObjectiveKind::InfoGain,
     };
     let objective = Objective::new(features, posterior, kind);
-    let (query, _) = anneal::anneal(&objective, features.n(), query_size, asked, anneal, rng)?;
+    let query = anneal::anneal(&objective, features.n(), query_size, asked, anneal, false, rng)?.query;
     let information = Some(objective.information(&query, rng));
     Ok(Selection {
         query,

@@ -61,16 +61,29 @@ impl AnnealParams {
     }
 }
 
+/// The outcome of one annealing search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Annealed {
+    /// The best query seen by any chain.
+    pub query: Vec<usize>,
+    /// Its loss.
+    pub loss: f64,
+    /// Every scored query with its loss, chain by chain (only when tracing was asked for).
+    pub scored: Vec<(Vec<usize>, f64)>,
+}
+
 /// Runs the chains in parallel (each with its own seeded generator, so the result does not depend
-/// on the thread count) and returns the best query and its loss.
-pub(super) fn anneal<R: Rng + ?Sized>(
+/// on the thread count) and returns the best query seen. With `trace`, every scored query is
+/// kept too (for tests and diagnostics).
+pub fn anneal<R: Rng + ?Sized>(
     objective: &Objective,
     n_items: usize,
     query_size: usize,
     asked: &AskedQueries,
     params: &AnnealParams,
+    trace: bool,
     rng: &mut R,
-) -> Result<(Vec<usize>, f64)> {
+) -> Result<Annealed> {
     let shared_noise: Option<Vec<f64>> = params.common_random_numbers.then(|| {
         (0..objective.noise_len(query_size))
             .map(|_| rng.gen())
@@ -90,12 +103,20 @@ pub(super) fn anneal<R: Rng + ?Sized>(
                 asked,
                 params,
                 shared_noise.as_deref(),
+                trace,
                 &mut chain_rng,
             )
         })
         .collect::<Vec<_>>()
         .into_iter()
-        .reduce(|a, b| if b.1 < a.1 { b } else { a });
+        .reduce(|mut a, mut b| {
+            // Ties keep the earlier chain, so the result does not depend on scheduling.
+            let mut scored = std::mem::take(&mut a.scored);
+            scored.append(&mut b.scored);
+            let mut winner = if b.loss < a.loss { b } else { a };
+            winner.scored = scored;
+            winner
+        });
     best.ok_or_else(|| Error::param("annealing chains", "must be at least 1"))
 }
 
@@ -106,8 +127,9 @@ fn run_chain<R: Rng>(
     asked: &AskedQueries,
     params: &AnnealParams,
     shared_noise: Option<&[f64]>,
+    trace: bool,
     rng: &mut R,
-) -> (Vec<usize>, f64) {
+) -> Annealed {
     let k = start.len();
     let mut scratch = Scratch::default();
     let mut fresh = vec![0.0; objective.noise_len(k)];
@@ -122,9 +144,18 @@ fn run_chain<R: Rng>(
     };
     let mut current = start;
     let mut current_loss = score(&current, rng, &mut scratch);
+    let mut scored = Vec::new();
+    if trace {
+        scored.push((current.clone(), current_loss));
+    }
     let mut best = (current.clone(), current_loss);
+    let done = |best: (Vec<usize>, f64), scored| Annealed {
+        query: best.0,
+        loss: best.1,
+        scored,
+    };
     if n_items <= k {
-        return best;
+        return done(best, scored);
     }
     let mut temperature = params.start_temperature;
     let mut proposal = current.clone();
@@ -140,6 +171,9 @@ fn run_chain<R: Rng>(
         proposal[pos] = item;
         if !asked.contains(&proposal) {
             let loss = score(&proposal, rng, &mut scratch);
+            if trace {
+                scored.push((proposal.clone(), loss));
+            }
             if loss < best.1 {
                 best = (proposal.clone(), loss);
             }
@@ -152,5 +186,5 @@ fn run_chain<R: Rng>(
         }
         temperature *= params.cooling;
     }
-    best
+    done(best, scored)
 }

@@ -1,0 +1,178 @@
+//! The command line: bad input gets a clear message naming the file and the problem and a
+//! non-zero exit, never a panic; simulate's results do not depend on the thread count.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("the binary is built")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("temp file");
+    p.to_string_lossy().into_owned()
+}
+
+/// A small valid CSV set of `n` items with 3 features.
+fn small_csv(dir: &Path, n: usize) -> String {
+    let mut text = String::from("id,a,b,c\n");
+    for i in 0..n {
+        let x = i as f64;
+        text.push_str(&format!("t{i},{},{},{}\n", (x * 0.37).sin(), (x * 0.11).cos(), x % 5.0));
+    }
+    write(dir, "small.csv", &text)
+}
+
+/// Runs `simulate` with a dataset argument and extra flags, expecting failure with `message`.
+fn simulate_fails(dataset: &str, extra: &[&str], message: &str) {
+    let mut cmd = mixrank();
+    cmd.args(["simulate", "--dataset", dataset, "--runs", "1", "--queries", "1"])
+        .args(extra);
+    cmd.assert()
+        .failure()
+        .stderr(predicate::str::contains(message))
+        .stderr(predicate::str::contains("panicked").not());
+}
+
+#[test]
+fn missing_file() {
+    simulate_fails("/nonexistent/set.json", &[], "/nonexistent/set.json: no such file");
+    simulate_fails("no_such_bundled_set", &[], "unknown dataset `no_such_bundled_set`");
+}
+
+#[test]
+fn unreadable_json_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "bad.json", "{\n  \"feature_names\": [\"a\"],\n  \"trajectories\": [\n    {\"id\": \"x\", \"features\": [1.0,]}\n  ]\n}\n");
+    simulate_fails(&p, &[], "line 4");
+    simulate_fails(&p, &[], "bad.json");
+}
+
+#[test]
+fn ragged_csv_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ragged.csv", "id,a,b\nx,1,2\ny,3\nz,4,5\n");
+    simulate_fails(&p, &[], "line 3 (id `y`): 2 values, expected 3");
+}
+
+#[test]
+fn ragged_json_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "ragged.json",
+        r#"{"feature_names": ["a", "b"], "trajectories": [{"id": "x", "features": [1, 2]}, {"id": "y", "features": [1]}]}"#,
+    );
+    simulate_fails(&p, &[], "trajectory 1 (id `y`): 1 features, expected 2");
+}
+
+#[test]
+fn nan_and_inf_in_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "nan.csv", "id,a,b\nx,1,2\ny,NaN,2\n");
+    simulate_fails(&p, &[], "line 3 (id `y`), column `a`: NaN is not finite");
+    let p = write(dir.path(), "inf.csv", "id,a,b\nx,1,2\ny,3,inf\n");
+    simulate_fails(&p, &[], "column `b`: inf is not finite");
+    let p = write(dir.path(), "text.csv", "id,a,b\nx,1,2\ny,3,fast\n");
+    simulate_fails(&p, &[], "`fast` is not a number");
+}
+
+#[test]
+fn out_of_range_json_number() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "inf.json",
+        r#"{"feature_names": ["a"], "trajectories": [{"id": "x", "features": [1e999]}, {"id": "y", "features": [1]}]}"#,
+    );
+    simulate_fails(&p, &[], "inf.json: invalid JSON set");
+}
+
+#[test]
+fn duplicate_ids() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "dup.csv", "id,a\nx,1\ny,2\nx,3\n");
+    simulate_fails(&p, &[], "trajectory 2: duplicate id `x`");
+}
+
+#[test]
+fn fewer_items_than_query_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 4);
+    simulate_fails(&p, &[], "query size: 6 is more than the 4 items of the set");
+}
+
+#[test]
+fn bad_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 20);
+    simulate_fails(&p, &["--modes", "0"], "modes: must be at least 1");
+    simulate_fails(&p, &["--query-size", "1"], "query size: 1 is too small");
+    simulate_fails(&p, &["--methods", "ig,dqn"], "unknown method `dqn`");
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--runs", "0"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("runs: must be at least 1"));
+}
+
+#[test]
+fn beyond_identifiability_warns_but_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 20);
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--runs", "1", "--queries", "1", "--modes", "3"])
+        .args(["--methods", "random", "--eval-queries", "2"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("beyond the identifiability bound"));
+}
+
+#[test]
+fn simulate_is_independent_of_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 40);
+    let run = |threads: &str, out: &str| {
+        let out = dir.path().join(out);
+        mixrank()
+            .args(["simulate", "--dataset", &p, "--runs", "3", "--queries", "3"])
+            .args(["--methods", "ig,random,volume", "--eval-queries", "3", "--seed", "4"])
+            .args(["--threads", threads, "--out"])
+            .arg(&out)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("paired t-test ig vs random"));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        v
+    };
+    let one = run("1", "one.json");
+    let two = run("2", "two.json");
+    assert_eq!(one, two);
+    // The JSON holds the curves [run][query] and per-run AUCs.
+    let ig = &one["methods"]["ig"];
+    assert_eq!(ig["mse"].as_array().unwrap().len(), 3);
+    assert_eq!(ig["ll"][0].as_array().unwrap().len(), 3);
+    assert_eq!(ig["auc_ll"].as_array().unwrap().len(), 3);
+    assert_eq!(one["config"]["runs"], 3);
+}
+
+#[test]
+fn bench_prints_json() {
+    let out = mixrank()
+        .args(["bench", "--dataset", "synthetic", "--repeats", "2", "--samples", "20", "--json"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    for key in ["posterior_ms", "query_ms", "total_ms"] {
+        assert!(v[key]["median"].as_f64().unwrap() > 0.0);
+        assert!(v[key]["p95"].as_f64().unwrap() >= v[key]["median"].as_f64().unwrap());
+    }
+    assert_eq!(v["samples"], 20);
+}

@@ -1,0 +1,226 @@
+//! The bundled trajectory sets: they load through the one loader, their motion validates, the
+//! generators reproduce what is shipped, export round-trips, and bad sets get clear errors.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use mixrank::dataset::{self, lunar_lander, Motion};
+use predicates::prelude::*;
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("the binary is built")
+}
+
+#[test]
+fn bundled_sets_load_with_motion() {
+    for (name, items, features, has_motion) in [
+        ("lunar_lander", 1000, 8, true),
+        ("fetch", 351, 13, true),
+        ("synthetic", 1110, 3, false),
+    ] {
+        let set = dataset::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!((set.len(), set.dim()), (items, features), "{name}");
+        let motion = set.motion().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(motion.is_some(), has_motion, "{name}");
+        if let Some(m) = motion {
+            assert_eq!(m.len(), items);
+        }
+    }
+    mixrank()
+        .arg("datasets")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("lunar_lander"))
+        .stdout(predicate::str::contains("fetch"))
+        .stdout(predicate::str::contains("synthetic"));
+}
+
+#[test]
+fn lunar_lander_set_is_varied() {
+    let set = dataset::load("lunar_lander").unwrap();
+    let landed = set
+        .trajectories
+        .iter()
+        .filter(|t| t.metadata["landed_on_pad"] == true)
+        .count();
+    assert!(landed > 20 && landed < 900, "{landed} landed on the pad");
+    let motion = set.motion().unwrap().unwrap();
+    let durations: Vec<f64> = set
+        .trajectories
+        .iter()
+        .map(|t| match motion.get(&t.id) {
+            Some(m) => m.duration(),
+            None => panic!("no motion for {}", t.id),
+        })
+        .collect();
+    assert!(durations.iter().any(|&d| d < 3.0), "some episodes crash fast");
+    assert!(durations.iter().any(|&d| d > 19.0), "some hover to the time limit");
+    assert_eq!(set.instructions.len(), 2);
+}
+
+/// A few LunarLander trajectories regenerated from their stored policy and episode seed give the
+/// shipped features exactly.
+#[test]
+fn lunar_lander_trajectories_regenerate() {
+    let set = dataset::load("lunar_lander").unwrap();
+    let constants = &set.generator.as_ref().unwrap()["parameters"]["policy_constants"];
+    for id in ["p0_r000", "p3_r017", "p6_r042", "p8_r099"] {
+        let t = &set.trajectories[set.index_of(id).unwrap()];
+        let policy = t.metadata["policy"].as_u64().unwrap() as usize;
+        let c: Vec<f64> = serde_json::from_value(constants[policy].clone()).unwrap();
+        let params = lunar_lander::HeuristicParams {
+            c: c.try_into().expect("nine constants"),
+        };
+        let again = lunar_lander::rollout(&params, t.metadata["seed"].as_u64().unwrap());
+        assert_eq!(again.features, t.features, "{id}");
+        assert_eq!(again.landed_on_pad, t.metadata["landed_on_pad"] == true, "{id}");
+    }
+}
+
+/// The Fetch and synthetic generators reproduce the shipped files byte for byte.
+#[test]
+fn fetch_and_synthetic_regenerate_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["fetch", "synthetic"] {
+        let out = dir.path().join(name);
+        let generated = dataset::bundle::generate(name, 0).unwrap();
+        dataset::bundle::write(&out, &generated).unwrap();
+        let shipped = dataset::bundled_dir().join(name);
+        for file in ["manifest.json", "trajectories.json", "motion.json.gz"] {
+            let a = std::fs::read(shipped.join(file)).ok();
+            let b = std::fs::read(out.join(file)).ok();
+            assert!(a == b, "{name}/{file} differs from the shipped one");
+        }
+    }
+}
+
+#[test]
+fn fetch_features_follow_the_paper() {
+    let set = dataset::load("fetch").unwrap();
+    for t in &set.trajectories {
+        let f = &t.features;
+        assert_eq!(f[0] + f[1] + f[2], 1.0, "one-hot shelf of {}", t.id);
+        let (speed, grasp, height, width) = (f[3], f[5], f[7], f[9]);
+        assert!((f[4] - speed * (1.0 - speed)).abs() < 1e-9);
+        assert!((f[6] - grasp * (1.0 - grasp)).abs() < 1e-9);
+        assert!((f[8] - height * (1.0 - height)).abs() < 1e-9);
+        assert!((f[10] - width * (1.0 - width)).abs() < 1e-9);
+        assert!((f[11] - (1.0 - (grasp - width).powi(2))).abs() < 1e-9);
+        assert!(f[12] == 0.0 || f[12] == 1.0);
+    }
+}
+
+#[test]
+fn heuristic_check_runs_small() {
+    let out = mixrank()
+        .args(["generate", "lunar_lander", "--check", "--episodes", "40"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(v["episodes"], 40);
+    assert!(v["heuristic_mean_return"].as_f64().unwrap() > 150.0);
+    assert!(v["heuristic_success_rate"].as_f64().unwrap() > 0.6);
+}
+
+#[test]
+fn export_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["lunar_lander", "fetch", "synthetic"] {
+        let out = dir.path().join(format!("{name}.json"));
+        mixrank()
+            .args(["datasets", "export", name, "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let original = dataset::load(name).unwrap();
+        let back = dataset::load(&out.to_string_lossy()).unwrap();
+        assert_eq!(back.trajectories, original.trajectories, "{name}");
+        assert_eq!(back.feature_names, original.feature_names);
+        assert_eq!(back.instructions, original.instructions);
+    }
+    let lunar = dataset::load(&dir.path().join("lunar_lander.json").to_string_lossy()).unwrap();
+    for key in ["policy", "seed", "landed_on_pad"] {
+        assert!(lunar.trajectories[0].metadata.contains_key(key), "{key} kept");
+    }
+}
+
+#[test]
+fn show_prints_statistics() {
+    mixrank()
+        .args(["datasets", "show", "lunar_lander"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("distance_to_goal"))
+        .stdout(predicate::str::contains("Land softly on the landing pad"))
+        .stdout(predicate::str::contains("median"));
+}
+
+/// Copies a bundled set into a temp folder so a test can break it.
+fn copy_set(name: &str, dir: &Path) -> std::path::PathBuf {
+    let src = dataset::bundled_dir().join(name);
+    let dst = dir.join(name);
+    std::fs::create_dir_all(&dst).unwrap();
+    for e in std::fs::read_dir(src).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), dst.join(e.file_name())).unwrap();
+    }
+    dst
+}
+
+#[test]
+fn broken_sets_get_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    // Motion file missing.
+    let set = copy_set("fetch", dir.path());
+    std::fs::remove_file(set.join("motion.json.gz")).unwrap();
+    let err = dataset::load(&set.to_string_lossy()).unwrap_err().to_string();
+    assert!(err.contains("manifest.json") && err.contains("motion file motion.json.gz is missing"), "{err}");
+
+    // Motion that lacks an id.
+    let set = copy_set("fetch", dir.path().join("b").as_path());
+    let gen = dataset::bundle::generate("fetch", 0).unwrap();
+    let mut motion = gen.motion.unwrap();
+    if let dataset::MotionSet::Fetch { trajectories } = &mut motion {
+        trajectories.remove("top_s0_g0_p00");
+    }
+    std::fs::write(set.join("motion.json.gz"), motion.to_gzip().unwrap()).unwrap();
+    let loaded = dataset::load(&set.to_string_lossy()).unwrap();
+    let err = loaded.motion().unwrap_err().to_string();
+    assert!(err.contains("motion.json.gz") && err.contains("no motion for trajectory `top_s0_g0_p00`"), "{err}");
+
+    // A motion whose series disagree in length.
+    if let dataset::MotionSet::Fetch { trajectories } = &mut motion {
+        let m = trajectories.values_mut().next().unwrap();
+        m.torso.pop();
+        let err = Motion::Fetch(m).check().unwrap_err();
+        assert!(err.contains("torso"), "{err}");
+    }
+
+    // A manifest from the future.
+    let set = copy_set("synthetic", dir.path());
+    let text = std::fs::read_to_string(set.join("manifest.json")).unwrap();
+    std::fs::write(set.join("manifest.json"), text.replace("\"format_version\": 1", "\"format_version\": 99")).unwrap();
+    let err = dataset::load(&set.to_string_lossy()).unwrap_err().to_string();
+    assert!(err.contains("format_version 99 is newer"), "{err}");
+
+    // Fewer than two items.
+    let one = dir.path().join("one.csv");
+    std::fs::write(&one, "id,a\nx,1\n").unwrap();
+    let err = dataset::load(&one.to_string_lossy()).unwrap_err().to_string();
+    assert!(err.contains("one.csv") && err.contains("at least 2"), "{err}");
+}
+
+#[test]
+fn simulate_runs_on_bundled_sets() {
+    for name in ["lunar_lander", "fetch"] {
+        mixrank()
+            .args(["simulate", "--dataset", name, "--runs", "2", "--queries", "2"])
+            .args(["--methods", "ig,random", "--eval-queries", "2"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(format!("dataset {name}")));
+    }
+}

@@ -1,0 +1,223 @@
+//! Properties and recovery of the engine: Plackett–Luce normalisation and shift invariance, the
+//! range of the information estimate, annealing returning its best scored query, recovery of a
+//! known expert, and seeded value stability.
+
+use std::sync::Arc;
+
+use mixrank::engine::{Engine, EngineConfig};
+use mixrank::experiment::metrics::permutations;
+use mixrank::inference::{sample_posterior, MhParams};
+use mixrank::model::{
+    ln_mixture, ln_plackett_luce, Answer, Features, LnLikelihood, Params, Prior,
+};
+use mixrank::query::{anneal, AnnealParams, AskedQueries, Method, Objective, ObjectiveKind};
+use mixrank::rng;
+use proptest::prelude::*;
+use rand::Rng;
+
+fn gaussian_features(n: usize, d: usize, seed: u64) -> Features {
+    let mut r = rng::seeded(seed);
+    let data = (0..n * d)
+        .map(|_| r.sample::<f64, _>(rand_distr::StandardNormal))
+        .collect();
+    Features::new(n, d, data)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Σ over all K! orderings of P(x) is 1 for one component.
+    #[test]
+    fn plackett_luce_sums_to_one(rewards in prop::collection::vec(-20.0f64..20.0, 2..=5)) {
+        let k = rewards.len();
+        let total: f64 = permutations(k)
+            .iter()
+            .map(|perm| {
+                let r: Vec<f64> = perm.iter().map(|&p| rewards[p]).collect();
+                ln_plackett_luce(&r, k - 1).exp()
+            })
+            .sum();
+        prop_assert!((total - 1.0).abs() < 1e-9, "sum {total}");
+    }
+
+    /// Σ over all K! orderings of the mixture probability is 1.
+    #[test]
+    fn mixture_sums_to_one(seed in 0u64..10_000, k in 2usize..=5, modes in 1usize..=3) {
+        let features = gaussian_features(k, 3, seed);
+        let params = Prior::default().sample(modes, 3, &mut rng::seeded(seed + 1));
+        let query: Vec<usize> = (0..k).collect();
+        let total: f64 = permutations(k)
+            .into_iter()
+            .map(|ranking| ln_mixture(&params, &features, &Answer { query: query.clone(), ranking }).exp())
+            .sum();
+        prop_assert!((total - 1.0).abs() < 1e-9, "sum {total}");
+    }
+
+    /// Adding a constant to all rewards of a component changes nothing.
+    #[test]
+    fn constant_shift_changes_nothing(
+        rewards in prop::collection::vec(-30.0f64..30.0, 2..=7),
+        shift in -500.0f64..500.0,
+        factors in 1usize..=6,
+    ) {
+        let shifted: Vec<f64> = rewards.iter().map(|r| r + shift).collect();
+        let a = ln_plackett_luce(&rewards, factors);
+        let b = ln_plackett_luce(&shifted, factors);
+        prop_assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
+    }
+
+    /// The estimated information of a query lies in [0, ln K!] up to Monte-Carlo error.
+    #[test]
+    fn information_is_in_range(seed in 0u64..1000) {
+        let features = gaussian_features(30, 4, seed);
+        let mut r = rng::seeded(seed);
+        let samples = (0..100).map(|_| Prior::default().sample(2, 4, &mut r)).collect();
+        let posterior = mixrank::inference::Posterior { samples, ln_posterior: vec![0.0; 100], acceptance: 1.0 };
+        let objective = Objective::new(&features, &posterior, ObjectiveKind::InfoGain);
+        let query: Vec<usize> = rand::seq::index::sample(&mut r, 30, 6).into_vec();
+        let info = objective.information(&query, &mut r);
+        let upper = (720f64).ln();
+        prop_assert!(info > -0.15 && info <= upper + 1e-9, "information {info}");
+    }
+}
+
+/// Annealing returns the query with the lowest score among all it scored, under both noise modes.
+#[test]
+fn annealing_returns_its_best_scored_query() {
+    let features = gaussian_features(200, 4, 3);
+    let mut r = rng::seeded(5);
+    let samples = (0..50).map(|_| Prior::default().sample(2, 4, &mut r)).collect();
+    let posterior = mixrank::inference::Posterior {
+        samples,
+        ln_posterior: vec![0.0; 50],
+        acceptance: 1.0,
+    };
+    for crn in [true, false] {
+        for kind in [ObjectiveKind::InfoGain, ObjectiveKind::Volume] {
+            let objective = Objective::new(&features, &posterior, kind);
+            let params = AnnealParams {
+                common_random_numbers: crn,
+                ..Default::default()
+            };
+            let result = anneal(&objective, 200, 6, &AskedQueries::default(), &params, true, &mut r)
+                .expect("annealing runs");
+            assert_eq!(result.scored.len(), 10 * 31, "10 chains × (start + 30 proposals)");
+            let best = result
+                .scored
+                .iter()
+                .map(|s| s.1)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(result.loss, best);
+            assert!(result.scored.iter().any(|s| s.0 == result.query && s.1 == best));
+        }
+    }
+}
+
+/// A query already asked is never proposed again.
+#[test]
+fn asked_queries_are_not_asked_again() {
+    // 7 items, K = 6: only 7 distinct queries exist.
+    let features = Arc::new(gaussian_features(7, 2, 1));
+    let config = EngineConfig {
+        modes: 1,
+        mh: MhParams { chains: 20, steps: 20, ..Default::default() },
+        ..Default::default()
+    };
+    let mut engine = Engine::new(features.clone(), config).unwrap();
+    let truth = Prior::default().sample(1, 2, &mut rng::seeded(2));
+    let mut r = rng::seeded(3);
+    let mut seen = std::collections::HashSet::new();
+    for _ in 0..7 {
+        let q = engine.next_query(Method::InfoGain, &mut r).expect("a query is left");
+        let mut key = q.query.clone();
+        key.sort_unstable();
+        assert!(seen.insert(key), "query asked twice");
+        let ranking = truth.sample_ranking(&features, &q.query, &mut r);
+        engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+        engine.update_posterior(&mut r);
+    }
+    assert!(engine.next_query(Method::InfoGain, &mut r).is_err(), "all 7 queries asked");
+}
+
+fn cosine(a: &[f64], b: &[f64]) -> f64 {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let na: f64 = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let nb: f64 = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+    dot / (na * nb)
+}
+
+/// A simulated unimodal expert with known ω is recovered (cosine > 0.9) after 40 IG queries.
+#[test]
+fn recovers_a_unimodal_expert() {
+    let d = 4;
+    let features = Arc::new(gaussian_features(300, d, 11));
+    let truth = Params { alpha: vec![1.0], omega: vec![1.2, -0.8, 0.5, 0.3], d };
+    let config = EngineConfig { modes: 1, ..Default::default() };
+    let mut engine = Engine::new(features.clone(), config).unwrap();
+    let mut r = rng::seeded(12);
+    for _ in 0..40 {
+        let q = engine.next_query(Method::InfoGain, &mut r).unwrap();
+        let ranking = truth.sample_ranking(&features, &q.query, &mut r);
+        engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+        engine.update_posterior(&mut r);
+    }
+    let (map, _) = engine.map().expect("a MAP estimate");
+    let c = cosine(map.omega(0), truth.omega(0));
+    assert!(c > 0.9, "cosine {c}, estimate {:?}", map.omega);
+    // The posterior mean points the same way.
+    let post = engine.posterior().unwrap();
+    let mean: Vec<f64> = (0..d)
+        .map(|f| post.samples.iter().map(|s| s.omega[f]).sum::<f64>() / post.samples.len() as f64)
+        .collect();
+    assert!(cosine(&mean, truth.omega(0)) > 0.9);
+}
+
+/// The multi-chain sampler finds the likelihood peak of a clear unimodal expert.
+#[test]
+fn sampler_finds_a_likelihood_peak() {
+    let features = gaussian_features(100, 2, 21);
+    let truth = Params { alpha: vec![1.0], omega: vec![2.0, 0.0], d: 2 };
+    let mut r = rng::seeded(22);
+    let answers: Vec<Answer> = (0..30)
+        .map(|_| {
+            let query: Vec<usize> = rand::seq::index::sample(&mut r, 100, 6).into_vec();
+            let ranking = truth.sample_ranking(&features, &query, &mut r);
+            Answer { query, ranking }
+        })
+        .collect();
+    let lik = LnLikelihood::new(&features, &answers);
+    let post = sample_posterior(&lik, &Prior::default(), 1, 2, &MhParams::default(), None, &mut r);
+    assert_eq!(post.samples.len(), 100);
+    assert!(post.acceptance > 0.05 && post.acceptance < 0.9, "acceptance {}", post.acceptance);
+    let mean_w0 = post.samples.iter().map(|s| s.omega[0]).sum::<f64>() / 100.0;
+    assert!(mean_w0 > 1.0, "posterior mean of ω_0 = {mean_w0}");
+}
+
+/// Seeded results do not change between builds or thread counts (value stability).
+#[test]
+fn value_stability() {
+    let features = Arc::new(gaussian_features(50, 3, 7));
+    let params = Prior::default().sample(2, 3, &mut rng::seeded(8));
+    let answer = Answer { query: vec![0, 1, 2, 3, 4, 5], ranking: vec![3, 1, 4, 0, 5, 2] };
+    let ll = ln_mixture(&params, &features, &answer);
+    let lik = LnLikelihood::new(&features, std::slice::from_ref(&answer));
+    assert!((lik.ln_likelihood(&params) - ll).abs() < 1e-12);
+
+    let run = || {
+        let mut engine = Engine::new(features.clone(), EngineConfig::default()).unwrap();
+        let mut r = rng::seeded(9);
+        let mut queries = Vec::new();
+        for _ in 0..3 {
+            let q = engine.next_query(Method::InfoGain, &mut r).unwrap();
+            queries.push(q.query.clone());
+            let ranking = params.sample_ranking(&features, &q.query, &mut r);
+            engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+            engine.update_posterior(&mut r);
+        }
+        (queries, engine.posterior().unwrap().samples[0].omega.clone())
+    };
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(run);
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(run);
+    assert_eq!(one, two, "results depend on the thread count");
+    insta::assert_debug_snapshot!("value_stability", (ll, &one.0, &one.1));
+}
