@@ -15,7 +15,9 @@ fn setup() -> (Features, LnLikelihood, Posterior) {
     let features = Features::new(
         n,
         d,
-        (0..n * d).map(|_| r.sample(rand_distr::StandardNormal)).collect(),
+        (0..n * d)
+            .map(|_| r.sample(rand_distr::StandardNormal))
+            .collect(),
     );
     let truth = Prior::default().sample(2, d, &mut r);
     let answers: Vec<Answer> = (0..15)
@@ -26,7 +28,15 @@ fn setup() -> (Features, LnLikelihood, Posterior) {
         })
         .collect();
     let lik = LnLikelihood::new(&features, &answers);
-    let posterior = sample_posterior(&lik, &Prior::default(), 2, d, &MhParams::default(), None, &mut r);
+    let posterior = sample_posterior(
+        &lik,
+        &Prior::default(),
+        2,
+        d,
+        &MhParams::default(),
+        None,
+        &mut r,
+    );
     (features, lik, posterior)
 }
 
@@ -37,7 +47,10 @@ fn benches(c: &mut Criterion) {
     c.bench_function("likelihood_15_answers_m2_k6_d8", |b| {
         b.iter(|| lik.ln_likelihood_with(black_box(&params), &mut scratch))
     });
-    let sweep = MhParams { steps: 1, ..Default::default() };
+    let sweep = MhParams {
+        steps: 1,
+        ..Default::default()
+    };
     let mut r = rng::seeded(1);
     c.bench_function("mh_sweep_100_chains_one_step", |b| {
         b.iter(|| sample_posterior(&lik, &Prior::default(), 2, 8, &sweep, None, &mut r))

@@ -139,7 +139,16 @@ pub fn select_query<R: Rng + ?Sized>(
         _ => ObjectiveKind::InfoGain,
     };
     let objective = Objective::new(features, posterior, kind);
-    let query = anneal::anneal(&objective, features.n(), query_size, asked, anneal, false, rng)?.query;
+    let query = anneal::anneal(
+        &objective,
+        features.n(),
+        query_size,
+        asked,
+        anneal,
+        false,
+        rng,
+    )?
+    .query;
     let information = Some(objective.information(&query, rng));
     Ok(Selection {
         query,

@@ -21,7 +21,12 @@ fn small_csv(dir: &Path, n: usize) -> String {
     let mut text = String::from("id,a,b,c\n");
     for i in 0..n {
         let x = i as f64;
-        text.push_str(&format!("t{i},{},{},{}\n", (x * 0.37).sin(), (x * 0.11).cos(), x % 5.0));
+        text.push_str(&format!(
+            "t{i},{},{},{}\n",
+            (x * 0.37).sin(),
+            (x * 0.11).cos(),
+            x % 5.0
+        ));
     }
     write(dir, "small.csv", &text)
 }
@@ -29,8 +34,16 @@ fn small_csv(dir: &Path, n: usize) -> String {
 /// Runs `simulate` with a dataset argument and extra flags, expecting failure with `message`.
 fn simulate_fails(dataset: &str, extra: &[&str], message: &str) {
     let mut cmd = mixrank();
-    cmd.args(["simulate", "--dataset", dataset, "--runs", "1", "--queries", "1"])
-        .args(extra);
+    cmd.args([
+        "simulate",
+        "--dataset",
+        dataset,
+        "--runs",
+        "1",
+        "--queries",
+        "1",
+    ])
+    .args(extra);
     cmd.assert()
         .failure()
         .stderr(predicate::str::contains(message))
@@ -39,8 +52,16 @@ fn simulate_fails(dataset: &str, extra: &[&str], message: &str) {
 
 #[test]
 fn missing_file() {
-    simulate_fails("/nonexistent/set.json", &[], "/nonexistent/set.json: no such file");
-    simulate_fails("no_such_bundled_set", &[], "unknown dataset `no_such_bundled_set`");
+    simulate_fails(
+        "/nonexistent/set.json",
+        &[],
+        "/nonexistent/set.json: no such file",
+    );
+    simulate_fails(
+        "no_such_bundled_set",
+        &[],
+        "unknown dataset `no_such_bundled_set`",
+    );
 }
 
 #[test]
@@ -124,7 +145,17 @@ fn beyond_identifiability_warns_but_runs() {
     let dir = tempfile::tempdir().unwrap();
     let p = small_csv(dir.path(), 20);
     mixrank()
-        .args(["simulate", "--dataset", &p, "--runs", "1", "--queries", "1", "--modes", "3"])
+        .args([
+            "simulate",
+            "--dataset",
+            &p,
+            "--runs",
+            "1",
+            "--queries",
+            "1",
+            "--modes",
+            "3",
+        ])
         .args(["--methods", "random", "--eval-queries", "2"])
         .assert()
         .success()
@@ -139,7 +170,14 @@ fn simulate_is_independent_of_thread_count() {
         let out = dir.path().join(out);
         mixrank()
             .args(["simulate", "--dataset", &p, "--runs", "3", "--queries", "3"])
-            .args(["--methods", "ig,random,volume", "--eval-queries", "3", "--seed", "4"])
+            .args([
+                "--methods",
+                "ig,random,volume",
+                "--eval-queries",
+                "3",
+                "--seed",
+                "4",
+            ])
             .args(["--threads", threads, "--out"])
             .arg(&out)
             .assert()
@@ -163,7 +201,16 @@ fn simulate_is_independent_of_thread_count() {
 #[test]
 fn bench_prints_json() {
     let out = mixrank()
-        .args(["bench", "--dataset", "synthetic", "--repeats", "2", "--samples", "20", "--json"])
+        .args([
+            "bench",
+            "--dataset",
+            "synthetic",
+            "--repeats",
+            "2",
+            "--samples",
+            "20",
+            "--json",
+        ])
         .assert()
         .success()
         .get_output()

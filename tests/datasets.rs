@@ -53,8 +53,14 @@ fn lunar_lander_set_is_varied() {
             None => panic!("no motion for {}", t.id),
         })
         .collect();
-    assert!(durations.iter().any(|&d| d < 3.0), "some episodes crash fast");
-    assert!(durations.iter().any(|&d| d > 19.0), "some hover to the time limit");
+    assert!(
+        durations.iter().any(|&d| d < 3.0),
+        "some episodes crash fast"
+    );
+    assert!(
+        durations.iter().any(|&d| d > 19.0),
+        "some hover to the time limit"
+    );
     assert_eq!(set.instructions.len(), 2);
 }
 
@@ -73,7 +79,11 @@ fn lunar_lander_trajectories_regenerate() {
         };
         let again = lunar_lander::rollout(&params, t.metadata["seed"].as_u64().unwrap());
         assert_eq!(again.features, t.features, "{id}");
-        assert_eq!(again.landed_on_pad, t.metadata["landed_on_pad"] == true, "{id}");
+        assert_eq!(
+            again.landed_on_pad,
+            t.metadata["landed_on_pad"] == true,
+            "{id}"
+        );
     }
 }
 
@@ -143,7 +153,10 @@ fn export_round_trips() {
     }
     let lunar = dataset::load(&dir.path().join("lunar_lander.json").to_string_lossy()).unwrap();
     for key in ["policy", "seed", "landed_on_pad"] {
-        assert!(lunar.trajectories[0].metadata.contains_key(key), "{key} kept");
+        assert!(
+            lunar.trajectories[0].metadata.contains_key(key),
+            "{key} kept"
+        );
     }
 }
 
@@ -176,8 +189,13 @@ fn broken_sets_get_clear_errors() {
     // Motion file missing.
     let set = copy_set("fetch", dir.path());
     std::fs::remove_file(set.join("motion.json.gz")).unwrap();
-    let err = dataset::load(&set.to_string_lossy()).unwrap_err().to_string();
-    assert!(err.contains("manifest.json") && err.contains("motion file motion.json.gz is missing"), "{err}");
+    let err = dataset::load(&set.to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("manifest.json") && err.contains("motion file motion.json.gz is missing"),
+        "{err}"
+    );
 
     // Motion that lacks an id.
     let set = copy_set("fetch", dir.path().join("b").as_path());
@@ -189,7 +207,10 @@ fn broken_sets_get_clear_errors() {
     std::fs::write(set.join("motion.json.gz"), motion.to_gzip().unwrap()).unwrap();
     let loaded = dataset::load(&set.to_string_lossy()).unwrap();
     let err = loaded.motion().unwrap_err().to_string();
-    assert!(err.contains("motion.json.gz") && err.contains("no motion for trajectory `top_s0_g0_p00`"), "{err}");
+    assert!(
+        err.contains("motion.json.gz") && err.contains("no motion for trajectory `top_s0_g0_p00`"),
+        "{err}"
+    );
 
     // A motion whose series disagree in length.
     if let dataset::MotionSet::Fetch { trajectories } = &mut motion {
@@ -202,22 +223,41 @@ fn broken_sets_get_clear_errors() {
     // A manifest from the future.
     let set = copy_set("synthetic", dir.path());
     let text = std::fs::read_to_string(set.join("manifest.json")).unwrap();
-    std::fs::write(set.join("manifest.json"), text.replace("\"format_version\": 1", "\"format_version\": 99")).unwrap();
-    let err = dataset::load(&set.to_string_lossy()).unwrap_err().to_string();
+    std::fs::write(
+        set.join("manifest.json"),
+        text.replace("\"format_version\": 1", "\"format_version\": 99"),
+    )
+    .unwrap();
+    let err = dataset::load(&set.to_string_lossy())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("format_version 99 is newer"), "{err}");
 
     // Fewer than two items.
     let one = dir.path().join("one.csv");
     std::fs::write(&one, "id,a\nx,1\n").unwrap();
-    let err = dataset::load(&one.to_string_lossy()).unwrap_err().to_string();
-    assert!(err.contains("one.csv") && err.contains("at least 2"), "{err}");
+    let err = dataset::load(&one.to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("one.csv") && err.contains("at least 2"),
+        "{err}"
+    );
 }
 
 #[test]
 fn simulate_runs_on_bundled_sets() {
     for name in ["lunar_lander", "fetch"] {
         mixrank()
-            .args(["simulate", "--dataset", name, "--runs", "2", "--queries", "2"])
+            .args([
+                "simulate",
+                "--dataset",
+                name,
+                "--runs",
+                "2",
+                "--queries",
+                "2",
+            ])
             .args(["--methods", "ig,random", "--eval-queries", "2"])
             .assert()
             .success()

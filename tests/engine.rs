@@ -7,9 +7,7 @@ use std::sync::Arc;
 use mixrank::engine::{Engine, EngineConfig};
 use mixrank::experiment::metrics::permutations;
 use mixrank::inference::{sample_posterior, MhParams};
-use mixrank::model::{
-    ln_mixture, ln_plackett_luce, Answer, Features, LnLikelihood, Params, Prior,
-};
+use mixrank::model::{ln_mixture, ln_plackett_luce, Answer, Features, LnLikelihood, Params, Prior};
 use mixrank::query::{anneal, AnnealParams, AskedQueries, Method, Objective, ObjectiveKind};
 use mixrank::rng;
 use proptest::prelude::*;
@@ -86,7 +84,9 @@ proptest! {
 fn annealing_returns_its_best_scored_query() {
     let features = gaussian_features(200, 4, 3);
     let mut r = rng::seeded(5);
-    let samples = (0..50).map(|_| Prior::default().sample(2, 4, &mut r)).collect();
+    let samples = (0..50)
+        .map(|_| Prior::default().sample(2, 4, &mut r))
+        .collect();
     let posterior = mixrank::inference::Posterior {
         samples,
         ln_posterior: vec![0.0; 50],
@@ -99,16 +99,31 @@ fn annealing_returns_its_best_scored_query() {
                 common_random_numbers: crn,
                 ..Default::default()
             };
-            let result = anneal(&objective, 200, 6, &AskedQueries::default(), &params, true, &mut r)
-                .expect("annealing runs");
-            assert_eq!(result.scored.len(), 10 * 31, "10 chains × (start + 30 proposals)");
+            let result = anneal(
+                &objective,
+                200,
+                6,
+                &AskedQueries::default(),
+                &params,
+                true,
+                &mut r,
+            )
+            .expect("annealing runs");
+            assert_eq!(
+                result.scored.len(),
+                10 * 31,
+                "10 chains × (start + 30 proposals)"
+            );
             let best = result
                 .scored
                 .iter()
                 .map(|s| s.1)
                 .fold(f64::INFINITY, f64::min);
             assert_eq!(result.loss, best);
-            assert!(result.scored.iter().any(|s| s.0 == result.query && s.1 == best));
+            assert!(result
+                .scored
+                .iter()
+                .any(|s| s.0 == result.query && s.1 == best));
         }
     }
 }
@@ -120,7 +135,11 @@ fn asked_queries_are_not_asked_again() {
     let features = Arc::new(gaussian_features(7, 2, 1));
     let config = EngineConfig {
         modes: 1,
-        mh: MhParams { chains: 20, steps: 20, ..Default::default() },
+        mh: MhParams {
+            chains: 20,
+            steps: 20,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut engine = Engine::new(features.clone(), config).unwrap();
@@ -128,15 +147,25 @@ fn asked_queries_are_not_asked_again() {
     let mut r = rng::seeded(3);
     let mut seen = std::collections::HashSet::new();
     for _ in 0..7 {
-        let q = engine.next_query(Method::InfoGain, &mut r).expect("a query is left");
+        let q = engine
+            .next_query(Method::InfoGain, &mut r)
+            .expect("a query is left");
         let mut key = q.query.clone();
         key.sort_unstable();
         assert!(seen.insert(key), "query asked twice");
         let ranking = truth.sample_ranking(&features, &q.query, &mut r);
-        engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+        engine
+            .add_answer(Answer {
+                query: q.query,
+                ranking,
+            })
+            .unwrap();
         engine.update_posterior(&mut r);
     }
-    assert!(engine.next_query(Method::InfoGain, &mut r).is_err(), "all 7 queries asked");
+    assert!(
+        engine.next_query(Method::InfoGain, &mut r).is_err(),
+        "all 7 queries asked"
+    );
 }
 
 fn cosine(a: &[f64], b: &[f64]) -> f64 {
@@ -151,14 +180,26 @@ fn cosine(a: &[f64], b: &[f64]) -> f64 {
 fn recovers_a_unimodal_expert() {
     let d = 4;
     let features = Arc::new(gaussian_features(300, d, 11));
-    let truth = Params { alpha: vec![1.0], omega: vec![1.2, -0.8, 0.5, 0.3], d };
-    let config = EngineConfig { modes: 1, ..Default::default() };
+    let truth = Params {
+        alpha: vec![1.0],
+        omega: vec![1.2, -0.8, 0.5, 0.3],
+        d,
+    };
+    let config = EngineConfig {
+        modes: 1,
+        ..Default::default()
+    };
     let mut engine = Engine::new(features.clone(), config).unwrap();
     let mut r = rng::seeded(12);
     for _ in 0..40 {
         let q = engine.next_query(Method::InfoGain, &mut r).unwrap();
         let ranking = truth.sample_ranking(&features, &q.query, &mut r);
-        engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+        engine
+            .add_answer(Answer {
+                query: q.query,
+                ranking,
+            })
+            .unwrap();
         engine.update_posterior(&mut r);
     }
     let (map, _) = engine.map().expect("a MAP estimate");
@@ -176,7 +217,11 @@ fn recovers_a_unimodal_expert() {
 #[test]
 fn sampler_finds_a_likelihood_peak() {
     let features = gaussian_features(100, 2, 21);
-    let truth = Params { alpha: vec![1.0], omega: vec![2.0, 0.0], d: 2 };
+    let truth = Params {
+        alpha: vec![1.0],
+        omega: vec![2.0, 0.0],
+        d: 2,
+    };
     let mut r = rng::seeded(22);
     let answers: Vec<Answer> = (0..30)
         .map(|_| {
@@ -186,9 +231,21 @@ fn sampler_finds_a_likelihood_peak() {
         })
         .collect();
     let lik = LnLikelihood::new(&features, &answers);
-    let post = sample_posterior(&lik, &Prior::default(), 1, 2, &MhParams::default(), None, &mut r);
+    let post = sample_posterior(
+        &lik,
+        &Prior::default(),
+        1,
+        2,
+        &MhParams::default(),
+        None,
+        &mut r,
+    );
     assert_eq!(post.samples.len(), 100);
-    assert!(post.acceptance > 0.05 && post.acceptance < 0.9, "acceptance {}", post.acceptance);
+    assert!(
+        post.acceptance > 0.05 && post.acceptance < 0.9,
+        "acceptance {}",
+        post.acceptance
+    );
     let mean_w0 = post.samples.iter().map(|s| s.omega[0]).sum::<f64>() / 100.0;
     assert!(mean_w0 > 1.0, "posterior mean of ω_0 = {mean_w0}");
 }
@@ -198,7 +255,10 @@ fn sampler_finds_a_likelihood_peak() {
 fn value_stability() {
     let features = Arc::new(gaussian_features(50, 3, 7));
     let params = Prior::default().sample(2, 3, &mut rng::seeded(8));
-    let answer = Answer { query: vec![0, 1, 2, 3, 4, 5], ranking: vec![3, 1, 4, 0, 5, 2] };
+    let answer = Answer {
+        query: vec![0, 1, 2, 3, 4, 5],
+        ranking: vec![3, 1, 4, 0, 5, 2],
+    };
     let ll = ln_mixture(&params, &features, &answer);
     let lik = LnLikelihood::new(&features, std::slice::from_ref(&answer));
     assert!((lik.ln_likelihood(&params) - ll).abs() < 1e-12);
@@ -211,13 +271,29 @@ fn value_stability() {
             let q = engine.next_query(Method::InfoGain, &mut r).unwrap();
             queries.push(q.query.clone());
             let ranking = params.sample_ranking(&features, &q.query, &mut r);
-            engine.add_answer(Answer { query: q.query, ranking }).unwrap();
+            engine
+                .add_answer(Answer {
+                    query: q.query,
+                    ranking,
+                })
+                .unwrap();
             engine.update_posterior(&mut r);
         }
-        (queries, engine.posterior().unwrap().samples[0].omega.clone())
+        (
+            queries,
+            engine.posterior().unwrap().samples[0].omega.clone(),
+        )
     };
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(run);
-    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(run);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(run);
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(run);
     assert_eq!(one, two, "results depend on the thread count");
     insta::assert_debug_snapshot!("value_stability", (ll, &one.0, &one.1));
 }
