@@ -24,6 +24,36 @@ pub enum Command {
     Datasets(DatasetsArgs),
     /// Regenerate a bundled trajectory set with mixrank's own simulators.
     Generate(GenerateArgs),
+    /// Run one of the paper's experiments (`list` names them, `all` runs every one).
+    Experiment(ExperimentArgs),
+}
+
+/// `mixrank experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// An experiment's name, `list`, or `all`.
+    pub name: String,
+    /// Runs (default: the paper's count; with --quick a few).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Queries per run.
+    #[arg(long)]
+    pub queries: Option<usize>,
+    /// Seed of everything.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output folder (default `results/<name>`; with `all`, one subfolder per experiment).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Few runs, to check that the experiment works (about a minute each).
+    #[arg(long)]
+    pub quick: bool,
+    /// Study sessions for `unimodal-baseline`.
+    #[arg(long, num_args = 1..)]
+    pub sessions: Vec<PathBuf>,
 }
 
 /// `mixrank generate`.

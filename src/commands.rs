@@ -7,12 +7,14 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::bench::{self, BenchConfig};
 use crate::cli::{
-    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, GenerateArgs, SimulateArgs,
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs,
+    SimulateArgs,
 };
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;
+use crate::experiment::paper::{self, ExperimentOptions, EXPERIMENTS};
 use crate::experiment::stats::{mean, quantile, std_dev};
-use crate::experiment::{simulate, SimConfig};
+use crate::experiment::{simulate, Arm, SimConfig};
 use crate::fsutil::write_atomic;
 use crate::query::Method;
 
@@ -23,6 +25,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench_command(args),
         Command::Datasets(args) => datasets_command(args),
         Command::Generate(args) => generate_command(args),
+        Command::Experiment(args) => experiment_command(args),
     }
 }
 
@@ -77,7 +80,10 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     engine.anneal.common_random_numbers = !args.fresh_answers;
     let config = SimConfig {
         dataset: set.name.clone(),
-        methods,
+        arms: methods
+            .into_iter()
+            .map(|m| Arm::method(m, args.modes))
+            .collect(),
         runs: args.runs,
         queries: args.queries,
         true_modes: args.true_modes,
@@ -89,7 +95,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         eprintln!("{warning}");
     }
     let features = Arc::new(set.features(&set.standardizer()));
-    let bar = progress_bar((config.runs * config.methods.len()) as u64, "simulate");
+    let bar = progress_bar((config.runs * config.arms.len()) as u64, "simulate");
     let results = with_threads(args.threads, || simulate(features, &config, &|| bar.inc(1)))??;
     bar.finish_and_clear();
     print!("{}", results.table());
@@ -202,6 +208,64 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn experiment_command(args: ExperimentArgs) -> Result<()> {
+    if args.name == "list" {
+        for e in &EXPERIMENTS {
+            println!(
+                "{:<20} {} runs (--quick {})  {}",
+                e.name, e.runs, e.quick_runs, e.about
+            );
+        }
+        return Ok(());
+    }
+    if args.runs == Some(0) {
+        bail!("--runs must be at least 1");
+    }
+    if args.queries == Some(0) {
+        bail!("--queries must be at least 1");
+    }
+    let chosen: Vec<&paper::Experiment> = if args.name == "all" {
+        EXPERIMENTS.iter().collect()
+    } else {
+        vec![paper::find(&args.name)?]
+    };
+    let root = args.out.clone().unwrap_or_else(|| "results".into());
+    for experiment in chosen {
+        let out = if args.name == "all" || args.out.is_none() {
+            root.join(experiment.name)
+        } else {
+            root.clone()
+        };
+        let options = ExperimentOptions {
+            runs: args.runs,
+            queries: args.queries,
+            seed: args.seed,
+            out,
+            quick: args.quick,
+            sessions: args.sessions.clone(),
+        };
+        let bar = progress_bar(paper::ticks(experiment, &options), experiment.name);
+        let started = std::time::Instant::now();
+        let written = with_threads(args.threads, || {
+            paper::run(experiment, &options, &|n| bar.inc(n))
+        })??;
+        bar.finish_and_clear();
+        println!("{}", written.summary);
+        eprintln!(
+            "{} finished in {:.0} s; wrote {}",
+            experiment.name,
+            started.elapsed().as_secs_f64(),
+            written
+                .files
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn generate_command(args: GenerateArgs) -> Result<()> {

@@ -2,7 +2,10 @@
 //! (Sec. 5, App. J, K).
 
 pub mod metrics;
+pub mod paper;
+pub mod plot;
+pub mod policy_reward;
 pub mod simulate;
 pub mod stats;
 
-pub use simulate::{simulate, SimConfig, SimResults};
+pub use simulate::{simulate, Arm, Metric, SimConfig, SimResults};

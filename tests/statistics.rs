@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use mixrank::dataset;
 use mixrank::engine::EngineConfig;
-use mixrank::experiment::{simulate, SimConfig};
+use mixrank::experiment::{simulate, Arm, SimConfig};
 use mixrank::query::Method;
 
 /// The acceptance run: on the synthetic set, information gain beats random querying on
@@ -17,7 +17,10 @@ fn information_gain_beats_random_on_synthetic() {
     let features = Arc::new(set.features(&set.standardizer()));
     let config = SimConfig {
         dataset: set.name.clone(),
-        methods: vec![Method::InfoGain, Method::Random],
+        arms: vec![
+            Arm::method(Method::InfoGain, 2),
+            Arm::method(Method::Random, 2),
+        ],
         runs: 50,
         queries: 15,
         true_modes: 2,

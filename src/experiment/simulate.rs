@@ -12,18 +12,40 @@ use serde::{Deserialize, Serialize};
 use super::metrics::{auc, mse, EvalSet};
 use super::stats::{mean, paired_t_test, std_err, TTest};
 use crate::engine::{identifiability_warning, Engine, EngineConfig};
-use crate::model::{Answer, Features};
+use crate::model::{Answer, Features, Params};
 use crate::query::Method;
 use crate::rng;
 use crate::{Error, Result};
+
+/// One learner compared in a simulation: a query method and the number of modes it fits.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Arm {
+    /// The name results are keyed by (e.g. `ig`, or `unimodal`).
+    pub name: String,
+    /// How it chooses queries.
+    pub method: Method,
+    /// Mixture components it fits.
+    pub modes: usize,
+}
+
+impl Arm {
+    /// An arm named after its method.
+    pub fn method(method: Method, modes: usize) -> Self {
+        Arm {
+            name: method.name().to_string(),
+            method,
+            modes,
+        }
+    }
+}
 
 /// One simulation's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
     /// The set's name (for the record).
     pub dataset: String,
-    /// Methods compared, each on its own answers.
-    pub methods: Vec<Method>,
+    /// Learners compared, each on its own answers to its own queries.
+    pub arms: Vec<Arm>,
     /// Independent runs (expert draws).
     pub runs: usize,
     /// Queries per run.
@@ -34,7 +56,7 @@ pub struct SimConfig {
     pub eval_queries: usize,
     /// Seed of everything.
     pub seed: u64,
-    /// The learner (its `modes` and `query_size` included).
+    /// The learner's settings (each arm sets its own `modes`).
     pub engine: EngineConfig,
 }
 
@@ -47,8 +69,13 @@ impl SimConfig {
         if self.queries == 0 {
             return Err(Error::param("queries", "must be at least 1"));
         }
-        if self.methods.is_empty() {
+        if self.arms.is_empty() {
             return Err(Error::param("methods", "name at least one method"));
+        }
+        let mut names: Vec<&str> = self.arms.iter().map(|a| a.name.as_str()).collect();
+        names.sort_unstable();
+        if names.windows(2).any(|w| w[0] == w[1]) {
+            return Err(Error::param("methods", "two arms share a name"));
         }
         if self.true_modes == 0 {
             return Err(Error::param("true modes", "must be at least 1"));
@@ -56,17 +83,40 @@ impl SimConfig {
         if self.eval_queries == 0 {
             return Err(Error::param("eval queries", "must be at least 1"));
         }
-        let mut warnings = self.engine.validate(n_items)?;
-        if self.true_modes != self.engine.modes {
+        let mut warnings = Vec::new();
+        for arm in &self.arms {
+            for w in self.arm_engine(arm).validate(n_items)? {
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+        }
+        if self.arms.iter().all(|a| a.modes != self.true_modes) {
             if let Some(w) = identifiability_warning(self.true_modes, self.engine.query_size) {
                 warnings.push(w.replace("modes", "true modes"));
             }
         }
         Ok(warnings)
     }
+
+    /// The engine configuration of one arm.
+    pub fn arm_engine(&self, arm: &Arm) -> EngineConfig {
+        EngineConfig {
+            modes: arm.modes,
+            ..self.engine.clone()
+        }
+    }
+
+    /// The arm the others are tested against: information gain if present, else the first.
+    pub fn reference_arm(&self) -> Option<&Arm> {
+        self.arms
+            .iter()
+            .find(|a| a.method == Method::InfoGain)
+            .or(self.arms.first())
+    }
 }
 
-/// The curves of one method over all runs.
+/// The curves of one arm over all runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodCurves {
     /// `mse[run][t]` after t + 1 queries (`null` where undefined: mode counts differ).
@@ -79,6 +129,10 @@ pub struct MethodCurves {
     pub auc_mse: Vec<Option<f64>>,
     /// Trapezoidal area under each run's log-likelihood curve.
     pub auc_ll: Vec<f64>,
+    /// The MAP estimate after each query, `map[run][t]`.
+    pub map: Vec<Vec<Option<Params>>>,
+    /// Every answered query, `answers[run][t]`.
+    pub answers: Vec<Vec<Answer>>,
 }
 
 /// Everything a simulation produced.
@@ -86,14 +140,41 @@ pub struct MethodCurves {
 pub struct SimResults {
     /// The settings.
     pub config: SimConfig,
-    /// Curves per method name.
+    /// Curves per arm name.
     pub methods: BTreeMap<String, MethodCurves>,
+    /// The simulated truth Θ* of each run.
+    pub truths: Vec<Params>,
 }
 
 struct RunCurves {
     mse: Vec<Option<f64>>,
     ll: Vec<f64>,
     info: Vec<Option<f64>>,
+    map: Vec<Option<Params>>,
+    answers: Vec<Answer>,
+}
+
+/// The simulated truth Θ* of run `run` and its evaluation queries: both follow from the seed and
+/// the run index alone, so every arm of a run is scored against the same ones.
+pub fn run_truth(
+    features: &Features,
+    config: &SimConfig,
+    run: u64,
+) -> Result<(Params, EvalSet, u64)> {
+    let mut run_rng = rng::derive(config.seed, run);
+    let truth = config
+        .engine
+        .prior
+        .sample(config.true_modes, features.d(), &mut run_rng);
+    let eval = EvalSet::new(
+        features,
+        &truth,
+        config.eval_queries,
+        config.engine.query_size,
+        &mut run_rng,
+    )?;
+    let arm_seed: u64 = rand::Rng::gen(&mut run_rng);
+    Ok((truth, eval, arm_seed))
 }
 
 /// Runs the simulation in parallel over runs. The result depends only on the configuration and
@@ -104,13 +185,13 @@ pub fn simulate(
     progress: &(dyn Fn() + Sync),
 ) -> Result<SimResults> {
     config.validate(features.n())?;
-    let per_run: Vec<Vec<RunCurves>> = (0..config.runs)
+    let per_run: Vec<(Params, Vec<RunCurves>)> = (0..config.runs)
         .into_par_iter()
         .map(|run| simulate_run(&features, config, run as u64, progress))
         .collect::<Result<_>>()?;
     let mut methods = BTreeMap::new();
-    for (mi, method) in config.methods.iter().enumerate() {
-        let runs: Vec<&RunCurves> = per_run.iter().map(|r| &r[mi]).collect();
+    for (mi, arm) in config.arms.iter().enumerate() {
+        let runs: Vec<&RunCurves> = per_run.iter().map(|r| &r.1[mi]).collect();
         let mse: Vec<Vec<Option<f64>>> = runs.iter().map(|r| r.mse.clone()).collect();
         let ll: Vec<Vec<f64>> = runs.iter().map(|r| r.ll.clone()).collect();
         let auc_mse = mse
@@ -124,19 +205,22 @@ pub fn simulate(
             .collect();
         let auc_ll = ll.iter().map(|c| auc(c)).collect();
         methods.insert(
-            method.name().to_string(),
+            arm.name.clone(),
             MethodCurves {
                 mse,
                 ll,
                 info: runs.iter().map(|r| r.info.clone()).collect(),
                 auc_mse,
                 auc_ll,
+                map: runs.iter().map(|r| r.map.clone()).collect(),
+                answers: runs.iter().map(|r| r.answers.clone()).collect(),
             },
         );
     }
     Ok(SimResults {
         config: config.clone(),
         methods,
+        truths: per_run.into_iter().map(|r| r.0).collect(),
     })
 }
 
@@ -145,51 +229,46 @@ fn simulate_run(
     config: &SimConfig,
     run: u64,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<RunCurves>> {
-    let mut run_rng = rng::derive(config.seed, run);
-    let truth = config
-        .engine
-        .prior
-        .sample(config.true_modes, features.d(), &mut run_rng);
-    let eval = EvalSet::new(
-        features,
-        &truth,
-        config.eval_queries,
-        config.engine.query_size,
-        &mut run_rng,
-    )?;
-    let run_seed: u64 = rand::Rng::gen(&mut run_rng);
-    let mut out = Vec::with_capacity(config.methods.len());
-    for method in &config.methods {
-        // A method's stream depends on the method, not on which others run beside it.
-        let stream = Method::ALL.iter().position(|m| m == method).unwrap_or(0) as u64;
-        let mut rng = rng::derive(run_seed, stream);
-        let mut engine = Engine::new(features.clone(), config.engine.clone())?;
+) -> Result<(Params, Vec<RunCurves>)> {
+    let (truth, eval, arm_seed) = run_truth(features, config, run)?;
+    let mut out = Vec::with_capacity(config.arms.len());
+    for arm in &config.arms {
+        // Every arm of a run starts from the same stream (common random numbers: the same first,
+        // random, query and the same expert noise where their choices agree), and an arm's result
+        // does not depend on which other arms run beside it.
+        let mut rng = rng::derive(arm_seed, 0);
+        let mut engine = Engine::new(features.clone(), config.arm_engine(arm))?;
         let mut curves = RunCurves {
             mse: Vec::with_capacity(config.queries),
             ll: Vec::with_capacity(config.queries),
             info: Vec::with_capacity(config.queries),
+            map: Vec::with_capacity(config.queries),
+            answers: Vec::with_capacity(config.queries),
         };
         for _ in 0..config.queries {
-            let selection = engine.next_query(*method, &mut rng)?;
+            let selection = engine.next_query(arm.method, &mut rng)?;
             let ranking = truth.sample_ranking(features, &selection.query, &mut rng);
-            engine.add_answer(Answer {
+            let answer = Answer {
                 query: selection.query,
                 ranking,
-            })?;
-            let posterior = engine.update_posterior(&mut rng).clone();
-            curves.ll.push(eval.log_likelihood(features, &posterior));
-            curves.mse.push(
-                engine
-                    .map()
-                    .and_then(|(estimate, _)| mse(&truth, &estimate)),
-            );
+            };
+            engine.add_answer(answer.clone())?;
+            engine.update_posterior(&mut rng);
+            if let Some(posterior) = engine.posterior() {
+                curves.ll.push(eval.log_likelihood(features, posterior));
+            }
+            let map = engine.map().map(|(estimate, _)| estimate);
+            curves
+                .mse
+                .push(map.as_ref().and_then(|estimate| mse(&truth, estimate)));
+            curves.map.push(map);
             curves.info.push(selection.information);
+            curves.answers.push(answer);
         }
         out.push(curves);
         progress();
     }
-    Ok(out)
+    Ok((truth, out))
 }
 
 /// Mean ± standard error of a metric.
@@ -231,18 +310,53 @@ pub struct MethodSummary {
     pub auc_ll: MeanSe,
 }
 
-/// A paired comparison of one method against information gain.
+/// A paired comparison of the reference arm (information gain if present) against another.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Comparison {
-    /// The other method.
+    /// The reference arm.
+    pub reference: String,
+    /// The other arm.
     pub against: String,
-    /// The t-test on AUC of MSE (IG − other; negative favours IG).
+    /// The t-test on AUC of MSE (reference − other; negative favours the reference).
     pub auc_mse: Option<TTest>,
-    /// The t-test on AUC of log-likelihood (IG − other; positive favours IG).
+    /// The t-test on AUC of log-likelihood (reference − other; positive favours the reference).
     pub auc_ll: Option<TTest>,
+    /// The t-test on the final log-likelihood.
+    pub final_ll: Option<TTest>,
+}
+
+/// Which curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// Hungarian-matched MSE.
+    Mse,
+    /// Log-likelihood of the true answers.
+    Ll,
+}
+
+/// The first (fractional) query count 1..T at which an increasing `curve` reaches `target`.
+pub fn queries_to_reach(curve: &[f64], target: f64) -> Option<f64> {
+    if curve.first()? >= &target {
+        return Some(1.0);
+    }
+    curve.windows(2).enumerate().find_map(|(i, w)| {
+        (w[1] >= target).then(|| i as f64 + 1.0 + (target - w[0]) / (w[1] - w[0]))
+    })
 }
 
 impl MethodCurves {
+    /// The values of a metric after query `t` over all runs (undefined ones left out).
+    pub fn column(&self, metric: Metric, t: usize) -> Vec<f64> {
+        match metric {
+            Metric::Mse => self
+                .mse
+                .iter()
+                .filter_map(|r| r.get(t).copied().flatten())
+                .collect(),
+            Metric::Ll => self.ll.iter().filter_map(|r| r.get(t).copied()).collect(),
+        }
+    }
+
     fn finals_mse(&self) -> Option<Vec<f64>> {
         self.mse
             .iter()
@@ -255,16 +369,16 @@ impl MethodCurves {
 }
 
 impl SimResults {
-    /// Per-method summaries, in the configured order.
+    /// Per-arm summaries, in the configured order.
     pub fn summaries(&self) -> Vec<MethodSummary> {
         self.config
-            .methods
+            .arms
             .iter()
-            .filter_map(|m| {
-                let c = self.methods.get(m.name())?;
+            .filter_map(|arm| {
+                let c = self.methods.get(&arm.name)?;
                 let finals_ll: Vec<f64> = c.ll.iter().filter_map(|r| r.last().copied()).collect();
                 Some(MethodSummary {
-                    method: m.name().to_string(),
+                    method: arm.name.clone(),
                     final_mse: c.finals_mse().map(|v| MeanSe::of(&v)),
                     final_ll: MeanSe::of(&finals_ll),
                     auc_mse: c.auc_mse_values().map(|v| MeanSe::of(&v)),
@@ -274,28 +388,55 @@ impl SimResults {
             .collect()
     }
 
-    /// Paired t-tests of information gain against each other method (empty without IG).
+    /// Paired t-tests of the reference arm against each other arm.
     pub fn comparisons(&self) -> Vec<Comparison> {
-        let Some(ig) = self.methods.get(Method::InfoGain.name()) else {
+        let Some(reference) = self.config.reference_arm() else {
             return Vec::new();
         };
+        let Some(ig) = self.methods.get(&reference.name) else {
+            return Vec::new();
+        };
+        let finals = |c: &MethodCurves| -> Vec<f64> {
+            c.ll.iter().filter_map(|r| r.last().copied()).collect()
+        };
         self.config
-            .methods
+            .arms
             .iter()
-            .filter(|m| **m != Method::InfoGain)
-            .filter_map(|m| {
-                let other = self.methods.get(m.name())?;
+            .filter(|a| a.name != reference.name)
+            .filter_map(|arm| {
+                let other = self.methods.get(&arm.name)?;
                 let auc_mse = match (ig.auc_mse_values(), other.auc_mse_values()) {
                     (Some(a), Some(b)) => paired_t_test(&a, &b),
                     _ => None,
                 };
                 Some(Comparison {
-                    against: m.name().to_string(),
+                    reference: reference.name.clone(),
+                    against: arm.name.clone(),
                     auc_mse,
                     auc_ll: paired_t_test(&ig.auc_ll, &other.auc_ll),
+                    final_ll: paired_t_test(&finals(ig), &finals(other)),
                 })
             })
             .collect()
+    }
+
+    /// The mean curve of a metric for one arm (`None` entries are skipped per query).
+    pub fn mean_curve(&self, arm: &str, metric: Metric) -> Option<Vec<f64>> {
+        let c = self.methods.get(arm)?;
+        Some(
+            (0..self.config.queries)
+                .map(|t| mean(&c.column(metric, t)))
+                .collect(),
+        )
+    }
+
+    /// How many queries the reference arm needs to reach `other`'s final mean log-likelihood
+    /// (linear interpolation between queries; `None` if it never does).
+    pub fn queries_to_match(&self, other: &str) -> Option<f64> {
+        let reference = self.config.reference_arm()?;
+        let ig = self.mean_curve(&reference.name, Metric::Ll)?;
+        let target = *self.mean_curve(other, Metric::Ll)?.last()?;
+        queries_to_reach(&ig, target)
     }
 
     /// The printed table: per method final and AUC values (mean ± s.e.), then the t-tests.
@@ -305,7 +446,17 @@ impl SimResults {
         let _ = writeln!(
             s,
             "dataset {} · {} runs · {} queries · K = {} · learner M = {} · true M = {} · seed {}",
-            c.dataset, c.runs, c.queries, c.engine.query_size, c.engine.modes, c.true_modes, c.seed
+            c.dataset,
+            c.runs,
+            c.queries,
+            c.engine.query_size,
+            c.arms
+                .iter()
+                .map(|a| a.modes.to_string())
+                .collect::<Vec<_>>()
+                .join("/"),
+            c.true_modes,
+            c.seed
         );
         let _ = writeln!(
             s,
@@ -330,7 +481,8 @@ impl SimResults {
             };
             let _ = writeln!(
                 s,
-                "paired t-test ig vs {}: AUC MSE {} · AUC LL {}",
+                "paired t-test {} vs {}: AUC MSE {} · AUC LL {}",
+                cmp.reference,
                 cmp.against,
                 fmt(cmp.auc_mse),
                 fmt(cmp.auc_ll)
@@ -344,6 +496,7 @@ impl SimResults {
         serde_json::json!({
             "config": self.config,
             "methods": self.methods,
+            "truths": self.truths,
             "summary": self.summaries(),
             "tests": self.comparisons(),
         })

@@ -1,0 +1,145 @@
+//! PNG figures with plotters: mean (or median) lines over the query budget with shaded bands.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::{Error, Result};
+
+/// DejaVu Sans (its licence is beside it in `assets/fonts/`), compiled in so figures have text on
+/// any machine.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// One line with its band.
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// The line, one value per x.
+    pub center: Vec<f64>,
+    /// Lower edge of the band.
+    pub lower: Vec<f64>,
+    /// Upper edge of the band.
+    pub upper: Vec<f64>,
+    /// Dashed line instead of solid (e.g. a mean beside a median).
+    pub dashed: bool,
+    /// Colour index into the palette (series of one method share it).
+    pub color: usize,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+/// Draws `series` against x = 1..=n into a PNG at `path`.
+pub fn line_chart(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
+    draw(path, title, x_label, y_label, series)
+        .map_err(|e| Error::param("figure", format!("{}: cannot draw: {e}", path.display())))
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let n = series
+        .iter()
+        .map(|s| s.center.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    let values = series
+        .iter()
+        .flat_map(|s| s.center.iter().chain(&s.lower).chain(&s.upper))
+        .copied()
+        .filter(|v| v.is_finite());
+    let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.06).max(1e-6);
+    let root = BitMapBackend::new(path, (960, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(18)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
+        .build_cartesian_2d(1f64..n as f64, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(n.min(16))
+        .x_label_formatter(&|x| format!("{}", x.round() as i64))
+        .light_line_style(RGBColor(235, 235, 235))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    for s in series {
+        let color = PALETTE[s.color % PALETTE.len()];
+        let xs = (1..s.center.len() + 1).map(|x| x as f64);
+        if !s.dashed {
+            let mut band: Vec<(f64, f64)> = xs.clone().zip(s.upper.iter().copied()).collect();
+            let lower: Vec<(f64, f64)> = xs.clone().zip(s.lower.iter().copied()).collect();
+            band.extend(lower.into_iter().rev());
+            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18))))?;
+        }
+        let points: Vec<(f64, f64)> = xs.zip(s.center.iter().copied()).collect();
+        let style = color.stroke_width(3);
+        let drawn = if s.dashed {
+            chart.draw_series(DashedLineSeries::new(points, 10, 6, style))?
+        } else {
+            chart.draw_series(LineSeries::new(points, style))?
+        };
+        let dashed = s.dashed;
+        drawn.label(s.label.clone()).legend(move |(x, y)| {
+            let dash = |a: i32, b: i32| {
+                PathElement::new(vec![(x + a, y), (x + b, y)], color.stroke_width(3))
+            };
+            if dashed {
+                EmptyElement::at((0, 0)) + dash(0, 9) + dash(15, 24)
+            } else {
+                EmptyElement::at((0, 0)) + dash(0, 12) + dash(12, 24)
+            }
+        });
+    }
+    // Keep the legend off the curves: rising curves end top right, so put it bottom right.
+    let rising = series
+        .first()
+        .and_then(|s| Some(s.center.last()? > s.center.first()?))
+        .unwrap_or(false);
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(if rising {
+            SeriesLabelPosition::LowerRight
+        } else {
+            SeriesLabelPosition::UpperRight
+        })
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,300 @@
+//! Learned policy rewards (Fig. 5, App. H.3): after some queries, each mode's MAP reward gets a
+//! policy from the same search that generated the LunarLander set — the cross-entropy method over
+//! the heuristic controller's constants (the paper trained a DQN) — and that policy is scored under
+//! the true reward it was matched to (Hungarian matching of the weights).
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::metrics::hungarian;
+use super::simulate::SimResults;
+use super::stats::{mean, paired_t_test, std_err, TTest};
+use crate::dataset::lunar_lander::{self, policy, CemConfig};
+use crate::dataset::{Dataset, Standardizer};
+use crate::model::Params;
+use crate::{rng, Error, Result};
+
+/// Settings of the evaluation.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolicyRewardConfig {
+    /// Query counts after which policies are learned.
+    pub checkpoints: Vec<usize>,
+    /// The policy search.
+    pub cem: CemConfig,
+    /// Episodes scoring each found policy.
+    pub eval_episodes: usize,
+}
+
+impl Default for PolicyRewardConfig {
+    fn default() -> Self {
+        PolicyRewardConfig {
+            checkpoints: vec![5, 10, 15],
+            cem: CemConfig {
+                population: 12,
+                elites: 3,
+                iterations: 6,
+                episodes: 2,
+                ..CemConfig::DEFAULT
+            },
+            eval_episodes: 10,
+        }
+    }
+}
+
+impl PolicyRewardConfig {
+    /// A small budget for `--quick`.
+    pub fn quick() -> Self {
+        PolicyRewardConfig {
+            checkpoints: vec![5, 10, 15],
+            cem: CemConfig {
+                population: 8,
+                elites: 2,
+                iterations: 3,
+                episodes: 1,
+                ..CemConfig::DEFAULT
+            },
+            eval_episodes: 3,
+        }
+    }
+}
+
+/// Progress ticks of [`evaluate`] for `runs` runs of 2 arms × 2 modes × 3 checkpoints, plus the
+/// oracle's 2 searches per run.
+pub fn ticks(runs: usize) -> u64 {
+    (runs * (2 * 2 * 3 + 2)) as u64
+}
+
+/// The scores: per arm and checkpoint, one value per (run, true mode).
+#[derive(Debug, Clone, Serialize)]
+pub struct PolicyRewards {
+    /// The settings.
+    pub config: PolicyRewardConfig,
+    /// `rewards[arm][checkpoint][run * M + mode]`.
+    pub rewards: Vec<(String, Vec<Vec<f64>>)>,
+    /// Policies searched on the true reward itself: an upper reference, per (run, mode).
+    pub oracle: Vec<f64>,
+    /// Paired t-test of the first arm against the second, per checkpoint.
+    pub tests: Vec<Option<TTest>>,
+}
+
+/// The true reward ω*ᵀ z(φ) of a policy's mean standardised features over episodes.
+fn score(
+    params: &lunar_lander::HeuristicParams,
+    omega: &[f64],
+    standardizer: &Standardizer,
+    seeds: &[u64],
+) -> f64 {
+    let values: Vec<f64> = seeds
+        .iter()
+        .map(|&s| {
+            let phi = policy::features(&policy::run_episode(params, s));
+            let z = standardizer.apply(&phi);
+            z.iter().zip(omega).map(|(a, b)| a * b).sum()
+        })
+        .collect();
+    mean(&values)
+}
+
+/// Weights for the policy search (which rewards wᵀ(φ / FEATURE_SCALES)) equal to a reward ωᵀz on
+/// standardised features z = (φ − μ)/σ, up to a constant.
+fn search_weights(omega: &[f64], standardizer: &Standardizer) -> policy::Features {
+    let mut w = [0.0; policy::N_FEATURES];
+    for (f, wf) in w.iter_mut().enumerate() {
+        let s = standardizer.std[f];
+        *wf = if s > 0.0 {
+            omega[f] * policy::FEATURE_SCALES[f] / s
+        } else {
+            0.0
+        };
+    }
+    w
+}
+
+/// Matches learned modes to true modes by the Hungarian algorithm: `result[true mode] = learned`.
+fn match_modes(truth: &Params, estimate: &Params) -> Vec<usize> {
+    let cost: Vec<Vec<f64>> = (0..truth.modes())
+        .map(|i| {
+            (0..estimate.modes())
+                .map(|j| {
+                    truth
+                        .omega(i)
+                        .iter()
+                        .zip(estimate.omega(j))
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    hungarian(&cost)
+}
+
+/// Runs the evaluation over a LunarLander simulation whose arms learned M = true M modes.
+pub fn evaluate(
+    set: &Dataset,
+    results: &SimResults,
+    config: &PolicyRewardConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<PolicyRewards> {
+    if set.dim() != policy::N_FEATURES || set.name != "lunar_lander" {
+        return Err(Error::param(
+            "dataset",
+            "the policy-reward experiment needs the lunar_lander set",
+        ));
+    }
+    let standardizer = set.standardizer();
+    let sim = &results.config;
+    let modes = sim.true_modes;
+    let seed = sim.seed;
+    // Episode seeds per run, shared by every arm (a paired comparison).
+    let eval_seeds = |run: usize| -> Vec<u64> {
+        (0..config.eval_episodes as u64)
+            .map(|e| rand::Rng::gen(&mut rng::derive(seed ^ 0x5EED, (run as u64) << 16 | e)))
+            .collect()
+    };
+    let mut tasks = Vec::new();
+    for (a, arm) in sim.arms.iter().enumerate() {
+        for (c, &checkpoint) in config.checkpoints.iter().enumerate() {
+            for run in 0..sim.runs {
+                for mode in 0..modes {
+                    tasks.push((a, arm.name.clone(), c, checkpoint, run, mode));
+                }
+            }
+        }
+    }
+    let scores: Vec<((usize, usize, usize, usize), f64)> = tasks
+        .into_par_iter()
+        .map(|(a, name, c, checkpoint, run, mode)| {
+            let curves = &results.methods[&name];
+            let estimate = curves.map[run]
+                .get(checkpoint.min(sim.queries) - 1)
+                .cloned()
+                .flatten()
+                .ok_or_else(|| {
+                    Error::param(
+                        "results",
+                        format!("run {run} of {name} has no MAP after {checkpoint} queries"),
+                    )
+                })?;
+            let truth = &results.truths[run];
+            let learned = match_modes(truth, &estimate)[mode];
+            let w = search_weights(estimate.omega(learned), &standardizer);
+            let search_seed =
+                rand::Rng::gen(&mut rng::derive(seed, (run * 1000 + c * 10 + mode) as u64));
+            let found = policy::search(&w, &config.cem, search_seed);
+            let value = score(
+                &found.params,
+                truth.omega(mode),
+                &standardizer,
+                &eval_seeds(run),
+            );
+            progress();
+            Ok(((a, c, run, mode), value))
+        })
+        .collect::<Result<_>>()?;
+    let oracle: Vec<f64> = (0..sim.runs * modes)
+        .into_par_iter()
+        .map(|k| {
+            let (run, mode) = (k / modes, k % modes);
+            let truth = &results.truths[run];
+            let w = search_weights(truth.omega(mode), &standardizer);
+            let found = policy::search(
+                &w,
+                &config.cem,
+                rand::Rng::gen(&mut rng::derive(seed ^ 0x0AC1E, k as u64)),
+            );
+            progress();
+            score(
+                &found.params,
+                truth.omega(mode),
+                &standardizer,
+                &eval_seeds(run),
+            )
+        })
+        .collect();
+    let mut rewards: Vec<(String, Vec<Vec<f64>>)> = sim
+        .arms
+        .iter()
+        .map(|arm| {
+            (
+                arm.name.clone(),
+                vec![vec![0.0; sim.runs * modes]; config.checkpoints.len()],
+            )
+        })
+        .collect();
+    for ((a, c, run, mode), v) in scores {
+        rewards[a].1[c][run * modes + mode] = v;
+    }
+    let tests = (0..config.checkpoints.len())
+        .map(|c| match rewards.as_slice() {
+            [first, second, ..] => paired_t_test(&first.1[c], &second.1[c]),
+            _ => None,
+        })
+        .collect();
+    Ok(PolicyRewards {
+        config: config.clone(),
+        rewards,
+        oracle,
+        tests,
+    })
+}
+
+impl PolicyRewards {
+    /// The summary section.
+    pub fn summary(&self) -> String {
+        let mut s = String::from(
+            "Policy search: the cross-entropy method over the nine constants of Gymnasium's heuristic controller \
+             (the generator of the lunar_lander set; the paper trained a DQN), maximising each mode's MAP reward; \
+             each policy is scored by the mean true reward ω*ᵀz(φ) of its matched true mode over fixed episodes \
+             (the same for every arm). Values are mean ± s.e. over runs × true modes.\n\n",
+        );
+        let _ = std::fmt::Write::write_fmt(&mut s, format_args!("CEM: population {}, elites {}, iterations {}, episodes per candidate {}; {} scoring episodes.\n\n| after queries | {} | paired t-test p |\n| --- |{}--- |\n",
+            self.config.cem.population, self.config.cem.elites, self.config.cem.iterations, self.config.cem.episodes, self.config.eval_episodes,
+            self.rewards.iter().map(|r| r.0.as_str()).collect::<Vec<_>>().join(" | "),
+            " --- |".repeat(self.rewards.len())));
+        for (c, checkpoint) in self.config.checkpoints.iter().enumerate() {
+            let cells: Vec<String> = self
+                .rewards
+                .iter()
+                .map(|r| format!("{:.3} ± {:.3}", mean(&r.1[c]), std_err(&r.1[c])))
+                .collect();
+            let p = self.tests[c].map_or("n/a".to_string(), |t| {
+                format!("{:.3e} (t = {:.2})", t.p, t.t)
+            });
+            let _ = std::fmt::Write::write_fmt(
+                &mut s,
+                format_args!("| {checkpoint} | {} | {p} |\n", cells.join(" | ")),
+            );
+        }
+        let _ = std::fmt::Write::write_fmt(
+            &mut s,
+            format_args!(
+                "\nReference: a policy searched on the true reward itself scores {:.3} ± {:.3}.\n",
+                mean(&self.oracle),
+                std_err(&self.oracle)
+            ),
+        );
+        s
+    }
+
+    /// One series per arm over the checkpoints (x = checkpoint index + 1 is relabelled in the
+    /// summary), mean ± s.e.
+    pub fn figure_series(&self) -> Vec<super::plot::Series> {
+        self.rewards
+            .iter()
+            .enumerate()
+            .map(|(i, (name, per_checkpoint))| {
+                let m: Vec<f64> = per_checkpoint.iter().map(|v| mean(v)).collect();
+                let se: Vec<f64> = per_checkpoint.iter().map(|v| std_err(v)).collect();
+                super::plot::Series {
+                    label: format!("{name} (x = checkpoint {:?})", self.config.checkpoints),
+                    lower: m.iter().zip(&se).map(|(a, b)| a - b).collect(),
+                    upper: m.iter().zip(&se).map(|(a, b)| a + b).collect(),
+                    center: m,
+                    dashed: false,
+                    color: i,
+                }
+            })
+            .collect()
+    }
+}
