@@ -223,3 +223,34 @@ fn bench_prints_json() {
     }
     assert_eq!(v["samples"], 20);
 }
+
+#[test]
+fn experiments_list_and_run() {
+    mixrank()
+        .args(["experiment", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("unimodal-vs-bimodal"))
+        .stdout(predicate::str::contains("policy-reward"));
+    mixrank()
+        .args(["experiment", "fig-99"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("unknown experiment `fig-99`"));
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["unimodal-vs-bimodal", "unimodal-baseline"] {
+        let out = dir.path().join(name);
+        mixrank()
+            .args(["experiment", name, "--runs", "2", "--queries", "3", "--out"])
+            .arg(&out)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("paired t"));
+        let results: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+        assert!(results.as_object().is_some_and(|o| !o.is_empty()));
+        assert!(std::fs::read_to_string(out.join("summary.md")).unwrap().contains(&format!("# {name}")));
+    }
+    let png = std::fs::read(dir.path().join("unimodal-vs-bimodal/mse.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
