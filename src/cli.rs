@@ -24,6 +24,33 @@ pub enum Command {
     Datasets(DatasetsArgs),
     /// Regenerate a bundled trajectory set with mixrank's own simulators.
     Generate(GenerateArgs),
+    /// Write a Rerun recording of one trajectory, or of a query's trajectories on one timeline.
+    Record(RecordArgs),
+}
+
+/// `mixrank record`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["id", "query"])))]
+pub struct RecordArgs {
+    /// A bundled set's name, or a JSON/CSV file, or a set folder.
+    #[arg(long)]
+    pub dataset: String,
+    /// One trajectory id.
+    #[arg(long)]
+    pub id: Option<String>,
+    /// Comma-separated trajectory ids, shown side by side on one timeline (the "Sync").
+    #[arg(long, value_delimiter = ',')]
+    pub query: Option<Vec<String>>,
+    /// Also copy the recording here (it is always made in the cache folder first).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Open it in the Rerun viewer (in the background).
+    #[arg(long)]
+    pub open: bool,
+    /// Cache folder (default: $MIXRANK_CACHE_DIR, else $XDG_CACHE_HOME/mixrank/recordings,
+    /// else ~/.cache/mixrank/recordings).
+    #[arg(long)]
+    pub cache_dir: Option<PathBuf>,
 }
 
 /// `mixrank generate`.

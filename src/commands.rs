@@ -7,7 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::bench::{self, BenchConfig};
 use crate::cli::{
-    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, GenerateArgs, SimulateArgs,
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, GenerateArgs, RecordArgs,
+    SimulateArgs,
 };
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;
@@ -23,6 +24,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench_command(args),
         Command::Datasets(args) => datasets_command(args),
         Command::Generate(args) => generate_command(args),
+        Command::Record(args) => record_command(args),
     }
 }
 
@@ -234,6 +236,71 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
         set.len(),
         started.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn record_command(args: RecordArgs) -> Result<()> {
+    use crate::viz::{self, OpenOutcome, Recorder};
+    let set = Arc::new(dataset::load(&args.dataset)?);
+    let loaded = std::time::Instant::now();
+    let recorder = Recorder::new(set, args.cache_dir.clone())?;
+    let motion_s = loaded.elapsed().as_secs_f64();
+    let started = std::time::Instant::now();
+    let (recording, cached, what) = match (&args.id, &args.query) {
+        (Some(id), None) => {
+            let cached = recorder.trajectory_cache_path(id)?.is_file();
+            (
+                recorder.record_trajectory(id)?,
+                cached,
+                format!("trajectory `{id}`"),
+            )
+        }
+        (None, Some(ids)) => {
+            let ids: Vec<String> = ids
+                .iter()
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .collect();
+            let cached = recorder.query_cache_path(&ids)?.is_file();
+            let what = format!("query of {} ({})", ids.len(), ids.join(", "));
+            (recorder.record_query(&ids)?, cached, what)
+        }
+        _ => bail!("give exactly one of --id or --query"),
+    };
+    let made_ms = started.elapsed().as_secs_f64() * 1e3;
+    if let Some(note) = &recording.note {
+        eprintln!("note: {note}");
+    }
+    let path = match &args.out {
+        Some(out) => {
+            let bytes = std::fs::read(&recording.path)
+                .with_context(|| format!("cannot read {}", recording.path.display()))?;
+            write_atomic(out, &bytes)?;
+            out.clone()
+        }
+        None => recording.path.clone(),
+    };
+    let shown = if viz::terminal_supports_hyperlinks() {
+        viz::hyperlink(&path, &path.display().to_string())
+    } else {
+        path.display().to_string()
+    };
+    let how = if cached {
+        format!("reused from the cache in {made_ms:.0} ms")
+    } else {
+        format!("made in {made_ms:.0} ms")
+    };
+    println!("{shown}");
+    eprintln!(
+        "{what} of `{}`: {how} (set and motion loaded in {motion_s:.2} s)",
+        recorder.dataset().name
+    );
+    if args.open {
+        match viz::open_in_viewer(&path) {
+            OpenOutcome::Spawned { pid } => eprintln!("opened in the Rerun viewer (pid {pid})"),
+            OpenOutcome::NoViewer { message } => eprintln!("{message}"),
+        }
+    }
     Ok(())
 }
 

@@ -22,6 +22,12 @@ pub enum Error {
     /// A dataset name that is neither bundled nor an existing file.
     #[error("unknown dataset `{0}`: not a bundled set (see `mixrank datasets`) and no such file")]
     UnknownDataset(String),
+    /// A trajectory id that the set does not have.
+    #[error("set `{set}` has no trajectory `{id}`")]
+    UnknownTrajectory { set: String, id: String },
+    /// The Rerun SDK failed to make a recording.
+    #[error("cannot make the Rerun recording {what}: {message}")]
+    Recording { what: String, message: String },
     /// Every possible query has already been asked.
     #[error("no query left to ask: all {0} distinct queries of this set have been asked")]
     QueriesExhausted(u128),

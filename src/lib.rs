@@ -3,9 +3,9 @@
 //! Implements "Learning Multimodal Rewards from Rankings" (Myers, Bıyık, Anari, Sadigh, CoRL 2021):
 //! a mixture of Plackett–Luce models over linear rewards ([`model`]), a multi-chain
 //! Metropolis–Hastings posterior ([`inference`]), information-gain queries found by simulated
-//! annealing ([`query`]), the trajectory sets ([`dataset`]) and the paper's simulated experiments
-//! ([`experiment`]). The engine is synchronous and every stochastic function takes `&mut R: Rng`,
-//! so all results follow from a seed.
+//! annealing ([`query`]), the trajectory sets ([`dataset`]), the paper's simulated experiments
+//! ([`experiment`]) and Rerun replays of trajectories ([`viz`]). The engine is synchronous and
+//! every stochastic function takes `&mut R: Rng`, so all results follow from a seed.
 
 pub mod bench;
 pub mod cli;
@@ -19,5 +19,6 @@ pub mod inference;
 pub mod model;
 pub mod query;
 pub mod rng;
+pub mod viz;
 
 pub use error::{Error, Result};

@@ -49,17 +49,17 @@ const SIDE_ENGINE_AWAY: f64 = 12.0;
 /// Gymnasium uses 17 px (not SIDE_ENGINE_AWAY) for the lateral part of the side impulse point.
 const SIDE_ENGINE_POINT_AWAY: f64 = 17.0;
 /// Lateral distance of each leg from the body origin (px).
-const LEG_AWAY: f64 = 20.0;
+pub const LEG_AWAY: f64 = 20.0;
 /// How far below the body origin the legs reach (px); also used by the observation.
 pub const LEG_DOWN: f64 = 18.0;
 /// Leg half-width (px).
-const LEG_W: f64 = 2.0;
+pub const LEG_W: f64 = 2.0;
 /// Leg half-height (px).
-const LEG_H: f64 = 8.0;
+pub const LEG_H: f64 = 8.0;
 /// Maximum torque of each leg's spring motor.
 const LEG_SPRING_TORQUE: f64 = 40.0;
 /// Lander hull polygon (px, before dividing by SCALE).
-const LANDER_POLY: [(f64, f64); 6] = [
+pub const LANDER_POLY: [(f64, f64); 6] = [
     (-14.0, 17.0),
     (-17.0, 0.0),
     (-17.0, -10.0),

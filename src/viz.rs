@@ -1,0 +1,565 @@
+//! Rerun recordings of trajectories, so the annotator judges motion, not numbers.
+//!
+//! The paper's user studies showed each trajectory as a video, and the web study had a "Sync"
+//! button that restarted all videos of a query at once (Sec. 5, App. I). Here a trajectory's
+//! stored motion ([`crate::dataset::MotionSet`]) becomes a Rerun recording (`.rrd`) on one
+//! duration timeline, [`TIMELINE`], at the episode's real rate:
+//!
+//! - LunarLander ([`lunar`]): terrain, helipad and flags as static 2D line strips; the hull, legs
+//!   and engine flames as shapes that move; the path flown so far; altitude, speed and angle as
+//!   time series.
+//! - Fetch ([`fetch`]): table, shelves and objects as static 3D boxes; the arm's links moving
+//!   (forward kinematics of the stored joints); the gripper path; the banana riding in the
+//!   gripper and falling when dropped, and a knocked-off fruit falling.
+//! - A set without motion ([`points`]): the item as a big point among the whole set (first three
+//!   standardised features), coloured by group.
+//!
+//! Every recording also holds the trajectory's features as a text document, so a file is
+//! readable alone. A query's trajectories share the timeline, each under `query/<i>/` in the
+//! order given (1-based), with a blueprint that lays them out side by side and starts playback
+//! looping: the "Sync". A single trajectory lives under `trajectory/`.
+//!
+//! Recordings are made on demand into a cache folder ([`default_cache_dir`]), keyed by the set's
+//! content, its motion file, the ids and [`RECORDING_FORMAT_VERSION`], so a changed set is never
+//! served a stale file. This is the only module that imports `rerun`.
+
+pub mod fetch;
+pub mod lunar;
+pub mod points;
+mod viewer;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use rerun::blueprint::{
+    Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, Tabs,
+    TextDocumentView, TimePanel, TimeSeriesView, Vertical,
+};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+use sha2::{Digest, Sha256};
+
+use crate::dataset::{Dataset, Motion, MotionSet};
+use crate::{Error, Result};
+
+pub use viewer::{
+    hyperlink, open_in_viewer, open_in_viewer_with, terminal_supports_hyperlinks, viewer_on_path,
+    OpenOutcome, VIEWER_INSTALL,
+};
+
+/// Bumped whenever what a recording contains changes, so cached files are remade.
+pub const RECORDING_FORMAT_VERSION: u32 = 1;
+/// The one timeline every recording uses: seconds since the start of the motion.
+pub const TIMELINE: &str = "time";
+/// Environment variable that overrides the cache folder.
+pub const CACHE_DIR_ENV: &str = "MIXRANK_CACHE_DIR";
+
+/// Colours of the trajectories of a query, in order (the single trajectory gets the first).
+pub(crate) const PALETTE: [[u8; 4]; 8] = [
+    [66, 165, 245, 255],
+    [239, 83, 80, 255],
+    [102, 187, 106, 255],
+    [255, 167, 38, 255],
+    [171, 71, 188, 255],
+    [38, 198, 218, 255],
+    [236, 64, 122, 255],
+    [212, 225, 87, 255],
+];
+
+/// A recording on disk, and what the viewer will show differently from what was asked.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Recording {
+    /// The `.rrd` file.
+    pub path: PathBuf,
+    /// E.g. "this set has no motion: showing the item as a point among the whole set".
+    pub note: Option<String>,
+}
+
+/// What a recording holds, read back from the SDK's in-memory sink (for tests and checks).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RecordingSummary {
+    /// Every entity path that received data, without the leading `/`.
+    pub entity_paths: BTreeSet<String>,
+    /// Entity paths logged as static (timeless) data.
+    pub static_paths: BTreeSet<String>,
+    /// Per timeline, the smallest and largest time logged (nanoseconds for [`TIMELINE`]).
+    pub timelines: BTreeMap<String, (i64, i64)>,
+    /// Whether a blueprint (the viewer layout) is included.
+    pub has_blueprint: bool,
+    /// The note the recording would carry.
+    pub note: Option<String>,
+}
+
+impl RecordingSummary {
+    /// First and last time on [`TIMELINE`], in seconds.
+    pub fn time_span_secs(&self) -> Option<(f64, f64)> {
+        self.timelines
+            .get(TIMELINE)
+            .map(|&(lo, hi)| (lo as f64 * 1e-9, hi as f64 * 1e-9))
+    }
+}
+
+/// Makes (and caches) recordings of one set's trajectories.
+#[derive(Debug)]
+pub struct Recorder {
+    dataset: Arc<Dataset>,
+    motion: Option<MotionSet>,
+    cache_dir: PathBuf,
+    /// Hash of the set's content, its motion file and the format version.
+    key: String,
+}
+
+/// What is being recorded: one trajectory, or a query shown together.
+#[derive(Clone, Copy)]
+enum Selection<'a> {
+    Trajectory(&'a str),
+    Query(&'a [String]),
+}
+
+impl Selection<'_> {
+    fn ids(&self) -> Vec<&str> {
+        match self {
+            Selection::Trajectory(id) => vec![id],
+            Selection::Query(ids) => ids.iter().map(String::as_str).collect(),
+        }
+    }
+
+    fn prefix(&self, index: usize) -> String {
+        match self {
+            Selection::Trajectory(_) => "trajectory".into(),
+            Selection::Query(_) => format!("query/{}", index + 1),
+        }
+    }
+}
+
+/// The cache folder: `$MIXRANK_CACHE_DIR`, else `$XDG_CACHE_HOME/mixrank/recordings`, else
+/// `~/.cache/mixrank/recordings`, else a folder under the system's temporary directory.
+pub fn default_cache_dir() -> PathBuf {
+    let non_empty = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    if let Some(dir) = non_empty(CACHE_DIR_ENV) {
+        return PathBuf::from(dir);
+    }
+    if let Some(xdg) = non_empty("XDG_CACHE_HOME") {
+        return PathBuf::from(xdg).join("mixrank").join("recordings");
+    }
+    if let Some(home) = non_empty("HOME") {
+        return PathBuf::from(home)
+            .join(".cache")
+            .join("mixrank")
+            .join("recordings");
+    }
+    std::env::temp_dir().join("mixrank-recordings")
+}
+
+impl Recorder {
+    /// Loads and checks the set's motion once (a set without motion is shown as points);
+    /// `cache_dir` `None` means [`default_cache_dir`]. The folder is created on first write.
+    pub fn new(dataset: Arc<Dataset>, cache_dir: Option<PathBuf>) -> Result<Recorder> {
+        let motion = dataset.motion()?;
+        let mut h = Sha256::new();
+        h.update(dataset.content_hash().as_bytes());
+        h.update(RECORDING_FORMAT_VERSION.to_le_bytes());
+        if let Some(path) = &dataset.motion_path {
+            // The content hash covers ids and features only; the motion file matters too.
+            let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
+            h.update(Sha256::digest(&bytes));
+        }
+        let key = format!("{:x}", h.finalize());
+        Ok(Recorder {
+            dataset,
+            motion,
+            cache_dir: cache_dir.unwrap_or_else(default_cache_dir),
+            key,
+        })
+    }
+
+    /// The set.
+    pub fn dataset(&self) -> &Dataset {
+        &self.dataset
+    }
+
+    /// Whether the set has motion (otherwise items are shown as points).
+    pub fn has_motion(&self) -> bool {
+        self.motion.is_some()
+    }
+
+    /// Where recordings are cached.
+    pub fn cache_dir(&self) -> &Path {
+        &self.cache_dir
+    }
+
+    /// One trajectory's recording, made now or reused from the cache.
+    pub fn record_trajectory(&self, id: &str) -> Result<Recording> {
+        self.record(Selection::Trajectory(id))
+    }
+
+    /// All of a query's trajectories side by side on one timeline (the "Sync"), made now or
+    /// reused from the cache.
+    pub fn record_query(&self, ids: &[String]) -> Result<Recording> {
+        self.record(Selection::Query(ids))
+    }
+
+    /// The cache file [`Self::record_trajectory`] writes, whether or not it exists yet.
+    pub fn trajectory_cache_path(&self, id: &str) -> Result<PathBuf> {
+        self.check(Selection::Trajectory(id))?;
+        Ok(self.cache_path(Selection::Trajectory(id)))
+    }
+
+    /// The cache file [`Self::record_query`] writes, whether or not it exists yet.
+    pub fn query_cache_path(&self, ids: &[String]) -> Result<PathBuf> {
+        self.check(Selection::Query(ids))?;
+        Ok(self.cache_path(Selection::Query(ids)))
+    }
+
+    /// What [`Self::record_trajectory`] would write, read back from an in-memory sink.
+    pub fn summarize_trajectory(&self, id: &str) -> Result<RecordingSummary> {
+        self.summarize(Selection::Trajectory(id))
+    }
+
+    /// What [`Self::record_query`] would write, read back from an in-memory sink.
+    pub fn summarize_query(&self, ids: &[String]) -> Result<RecordingSummary> {
+        self.summarize(Selection::Query(ids))
+    }
+
+    fn check(&self, sel: Selection<'_>) -> Result<()> {
+        let ids = sel.ids();
+        if ids.is_empty() {
+            return Err(Error::param("query", "names no trajectory"));
+        }
+        for (i, id) in ids.iter().enumerate() {
+            if self.dataset.index_of(id).is_none() {
+                return Err(Error::UnknownTrajectory {
+                    set: self.dataset.name.clone(),
+                    id: id.to_string(),
+                });
+            }
+            if ids[..i].contains(id) {
+                return Err(Error::param("query", format!("lists `{id}` twice")));
+            }
+        }
+        Ok(())
+    }
+
+    fn note(&self) -> Option<String> {
+        (!self.has_motion()).then(|| {
+            format!(
+                "set `{}` has no motion: showing the item as a point among the whole set",
+                self.dataset.name
+            )
+        })
+    }
+
+    fn cache_path(&self, sel: Selection<'_>) -> PathBuf {
+        let ids = sel.ids();
+        let mut h = Sha256::new();
+        for id in &ids {
+            h.update(id.as_bytes());
+            h.update([0]);
+        }
+        let ids_hash = format!("{:x}", h.finalize());
+        let kind = match sel {
+            Selection::Trajectory(_) => "t",
+            Selection::Query(_) => "q",
+        };
+        // Readable but bounded; the hash keeps sanitised or truncated names apart.
+        let mut readable: String = ids.join("+").chars().map(sanitize).take(60).collect();
+        if readable.is_empty() {
+            readable.push('_');
+        }
+        let name = format!(
+            "{}-{}-{kind}-{readable}-{}-r{RECORDING_FORMAT_VERSION}.rrd",
+            self.dataset
+                .name
+                .chars()
+                .map(sanitize)
+                .take(40)
+                .collect::<String>(),
+            &self.key[..16],
+            &ids_hash[..12],
+        );
+        self.cache_dir.join(name)
+    }
+
+    fn record(&self, sel: Selection<'_>) -> Result<Recording> {
+        self.check(sel)?;
+        let path = self.cache_path(sel);
+        let note = self.note();
+        if path.is_file() {
+            return Ok(Recording { path, note });
+        }
+        let (rec, storage) = self.memory_stream(sel)?;
+        self.log_all(&rec, sel)?;
+        let bytes = storage
+            .drain_as_bytes()
+            .map_err(|e| recording_error(&self.describe(sel), e))?;
+        std::fs::create_dir_all(&self.cache_dir).map_err(|e| {
+            Error::io(
+                &self.cache_dir,
+                "cannot create the recording cache folder",
+                e,
+            )
+        })?;
+        write_unique_atomic(&path, &bytes)?;
+        Ok(Recording { path, note })
+    }
+
+    fn summarize(&self, sel: Selection<'_>) -> Result<RecordingSummary> {
+        self.check(sel)?;
+        let (rec, storage) = self.memory_stream(sel)?;
+        self.log_all(&rec, sel)?;
+        let mut summary = RecordingSummary {
+            note: self.note(),
+            ..Default::default()
+        };
+        for msg in storage.take() {
+            let rerun::log::LogMsg::ArrowMsg(store, arrow) = &msg else {
+                continue;
+            };
+            if store.kind() == rerun::StoreKind::Blueprint {
+                summary.has_blueprint = true;
+                continue;
+            }
+            let chunk = rerun::log::Chunk::from_arrow_msg(arrow)
+                .map_err(|e| recording_error(&self.describe(sel), e))?;
+            let path = chunk.entity_path().to_string();
+            let path = path.trim_start_matches('/').to_string();
+            if chunk.is_static() {
+                summary.static_paths.insert(path.clone());
+            }
+            for (name, column) in chunk.timelines() {
+                let range = column.time_range();
+                let entry = summary
+                    .timelines
+                    .entry(name.to_string())
+                    .or_insert((i64::MAX, i64::MIN));
+                entry.0 = entry.0.min(range.min().as_i64());
+                entry.1 = entry.1.max(range.max().as_i64());
+            }
+            summary.entity_paths.insert(path);
+        }
+        Ok(summary)
+    }
+
+    fn describe(&self, sel: Selection<'_>) -> String {
+        match sel {
+            Selection::Trajectory(id) => format!("of `{id}` in set `{}`", self.dataset.name),
+            Selection::Query(ids) => {
+                format!("of query {} in set `{}`", ids.join(","), self.dataset.name)
+            }
+        }
+    }
+
+    fn memory_stream(
+        &self,
+        sel: Selection<'_>,
+    ) -> Result<(RecordingStream, rerun::sink::MemorySinkStorage)> {
+        let name = self.cache_path(sel);
+        let recording_id = name
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.key.clone());
+        RecordingStreamBuilder::new("mixrank")
+            .recording_id(recording_id)
+            .memory()
+            .map_err(|e| recording_error(&self.describe(sel), e))
+    }
+
+    /// Logs the blueprint, then every trajectory of the selection under its prefix.
+    fn log_all(&self, rec: &RecordingStream, sel: Selection<'_>) -> Result<()> {
+        let what = self.describe(sel);
+        let err = |e: rerun::RecordingStreamError| recording_error(&what, e);
+        let ids = sel.ids();
+        let prefixes: Vec<String> = (0..ids.len()).map(|i| sel.prefix(i)).collect();
+        self.blueprint(&ids, &prefixes)
+            .send(rec, Default::default())
+            .map_err(err)?;
+        if self.motion.is_none() {
+            points::log_set(rec, &self.dataset).map_err(err)?;
+        }
+        for (i, (id, prefix)) in ids.iter().zip(&prefixes).enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let label = match sel {
+                Selection::Trajectory(_) => id.to_string(),
+                Selection::Query(_) => format!("{}: {id}", i + 1),
+            };
+            rec.log_static(
+                format!("{prefix}/features"),
+                &rerun::TextDocument::from_markdown(self.features_markdown(id, &label)),
+            )
+            .map_err(err)?;
+            match self.motion.as_ref().and_then(|m| m.get(id)) {
+                Some(Motion::LunarLander(m)) => lunar::log(rec, prefix, m, color, &label),
+                Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label),
+                None => points::log_item(rec, prefix, &self.dataset, id, color, &label),
+            }
+            .map_err(err)?;
+            rec.reset_time();
+        }
+        Ok(())
+    }
+
+    /// The layout: one spatial view per trajectory side by side, the time series below, the
+    /// features in tabs; playback starts at once and loops.
+    fn blueprint(&self, ids: &[&str], prefixes: &[String]) -> Blueprint {
+        let is_lunar = matches!(self.motion, Some(MotionSet::LunarLander { .. }));
+        let is_fetch = matches!(self.motion, Some(MotionSet::Fetch { .. }));
+        let title = |i: usize| {
+            if ids.len() == 1 {
+                ids[i].to_string()
+            } else {
+                format!("{}: {}", i + 1, ids[i])
+            }
+        };
+        let mut rows: Vec<ContainerLike> = Vec::new();
+        let scenes: Vec<ContainerLike> = if is_lunar || is_fetch {
+            (0..ids.len())
+                .map(|i| {
+                    let origin = format!("/{}", prefixes[i]);
+                    if is_lunar {
+                        Spatial2DView::new(title(i)).with_origin(origin).into()
+                    } else {
+                        Spatial3DView::new(title(i)).with_origin(origin).into()
+                    }
+                })
+                .collect()
+        } else {
+            vec![
+                Spatial3DView::new(format!("{} (features)", self.dataset.name))
+                    .with_origin("/")
+                    .into(),
+            ]
+        };
+        rows.push(if scenes.len() <= 3 {
+            Horizontal::new(scenes).into()
+        } else {
+            Grid::new(scenes).into()
+        });
+        let series: &[(&str, &str)] = if is_lunar {
+            &lunar::SERIES
+        } else if is_fetch {
+            &fetch::SERIES
+        } else {
+            &[]
+        };
+        if !series.is_empty() {
+            let views: Vec<ContainerLike> = series
+                .iter()
+                .map(|(entity, name)| {
+                    let contents: Vec<String> = prefixes
+                        .iter()
+                        .map(|p| format!("+ /{p}/series/{entity}"))
+                        .collect();
+                    TimeSeriesView::new(*name)
+                        .with_origin("/")
+                        .with_contents(contents)
+                        .into()
+                })
+                .collect();
+            rows.push(Horizontal::new(views).into());
+        }
+        let docs: Vec<ContainerLike> = (0..ids.len())
+            .map(|i| {
+                TextDocumentView::new(format!("features {}", title(i)))
+                    .with_origin(format!("/{}/features", prefixes[i]))
+                    .into()
+            })
+            .collect();
+        rows.push(Tabs::new(docs).into());
+        let shares: Vec<f32> = match rows.len() {
+            3 => vec![3.0, 1.5, 1.0],
+            _ => vec![3.0, 1.0],
+        };
+        let mut time_panel = TimePanel::new().with_timeline(TIMELINE);
+        if self.motion.is_some() {
+            time_panel = time_panel
+                .with_play_state(rerun::blueprint::components::PlayState::Playing)
+                .with_loop_mode(rerun::blueprint::components::LoopMode::All);
+        }
+        Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel)
+    }
+
+    /// The features (and scalar metadata) of one trajectory as Markdown.
+    fn features_markdown(&self, id: &str, label: &str) -> String {
+        use std::fmt::Write as _;
+        let set = &self.dataset;
+        let mut s = format!("## {label}\n\nset `{}` · trajectory `{id}`\n\n", set.name);
+        let Some(t) = set.index_of(id).map(|i| &set.trajectories[i]) else {
+            return s;
+        };
+        let _ = writeln!(s, "| feature | value |\n|---|---:|");
+        for (name, value) in set.feature_names.iter().zip(&t.features) {
+            let _ = writeln!(s, "| {name} | {value:.6} |");
+        }
+        let scalars: Vec<(&String, String)> = t
+            .metadata
+            .iter()
+            .filter_map(|(k, v)| match v {
+                serde_json::Value::Number(n) => Some((k, n.to_string())),
+                serde_json::Value::Bool(b) => Some((k, b.to_string())),
+                serde_json::Value::String(x) => Some((k, x.clone())),
+                _ => None,
+            })
+            .collect();
+        if !scalars.is_empty() {
+            let _ = writeln!(s, "\n| field | value |\n|---|---:|");
+            for (k, v) in scalars {
+                let _ = writeln!(s, "| {k} | {v} |");
+            }
+        }
+        if let Some(m) = self.motion.as_ref().and_then(|m| m.get(id)) {
+            let _ = writeln!(s, "\nduration {:.2} s", m.duration());
+        }
+        s
+    }
+}
+
+fn sanitize(c: char) -> char {
+    if c.is_ascii_alphanumeric() || c == '.' || c == '_' || c == '-' {
+        c
+    } else {
+        '_'
+    }
+}
+
+fn recording_error(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Recording {
+        what: what.to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes via a temporary file unique to this process and call, then renames, so concurrent
+/// writers of the same recording (TUI and CLI, or two threads) never see a half-written file.
+fn write_unique_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "recording.rrd".into());
+    let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+    let result = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, "cannot write the recording", e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sanitize_keeps_safe_characters_only() {
+        let s: String = "a/b c:d_e-1.2".chars().map(sanitize).collect();
+        assert_eq!(s, "a_b_c_d_e-1.2");
+    }
+}

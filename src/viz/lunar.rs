@@ -1,0 +1,234 @@
+//! A LunarLander episode as a 2D recording (paper App. G.1), drawn like Gymnasium's renderer.
+//!
+//! Rerun's 2D views put y downwards (image convention), so world height `y` is drawn at
+//! `H − y` ([`crate::dataset::lunar_lander::env::H`]); the time series carry the true values.
+//! The motion stores the hull's pose and each leg's ground contact, not the legs' angles, so the
+//! legs are drawn at their spring's rest angle and turn green while they touch the ground.
+
+use rerun::{Color, LineStrips2D, RecordingStream, RecordingStreamResult, Scalars, SeriesLines};
+
+use super::TIMELINE;
+use crate::dataset::lunar_lander::env::H;
+use crate::dataset::lunar_lander::env::{LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_W, SCALE, W};
+use crate::dataset::lunar_lander::LunarMotion;
+
+/// The time series under `<prefix>/series/`: entity name and view title.
+pub const SERIES: [(&str, &str); 3] = [
+    ("altitude", "altitude above the pad (m)"),
+    ("speed", "speed (m/s)"),
+    ("angle", "angle (deg)"),
+];
+
+/// Rest angle of each leg relative to the hull: the joint limit its spring motor pushes to.
+const LEG_REST_ANGLE: f64 = 0.4;
+/// Gymnasium's flag pole height and flag size (px).
+const FLAG_POLE: f64 = 50.0;
+
+const GROUND: [u8; 4] = [200, 200, 200, 255];
+const PAD: [u8; 4] = [230, 200, 60, 255];
+const CONTACT: [u8; 4] = [60, 220, 90, 255];
+const FLAME: [u8; 4] = [255, 140, 30, 255];
+const FRAME: [u8; 4] = [90, 90, 90, 255];
+
+/// A point in hull coordinates (px) to the screen, for a hull at `(x, y)` turned by `angle`.
+fn hull_to_screen(x: f64, y: f64, angle: f64, (px, py): (f64, f64)) -> [f32; 2] {
+    let (s, c) = angle.sin_cos();
+    let (lx, ly) = (px / SCALE, py / SCALE);
+    screen(x + c * lx - s * ly, y + s * lx + c * ly)
+}
+
+fn screen(x: f64, y: f64) -> [f32; 2] {
+    [x as f32, (H - y) as f32]
+}
+
+/// The hull outline, closed.
+pub fn hull(x: f64, y: f64, angle: f64) -> Vec<[f32; 2]> {
+    let mut pts: Vec<[f32; 2]> = LANDER_POLY
+        .iter()
+        .map(|&p| hull_to_screen(x, y, angle, p))
+        .collect();
+    pts.push(pts[0]);
+    pts
+}
+
+/// Both legs as closed rectangles: the +x leg first, then the −x leg.
+pub fn legs(x: f64, y: f64, angle: f64) -> [Vec<[f32; 2]>; 2] {
+    [1.0, -1.0].map(|side: f64| {
+        // The leg's centre hangs below the hull origin at the joint's rest angle.
+        let rel = side * LEG_REST_ANGLE;
+        let (s, c) = (angle + rel).sin_cos();
+        let (ax, ay) = (side * LEG_AWAY, -LEG_DOWN);
+        let (cx, cy) = (c * ax - s * ay, s * ax + c * ay);
+        let corner = |u: f64, v: f64| {
+            let (ux, uy) = (u * LEG_W, v * LEG_H);
+            let (wx, wy) = (cx + c * ux - s * uy, cy + s * ux + c * uy);
+            screen(x + wx / SCALE, y + wy / SCALE)
+        };
+        vec![
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+            corner(1.0, 1.0),
+            corner(-1.0, 1.0),
+            corner(-1.0, -1.0),
+        ]
+    })
+}
+
+/// The flame of `engine` (1 left, 2 main, 3 right; anything else: none), as a triangle.
+/// The left engine (action 1) pushes the lander left, so its exhaust leaves on the +x side.
+pub fn flame(x: f64, y: f64, angle: f64, engine: u8) -> Option<Vec<[f32; 2]>> {
+    let tri: [(f64, f64); 3] = match engine {
+        2 => [(-5.0, -10.0), (0.0, -28.0), (5.0, -10.0)],
+        1 => [(15.0, 10.0), (27.0, 14.0), (15.0, 18.0)],
+        3 => [(-15.0, 10.0), (-27.0, 14.0), (-15.0, 18.0)],
+        _ => return None,
+    };
+    let mut pts: Vec<[f32; 2]> = tri
+        .iter()
+        .map(|&p| hull_to_screen(x, y, angle, p))
+        .collect();
+    pts.push(pts[0]);
+    Some(pts)
+}
+
+/// Logs one episode under `prefix`: static scene, then one frame per stored state at
+/// `k / rate_hz` seconds on [`TIMELINE`].
+pub fn log(
+    rec: &RecordingStream,
+    prefix: &str,
+    m: &LunarMotion,
+    color: [u8; 4],
+    label: &str,
+) -> RecordingStreamResult<()> {
+    let terrain: Vec<[f32; 2]> = m
+        .terrain_x
+        .iter()
+        .zip(&m.terrain_y)
+        .map(|(&x, &y)| screen(x, y))
+        .collect();
+    rec.log_static(
+        format!("{prefix}/scene/terrain"),
+        &LineStrips2D::new([terrain])
+            .with_colors([GROUND])
+            .with_radii([0.04]),
+    )?;
+    let [pad_l, pad_r, pad_y] = m.helipad;
+    let pole = FLAG_POLE / SCALE;
+    let flags = [pad_l, pad_r].map(|fx| {
+        vec![
+            screen(fx, pad_y),
+            screen(fx, pad_y + pole),
+            screen(fx + 25.0 / SCALE, pad_y + pole - 5.0 / SCALE),
+            screen(fx, pad_y + pole - 10.0 / SCALE),
+        ]
+    });
+    rec.log_static(
+        format!("{prefix}/scene/helipad"),
+        &LineStrips2D::new([
+            vec![screen(pad_l, pad_y), screen(pad_r, pad_y)],
+            flags[0].clone(),
+            flags[1].clone(),
+        ])
+        .with_colors([PAD])
+        .with_radii([0.06, 0.03, 0.03]),
+    )?;
+    // The screen's edges, so every view frames the whole world the same way.
+    rec.log_static(
+        format!("{prefix}/scene/frame"),
+        &LineStrips2D::new([vec![
+            [0.0, 0.0],
+            [W as f32, 0.0],
+            [W as f32, H as f32],
+            [0.0, H as f32],
+            [0.0, 0.0],
+        ]])
+        .with_colors([FRAME])
+        .with_radii([0.02]),
+    )?;
+    for (entity, name) in SERIES {
+        rec.log_static(
+            format!("{prefix}/series/{entity}"),
+            &SeriesLines::new()
+                .with_colors([color])
+                .with_names([format!("{label} {name}")]),
+        )?;
+    }
+
+    let mut path: Vec<[f32; 2]> = Vec::with_capacity(m.x.len());
+    for k in 0..m.x.len() {
+        let (x, y, a) = (m.x[k], m.y[k], m.angle[k]);
+        rec.set_duration_secs(TIMELINE, k as f64 / m.rate_hz);
+        rec.log(
+            format!("{prefix}/lander/body"),
+            &LineStrips2D::new([hull(x, y, a)])
+                .with_colors([color])
+                .with_radii([0.05])
+                .with_labels([label]),
+        )?;
+        let contact = [m.leg_right[k], m.leg_left[k]];
+        rec.log(
+            format!("{prefix}/lander/legs"),
+            &LineStrips2D::new(legs(x, y, a))
+                .with_colors(contact.map(|c| Color::from(if c { CONTACT } else { color })))
+                .with_radii([0.04]),
+        )?;
+        match flame(x, y, a, m.engine[k]) {
+            Some(f) => rec.log(
+                format!("{prefix}/lander/flame"),
+                &LineStrips2D::new([f])
+                    .with_colors([FLAME])
+                    .with_radii([0.05]),
+            )?,
+            None => rec.log(
+                format!("{prefix}/lander/flame"),
+                &LineStrips2D::clear_fields(),
+            )?,
+        }
+        path.push(screen(x, y));
+        rec.log(
+            format!("{prefix}/path"),
+            &LineStrips2D::new([path.clone()])
+                .with_colors([[color[0], color[1], color[2], 140]])
+                .with_radii([0.02]),
+        )?;
+        let speed = m.vx[k].hypot(m.vy[k]);
+        for (entity, value) in [
+            ("altitude", y - pad_y),
+            ("speed", speed),
+            ("angle", a.to_degrees()),
+        ] {
+            rec.log(format!("{prefix}/series/{entity}"), &Scalars::single(value))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn upright_hull_is_drawn_above_its_origin() {
+        let pts = hull(10.0, 5.0, 0.0);
+        assert_eq!(pts.len(), LANDER_POLY.len() + 1);
+        // Screen y grows downwards: the top of the hull (+17 px) has the smallest screen y.
+        let top = pts.iter().map(|p| p[1]).fold(f32::MAX, f32::min);
+        assert!((f64::from(top) - (H - 5.0 - 17.0 / SCALE)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn legs_hang_below_and_to_either_side() {
+        let [right, left] = legs(10.0, 5.0, 0.0);
+        let mean_x = |l: &[[f32; 2]]| l[..4].iter().map(|p| f64::from(p[0])).sum::<f64>() / 4.0;
+        assert!(mean_x(&right) > 10.0 && mean_x(&left) < 10.0);
+        assert!(right.iter().all(|p| f64::from(p[1]) > H - 5.0));
+    }
+
+    #[test]
+    fn only_engines_have_flames() {
+        assert!(flame(0.0, 0.0, 0.0, 0).is_none());
+        for e in 1..=3 {
+            assert!(flame(0.0, 0.0, 0.0, e).is_some());
+        }
+    }
+}

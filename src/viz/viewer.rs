@@ -1,0 +1,213 @@
+//! Opening a recording in the Rerun viewer without ever blocking the caller, and terminal
+//! hyperlinks to the file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// How to get the viewer: the Python package whose version matches the SDK that writes the files.
+pub const VIEWER_INSTALL: &str = "pip install rerun-sdk==0.36.3";
+
+/// How long [`open_in_viewer`] watches a fresh viewer for an immediate exit.
+const EARLY_EXIT_WINDOW: Duration = Duration::from_millis(200);
+
+/// What [`open_in_viewer`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OpenOutcome {
+    /// The viewer runs in the background.
+    Spawned {
+        /// Its process id.
+        pid: u32,
+    },
+    /// No viewer is running: none is on `PATH`, it could not be started, or it exited within
+    /// 200 ms (e.g. no display). The message says which, names the file and how to get or run
+    /// the viewer.
+    NoViewer {
+        /// One paragraph for the user.
+        message: String,
+    },
+}
+
+/// The `rerun` executable on `PATH`, if any.
+pub fn viewer_on_path() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join("rerun"))
+        .find(|p| is_executable(p))
+}
+
+#[cfg(unix)]
+fn is_executable(p: &Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    p.metadata()
+        .is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+}
+
+#[cfg(not(unix))]
+fn is_executable(p: &Path) -> bool {
+    p.is_file() || p.with_extension("exe").is_file()
+}
+
+/// Opens `path` in the viewer found on `PATH` (see [`open_in_viewer_with`]).
+pub fn open_in_viewer(path: &Path) -> OpenOutcome {
+    match viewer_on_path() {
+        Some(viewer) => open_in_viewer_with(&viewer, path),
+        None => OpenOutcome::NoViewer {
+            message: format!(
+                "no Rerun viewer (`rerun`) on PATH. The recording is {}. Get the viewer with \
+                 `{VIEWER_INSTALL}` (its version matches the SDK that wrote the file), then run \
+                 `rerun {}`.",
+                path.display(),
+                path.display()
+            ),
+        },
+    }
+}
+
+/// Starts `viewer FILE` in the background with no terminal input and output, so it can never
+/// take over the caller's terminal, and returns after at most ~200 ms. A viewer that exits
+/// within that time is reported as [`OpenOutcome::NoViewer`] with the end of its error output
+/// (kept in `FILE.viewer.log`). A background thread reaps the process when it ends.
+pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
+    let log_path = {
+        let mut s = path.as_os_str().to_owned();
+        s.push(".viewer.log");
+        PathBuf::from(s)
+    };
+    let stderr = std::fs::File::create(&log_path)
+        .map(Stdio::from)
+        .unwrap_or_else(|_| Stdio::null());
+    let child = Command::new(viewer)
+        .arg(path)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => {
+            return OpenOutcome::NoViewer {
+                message: format!(
+                    "cannot start the viewer {}: {e}. The recording is {}; get the viewer with \
+                     `{VIEWER_INSTALL}`.",
+                    viewer.display(),
+                    path.display()
+                ),
+            }
+        }
+    };
+    let started = Instant::now();
+    while started.elapsed() < EARLY_EXIT_WINDOW {
+        match child.try_wait() {
+            Ok(Some(status)) => {
+                let tail = std::fs::read_to_string(&log_path)
+                    .map(|s| last_lines(&s, 3))
+                    .unwrap_or_default();
+                let said = if tail.is_empty() {
+                    String::new()
+                } else {
+                    format!(" It said: {tail}")
+                };
+                return OpenOutcome::NoViewer {
+                    message: format!(
+                        "the viewer {} exited at once ({status}).{said} The recording is {}; \
+                         open it on a machine with a display (`rerun {}`), or reinstall the \
+                         viewer with `{VIEWER_INSTALL}`.",
+                        viewer.display(),
+                        path.display(),
+                        path.display()
+                    ),
+                };
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+            Err(_) => break,
+        }
+    }
+    let pid = child.id();
+    // Reap it whenever it ends, so no zombie is left behind.
+    std::thread::spawn(move || {
+        let _ = child.wait();
+    });
+    OpenOutcome::Spawned { pid }
+}
+
+fn last_lines(s: &str, n: usize) -> String {
+    let lines: Vec<&str> = s.lines().filter(|l| !l.trim().is_empty()).collect();
+    lines[lines.len().saturating_sub(n)..].join(" / ")
+}
+
+/// `text` as an OSC 8 terminal hyperlink to `path` (a `file://` URL of its absolute path).
+/// Terminals without OSC 8 support show just `text`; see [`terminal_supports_hyperlinks`].
+pub fn hyperlink(path: &Path, text: &str) -> String {
+    let absolute = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .map(|d| d.join(path))
+            .unwrap_or_else(|_| path.to_path_buf())
+    };
+    let mut url = String::from("file://");
+    for b in absolute.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            url.push(b as char);
+        } else {
+            url.push_str(&format!("%{b:02X}"));
+        }
+    }
+    format!("\x1b]8;;{url}\x1b\\{text}\x1b]8;;\x1b\\")
+}
+
+/// A best guess whether standard output is a terminal that understands OSC 8 hyperlinks.
+/// `FORCE_HYPERLINK=1` or `=0` overrides it.
+pub fn terminal_supports_hyperlinks() -> bool {
+    use std::io::IsTerminal;
+    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    if let Some(force) = var("FORCE_HYPERLINK") {
+        return force != "0";
+    }
+    if !std::io::stdout().is_terminal() || var("TERM").is_some_and(|t| t == "dumb") {
+        return false;
+    }
+    let known_program = var("TERM_PROGRAM").is_some_and(|p| {
+        [
+            "iTerm.app",
+            "WezTerm",
+            "vscode",
+            "ghostty",
+            "Hyper",
+            "Tabby",
+        ]
+        .contains(&p.as_str())
+    });
+    let vte = var("VTE_VERSION")
+        .and_then(|v| v.parse::<u32>().ok())
+        .is_some_and(|v| v >= 5000);
+    known_program
+        || vte
+        || [
+            "WT_SESSION",
+            "KONSOLE_VERSION",
+            "KITTY_WINDOW_ID",
+            "WEZTERM_EXECUTABLE",
+        ]
+        .iter()
+        .any(|k| var(k).is_some())
+        || var("TERM")
+            .is_some_and(|t| t.contains("kitty") || t.contains("alacritty") || t == "foot")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hyperlink_wraps_text_in_osc8_with_an_encoded_url() {
+        let s = hyperlink(Path::new("/tmp/a b.rrd"), "open");
+        assert_eq!(s, "\x1b]8;;file:///tmp/a%20b.rrd\x1b\\open\x1b]8;;\x1b\\");
+    }
+
+    #[test]
+    fn last_lines_keeps_the_end() {
+        assert_eq!(last_lines("a\n\nb\nc\nd\n", 2), "c / d");
+    }
+}
