@@ -360,10 +360,13 @@ impl Recorder {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| self.key.clone());
-        RecordingStreamBuilder::new("mixrank")
+        let (rec, storage) = RecordingStreamBuilder::new("mixrank")
             .recording_id(recording_id)
             .memory()
-            .map_err(|e| recording_error(&self.describe(sel), e))
+            .map_err(|e| recording_error(&self.describe(sel), e))?;
+        // One timeline only: wall-clock `log_time` would be noise beside the motion's time.
+        rec.set_log_time_enabled(false);
+        Ok((rec, storage))
     }
 
     /// Logs the blueprint, then every trajectory of the selection under its prefix.

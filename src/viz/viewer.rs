@@ -101,7 +101,7 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
         match child.try_wait() {
             Ok(Some(status)) => {
                 let tail = std::fs::read_to_string(&log_path)
-                    .map(|s| last_lines(&s, 3))
+                    .map(|s| complaint(&s))
                     .unwrap_or_default();
                 let said = if tail.is_empty() {
                     String::new()
@@ -131,9 +131,41 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
     OpenOutcome::Spawned { pid }
 }
 
-fn last_lines(s: &str, n: usize) -> String {
-    let lines: Vec<&str> = s.lines().filter(|l| !l.trim().is_empty()).collect();
-    lines[lines.len().saturating_sub(n)..].join(" / ")
+/// The viewer's last error line (else its last line), without colour codes, at most 300 chars.
+fn complaint(log: &str) -> String {
+    let plain = strip_ansi(log);
+    let lines: Vec<&str> = plain
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let pick = lines
+        .iter()
+        .rev()
+        .find(|l| l.to_ascii_lowercase().contains("error"))
+        .or(lines.last())
+        .copied()
+        .unwrap_or("");
+    pick.chars().take(300).collect()
+}
+
+/// Removes ANSI CSI escape sequences (`ESC [ ... letter`).
+fn strip_ansi(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c == '\x1b' && chars.peek() == Some(&'[') {
+            chars.next();
+            for d in chars.by_ref() {
+                if d.is_ascii_alphabetic() {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// `text` as an OSC 8 terminal hyperlink to `path` (a `file://` URL of its absolute path).
@@ -207,7 +239,9 @@ mod tests {
     }
 
     #[test]
-    fn last_lines_keeps_the_end() {
-        assert_eq!(last_lines("a\n\nb\nc\nd\n", 2), "c / d");
+    fn complaint_prefers_the_error_line_without_colours() {
+        let log = "\x1b[2mINFO\x1b[0m started\nError: no display\nbye\n";
+        assert_eq!(complaint(log), "Error: no display");
+        assert_eq!(complaint("a\n\nb\n"), "b");
     }
 }
