@@ -102,13 +102,23 @@ impl RecordingSummary {
 }
 
 /// Makes (and caches) recordings of one set's trajectories.
-#[derive(Debug)]
 pub struct Recorder {
     dataset: Arc<Dataset>,
     motion: Option<MotionSet>,
     cache_dir: PathBuf,
     /// Hash of the set's content, its motion file and the format version.
     key: String,
+}
+
+impl std::fmt::Debug for Recorder {
+    // The motion set is megabytes; name it instead of printing it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("dataset", &self.dataset.name)
+            .field("has_motion", &self.motion.is_some())
+            .field("cache_dir", &self.cache_dir)
+            .finish()
+    }
 }
 
 /// What is being recorded: one trajectory, or a query shown together.

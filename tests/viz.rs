@@ -149,6 +149,21 @@ fn synthetic_item_is_a_point_among_the_set_with_a_note() {
 }
 
 #[test]
+fn user_csv_set_with_two_features_falls_back_to_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("mine.csv");
+    std::fs::write(&csv, "id,speed,comfort\na,1.0,2.0\nb,0.5,-1.0\nc,2.0,0.0\n").unwrap();
+    let rec = recorder(csv.to_str().unwrap(), &dir.path().join("cache"));
+    let summary = rec
+        .summarize_query(&["c".to_string(), "a".to_string()])
+        .unwrap();
+    assert_paths(&summary, &["set/points", "query/1/item", "query/2/item"]);
+    assert!(summary.time_span_secs().is_none());
+    let recording = rec.record_trajectory("b").unwrap();
+    assert!(recording.path.is_file() && recording.note.is_some());
+}
+
+#[test]
 fn query_of_three_shares_one_timeline_in_the_given_order() {
     let cache = tempfile::tempdir().unwrap();
     let rec = recorder("lunar_lander", cache.path());

@@ -77,12 +77,16 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
     let stderr = std::fs::File::create(&log_path)
         .map(Stdio::from)
         .unwrap_or_else(|_| Stdio::null());
-    let child = Command::new(viewer)
+    let mut command = Command::new(viewer);
+    command
         .arg(path)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(stderr)
-        .spawn();
+        .stderr(stderr);
+    // Its own process group: Ctrl-C in the caller's terminal does not reach the viewer.
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::process_group(&mut command, 0);
+    let child = command.spawn();
     let mut child = match child {
         Ok(c) => c,
         Err(e) => {
