@@ -45,8 +45,8 @@ use crate::dataset::{Dataset, Motion, MotionSet};
 use crate::{Error, Result};
 
 pub use viewer::{
-    hyperlink, open_in_viewer, open_in_viewer_with, terminal_supports_hyperlinks, viewer_on_path,
-    OpenOutcome, VIEWER_INSTALL,
+    file_url, hyperlink, open_in_viewer, open_in_viewer_with, terminal_supports_hyperlinks,
+    viewer_on_path, OpenOutcome, VIEWER_INSTALL,
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.

@@ -172,9 +172,8 @@ fn strip_ansi(s: &str) -> String {
     out
 }
 
-/// `text` as an OSC 8 terminal hyperlink to `path` (a `file://` URL of its absolute path).
-/// Terminals without OSC 8 support show just `text`; see [`terminal_supports_hyperlinks`].
-pub fn hyperlink(path: &Path, text: &str) -> String {
+/// The `file://` URL of `path` made absolute (against the current folder), percent-encoded.
+pub fn file_url(path: &Path) -> String {
     let absolute = if path.is_absolute() {
         path.to_path_buf()
     } else {
@@ -190,7 +189,13 @@ pub fn hyperlink(path: &Path, text: &str) -> String {
             url.push_str(&format!("%{b:02X}"));
         }
     }
-    format!("\x1b]8;;{url}\x1b\\{text}\x1b]8;;\x1b\\")
+    url
+}
+
+/// `text` as an OSC 8 terminal hyperlink to `path` ([`file_url`]). Terminals without OSC 8
+/// support show just `text`; see [`terminal_supports_hyperlinks`].
+pub fn hyperlink(path: &Path, text: &str) -> String {
+    format!("\x1b]8;;{}\x1b\\{text}\x1b]8;;\x1b\\", file_url(path))
 }
 
 /// A best guess whether standard output is a terminal that understands OSC 8 hyperlinks.
