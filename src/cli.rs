@@ -26,6 +26,8 @@ pub enum Command {
     Generate(GenerateArgs),
     /// Run one of the paper's experiments (`list` names them, `all` runs every one).
     Experiment(ExperimentArgs),
+    /// Write a Rerun recording of one trajectory, or of a query's trajectories on one timeline.
+    Record(RecordArgs),
 }
 
 /// `mixrank experiment`.
@@ -54,6 +56,31 @@ pub struct ExperimentArgs {
     /// Study sessions for `unimodal-baseline`.
     #[arg(long, num_args = 1..)]
     pub sessions: Vec<PathBuf>,
+}
+
+/// `mixrank record`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["id", "query"])))]
+pub struct RecordArgs {
+    /// A bundled set's name, or a JSON/CSV file, or a set folder.
+    #[arg(long)]
+    pub dataset: String,
+    /// One trajectory id.
+    #[arg(long)]
+    pub id: Option<String>,
+    /// Comma-separated trajectory ids, shown side by side on one timeline (the "Sync").
+    #[arg(long, value_delimiter = ',')]
+    pub query: Option<Vec<String>>,
+    /// Also copy the recording here (it is always made in the cache folder first).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Open it in the Rerun viewer (in the background).
+    #[arg(long)]
+    pub open: bool,
+    /// Cache folder (default: $MIXRANK_CACHE_DIR, else $XDG_CACHE_HOME/mixrank/recordings,
+    /// else ~/.cache/mixrank/recordings).
+    #[arg(long)]
+    pub cache_dir: Option<PathBuf>,
 }
 
 /// `mixrank generate`.
