@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::bench::{self, BenchConfig};
 use crate::cli::{
-    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs, RecordArgs,
-    SimulateArgs,
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs,
+    RecordArgs, SimulateArgs,
 };
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;

@@ -247,9 +247,12 @@ fn experiments_list_and_run() {
             .success()
             .stdout(predicate::str::contains("paired t"));
         let results: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+                .unwrap();
         assert!(results.as_object().is_some_and(|o| !o.is_empty()));
-        assert!(std::fs::read_to_string(out.join("summary.md")).unwrap().contains(&format!("# {name}")));
+        assert!(std::fs::read_to_string(out.join("summary.md"))
+            .unwrap()
+            .contains(&format!("# {name}")));
     }
     let png = std::fs::read(dir.path().join("unimodal-vs-bimodal/mse.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");

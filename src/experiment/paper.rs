@@ -10,7 +10,7 @@ use serde_json::{json, Value};
 use super::plot::{line_chart, Series};
 use super::policy_reward::{self, PolicyRewardConfig};
 use super::simulate::{run_truth, simulate, Arm, Metric, SimConfig, SimResults};
-use super::stats::{mean, paired_t_test, quantile, std_err};
+use super::stats::{format_p, mean, paired_t_test, quantile, std_err};
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;
 use crate::fsutil::write_atomic;
@@ -262,8 +262,8 @@ pub fn run(
                 let p = paired_t_test(&mixture, &baseline).map_or(f64::NAN, |t| t.p);
                 let _ = writeln!(
                     table,
-                    "| {set} | simulated experts ({runs} runs) | {:.3} ± {:.3} | {:.3} ± {:.3} | {p:.3e} |",
-                    mean(&baseline), std_err(&baseline), mean(&mixture), std_err(&mixture)
+                    "| {set} | simulated experts ({runs} runs) | {:.3} ± {:.3} | {:.3} ± {:.3} | {} |",
+                    mean(&baseline), std_err(&baseline), mean(&mixture), std_err(&mixture), format_p(p)
                 );
                 json.insert(
                     set.into(),
@@ -511,7 +511,7 @@ impl Output {
             "\n| paired t-test | AUC MSE p | AUC LL p | final LL p |\n| --- | --- | --- | --- |"
         );
         let fmt = |t: Option<super::stats::TTest>| {
-            t.map_or_else(na, |t| format!("{:.2e} (t = {:.2})", t.p, t.t))
+            t.map_or_else(na, |t| format!("{} (t = {:.2})", format_p(t.p), t.t))
         };
         for cmp in results.comparisons() {
             let _ = writeln!(

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::metrics::hungarian;
 use super::simulate::SimResults;
-use super::stats::{mean, paired_t_test, std_err, TTest};
+use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::dataset::lunar_lander::{self, policy, CemConfig};
 use crate::dataset::{Dataset, Standardizer};
 use crate::model::Params;
@@ -259,7 +259,7 @@ impl PolicyRewards {
                 .map(|r| format!("{:.3} ± {:.3}", mean(&r.1[c]), std_err(&r.1[c])))
                 .collect();
             let p = self.tests[c].map_or("n/a".to_string(), |t| {
-                format!("{:.3e} (t = {:.2})", t.p, t.t)
+                format!("{} (t = {:.2})", format_p(t.p), t.t)
             });
             let _ = std::fmt::Write::write_fmt(
                 &mut s,

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::metrics::{auc, mse, EvalSet};
-use super::stats::{mean, paired_t_test, std_err, TTest};
+use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::engine::{identifiability_warning, Engine, EngineConfig};
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
@@ -477,7 +477,7 @@ impl SimResults {
         }
         for cmp in self.comparisons() {
             let fmt = |t: Option<TTest>| {
-                t.map_or_else(na, |t| format!("p = {:.3e} (t = {:.2})", t.p, t.t))
+                t.map_or_else(na, |t| format!("p = {} (t = {:.2})", format_p(t.p), t.t))
             };
             let _ = writeln!(
                 s,

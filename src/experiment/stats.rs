@@ -39,6 +39,16 @@ pub fn quantile(xs: &[f64], q: f64) -> f64 {
     v[lo] + (v[hi] - v[lo]) * (pos - lo as f64)
 }
 
+/// A p-value for tables: below 1e-15 the t distribution's tail is beyond f64 precision, so it is
+/// shown as a bound rather than as 0.
+pub fn format_p(p: f64) -> String {
+    if p < 1e-15 {
+        "< 1e-15".to_string()
+    } else {
+        format!("{p:.3e}")
+    }
+}
+
 /// A paired t-test result.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TTest {
