@@ -16,6 +16,12 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Rank trajectories in the terminal; the learner asks the next query (paper Sec. 6).
+    Annotate(AnnotateArgs),
+    /// Write the learned model of a session as JSON: MAP, posterior samples, query log.
+    Export(ExportArgs),
+    /// Print a study session's result table (and optionally plot it).
+    Report(ReportArgs),
     /// Simulated experts answer queries; compare query methods (paper Sec. 5).
     Simulate(SimulateArgs),
     /// Time one learning step (posterior update + next IG query) and print medians.
@@ -141,4 +147,56 @@ pub enum DatasetsAction {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+}
+
+/// `mixrank annotate`.
+#[derive(Debug, Args)]
+pub struct AnnotateArgs {
+    /// A bundled set's name or a file (default: lunar_lander; on resume, the session's set).
+    #[arg(long)]
+    pub dataset: Option<String>,
+    /// The session file: resumed when it exists, created otherwise (default: a new file under
+    /// --sessions-dir named by date and time).
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Query method: ig, random or volume (default: ig).
+    #[arg(long)]
+    pub method: Option<String>,
+    /// The paper's user-study protocol: 15 ig + 15 random queries shuffled, then 10 evaluation.
+    #[arg(long)]
+    pub study: bool,
+    /// Mixture components M the learner fits (default: 2).
+    #[arg(long)]
+    pub modes: Option<usize>,
+    /// Items per query K (default: 6, at most 9: one digit key per item).
+    #[arg(long)]
+    pub query_size: Option<usize>,
+    /// Seed of every random choice (default: drawn from the clock and stored).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Where new sessions are created.
+    #[arg(long, default_value = "sessions")]
+    pub sessions_dir: PathBuf,
+}
+
+/// `mixrank export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The session file.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// Output file (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `mixrank report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A study session file.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// Also write the curves as a PNG here.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }

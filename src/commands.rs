@@ -1,5 +1,7 @@
 //! What each subcommand does: read its inputs, call the library, print or write the result.
 
+pub mod annotate;
+
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
@@ -23,6 +25,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench_command(args),
         Command::Datasets(args) => datasets_command(args),
         Command::Generate(args) => generate_command(args),
+        Command::Annotate(args) => crate::commands::annotate::annotate_command(args),
+        Command::Export(args) => crate::commands::annotate::export_command(args),
+        Command::Report(args) => crate::commands::annotate::report_command(args),
     }
 }
 

@@ -19,5 +19,8 @@ pub mod inference;
 pub mod model;
 pub mod query;
 pub mod rng;
+pub mod session;
+pub mod tui;
+pub mod worker;
 
 pub use error::{Error, Result};

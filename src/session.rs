@@ -1,0 +1,24 @@
+//! Annotation sessions (SPEC §6; paper Sec. 6 and App. I.2): the session file, its durable
+//! writes, resuming, and the user-study protocol.
+//!
+//! A session is one JSON document rewritten atomically (temporary file, fsync, rename, fsync of
+//! the folder) after every submitted ranking, so a crash at any moment leaves either the previous
+//! or the new version on disk, never a mix. The file stores everything needed to rebuild the
+//! learner exactly: the set's name and content hash, the standardisation statistics, the
+//! configuration and seed, and every query with its items, method, instruction and ranking.
+//!
+//! Determinism: step `i` (choosing the query shown after `i` answers) draws all its randomness
+//! from `rng::derive(seed, i)`, so a resumed session presents the same next query as the
+//! original would have.
+
+mod format;
+mod learner;
+mod store;
+pub mod study;
+
+pub use format::{
+    DatasetRef, InstructionRecord, QueryRecord, Role, SessionConfig, SessionFile, FORMAT, VERSION,
+};
+pub use learner::{Learner, Stage, Step};
+pub use store::{default_session_path, load_dataset_for, SessionStore};
+pub use study::{StudyCurve, StudyResult};

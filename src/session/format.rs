@@ -1,0 +1,266 @@
+//! The session file format (version 1) and its validation.
+//!
+//! ```json
+//! { "format": "mixrank-session", "version": 1, "created": "2025-01-01T12:00:00+00:00",
+//!   "dataset": { "name": "lunar_lander", "content_hash": "…", "source": "…" },
+//!   "standardizer": { "mean": [..], "std": [..] },
+//!   "config": { "method": "ig", "study": false, "seed": 0, "engine": { … } },
+//!   "queries": [ { "index": 0, "role": "learn", "method": "random", "items": ["p3_r17", …],
+//!                  "instruction": { "text": "…", "probability": 0.6 }, "information": null,
+//!                  "ranking": ["p3_r17", …], "seconds": 12.5, "timestamp": "…" } ],
+//!   "study_result": null }
+//! ```
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{Dataset, Standardizer};
+use crate::engine::EngineConfig;
+use crate::query::Method;
+use crate::{Error, Result};
+
+use super::study::{self, StudyResult};
+
+/// The value of the `format` field of every session file.
+pub const FORMAT: &str = "mixrank-session";
+/// The newest format version this build reads and the one it writes.
+pub const VERSION: u32 = 1;
+
+/// A whole session file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionFile {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// The format version.
+    pub version: u32,
+    /// When the session was created (RFC 3339).
+    pub created: String,
+    /// The trajectory set it annotates.
+    pub dataset: DatasetRef,
+    /// The standardisation the learner saw (so it never changes under a resumed session).
+    pub standardizer: Standardizer,
+    /// The configuration and seed.
+    pub config: SessionConfig,
+    /// Every answered query, in order.
+    pub queries: Vec<QueryRecord>,
+    /// The study evaluation, once a study session is complete.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study_result: Option<StudyResult>,
+}
+
+/// Which set a session annotates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DatasetRef {
+    /// The set's name.
+    pub name: String,
+    /// [`Dataset::content_hash`] of the set.
+    pub content_hash: String,
+    /// Where it was loaded from (a bundled name or a path), to find it again on resume.
+    pub source: String,
+}
+
+/// How a session learns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionConfig {
+    /// The query method (ignored by study sessions, which follow the protocol).
+    pub method: Method,
+    /// Whether this is a user-study session (paper Sec. 6).
+    pub study: bool,
+    /// The seed of every random choice.
+    pub seed: u64,
+    /// The learner's settings.
+    pub engine: EngineConfig,
+}
+
+/// What a query was for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// A query of an ordinary session.
+    Learn,
+    /// A study query chosen by information gain for the information-gain learner.
+    Ig,
+    /// A study query chosen at random for the random learner.
+    Random,
+    /// A study evaluation query (random, learned by neither).
+    Eval,
+}
+
+impl Role {
+    /// A short label for the screen.
+    pub fn label(self) -> &'static str {
+        match self {
+            Role::Learn => "learn",
+            Role::Ig => "study: ig",
+            Role::Random => "study: random",
+            Role::Eval => "study: evaluation",
+        }
+    }
+}
+
+/// The task instruction shown with a query.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InstructionRecord {
+    /// What the annotator read.
+    pub text: String,
+    /// Its probability of being drawn.
+    pub probability: f64,
+}
+
+/// One answered query.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QueryRecord {
+    /// Position in the session, from 0.
+    pub index: usize,
+    /// What the query was for.
+    pub role: Role,
+    /// How it was chosen (random until there was data).
+    pub method: Method,
+    /// Trajectory ids in display order.
+    pub items: Vec<String>,
+    /// The instruction shown (never given to the learner).
+    pub instruction: Option<InstructionRecord>,
+    /// The estimated information of the query in nats, when a posterior existed.
+    pub information: Option<f64>,
+    /// Trajectory ids, best first: all K items.
+    pub ranking: Vec<String>,
+    /// Seconds from showing the query to submitting the ranking.
+    pub seconds: f64,
+    /// When the ranking was submitted (RFC 3339).
+    pub timestamp: String,
+}
+
+impl SessionFile {
+    /// Parses and checks a session file's bytes: truncated, corrupt, foreign and future-version
+    /// files each get their own message naming `path`.
+    pub fn parse(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
+        if bytes.iter().all(u8::is_ascii_whitespace) {
+            return Err(Error::data(
+                path,
+                "the session file is empty (truncated?); it was left untouched",
+            ));
+        }
+        let value: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
+            let what = if e.is_eof() {
+                "the session file is truncated"
+            } else {
+                "the session file is not valid JSON"
+            };
+            Error::data(
+                path,
+                format!(
+                    "{what} (line {}, column {}); it was left untouched",
+                    e.line(),
+                    e.column()
+                ),
+            )
+        })?;
+        let format = value.get("format").and_then(|f| f.as_str());
+        if format != Some(FORMAT) {
+            return Err(Error::data(
+                path,
+                format!(
+                    "not a mixrank session file (its `format` field is {}, expected \
+                     \"{FORMAT}\"); it was left untouched",
+                    format.map_or("missing".to_string(), |f| format!("\"{f}\""))
+                ),
+            ));
+        }
+        let version = value.get("version").and_then(|v| v.as_u64());
+        match version {
+            Some(v) if v > u64::from(VERSION) => {
+                return Err(Error::data(
+                    path,
+                    format!(
+                        "session format version {v} was written by a newer mixrank; this \
+                         build reads up to version {VERSION}; it was left untouched"
+                    ),
+                ))
+            }
+            Some(v) if v >= 1 => {}
+            _ => {
+                return Err(Error::data(
+                    path,
+                    "the session file has no valid `version` field; it was left untouched",
+                ))
+            }
+        }
+        serde_json::from_value(value).map_err(|e| {
+            Error::data(
+                path,
+                format!("the session file has an invalid field: {e}; it was left untouched"),
+            )
+        })
+    }
+
+    /// Checks that the file belongs to `dataset` and that every query is consistent with it
+    /// and with the protocol.
+    pub fn check_against(&self, path: &Path, dataset: &Dataset) -> Result<()> {
+        if self.dataset.content_hash != dataset.content_hash() {
+            return Err(Error::data(
+                path,
+                format!(
+                    "the session was recorded on set `{}` (content hash {}…) but `{}` loaded \
+                     from {} has content hash {}…; refusing to mix sets",
+                    self.dataset.name,
+                    short(&self.dataset.content_hash),
+                    dataset.name,
+                    dataset.source.display(),
+                    short(&dataset.content_hash())
+                ),
+            ));
+        }
+        let k = self.config.engine.query_size;
+        if self.standardizer.mean.len() != dataset.dim() || self.standardizer.std.len() != dataset.dim()
+        {
+            return Err(Error::data(
+                path,
+                format!("standardizer: expected {} features", dataset.dim()),
+            ));
+        }
+        let schedule = self.config.study.then(|| study::schedule(self.config.seed));
+        if let Some(s) = &schedule {
+            if self.queries.len() > s.len() {
+                return Err(Error::data(
+                    path,
+                    format!("a study session holds at most {} queries", s.len()),
+                ));
+            }
+        }
+        for (i, q) in self.queries.iter().enumerate() {
+            let at = |m: String| Error::data(path, format!("queries[{i}]: {m}"));
+            if q.index != i {
+                return Err(at(format!("index is {}, expected {i}", q.index)));
+            }
+            let expected_role = schedule.as_ref().map_or(Role::Learn, |s| s[i]);
+            if q.role != expected_role {
+                return Err(at(format!(
+                    "role is {:?}, expected {:?} for this session",
+                    q.role, expected_role
+                )));
+            }
+            if q.items.len() != k {
+                return Err(at(format!("{} items, expected K = {k}", q.items.len())));
+            }
+            if let Some(bad) = q.items.iter().find(|id| dataset.index_of(id).is_none()) {
+                return Err(at(format!("item `{bad}` is not in set `{}`", dataset.name)));
+            }
+            let mut a = q.items.clone();
+            let mut b = q.ranking.clone();
+            a.sort();
+            b.sort();
+            a.dedup();
+            if a.len() != k || a != b {
+                return Err(at(
+                    "the ranking must list each of the query's items exactly once".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn short(hash: &str) -> &str {
+    hash.get(..12).unwrap_or(hash)
+}

@@ -1,0 +1,133 @@
+//! Reading, creating and durably updating session files.
+
+use std::path::{Path, PathBuf};
+
+use crate::dataset::{self, Dataset};
+use crate::fsutil::write_atomic;
+use crate::{Error, Result};
+
+use super::format::{DatasetRef, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION};
+use super::study::StudyResult;
+
+/// A session file on disk and its content. Every change is written atomically before the call
+/// returns, so what a caller has been told is saved survives `kill -9`.
+#[derive(Debug, Clone)]
+pub struct SessionStore {
+    path: PathBuf,
+    file: SessionFile,
+}
+
+/// `dir/<date>_<time>.json`, with a counter appended if that name is taken.
+pub fn default_session_path(dir: &Path) -> PathBuf {
+    let stamp = chrono::Local::now().format("%Y-%m-%d_%H-%M-%S").to_string();
+    let mut path = dir.join(format!("{stamp}.json"));
+    let mut n = 2;
+    while path.exists() {
+        path = dir.join(format!("{stamp}-{n}.json"));
+        n += 1;
+    }
+    path
+}
+
+/// The set a stored session refers to: `spec` when given, else the stored source.
+pub fn load_dataset_for(file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
+    dataset::load(spec.unwrap_or(&file.dataset.source))
+}
+
+impl SessionStore {
+    /// Creates a new session file at `path`; refuses to replace an existing file.
+    pub fn create(
+        path: &Path,
+        dataset: &Dataset,
+        source: &str,
+        config: SessionConfig,
+    ) -> Result<SessionStore> {
+        if path.exists() {
+            return Err(Error::data(
+                path,
+                "a file already exists here; pass it with --session to resume it",
+            ));
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
+        }
+        let file = SessionFile {
+            format: FORMAT.to_string(),
+            version: VERSION,
+            created: chrono::Local::now().to_rfc3339(),
+            dataset: DatasetRef {
+                name: dataset.name.clone(),
+                content_hash: dataset.content_hash(),
+                source: source.to_string(),
+            },
+            standardizer: dataset.standardizer(),
+            config,
+            queries: Vec::new(),
+            study_result: None,
+        };
+        let store = SessionStore {
+            path: path.to_path_buf(),
+            file,
+        };
+        store.write()?;
+        Ok(store)
+    }
+
+    /// Reads and parses a session file without checking it against a set.
+    pub fn read(path: &Path) -> Result<SessionFile> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read session", e))?;
+        SessionFile::parse(path, &bytes)
+    }
+
+    /// Opens an existing session for resuming: parsed and checked against `dataset`. Nothing is
+    /// written, so a bad file is never overwritten.
+    pub fn open(path: &Path, dataset: &Dataset) -> Result<SessionStore> {
+        let file = Self::read(path)?;
+        file.check_against(path, dataset)?;
+        Ok(SessionStore {
+            path: path.to_path_buf(),
+            file,
+        })
+    }
+
+    /// Wraps an already checked file (for tests and tools).
+    pub fn from_parts(path: PathBuf, file: SessionFile) -> SessionStore {
+        SessionStore { path, file }
+    }
+
+    /// Where the file is.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The content.
+    pub fn file(&self) -> &SessionFile {
+        &self.file
+    }
+
+    /// Appends an answered query and makes it durable; on failure the record is not kept.
+    pub fn record(&mut self, record: QueryRecord) -> Result<()> {
+        self.file.queries.push(record);
+        if let Err(e) = self.write() {
+            self.file.queries.pop();
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Stores the study's result and makes it durable.
+    pub fn set_study_result(&mut self, result: StudyResult) -> Result<()> {
+        let previous = self.file.study_result.replace(result);
+        if let Err(e) = self.write() {
+            self.file.study_result = previous;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn write(&self) -> Result<()> {
+        let json = serde_json::to_vec_pretty(&self.file)
+            .map_err(|e| Error::data(&self.path, format!("cannot encode session: {e}")))?;
+        write_atomic(&self.path, &json)
+    }
+}

@@ -1,0 +1,200 @@
+//! The annotation interface (SPEC §6): app state and actions, the keymap, one render file per
+//! panel, and the event loop [`run`], which takes its terminal backend and its events from the
+//! caller so tests drive the real loop with a `TestBackend` and injected keys.
+//!
+//! ```text
+//!  mixrank lunar_lander · sessions/2025-01-01_12-00-00.json · query 3 · ig · 2 answers
+//!  Task: Land softly on the landing pad  (drawn with p = 0.60)
+//! ┌ Trajectories (6) ──────────────────────────────┐┌ [1] p2_r041 ───────────────┐
+//! │key #  id       m t d t p f c s  replay          ││▄ mean_angle   0.001 +0.1σ │
+//! │[1] 1  p2_r041  ▄ ▆ ▂ ▇ ▄ ▄ ▇ ▅  rerun↗          ││…                          │
+//! └────────────────────────────────────────────────┘└───────────────────────────┘
+//! ┌ Ranking (best first) ┐┌ Posterior (MAP) ─────────────────────────────────────┐
+//! │1. [1] p2_r041        ││α̂1 0.71 +score −completion_time +path_length          │
+//! │2. …                  ││information per query (nats), last 0.84  ▂▅▇           │
+//! └──────────────────────┘└───────────────────────────────────────────────────────┘
+//!  ● ready · last update 27 ms, compute 24 ms · saved ranking 2
+//!  1-6 rank  Bksp undo  Enter submit  ↑↓ move  o+# open  s sync  ? help  q quit
+//! ```
+
+pub mod action;
+pub mod app;
+pub mod event;
+pub mod keymap;
+pub mod render;
+pub mod replay;
+pub mod terminal;
+
+use std::sync::mpsc::Sender;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ratatui::backend::Backend;
+use ratatui::Terminal;
+
+use crate::model::Answer;
+use crate::session::{InstructionRecord, QueryRecord, Role, SessionStore};
+use crate::worker::Worker;
+
+pub use action::{Action, Effect, Submission};
+pub use app::{App, SessionInfo, WorkerState};
+pub use event::{ChannelEvents, Event, EventSource, Scripted, ScriptedEvents};
+pub use replay::{FakeReplay, NoReplay, Replay};
+
+/// Spinner frame interval while the worker is busy.
+const TICK: Duration = Duration::from_millis(100);
+/// Idle wait between redraws when nothing happens.
+const IDLE: Duration = Duration::from_secs(5);
+
+/// Something that computes the next query in the background.
+pub trait Jobs {
+    /// Asks for the step after `answers`; returns the request's generation.
+    fn request(&mut self, answers: Vec<(Role, Answer)>) -> u64;
+}
+
+impl Jobs for Worker {
+    fn request(&mut self, answers: Vec<(Role, Answer)>) -> u64 {
+        Worker::request(self, answers)
+    }
+}
+
+/// What the loop needs beyond the screen: where answers go and who computes.
+pub struct Context<'a> {
+    /// The session file.
+    pub store: &'a mut SessionStore,
+    /// The answers so far, in order (what the worker learns from).
+    pub answers: Vec<(Role, Answer)>,
+    /// The background worker.
+    pub jobs: &'a mut dyn Jobs,
+    /// The replay backend.
+    pub replay: Arc<dyn Replay>,
+    /// The loop's channel, for replay threads to report on.
+    pub events: Sender<Event>,
+}
+
+/// Runs the interface until the user quits or the events end. Every submitted ranking is
+/// durable in the session file before the worker hears of it.
+pub fn run<B: Backend>(
+    terminal: &mut Terminal<B>,
+    app: &mut App,
+    events: &mut dyn EventSource,
+    ctx: &mut Context<'_>,
+) -> std::io::Result<()> {
+    app.generation = ctx.jobs.request(ctx.answers.clone());
+    loop {
+        terminal.draw(|frame| frame.render_widget(&*app, frame.area()))?;
+        if app.quit {
+            return Ok(());
+        }
+        let timeout = if app.busy() { TICK } else { IDLE };
+        let effect = match events.next(timeout) {
+            None => {
+                app.tick();
+                Effect::None
+            }
+            Some(Event::Key(key)) => match keymap::action_for(key) {
+                Some(action) => app.update(action),
+                None => Effect::None,
+            },
+            Some(Event::Resize) => Effect::None,
+            Some(Event::Worker(e)) => {
+                let effect = app.apply(e, Instant::now());
+                if let Some(q) = &app.query {
+                    if q.links.iter().all(Option::is_none) {
+                        let links = q.ids.iter().map(|id| ctx.replay.link(id)).collect();
+                        app.set_links(links);
+                    }
+                }
+                effect
+            }
+            Some(Event::Status(s)) => {
+                app.status = Some(s);
+                Effect::None
+            }
+            Some(Event::Closed) => {
+                app.quit = true;
+                Effect::Quit
+            }
+        };
+        perform(effect, app, ctx);
+    }
+}
+
+fn perform(effect: Effect, app: &mut App, ctx: &mut Context<'_>) {
+    match effect {
+        Effect::None | Effect::Quit => {}
+        Effect::Submit(submission) => submit(submission, app, ctx),
+        Effect::OpenTrajectory(id) => {
+            let replay = ctx.replay.clone();
+            let tx = ctx.events.clone();
+            // Recording may take a while: never on the UI thread.
+            let spawned = std::thread::Builder::new()
+                .name("mixrank-replay".into())
+                .spawn(move || {
+                    let _ = tx.send(Event::Status(replay.open_trajectory(&id)));
+                });
+            if let Err(e) = spawned {
+                app.status = Some(format!("cannot start replay: {e}"));
+            }
+        }
+        Effect::OpenQuery(ids) => {
+            let replay = ctx.replay.clone();
+            let tx = ctx.events.clone();
+            let spawned = std::thread::Builder::new()
+                .name("mixrank-replay".into())
+                .spawn(move || {
+                    let _ = tx.send(Event::Status(replay.open_query(&ids)));
+                });
+            if let Err(e) = spawned {
+                app.status = Some(format!("cannot start replay: {e}"));
+            }
+        }
+        Effect::StoreStudy(result) => match ctx.store.set_study_result(result) {
+            Ok(()) => app.status = Some("study complete; result saved (q quits)".into()),
+            Err(e) => app.status = Some(format!("NOT SAVED: {e}")),
+        },
+    }
+}
+
+fn submit(submission: Submission, app: &mut App, ctx: &mut Context<'_>) {
+    let started = Instant::now();
+    let Some(q) = &app.query else { return };
+    if submission.index != ctx.answers.len() {
+        app.status = Some(format!(
+            "internal: query {} answered but {} answers stored; not saved",
+            submission.index,
+            ctx.answers.len()
+        ));
+        return;
+    }
+    // Map item indices back to the ids shown (rankings hold items of this query only).
+    let id = |i: &usize| {
+        let row = q.step.selection.query.iter().position(|x| x == i).unwrap_or(0);
+        q.ids[row].clone()
+    };
+    let record = QueryRecord {
+        index: submission.index,
+        role: submission.role,
+        method: q.step.selection.method,
+        items: q.ids.clone(),
+        instruction: q.step.instruction.as_ref().map(|i| InstructionRecord {
+            text: i.text.clone(),
+            probability: i.probability,
+        }),
+        information: q.step.selection.information,
+        ranking: submission.answer.ranking.iter().map(id).collect(),
+        seconds: submission.seconds,
+        timestamp: chrono::Local::now().to_rfc3339(),
+    };
+    // Durable first: only a saved ranking reaches the learner.
+    match ctx.store.record(record) {
+        Ok(()) => {
+            ctx.answers.push((submission.role, submission.answer));
+            let generation = ctx.jobs.request(ctx.answers.clone());
+            app.submitted(generation, started);
+        }
+        Err(e) => {
+            app.status = Some(format!("NOT SAVED: {e} (Enter retries)"));
+        }
+    }
+}

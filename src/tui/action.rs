@@ -1,0 +1,62 @@
+//! The verbs of the interface (what a key means) and the effects of a state transition (what
+//! the event loop must do outside the pure state).
+
+use crate::model::Answer;
+use crate::session::{Role, StudyResult};
+
+/// What the annotator asked for. Positions are 0-based rows of the current query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// Rank row `n` next (digit `n + 1`).
+    Pick(usize),
+    /// Enter: submit a complete ranking, or pick the highlighted row.
+    Confirm,
+    /// Take back the last pick within the query.
+    Undo,
+    /// Move the highlight up.
+    Up,
+    /// Move the highlight down.
+    Down,
+    /// `o`: the next digit opens that row in the viewer.
+    OpenPrefix,
+    /// Open row `n` in the viewer.
+    Open(usize),
+    /// Open the whole query as one synced recording.
+    OpenQuery,
+    /// Toggle the help screen.
+    Help,
+    /// Close the help or cancel a pending `o`.
+    Back,
+    /// Save and quit.
+    Quit,
+}
+
+/// A ranking ready to be stored and learned from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Submission {
+    /// The query's index in the session.
+    pub index: usize,
+    /// What the query was for.
+    pub role: Role,
+    /// The items and the full ranking, as item indices.
+    pub answer: Answer,
+    /// Seconds from showing the query to submitting.
+    pub seconds: f64,
+}
+
+/// What the event loop must do after a transition.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Nothing beyond redrawing.
+    None,
+    /// Store the ranking durably, then ask the worker for the next query.
+    Submit(Submission),
+    /// Replay one trajectory (by id).
+    OpenTrajectory(String),
+    /// Replay the whole query together (ids in display order).
+    OpenQuery(Vec<String>),
+    /// Store a completed study's evaluation.
+    StoreStudy(StudyResult),
+    /// Leave the loop (the session is already saved).
+    Quit,
+}

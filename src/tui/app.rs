@@ -1,0 +1,380 @@
+//! The interface's state and its one pure transition per action or worker event.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::dataset::Dataset;
+use crate::model::{Answer, Features, Params};
+use crate::query::Method;
+use crate::session::{Stage, Step, StudyResult};
+use crate::worker::WorkerEvent;
+
+use super::action::{Action, Effect, Submission};
+
+/// What the header shows about the session.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionInfo {
+    /// The set's name.
+    pub dataset: String,
+    /// The session file, as the user should read it.
+    pub session_path: String,
+    /// The configured method.
+    pub method: Method,
+    /// Whether it is a study session.
+    pub study: bool,
+    /// Queries of the whole session (a study), if bounded.
+    pub total: Option<usize>,
+    /// Items per query K.
+    pub query_size: usize,
+}
+
+/// The worker's state as the status line shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorkerState {
+    /// Waiting for the worker's first answer.
+    Starting,
+    /// Working on a step.
+    Busy(Stage),
+    /// The current query is ready.
+    Ready,
+    /// The session is over (a study is complete).
+    Done,
+    /// The last step failed.
+    Failed(String),
+}
+
+/// The query on screen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shown {
+    /// The step that chose it.
+    pub step: Step,
+    /// Trajectory ids, in display order.
+    pub ids: Vec<String>,
+    /// Raw features per row.
+    pub raw: Vec<Vec<f64>>,
+    /// Standardised features per row.
+    pub z: Vec<Vec<f64>>,
+    /// Link targets of each row's recording, when the replay backend knows one.
+    pub links: Vec<Option<String>>,
+    /// When it was shown.
+    pub shown_at: Instant,
+}
+
+/// The whole interface state.
+#[derive(Debug, Clone)]
+pub struct App {
+    /// Header facts.
+    pub info: SessionInfo,
+    /// Feature names of the set.
+    pub feature_names: Vec<String>,
+    /// The current query, once ready.
+    pub query: Option<Shown>,
+    /// Rows picked so far, best first (positions in the query).
+    pub picks: Vec<usize>,
+    /// The highlighted row.
+    pub highlight: usize,
+    /// `o` was pressed; a digit opens a row.
+    pub pending_open: bool,
+    /// The help screen is shown.
+    pub help: bool,
+    /// The worker's state.
+    pub worker: WorkerState,
+    /// The generation of the newest request; other results are stale.
+    pub generation: u64,
+    /// Submit → next query ready, ms, of the last step.
+    pub latency_ms: Option<f64>,
+    /// The worker's own compute time of the last step, ms.
+    pub compute_ms: Option<f64>,
+    /// Answers so far.
+    pub answers: usize,
+    /// Estimated information of each query asked so far (0 where none was estimated).
+    pub information: Vec<f64>,
+    /// The latest MAP estimate.
+    pub map: Option<Params>,
+    /// A one-line message (saved, opened, an error).
+    pub status: Option<String>,
+    /// Spinner frame.
+    pub spinner: usize,
+    /// The finished study's result.
+    pub study: Option<StudyResult>,
+    /// Whether links are written as OSC 8 hyperlinks (real terminals only).
+    pub hyperlinks: bool,
+    /// Set once the loop should end.
+    pub quit: bool,
+    dataset: Arc<Dataset>,
+    features: Arc<Features>,
+    submitted_at: Option<Instant>,
+}
+
+impl App {
+    /// A fresh interface waiting for the first query.
+    pub fn new(info: SessionInfo, dataset: Arc<Dataset>, features: Arc<Features>) -> App {
+        App {
+            info,
+            feature_names: dataset.feature_names.clone(),
+            query: None,
+            picks: Vec::new(),
+            highlight: 0,
+            pending_open: false,
+            help: false,
+            worker: WorkerState::Starting,
+            generation: 0,
+            latency_ms: None,
+            compute_ms: None,
+            answers: 0,
+            information: Vec::new(),
+            map: None,
+            status: None,
+            spinner: 0,
+            study: None,
+            hyperlinks: false,
+            quit: false,
+            dataset,
+            features,
+            submitted_at: None,
+        }
+    }
+
+    /// Rows in the current query (0 while none is shown).
+    pub fn rows(&self) -> usize {
+        self.query.as_ref().map_or(0, |q| q.ids.len())
+    }
+
+    /// Whether every row is ranked.
+    pub fn complete(&self) -> bool {
+        self.rows() > 0 && self.picks.len() == self.rows()
+    }
+
+    /// Applies an action; returns what the loop must do.
+    pub fn update(&mut self, action: Action) -> Effect {
+        if action == Action::Quit {
+            self.quit = true;
+            return Effect::Quit;
+        }
+        if self.help {
+            // Any key closes the help; `?` too.
+            self.help = false;
+            return Effect::None;
+        }
+        let action = match (self.pending_open, action) {
+            (true, Action::Pick(n)) => Action::Open(n),
+            (true, Action::Back) => {
+                self.pending_open = false;
+                self.status = None;
+                return Effect::None;
+            }
+            _ => action,
+        };
+        self.pending_open = false;
+        match action {
+            Action::Help => {
+                self.help = true;
+                Effect::None
+            }
+            Action::Back => Effect::None,
+            Action::Pick(n) => {
+                self.pick(n);
+                Effect::None
+            }
+            Action::Confirm => {
+                if self.complete() {
+                    self.submit()
+                } else {
+                    self.pick(self.highlight);
+                    Effect::None
+                }
+            }
+            Action::Undo => {
+                self.undo();
+                Effect::None
+            }
+            Action::Up => {
+                self.highlight = self.highlight.saturating_sub(1);
+                Effect::None
+            }
+            Action::Down => {
+                if self.highlight + 1 < self.rows() {
+                    self.highlight += 1;
+                }
+                Effect::None
+            }
+            Action::OpenPrefix => {
+                if self.rows() > 0 {
+                    self.pending_open = true;
+                    self.status = Some(format!("open which? 1-{} (Esc cancels)", self.rows()));
+                }
+                Effect::None
+            }
+            Action::Open(n) => match self.query.as_ref().and_then(|q| q.ids.get(n)) {
+                Some(id) => {
+                    self.status = Some(format!("opening {id} …"));
+                    Effect::OpenTrajectory(id.clone())
+                }
+                None => {
+                    self.status = Some(format!("no row {}", n + 1));
+                    Effect::None
+                }
+            },
+            Action::OpenQuery => match &self.query {
+                Some(q) => {
+                    self.status = Some("opening the query as one synced recording …".into());
+                    Effect::OpenQuery(q.ids.clone())
+                }
+                None => Effect::None,
+            },
+            Action::Quit => Effect::Quit,
+        }
+    }
+
+    fn pick(&mut self, n: usize) {
+        let k = self.rows();
+        if n >= k || self.picks.contains(&n) || self.complete() {
+            return;
+        }
+        self.picks.push(n);
+        // The last place is implied once K − 1 are ranked.
+        if self.picks.len() + 1 == k {
+            if let Some(last) = (0..k).find(|r| !self.picks.contains(r)) {
+                self.picks.push(last);
+            }
+        }
+        if let Some(next) = (0..k).find(|r| !self.picks.contains(r)) {
+            self.highlight = next;
+        }
+    }
+
+    fn undo(&mut self) {
+        let k = self.rows();
+        // Undoing a completed ranking also takes back the implied last place.
+        if self.complete() && k >= 2 {
+            self.picks.pop();
+        }
+        if let Some(row) = self.picks.pop() {
+            self.highlight = row;
+        }
+    }
+
+    fn submit(&mut self) -> Effect {
+        let Some(q) = &self.query else {
+            return Effect::None;
+        };
+        let items = &q.step.selection.query;
+        let answer = Answer {
+            query: items.clone(),
+            ranking: self.picks.iter().map(|&p| items[p]).collect(),
+        };
+        Effect::Submit(Submission {
+            index: q.step.index,
+            role: q.step.role,
+            answer,
+            seconds: q.shown_at.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The loop stored the submission durably and asked the worker for `generation`.
+    pub fn submitted(&mut self, generation: u64, now: Instant) {
+        if let Some(q) = self.query.take() {
+            self.information
+                .push(q.step.selection.information.unwrap_or(0.0).max(0.0));
+        }
+        self.answers += 1;
+        self.picks.clear();
+        self.highlight = 0;
+        self.generation = generation;
+        self.worker = WorkerState::Busy(Stage::Sampling);
+        self.submitted_at = Some(now);
+        self.status = Some(format!("saved ranking {}", self.answers));
+    }
+
+    /// Applies a worker event; stale generations are dropped.
+    pub fn apply(&mut self, event: WorkerEvent, now: Instant) -> Effect {
+        if event.generation() != self.generation {
+            return Effect::None;
+        }
+        match event {
+            WorkerEvent::Stage { stage, .. } => {
+                self.worker = WorkerState::Busy(stage);
+                Effect::None
+            }
+            WorkerEvent::Ready { step, .. } => {
+                self.compute_ms = Some(step.posterior_ms + step.query_ms);
+                self.latency_ms = self
+                    .submitted_at
+                    .take()
+                    .map(|t| now.saturating_duration_since(t).as_secs_f64() * 1e3);
+                if let Some(map) = &step.map {
+                    self.map = Some(map.clone());
+                }
+                self.show(*step, now);
+                self.worker = WorkerState::Ready;
+                Effect::None
+            }
+            WorkerEvent::Complete { study, .. } => {
+                self.worker = WorkerState::Done;
+                self.query = None;
+                match study {
+                    Some(result) => {
+                        self.study = Some(result.clone());
+                        Effect::StoreStudy(result)
+                    }
+                    None => Effect::None,
+                }
+            }
+            WorkerEvent::Failed { message, .. } => {
+                self.worker = WorkerState::Failed(message);
+                Effect::None
+            }
+        }
+    }
+
+    fn show(&mut self, step: Step, now: Instant) {
+        let items = &step.selection.query;
+        let ids = items
+            .iter()
+            .map(|&i| self.dataset.trajectories.get(i).map_or_else(|| format!("#{i}"), |t| t.id.clone()))
+            .collect();
+        let raw = items
+            .iter()
+            .map(|&i| self.dataset.trajectories.get(i).map_or_else(Vec::new, |t| t.features.clone()))
+            .collect();
+        let z = items
+            .iter()
+            .map(|&i| {
+                if i < self.features.n() {
+                    self.features.row(i).to_vec()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        self.query = Some(Shown {
+            links: vec![None; items.len()],
+            step,
+            ids,
+            raw,
+            z,
+            shown_at: now,
+        });
+        self.picks.clear();
+        self.highlight = 0;
+    }
+
+    /// Sets the recording links of the current rows.
+    pub fn set_links(&mut self, links: Vec<Option<String>>) {
+        if let Some(q) = &mut self.query {
+            if links.len() == q.ids.len() {
+                q.links = links;
+            }
+        }
+    }
+
+    /// Advances the spinner (called on idle ticks while the worker is busy).
+    pub fn tick(&mut self) {
+        self.spinner = self.spinner.wrapping_add(1);
+    }
+
+    /// Whether the worker is computing.
+    pub fn busy(&self) -> bool {
+        matches!(self.worker, WorkerState::Starting | WorkerState::Busy(_))
+    }
+}

@@ -1,0 +1,147 @@
+//! Events: keys from the terminal (an input thread), worker results and status messages, all on
+//! one channel; and a scripted source that injects keys for tests.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
+use std::sync::Arc;
+use std::time::Duration;
+
+use ratatui::crossterm::event::{self as ct, KeyEvent};
+
+use crate::worker::WorkerEvent;
+
+/// Anything the loop reacts to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A key press.
+    Key(KeyEvent),
+    /// The terminal was resized (the next draw adapts).
+    Resize,
+    /// The worker reported.
+    Worker(WorkerEvent),
+    /// A one-line message (from a replay thread).
+    Status(String),
+    /// No more events will come.
+    Closed,
+}
+
+/// Where the loop gets its events.
+pub trait EventSource {
+    /// The next event, or `None` when `timeout` passed without one.
+    fn next(&mut self, timeout: Duration) -> Option<Event>;
+}
+
+/// The real source: one channel fed by the input thread, the worker and replay threads.
+pub struct ChannelEvents {
+    rx: Receiver<Event>,
+}
+
+impl ChannelEvents {
+    /// Wraps the receiving end.
+    pub fn new(rx: Receiver<Event>) -> Self {
+        ChannelEvents { rx }
+    }
+}
+
+impl EventSource for ChannelEvents {
+    fn next(&mut self, timeout: Duration) -> Option<Event> {
+        match self.rx.recv_timeout(timeout) {
+            Ok(e) => Some(e),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => Some(Event::Closed),
+        }
+    }
+}
+
+/// Reads terminal input on a named thread until `stop` is set (polling so it can notice).
+pub fn spawn_input(
+    tx: Sender<Event>,
+    stop: Arc<AtomicBool>,
+) -> std::io::Result<std::thread::JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name("mixrank-input".into())
+        .spawn(move || {
+            while !stop.load(Ordering::SeqCst) {
+                match ct::poll(Duration::from_millis(50)) {
+                    Ok(true) => {
+                        let event = match ct::read() {
+                            Ok(ct::Event::Key(k)) if k.kind == ct::KeyEventKind::Press => {
+                                Event::Key(k)
+                            }
+                            Ok(ct::Event::Resize(..)) => Event::Resize,
+                            Ok(_) => continue,
+                            Err(_) => Event::Closed,
+                        };
+                        let closed = event == Event::Closed;
+                        if tx.send(event).is_err() || closed {
+                            return;
+                        }
+                    }
+                    Ok(false) => {}
+                    Err(_) => {
+                        let _ = tx.send(Event::Closed);
+                        return;
+                    }
+                }
+            }
+        })
+}
+
+/// One step of a script.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scripted {
+    /// Press a key.
+    Key(KeyEvent),
+    /// Deliver worker events until one ends a step (ready, complete or failed).
+    WaitWorker,
+}
+
+/// Injected input for tests: worker events already waiting come first, then the script; when
+/// the script ends, [`Event::Closed`].
+pub struct ScriptedEvents {
+    rx: Receiver<Event>,
+    script: VecDeque<Scripted>,
+}
+
+impl ScriptedEvents {
+    /// A script over the loop's channel.
+    pub fn new(rx: Receiver<Event>, script: impl IntoIterator<Item = Scripted>) -> Self {
+        ScriptedEvents {
+            rx,
+            script: script.into_iter().collect(),
+        }
+    }
+}
+
+impl EventSource for ScriptedEvents {
+    fn next(&mut self, _timeout: Duration) -> Option<Event> {
+        if let Ok(e) = self.rx.try_recv() {
+            return Some(e);
+        }
+        match self.script.front() {
+            None => Some(Event::Closed),
+            Some(Scripted::Key(k)) => {
+                let k = *k;
+                self.script.pop_front();
+                Some(Event::Key(k))
+            }
+            Some(Scripted::WaitWorker) => match self.rx.recv_timeout(Duration::from_secs(30)) {
+                Ok(e) => {
+                    if matches!(
+                        e,
+                        Event::Worker(
+                            WorkerEvent::Ready { .. }
+                                | WorkerEvent::Complete { .. }
+                                | WorkerEvent::Failed { .. }
+                        )
+                    ) {
+                        self.script.pop_front();
+                    }
+                    Some(e)
+                }
+                Err(_) => Some(Event::Closed),
+            },
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! Drawing: the screen's layout and one file per panel. Every panel draws into the area it is
+//! given and copes with any size, so the screen never panics however small the terminal is.
+
+mod header;
+mod help;
+mod items;
+mod posterior;
+mod ranking;
+mod status;
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::Line;
+use ratatui::widgets::{Paragraph, Widget, Wrap};
+
+use super::app::App;
+
+/// Below this the screen shows only a note.
+pub const MIN_WIDTH: u16 = 40;
+/// Below this the screen shows only a note.
+pub const MIN_HEIGHT: u16 = 12;
+/// From this width on, the highlighted row's features get their own pane beside the rows.
+pub const WIDE: u16 = 100;
+
+pub(crate) const TITLE: Style = Style::new().fg(Color::Cyan).add_modifier(Modifier::BOLD);
+pub(crate) const DIM: Style = Style::new().fg(Color::DarkGray);
+pub(crate) const KEY: Style = Style::new().fg(Color::Yellow).add_modifier(Modifier::BOLD);
+pub(crate) const GOOD: Style = Style::new().fg(Color::Green);
+pub(crate) const BAD: Style = Style::new().fg(Color::Red);
+pub(crate) const TASK: Style = Style::new().fg(Color::Magenta).add_modifier(Modifier::BOLD);
+pub(crate) const HIGHLIGHT: Style = Style::new().add_modifier(Modifier::REVERSED);
+
+/// Spinner frames.
+pub(crate) const SPINNER: [&str; 8] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "⠧"];
+
+impl Widget for &App {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+            Paragraph::new(vec![
+                Line::styled("terminal too small", BAD),
+                Line::raw(format!(
+                    "{}×{}, need {MIN_WIDTH}×{MIN_HEIGHT}; q quits",
+                    area.width, area.height
+                )),
+            ])
+            .wrap(Wrap { trim: true })
+            .render(area, buf);
+            return;
+        }
+        if self.help {
+            help::render(self, area, buf);
+            return;
+        }
+        let k = self.info.query_size as u16;
+        let d = self.feature_names.len() as u16;
+        let wide = area.width >= WIDE;
+        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
+        let detail_h = if wide { 0 } else { 3 };
+        let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(table_h),
+            Constraint::Length(detail_h),
+            Constraint::Min(4),
+            Constraint::Length(1),
+            Constraint::Length(1),
+        ])
+        .areas(area);
+        header::render(self, head, buf);
+        header::render_task(self, task, buf);
+        if wide {
+            let [list, pane] =
+                Layout::horizontal([Constraint::Min(50), Constraint::Length(44)]).areas(rows);
+            items::render(self, list, buf);
+            items::render_detail_pane(self, pane, buf);
+        } else {
+            items::render(self, rows, buf);
+            items::render_detail_lines(self, detail, buf);
+        }
+        let [rank, post] =
+            Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)])
+                .areas(bottom);
+        ranking::render(self, rank, buf);
+        posterior::render(self, post, buf);
+        status::render(self, state, buf);
+        status::render_footer(self, footer, buf);
+    }
+}
+
+/// A feature's standardised value as one block character (−2σ … +2σ), styled by sign.
+pub(crate) fn bar(z: f64) -> (&'static str, Style) {
+    const LEVELS: [&str; 8] = ["▁", "▂", "▃", "▄", "▅", "▆", "▇", "█"];
+    let t = ((z.clamp(-2.0, 2.0) + 2.0) / 4.0 * 7.0).round() as usize;
+    let style = if z > 0.25 {
+        GOOD
+    } else if z < -0.25 {
+        BAD
+    } else {
+        DIM
+    };
+    (LEVELS[t.min(7)], style)
+}
+
+/// Cuts `s` to at most `n` characters.
+pub(crate) fn cut(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        let mut t: String = s.chars().take(n.saturating_sub(1)).collect();
+        t.push('…');
+        t
+    }
+}

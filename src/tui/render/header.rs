@@ -1,0 +1,61 @@
+//! The header line (set, session file, query number, method, answers) and the task line.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget};
+
+use super::{cut, DIM, TASK, TITLE};
+use crate::tui::app::App;
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let query = match (app.query.as_ref(), app.info.total) {
+        (Some(q), Some(t)) => format!("query {}/{t}", q.step.index + 1),
+        (Some(q), None) => format!("query {}", q.step.index + 1),
+        (None, Some(t)) => format!("query {}/{t}", (app.answers + 1).min(t)),
+        (None, None) => format!("query {}", app.answers + 1),
+    };
+    let method = if app.info.study {
+        "study (ig+random)".to_string()
+    } else {
+        match app.query.as_ref() {
+            // The first queries are random until there is data, as in the paper.
+            Some(q)
+                if app.info.method != crate::query::Method::Random
+                    && q.step.selection.information.is_none() =>
+            {
+                format!("{} (random: no data yet)", app.info.method)
+            }
+            _ => app.info.method.to_string(),
+        }
+    };
+    let fixed = app.info.dataset.len() + query.len() + method.len() + 30;
+    let room = (area.width as usize).saturating_sub(fixed).max(8);
+    let sep = Span::styled(" · ", DIM);
+    let line = Line::from(vec![
+        Span::styled(" mixrank ", TITLE),
+        Span::raw(app.info.dataset.clone()),
+        sep.clone(),
+        Span::styled(cut(&app.info.session_path, room), DIM),
+        sep.clone(),
+        Span::raw(query),
+        sep.clone(),
+        Span::raw(method),
+        sep,
+        Span::raw(format!("{} answers", app.answers)),
+    ]);
+    Paragraph::new(line).render(area, buf);
+}
+
+pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
+    let line = match app.query.as_ref().and_then(|q| q.step.instruction.as_ref()) {
+        Some(i) => Line::from(vec![
+            Span::raw(" Task: "),
+            Span::styled(i.text.clone(), TASK),
+            Span::styled(format!("  (drawn with p = {:.2})", i.probability), DIM),
+        ]),
+        None if app.query.is_some() => Line::styled(" Task: rank the trajectories best first", TASK),
+        None => Line::raw(""),
+    };
+    Paragraph::new(line).render(area, buf);
+}

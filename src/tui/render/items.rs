@@ -1,0 +1,211 @@
+//! The query's trajectories as rows (key, rank, id, feature bars, replay link) and the
+//! highlighted row's raw features (a pane when wide, lines below when narrow).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget, Wrap};
+
+use super::{bar, cut, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use crate::tui::app::{App, WorkerState};
+
+/// The text of a row's replay link.
+const LINK_TEXT: &str = "rerun↗";
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let title = match &app.query {
+        Some(q) => format!(" Trajectories ({}) ", q.ids.len()),
+        None => " Trajectories ".to_string(),
+    };
+    let block = Block::bordered().title(Span::styled(title, TITLE));
+    let Some(q) = &app.query else {
+        let inner = block.inner(area);
+        block.render(area, buf);
+        waiting(app, inner, buf);
+        return;
+    };
+    let initials: Vec<Span> = app
+        .feature_names
+        .iter()
+        .map(|n| Span::styled(format!("{} ", n.chars().next().unwrap_or('?')), DIM))
+        .collect();
+    let header = Row::new(vec![
+        Cell::from("key"),
+        Cell::from("#"),
+        Cell::from("id"),
+        Cell::from(Line::from(initials)),
+        Cell::from("replay"),
+    ])
+    .style(DIM);
+    let rows: Vec<Row> = q
+        .ids
+        .iter()
+        .enumerate()
+        .map(|(r, id)| {
+            let rank = app
+                .picks
+                .iter()
+                .position(|&p| p == r)
+                .map_or(String::new(), |p| format!("{}", p + 1));
+            let bars: Vec<Span> = q.z[r]
+                .iter()
+                .flat_map(|&z| {
+                    let (c, s) = bar(z);
+                    [Span::styled(c, s), Span::raw(" ")]
+                })
+                .collect();
+            let link = if q.links.get(r).is_some_and(Option::is_some) {
+                LINK_TEXT
+            } else {
+                "-"
+            };
+            let picked = app.picks.contains(&r);
+            let row = Row::new(vec![
+                Cell::from(Span::styled(format!("[{}]", r + 1), KEY)),
+                Cell::from(rank),
+                Cell::from(id.clone()),
+                Cell::from(Line::from(bars)),
+                Cell::from(link),
+            ]);
+            let row = if picked { row.style(DIM) } else { row };
+            if r == app.highlight && !app.complete() {
+                row.style(HIGHLIGHT)
+            } else {
+                row
+            }
+        })
+        .collect();
+    let d = app.feature_names.len() as u16;
+    let widths = [
+        Constraint::Length(3),
+        Constraint::Length(2),
+        Constraint::Min(8),
+        Constraint::Length(2 * d),
+        Constraint::Length(LINK_TEXT.chars().count() as u16),
+    ];
+    let table = Table::new(rows, widths).header(header).block(block);
+    Widget::render(table, area, buf);
+    if app.hyperlinks {
+        write_hyperlinks(app, area, buf);
+    }
+}
+
+/// Rewrites each row's link text as an OSC 8 hyperlink. The text is written two characters per
+/// cell (ratatui's hyperlink recipe) because the escape sequence has no width of its own.
+fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
+    let Some(q) = &app.query else { return };
+    let width = LINK_TEXT.chars().count() as u16;
+    // Inside the border, after the header row; the link column is the last, right-aligned by
+    // the table layout when there is room.
+    let inner = Rect {
+        x: area.x + 1,
+        y: area.y + 1,
+        width: area.width.saturating_sub(2),
+        height: area.height.saturating_sub(2),
+    };
+    if inner.width < width {
+        return;
+    }
+    let x0 = inner.x + inner.width - width;
+    let chars: Vec<char> = LINK_TEXT.chars().collect();
+    for (r, link) in q.links.iter().enumerate() {
+        let y = inner.y + 1 + r as u16;
+        let Some(url) = link else { continue };
+        if y >= inner.y + inner.height {
+            break;
+        }
+        for (i, pair) in chars.chunks(2).enumerate() {
+            let text: String = pair.iter().collect();
+            if let Some(cell) = buf.cell_mut((x0 + 2 * i as u16, y)) {
+                cell.set_symbol(&format!("\x1b]8;;{url}\x1b\\{text}\x1b]8;;\x1b\\"));
+            }
+        }
+    }
+}
+
+fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
+    let spin = SPINNER[app.spinner % SPINNER.len()];
+    let lines = match &app.worker {
+        WorkerState::Done => match &app.study {
+            Some(result) => crate::session::study::table(result)
+                .lines()
+                .map(|l| Line::raw(l.to_string()))
+                .collect(),
+            None => vec![Line::raw("Session complete. Press q to quit.")],
+        },
+        WorkerState::Failed(m) => vec![Line::styled(format!("error: {m}"), super::BAD)],
+        _ => vec![Line::raw(format!("{spin} choosing the next query …"))],
+    };
+    Paragraph::new(lines).wrap(Wrap { trim: false }).render(area, buf);
+}
+
+fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
+    let Some(q) = &app.query else {
+        return Vec::new();
+    };
+    let r = app.highlight.min(q.ids.len().saturating_sub(1));
+    let name_w = width.saturating_sub(20).clamp(6, 24);
+    app.feature_names
+        .iter()
+        .enumerate()
+        .map(|(f, name)| {
+            let raw = q.raw.get(r).and_then(|v| v.get(f)).copied().unwrap_or(f64::NAN);
+            let z = q.z.get(r).and_then(|v| v.get(f)).copied().unwrap_or(0.0);
+            let (c, s) = bar(z);
+            Line::from(vec![
+                Span::styled(c, s),
+                Span::raw(format!(" {:<name_w$} ", cut(name, name_w))),
+                Span::raw(format!("{:>9} ", compact(raw))),
+                Span::styled(format!("{z:+.1}σ"), DIM),
+            ])
+        })
+        .collect()
+}
+
+pub(super) fn render_detail_pane(app: &App, area: Rect, buf: &mut Buffer) {
+    let title = match &app.query {
+        Some(q) => format!(
+            " [{}] {} ",
+            app.highlight + 1,
+            q.ids.get(app.highlight).cloned().unwrap_or_default()
+        ),
+        None => " Features ".to_string(),
+    };
+    let block = Block::bordered().title(Span::styled(title, TITLE));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    Paragraph::new(feature_lines(app, inner.width as usize)).render(inner, buf);
+}
+
+pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
+    let Some(q) = &app.query else { return };
+    let r = app.highlight.min(q.ids.len().saturating_sub(1));
+    let mut spans = vec![Span::styled(
+        format!(" [{}] {}: ", r + 1, q.ids.get(r).cloned().unwrap_or_default()),
+        KEY,
+    )];
+    for (f, name) in app.feature_names.iter().enumerate() {
+        let raw = q.raw.get(r).and_then(|v| v.get(f)).copied().unwrap_or(f64::NAN);
+        let z = q.z.get(r).and_then(|v| v.get(f)).copied().unwrap_or(0.0);
+        spans.push(Span::raw(format!("{name} {}", compact(raw))));
+        spans.push(Span::styled(format!("({z:+.1}) ", ), DIM));
+    }
+    Paragraph::new(Line::from(spans))
+        .wrap(Wrap { trim: true })
+        .render(area, buf);
+}
+
+/// A number in at most about 8 characters.
+fn compact(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.3}")
+    }
+}

@@ -1,0 +1,169 @@
+//! The background inference thread (SPEC §6): a latest-wins job in the manner of gitui's
+//! `asyncjob`. A named std thread owns the [`Learner`]; each request carries the full list of
+//! answers and a generation number, the thread keeps only the newest request, and every event it
+//! sends back carries the generation it was computed for, so the UI drops stale ones. A cancel
+//! flag and the newest generation are checked between the stages of a step, so quitting or a
+//! newer request stops work in progress after at most one stage (a few tens of milliseconds).
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use crate::model::Answer;
+use crate::session::{Learner, Role, Stage, Step, StudyResult};
+
+/// What the worker reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorkerEvent {
+    /// A stage of the step for `generation` began.
+    Stage { generation: u64, stage: Stage },
+    /// The next query is ready.
+    Ready { generation: u64, step: Box<Step> },
+    /// No query is left: a study is complete (with its evaluation).
+    Complete {
+        generation: u64,
+        study: Option<StudyResult>,
+    },
+    /// The step failed (for instance every query was asked).
+    Failed { generation: u64, message: String },
+}
+
+impl WorkerEvent {
+    /// The generation the event belongs to.
+    pub fn generation(&self) -> u64 {
+        match self {
+            WorkerEvent::Stage { generation, .. }
+            | WorkerEvent::Ready { generation, .. }
+            | WorkerEvent::Complete { generation, .. }
+            | WorkerEvent::Failed { generation, .. } => *generation,
+        }
+    }
+}
+
+struct Job {
+    generation: u64,
+    answers: Vec<(Role, Answer)>,
+}
+
+/// The handle the UI holds. Dropping it cancels and joins the thread.
+pub struct Worker {
+    jobs: Option<Sender<Job>>,
+    latest: Arc<AtomicU64>,
+    cancel: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+    generation: u64,
+}
+
+impl Worker {
+    /// Starts the thread; `notify` is called on it with every event.
+    pub fn spawn(
+        learner: Learner,
+        notify: impl Fn(WorkerEvent) + Send + 'static,
+    ) -> std::io::Result<Worker> {
+        let (tx, rx) = mpsc::channel();
+        let latest = Arc::new(AtomicU64::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let handle = std::thread::Builder::new().name("mixrank-worker".into()).spawn({
+            let latest = latest.clone();
+            let cancel = cancel.clone();
+            move || work(learner, rx, &latest, &cancel, &notify)
+        })?;
+        Ok(Worker {
+            jobs: Some(tx),
+            latest,
+            cancel,
+            handle: Some(handle),
+            generation: 0,
+        })
+    }
+
+    /// Asks for the step after `answers`; returns the request's generation. Older requests
+    /// still running are abandoned.
+    pub fn request(&mut self, answers: Vec<(Role, Answer)>) -> u64 {
+        self.generation += 1;
+        self.latest.store(self.generation, Ordering::SeqCst);
+        if let Some(jobs) = &self.jobs {
+            let _ = jobs.send(Job {
+                generation: self.generation,
+                answers,
+            });
+        }
+        self.generation
+    }
+
+    /// The newest request's generation.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Stops work in progress and lets the thread end.
+    pub fn cancel(&mut self) {
+        self.cancel.store(true, Ordering::SeqCst);
+        self.jobs = None;
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.cancel();
+        if let Some(handle) = self.handle.take() {
+            let _ = handle.join();
+        }
+    }
+}
+
+fn work(
+    mut learner: Learner,
+    jobs: Receiver<Job>,
+    latest: &AtomicU64,
+    cancel: &AtomicBool,
+    notify: &dyn Fn(WorkerEvent),
+) {
+    while let Ok(mut job) = jobs.recv() {
+        // Latest wins: only the newest waiting request is worth computing.
+        while let Ok(newer) = jobs.try_recv() {
+            job = newer;
+        }
+        if cancel.load(Ordering::SeqCst) {
+            return;
+        }
+        let generation = job.generation;
+        let stale =
+            || cancel.load(Ordering::SeqCst) || latest.load(Ordering::SeqCst) != generation;
+        if let Err(e) = learner.sync(&job.answers) {
+            notify(WorkerEvent::Failed {
+                generation,
+                message: e.to_string(),
+            });
+            continue;
+        }
+        if learner.is_complete() {
+            notify(WorkerEvent::Stage {
+                generation,
+                stage: Stage::Evaluating,
+            });
+            match learner.study_result(&stale) {
+                Ok(study) if !stale() => notify(WorkerEvent::Complete { generation, study }),
+                Ok(_) => {}
+                Err(e) => notify(WorkerEvent::Failed {
+                    generation,
+                    message: e.to_string(),
+                }),
+            }
+            continue;
+        }
+        let mut progress = |stage| notify(WorkerEvent::Stage { generation, stage });
+        match learner.step(&stale, &mut progress) {
+            Ok(Some(step)) if !stale() => notify(WorkerEvent::Ready {
+                generation,
+                step: Box::new(step),
+            }),
+            Ok(_) => {}
+            Err(e) => notify(WorkerEvent::Failed {
+                generation,
+                message: e.to_string(),
+            }),
+        }
+    }
+}
