@@ -198,3 +198,9 @@ fn submit(submission: Submission, app: &mut App, ctx: &mut Context<'_>) {
         }
     }
 }
+
+impl<F: Fn(crate::worker::WorkerEvent)> Jobs for crate::worker::SyncWorker<F> {
+    fn request(&mut self, answers: Vec<(Role, Answer)>) -> u64 {
+        crate::worker::SyncWorker::request(self, answers)
+    }
+}

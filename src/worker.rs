@@ -20,6 +20,9 @@ pub enum WorkerEvent {
     Stage { generation: u64, stage: Stage },
     /// The next query is ready.
     Ready { generation: u64, step: Box<Step> },
+    /// The MAP estimate of the learner of the query just sent (computed after it, so the
+    /// query is not kept waiting).
+    Map { generation: u64, map: crate::model::Params },
     /// No query is left: a study is complete (with its evaluation).
     Complete {
         generation: u64,
@@ -35,6 +38,7 @@ impl WorkerEvent {
         match self {
             WorkerEvent::Stage { generation, .. }
             | WorkerEvent::Ready { generation, .. }
+            | WorkerEvent::Map { generation, .. }
             | WorkerEvent::Complete { generation, .. }
             | WorkerEvent::Failed { generation, .. } => *generation,
         }
@@ -67,7 +71,10 @@ impl Worker {
         let handle = std::thread::Builder::new().name("mixrank-worker".into()).spawn({
             let latest = latest.clone();
             let cancel = cancel.clone();
-            move || work(learner, rx, &latest, &cancel, &notify)
+            move || {
+                let mut learner = learner;
+                run_jobs(&mut learner, rx, &latest, &cancel, &notify);
+            }
         })?;
         Ok(Worker {
             jobs: Some(tx),
@@ -113,8 +120,9 @@ impl Drop for Worker {
     }
 }
 
-fn work(
-    mut learner: Learner,
+/// Serves jobs until the channel closes or the cancel flag is set.
+fn run_jobs(
+    learner: &mut Learner,
     jobs: Receiver<Job>,
     latest: &AtomicU64,
     cancel: &AtomicBool,
@@ -155,15 +163,59 @@ fn work(
         }
         let mut progress = |stage| notify(WorkerEvent::Stage { generation, stage });
         match learner.step(&stale, &mut progress) {
-            Ok(Some(step)) if !stale() => notify(WorkerEvent::Ready {
-                generation,
-                step: Box::new(step),
-            }),
+            Ok(Some(step)) if !stale() => {
+                let role = step.role;
+                notify(WorkerEvent::Ready {
+                    generation,
+                    step: Box::new(step),
+                });
+                if let Some(map) = learner.map_for(role) {
+                    if !stale() {
+                        notify(WorkerEvent::Map { generation, map });
+                    }
+                }
+            }
             Ok(_) => {}
             Err(e) => notify(WorkerEvent::Failed {
                 generation,
                 message: e.to_string(),
             }),
         }
+    }
+}
+
+/// A synchronous stand-in for [`Worker`] (tests, scripted runs): each request is computed at
+/// once on the caller's thread and its events delivered through `notify` in order. Seeded like
+/// the real worker, so it produces the same queries.
+pub struct SyncWorker<F: Fn(WorkerEvent)> {
+    learner: Learner,
+    notify: F,
+    generation: u64,
+}
+
+impl<F: Fn(WorkerEvent)> SyncWorker<F> {
+    /// Wraps a learner.
+    pub fn new(learner: Learner, notify: F) -> Self {
+        SyncWorker {
+            learner,
+            notify,
+            generation: 0,
+        }
+    }
+
+    /// Computes the step after `answers` now; returns its generation.
+    pub fn request(&mut self, answers: Vec<(Role, Answer)>) -> u64 {
+        self.generation += 1;
+        let generation = self.generation;
+        let (tx, rx) = mpsc::channel();
+        let _ = tx.send(Job {
+            generation,
+            answers,
+        });
+        drop(tx);
+        let latest = AtomicU64::new(generation);
+        let cancel = AtomicBool::new(false);
+        run_jobs(&mut self.learner, rx, &latest, &cancel, &self.notify);
+        generation
     }
 }

@@ -40,11 +40,9 @@ pub struct Step {
     pub selection: Selection,
     /// The instruction drawn for this query.
     pub instruction: Option<InstructionRecord>,
-    /// The MAP estimate of the learner that chose it (None before any answer).
-    pub map: Option<Params>,
     /// Time of the posterior update, ms.
     pub posterior_ms: f64,
-    /// Time of choosing the query (and the MAP), ms.
+    /// Time of choosing the query, ms.
     pub query_ms: f64,
 }
 
@@ -234,7 +232,6 @@ impl Learner {
                     information: None,
                 },
                 instruction,
-                map: None,
                 posterior_ms: 0.0,
                 query_ms: 0.0,
             }));
@@ -253,11 +250,6 @@ impl Learner {
         }
         progress(Stage::Choosing);
         let selection = engine.next_query(*method, &mut rng)?;
-        let map = if engine.answers().is_empty() {
-            None
-        } else {
-            engine.map().map(|(p, _)| p)
-        };
         let t2 = Instant::now();
         if cancelled() {
             return Ok(None);
@@ -267,10 +259,19 @@ impl Learner {
             role,
             selection,
             instruction,
-            map,
             posterior_ms: (t1 - t0).as_secs_f64() * 1e3,
             query_ms: (t2 - t1).as_secs_f64() * 1e3,
         }))
+    }
+
+    /// The MAP estimate of the learner that asks `role` queries, from its latest posterior
+    /// (None before it has answers). Deterministic: no randomness.
+    pub fn map_for(&self, role: Role) -> Option<Params> {
+        let (_, _, engine) = self.engines.iter().find(|(r, _, _)| *r == role)?;
+        if engine.answers().is_empty() {
+            return None;
+        }
+        engine.map().map(|(p, _)| p)
     }
 
     /// The instruction of query `index`, drawn by its probability from its own stream.

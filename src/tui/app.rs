@@ -302,11 +302,12 @@ impl App {
                     .submitted_at
                     .take()
                     .map(|t| now.saturating_duration_since(t).as_secs_f64() * 1e3);
-                if let Some(map) = &step.map {
-                    self.map = Some(map.clone());
-                }
                 self.show(*step, now);
                 self.worker = WorkerState::Ready;
+                Effect::None
+            }
+            WorkerEvent::Map { map, .. } => {
+                self.map = Some(map);
                 Effect::None
             }
             WorkerEvent::Complete { study, .. } => {

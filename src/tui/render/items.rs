@@ -184,11 +184,11 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
         format!(" [{}] {}: ", r + 1, q.ids.get(r).cloned().unwrap_or_default()),
         KEY,
     )];
+    // Narrow screens: names and raw values only (the bars above show the z-scores).
     for (f, name) in app.feature_names.iter().enumerate() {
         let raw = q.raw.get(r).and_then(|v| v.get(f)).copied().unwrap_or(f64::NAN);
-        let z = q.z.get(r).and_then(|v| v.get(f)).copied().unwrap_or(0.0);
-        spans.push(Span::raw(format!("{name} {}", compact(raw))));
-        spans.push(Span::styled(format!("({z:+.1}) ", ), DIM));
+        spans.push(Span::styled(format!("{name}="), DIM));
+        spans.push(Span::raw(format!("{} ", compact(raw))));
     }
     Paragraph::new(Line::from(spans))
         .wrap(Wrap { trim: true })

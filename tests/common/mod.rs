@@ -1,0 +1,121 @@
+//! Helpers shared by the session and interface tests.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::sync::mpsc;
+use std::sync::{Arc, OnceLock};
+
+use mixrank::commands::annotate::app_for;
+use mixrank::dataset::{self, Dataset};
+use mixrank::engine::EngineConfig;
+use mixrank::query::Method;
+use mixrank::session::{Learner, SessionConfig, SessionStore};
+use mixrank::tui::{self, App, Context, Event, FakeReplay, Scripted, ScriptedEvents};
+use mixrank::worker::{SyncWorker, Worker};
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::Terminal;
+
+/// The bundled LunarLander set, loaded once.
+pub fn lunar() -> Arc<Dataset> {
+    static SET: OnceLock<Arc<Dataset>> = OnceLock::new();
+    SET.get_or_init(|| Arc::new(dataset::load("lunar_lander").expect("bundled set loads")))
+        .clone()
+}
+
+/// A new session file in `dir`.
+pub fn new_session(dir: &Path, name: &str, study: bool, seed: u64) -> SessionStore {
+    let config = SessionConfig {
+        method: Method::InfoGain,
+        study,
+        seed,
+        engine: EngineConfig::default(),
+    };
+    SessionStore::create(&dir.join(name), &lunar(), "lunar_lander", config).expect("create")
+}
+
+/// Keys from a string: digits and letters as typed, `\n` Enter, `\x08` Backspace, `^` Down,
+/// `~` Up, `|` waits for the worker's next step.
+pub fn keys(s: &str) -> Vec<Scripted> {
+    s.chars()
+        .map(|c| {
+            let code = match c {
+                '\n' => KeyCode::Enter,
+                '\x08' => KeyCode::Backspace,
+                '^' => KeyCode::Down,
+                '~' => KeyCode::Up,
+                '|' => return Scripted::WaitWorker,
+                c => KeyCode::Char(c),
+            };
+            Scripted::Key(KeyEvent::new(code, KeyModifiers::NONE))
+        })
+        .collect()
+}
+
+/// Which worker drives a scripted run.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    /// The synchronous seeded fake (deterministic event order).
+    Sync,
+    /// The real background thread.
+    Thread,
+}
+
+/// Runs the real event loop on a `w`×`h` test terminal with scripted keys.
+pub fn run_script(
+    store: &mut SessionStore,
+    w: u16,
+    h: u16,
+    script: Vec<Scripted>,
+    drive: Drive,
+) -> (App, Terminal<TestBackend>, Arc<FakeReplay>) {
+    let learner = Learner::from_file(lunar(), store.file()).expect("learner");
+    let answers = learner.answers().to_vec();
+    let mut app = app_for(store, &learner);
+    let (tx, rx) = mpsc::channel();
+    let notify = tx.clone();
+    let replay = Arc::new(FakeReplay::default());
+    let mut terminal = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+    let mut events = ScriptedEvents::new(rx, script);
+    let notify_fn = move |e| {
+        let _ = notify.send(Event::Worker(e));
+    };
+    match drive {
+        Drive::Sync => {
+            let mut jobs = SyncWorker::new(learner, notify_fn);
+            let mut ctx = Context {
+                store,
+                answers,
+                jobs: &mut jobs,
+                replay: replay.clone(),
+                events: tx,
+            };
+            tui::run(&mut terminal, &mut app, &mut events, &mut ctx).expect("loop");
+        }
+        Drive::Thread => {
+            let mut jobs = Worker::spawn(learner, notify_fn).expect("worker");
+            let mut ctx = Context {
+                store,
+                answers,
+                jobs: &mut jobs,
+                replay: replay.clone(),
+                events: tx,
+            };
+            tui::run(&mut terminal, &mut app, &mut events, &mut ctx).expect("loop");
+        }
+    }
+    (app, terminal, replay)
+}
+
+/// Redraws `app` with fixed timings and path so a snapshot does not depend on the machine.
+pub fn stable_screen(app: &mut App, terminal: &mut Terminal<TestBackend>) -> String {
+    app.info.session_path = "sessions/2025-01-01_12-00-00.json".into();
+    if app.latency_ms.is_some() {
+        app.latency_ms = Some(27.0);
+        app.compute_ms = Some(24.0);
+    }
+    terminal
+        .draw(|f| f.render_widget(&*app, f.area()))
+        .expect("draw");
+    terminal.backend().to_string()
+}

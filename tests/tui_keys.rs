@@ -1,0 +1,112 @@
+//! Key handling of the state machine as tables: (picks so far, action) → (picks, effect).
+
+mod common;
+
+use common::{keys, new_session, run_script, Drive};
+use mixrank::tui::{Action, App, Effect};
+
+/// An app showing its first query, with nothing picked.
+fn ready_app() -> App {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 11);
+    let (app, _, _) = run_script(&mut store, 80, 24, keys(""), Drive::Sync);
+    assert_eq!(app.rows(), 6);
+    app
+}
+
+#[derive(Debug, PartialEq)]
+enum Kind {
+    None,
+    Submit,
+    Open(usize),
+    OpenQuery,
+    Quit,
+}
+
+fn kind(app: &App, e: &Effect) -> Kind {
+    match e {
+        Effect::None => Kind::None,
+        Effect::Submit(_) => Kind::Submit,
+        Effect::OpenTrajectory(id) => Kind::Open(
+            app.query
+                .as_ref()
+                .and_then(|q| q.ids.iter().position(|x| x == id))
+                .unwrap_or(99),
+        ),
+        Effect::OpenQuery(_) => Kind::OpenQuery,
+        Effect::Quit => Kind::Quit,
+        Effect::StoreStudy(_) => Kind::None,
+    }
+}
+
+#[test]
+fn transitions() {
+    use Action::*;
+    let base = ready_app();
+    // (actions before, the action, picks after, effect)
+    let table: Vec<(Vec<Action>, Action, Vec<usize>, Kind)> = vec![
+        (vec![], Pick(2), vec![2], Kind::None),
+        (vec![Pick(2)], Pick(2), vec![2], Kind::None),
+        (vec![], Pick(6), vec![], Kind::None),
+        (vec![Pick(0), Pick(1), Pick(2)], Pick(3), vec![0, 1, 2, 3], Kind::None),
+        // The fifth pick implies the sixth.
+        (vec![Pick(0), Pick(1), Pick(2), Pick(3)], Pick(5), vec![0, 1, 2, 3, 5, 4], Kind::None),
+        (vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)], Confirm, vec![0, 1, 2, 3, 5, 4], Kind::Submit),
+        // Undo of a complete ranking takes back the implied place too.
+        (vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)], Undo, vec![0, 1, 2, 3], Kind::None),
+        (vec![Pick(4)], Undo, vec![], Kind::None),
+        (vec![], Undo, vec![], Kind::None),
+        // Enter on an incomplete ranking picks the highlighted row.
+        (vec![], Confirm, vec![0], Kind::None),
+        (vec![Down, Down], Confirm, vec![2], Kind::None),
+        (vec![Pick(0)], Confirm, vec![0, 1], Kind::None),
+        (vec![Up, Up], Confirm, vec![0], Kind::None),
+        (vec![Down, Down, Down, Down, Down, Down, Down], Confirm, vec![5], Kind::None),
+        // `o` then a digit opens instead of picking.
+        (vec![OpenPrefix], Pick(3), vec![], Kind::Open(3)),
+        (vec![OpenPrefix, Back], Pick(3), vec![3], Kind::None),
+        (vec![], Open(1), vec![], Kind::Open(1)),
+        (vec![Pick(1)], OpenQuery, vec![1], Kind::OpenQuery),
+        // Help swallows the next key.
+        (vec![Help], Pick(0), vec![], Kind::None),
+        (vec![Help], Quit, vec![], Kind::Quit),
+        (vec![Pick(0)], Quit, vec![0], Kind::Quit),
+    ];
+    for (before, action, picks, effect) in table {
+        let mut app = base.clone();
+        for a in &before {
+            app.update(*a);
+        }
+        let e = app.update(action);
+        assert_eq!(app.picks, picks, "{before:?} then {action:?}");
+        assert_eq!(kind(&app, &e), effect, "{before:?} then {action:?}");
+    }
+}
+
+#[test]
+fn submission_ranks_items_best_first() {
+    let mut app = ready_app();
+    for a in [Action::Pick(4), Action::Pick(0), Action::Pick(1), Action::Pick(2), Action::Pick(3)] {
+        app.update(a);
+    }
+    let items = app.query.as_ref().map(|q| q.step.selection.query.clone()).unwrap_or_default();
+    match app.update(Action::Confirm) {
+        Effect::Submit(s) => {
+            assert_eq!(s.answer.query, items);
+            let expect: Vec<usize> = [4, 0, 1, 2, 3, 5].iter().map(|&p| items[p]).collect();
+            assert_eq!(s.answer.ranking, expect);
+            assert_eq!(s.index, 0);
+        }
+        other => panic!("expected a submission, got {other:?}"),
+    }
+}
+
+#[test]
+fn nothing_to_pick_before_the_first_query() {
+    let mut app = ready_app();
+    app.query = None;
+    for a in [Action::Pick(0), Action::Confirm, Action::Undo, Action::OpenPrefix, Action::OpenQuery] {
+        assert_eq!(app.update(a), Effect::None);
+        assert!(app.picks.is_empty());
+    }
+}

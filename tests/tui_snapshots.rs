@@ -1,0 +1,90 @@
+//! Whole-screen snapshots of the main states at 100×30 and 80×24, driven through the real event
+//! loop by scripted keys and the seeded synchronous worker; and no panic at any size.
+
+mod common;
+
+use common::{keys, new_session, run_script, stable_screen, Drive};
+use ratatui::backend::TestBackend;
+use ratatui::Terminal;
+
+const SIZES: [(u16, u16); 2] = [(100, 30), (80, 24)];
+
+fn snapshot(name: &str, script: &str, study: bool) {
+    for (w, h) in SIZES {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = new_session(dir.path(), "s.json", study, 7);
+        let (mut app, mut terminal, _) = run_script(&mut store, w, h, keys(script), Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        insta::assert_snapshot!(format!("{name}_{w}x{h}"), screen);
+    }
+}
+
+#[test]
+fn first_query() {
+    snapshot("first_query", "", false);
+}
+
+#[test]
+fn partial_ranking() {
+    snapshot("partial_ranking", "31^", false);
+}
+
+#[test]
+fn complete_ranking() {
+    snapshot("complete_ranking", "31524", false);
+}
+
+#[test]
+fn after_three_answers() {
+    snapshot("after_three_answers", "12345\n65432\n21\n2j", false);
+}
+
+#[test]
+fn help_screen() {
+    snapshot("help", "?", false);
+}
+
+#[test]
+fn study_first_query() {
+    snapshot("study_first_query", "", true);
+}
+
+#[test]
+fn no_panic_at_any_size() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 3);
+    let (app, _, _) = run_script(&mut store, 80, 24, keys("12345\n31"), Drive::Sync);
+    let mut help = app.clone();
+    help.help = true;
+    let mut waiting = app.clone();
+    waiting.query = None;
+    for w in (0..=130).step_by(3).chain([20, 39, 40, 99, 100]) {
+        for h in (0..=40).step_by(2).chain([5, 11, 12]) {
+            let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+            for a in [&app, &help, &waiting] {
+                t.draw(|f| f.render_widget(a, f.area())).expect("draw");
+            }
+        }
+    }
+    let mut t = Terminal::new(TestBackend::new(20, 5)).expect("terminal");
+    t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+    assert!(t.backend().to_string().contains("too small"));
+}
+
+#[test]
+fn hyperlinks_are_osc8() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 3);
+    let (mut app, mut terminal, _) = run_script(&mut store, 100, 30, keys(""), Drive::Sync);
+    app.hyperlinks = true;
+    terminal
+        .draw(|f| f.render_widget(&app, f.area()))
+        .expect("draw");
+    let id = app.query.as_ref().map(|q| q.ids[0].clone()).unwrap_or_default();
+    let buf = terminal.backend().buffer();
+    let found = buf
+        .content
+        .iter()
+        .any(|c| c.symbol().starts_with("\x1b]8;;file:///tmp/mixrank-recordings/") && c.symbol().contains(&id));
+    assert!(found, "no OSC 8 link for {id}");
+}
