@@ -95,9 +95,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     }
     let features = Arc::new(set.features(&set.standardizer()));
     let bar = progress_bar((config.runs * config.methods.len()) as u64, "simulate");
-    let results = with_threads(args.threads, || {
-        simulate(features, &config, &|| bar.inc(1))
-    })??;
+    let results = with_threads(args.threads, || simulate(features, &config, &|| bar.inc(1)))??;
     bar.finish_and_clear();
     print!("{}", results.table());
     if let Some(out) = &args.out {
@@ -154,7 +152,10 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             ("next IG query", report.query_ms),
             ("total", report.total_ms),
         ] {
-            println!("{what:<17} median {:>8.2} ms   p95 {:>8.2} ms", t.median, t.p95);
+            println!(
+                "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
+                t.median, t.p95
+            );
         }
         match report.peak_rss_mb {
             Some(mb) => println!("peak memory       {mb:.1} MB"),
@@ -169,12 +170,12 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         None => {
             let names = dataset::bundled_names();
             if names.is_empty() {
-                println!(
-                    "no bundled sets under {}",
-                    dataset::bundled_dir().display()
-                );
+                println!("no bundled sets under {}", dataset::bundled_dir().display());
             }
-            println!("{:<14} {:>6} {:>9}  description", "name", "items", "features");
+            println!(
+                "{:<14} {:>6} {:>9}  description",
+                "name", "items", "features"
+            );
             for name in names {
                 let set = dataset::load(&name)?;
                 let first_line = set.description.lines().next().unwrap_or("");
@@ -246,7 +247,13 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
 pub fn describe(set: &Dataset) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
-    let _ = writeln!(s, "{} ({} items, {} features)", set.name, set.len(), set.dim());
+    let _ = writeln!(
+        s,
+        "{} ({} items, {} features)",
+        set.name,
+        set.len(),
+        set.dim()
+    );
     let _ = writeln!(s, "source: {}", set.source.display());
     if !set.description.is_empty() {
         let _ = writeln!(s, "\n{}", set.description.trim_end());

@@ -92,7 +92,10 @@ impl Dataset {
 
     /// The raw feature rows.
     pub fn raw_rows(&self) -> Vec<Vec<f64>> {
-        self.trajectories.iter().map(|t| t.features.clone()).collect()
+        self.trajectories
+            .iter()
+            .map(|t| t.features.clone())
+            .collect()
     }
 
     /// The standardisation fitted to this set.

@@ -52,7 +52,10 @@ impl EngineConfig {
         if self.query_size < 2 {
             return Err(Error::param(
                 "query size",
-                format!("{} is too small: a query ranks at least 2 items", self.query_size),
+                format!(
+                    "{} is too small: a query ranks at least 2 items",
+                    self.query_size
+                ),
             ));
         }
         if self.query_size > n_items {
@@ -149,7 +152,10 @@ impl Engine {
             return Err(Error::param("answer", "a query holds at least 2 items"));
         }
         if let Some(&bad) = answer.query.iter().find(|&&i| i >= n) {
-            return Err(Error::param("answer", format!("item {bad} is not in the set of {n}")));
+            return Err(Error::param(
+                "answer",
+                format!("item {bad} is not in the set of {n}"),
+            ));
         }
         let mut seen = answer.query.clone();
         seen.sort_unstable();
@@ -210,6 +216,11 @@ impl Engine {
     /// The MAP estimate from the current posterior (modes sorted by decreasing α).
     pub fn map(&self) -> Option<(Params, f64)> {
         let posterior = self.posterior.as_ref()?;
-        map_estimate(&self.likelihood, &self.config.prior, posterior, &self.config.map)
+        map_estimate(
+            &self.likelihood,
+            &self.config.prior,
+            posterior,
+            &self.config.map,
+        )
     }
 }

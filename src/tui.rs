@@ -169,7 +169,13 @@ fn submit(submission: Submission, app: &mut App, ctx: &mut Context<'_>) {
     }
     // Map item indices back to the ids shown (rankings hold items of this query only).
     let id = |i: &usize| {
-        let row = q.step.selection.query.iter().position(|x| x == i).unwrap_or(0);
+        let row = q
+            .step
+            .selection
+            .query
+            .iter()
+            .position(|x| x == i)
+            .unwrap_or(0);
         q.ids[row].clone()
     };
     let record = QueryRecord {

@@ -22,7 +22,10 @@ pub enum WorkerEvent {
     Ready { generation: u64, step: Box<Step> },
     /// The MAP estimate of the learner of the query just sent (computed after it, so the
     /// query is not kept waiting).
-    Map { generation: u64, map: crate::model::Params },
+    Map {
+        generation: u64,
+        map: crate::model::Params,
+    },
     /// No query is left: a study is complete (with its evaluation).
     Complete {
         generation: u64,
@@ -68,14 +71,16 @@ impl Worker {
         let (tx, rx) = mpsc::channel();
         let latest = Arc::new(AtomicU64::new(0));
         let cancel = Arc::new(AtomicBool::new(false));
-        let handle = std::thread::Builder::new().name("mixrank-worker".into()).spawn({
-            let latest = latest.clone();
-            let cancel = cancel.clone();
-            move || {
-                let mut learner = learner;
-                run_jobs(&mut learner, rx, &latest, &cancel, &notify);
-            }
-        })?;
+        let handle = std::thread::Builder::new()
+            .name("mixrank-worker".into())
+            .spawn({
+                let latest = latest.clone();
+                let cancel = cancel.clone();
+                move || {
+                    let mut learner = learner;
+                    run_jobs(&mut learner, rx, &latest, &cancel, &notify);
+                }
+            })?;
         Ok(Worker {
             jobs: Some(tx),
             latest,
@@ -137,8 +142,7 @@ fn run_jobs(
             return;
         }
         let generation = job.generation;
-        let stale =
-            || cancel.load(Ordering::SeqCst) || latest.load(Ordering::SeqCst) != generation;
+        let stale = || cancel.load(Ordering::SeqCst) || latest.load(Ordering::SeqCst) != generation;
         if let Err(e) = learner.sync(&job.answers) {
             notify(WorkerEvent::Failed {
                 generation,

@@ -48,12 +48,32 @@ fn transitions() {
         (vec![], Pick(2), vec![2], Kind::None),
         (vec![Pick(2)], Pick(2), vec![2], Kind::None),
         (vec![], Pick(6), vec![], Kind::None),
-        (vec![Pick(0), Pick(1), Pick(2)], Pick(3), vec![0, 1, 2, 3], Kind::None),
+        (
+            vec![Pick(0), Pick(1), Pick(2)],
+            Pick(3),
+            vec![0, 1, 2, 3],
+            Kind::None,
+        ),
         // The fifth pick implies the sixth.
-        (vec![Pick(0), Pick(1), Pick(2), Pick(3)], Pick(5), vec![0, 1, 2, 3, 5, 4], Kind::None),
-        (vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)], Confirm, vec![0, 1, 2, 3, 5, 4], Kind::Submit),
+        (
+            vec![Pick(0), Pick(1), Pick(2), Pick(3)],
+            Pick(5),
+            vec![0, 1, 2, 3, 5, 4],
+            Kind::None,
+        ),
+        (
+            vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)],
+            Confirm,
+            vec![0, 1, 2, 3, 5, 4],
+            Kind::Submit,
+        ),
         // Undo of a complete ranking takes back the implied place too.
-        (vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)], Undo, vec![0, 1, 2, 3], Kind::None),
+        (
+            vec![Pick(0), Pick(1), Pick(2), Pick(3), Pick(5)],
+            Undo,
+            vec![0, 1, 2, 3],
+            Kind::None,
+        ),
         (vec![Pick(4)], Undo, vec![], Kind::None),
         (vec![], Undo, vec![], Kind::None),
         // Enter on an incomplete ranking picks the highlighted row.
@@ -61,7 +81,12 @@ fn transitions() {
         (vec![Down, Down], Confirm, vec![2], Kind::None),
         (vec![Pick(0)], Confirm, vec![0, 1], Kind::None),
         (vec![Up, Up], Confirm, vec![0], Kind::None),
-        (vec![Down, Down, Down, Down, Down, Down, Down], Confirm, vec![5], Kind::None),
+        (
+            vec![Down, Down, Down, Down, Down, Down, Down],
+            Confirm,
+            vec![5],
+            Kind::None,
+        ),
         // `o` then a digit opens instead of picking.
         (vec![OpenPrefix], Pick(3), vec![], Kind::Open(3)),
         (vec![OpenPrefix, Back], Pick(3), vec![3], Kind::None),
@@ -86,10 +111,20 @@ fn transitions() {
 #[test]
 fn submission_ranks_items_best_first() {
     let mut app = ready_app();
-    for a in [Action::Pick(4), Action::Pick(0), Action::Pick(1), Action::Pick(2), Action::Pick(3)] {
+    for a in [
+        Action::Pick(4),
+        Action::Pick(0),
+        Action::Pick(1),
+        Action::Pick(2),
+        Action::Pick(3),
+    ] {
         app.update(a);
     }
-    let items = app.query.as_ref().map(|q| q.step.selection.query.clone()).unwrap_or_default();
+    let items = app
+        .query
+        .as_ref()
+        .map(|q| q.step.selection.query.clone())
+        .unwrap_or_default();
     match app.update(Action::Confirm) {
         Effect::Submit(s) => {
             assert_eq!(s.answer.query, items);
@@ -105,7 +140,13 @@ fn submission_ranks_items_best_first() {
 fn nothing_to_pick_before_the_first_query() {
     let mut app = ready_app();
     app.query = None;
-    for a in [Action::Pick(0), Action::Confirm, Action::Undo, Action::OpenPrefix, Action::OpenQuery] {
+    for a in [
+        Action::Pick(0),
+        Action::Confirm,
+        Action::Undo,
+        Action::OpenPrefix,
+        Action::OpenQuery,
+    ] {
         assert_eq!(app.update(a), Effect::None);
         assert!(app.picks.is_empty());
     }

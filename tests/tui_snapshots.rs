@@ -80,11 +80,16 @@ fn hyperlinks_are_osc8() {
     terminal
         .draw(|f| f.render_widget(&app, f.area()))
         .expect("draw");
-    let id = app.query.as_ref().map(|q| q.ids[0].clone()).unwrap_or_default();
+    let id = app
+        .query
+        .as_ref()
+        .map(|q| q.ids[0].clone())
+        .unwrap_or_default();
     let buf = terminal.backend().buffer();
-    let found = buf
-        .content
-        .iter()
-        .any(|c| c.symbol().starts_with("\x1b]8;;file:///tmp/mixrank-recordings/") && c.symbol().contains(&id));
+    let found = buf.content.iter().any(|c| {
+        c.symbol()
+            .starts_with("\x1b]8;;file:///tmp/mixrank-recordings/")
+            && c.symbol().contains(&id)
+    });
     assert!(found, "no OSC 8 link for {id}");
 }

@@ -29,7 +29,11 @@ const MAX_QUERY_SIZE: usize = 9;
 
 /// Opens (resumes or creates) the session the flags name, without touching the terminal.
 pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)> {
-    let method = args.method.as_deref().map(str::parse::<Method>).transpose()?;
+    let method = args
+        .method
+        .as_deref()
+        .map(str::parse::<Method>)
+        .transpose()?;
     if let Some(path) = args.session.as_ref().filter(|p| p.exists()) {
         let file = SessionStore::read(path)?;
         check_flags(path, &file, args, method)?;
@@ -43,7 +47,10 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         let store = SessionStore::open(path, &set)?;
         return Ok((store, Arc::new(set)));
     }
-    let spec = args.dataset.clone().unwrap_or_else(|| "lunar_lander".into());
+    let spec = args
+        .dataset
+        .clone()
+        .unwrap_or_else(|| "lunar_lander".into());
     let set = dataset::load(&spec)?;
     let engine = EngineConfig {
         modes: args.modes.unwrap_or(2),
@@ -105,7 +112,10 @@ fn check_flags(
         conflicts.push(format!("--modes {m} (the session uses {})", c.engine.modes));
     }
     if let Some(k) = args.query_size.filter(|k| *k != c.engine.query_size) {
-        conflicts.push(format!("--query-size {k} (the session uses {})", c.engine.query_size));
+        conflicts.push(format!(
+            "--query-size {k} (the session uses {})",
+            c.engine.query_size
+        ));
     }
     if let Some(s) = args.seed.filter(|s| *s != c.seed) {
         conflicts.push(format!("--seed {s} (the session uses {})", c.seed));
@@ -169,8 +179,8 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         install_panic_hook(|| {
             let _ = restore_stdout();
         });
-        let guard = TerminalGuard::enter(Crossterm)
-            .context("annotate needs an interactive terminal")?;
+        let guard =
+            TerminalGuard::enter(Crossterm).context("annotate needs an interactive terminal")?;
         let stop = Arc::new(AtomicBool::new(false));
         let input = tui::event::spawn_input(tx.clone(), stop.clone())
             .context("cannot start the input thread")?;
@@ -198,10 +208,19 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     result.context("the terminal interface failed")?;
     let n = store.file().queries.len();
     println!("session saved: {} ({n} rankings)", store.path().display());
-    println!("resume with:   mixrank annotate --session {}", store.path().display());
-    println!("export with:   mixrank export --session {}", store.path().display());
+    println!(
+        "resume with:   mixrank annotate --session {}",
+        store.path().display()
+    );
+    println!(
+        "export with:   mixrank export --session {}",
+        store.path().display()
+    );
     if store.file().study_result.is_some() {
-        println!("study result:  mixrank report --session {}", store.path().display());
+        println!(
+            "study result:  mixrank report --session {}",
+            store.path().display()
+        );
     }
     Ok(())
 }

@@ -63,7 +63,10 @@ pub fn generate(name: &str, seed: u64) -> Result<Generated> {
         }),
         other => Err(Error::param(
             "generator",
-            format!("unknown set `{other}` (expected one of {})", GENERATORS.join(", ")),
+            format!(
+                "unknown set `{other}` (expected one of {})",
+                GENERATORS.join(", ")
+            ),
         )),
     }
 }
@@ -99,7 +102,9 @@ fn generate_lunar_lander(seed: u64) -> Generated {
             feature_names: set.feature_names,
             trajectories,
             instructions: lunar_lander_instructions(),
-            generator: Some(json!({"generator": "lunar_lander", "seed": seed, "parameters": set.parameters})),
+            generator: Some(
+                json!({"generator": "lunar_lander", "seed": seed, "parameters": set.parameters}),
+            ),
             motion_path: None,
             source: "generated".into(),
         },
@@ -175,7 +180,8 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
         "trajectories": set.trajectories,
     });
     write_atomic(&dir.join("trajectories.json"), &to_json_lines(&table)?)?;
-    let mut text = serde_json::to_vec_pretty(&manifest).map_err(|e| Error::param("manifest", e.to_string()))?;
+    let mut text = serde_json::to_vec_pretty(&manifest)
+        .map_err(|e| Error::param("manifest", e.to_string()))?;
     text.push(b'\n');
     write_atomic(&dir.join("manifest.json"), &text)
 }
@@ -188,7 +194,10 @@ fn to_json_lines(table: &Value) -> Result<Vec<u8>> {
         serde_json::to_string(&table["name"]).map_err(err)?,
         serde_json::to_string(&table["feature_names"]).map_err(err)?
     );
-    let rows = table["trajectories"].as_array().cloned().unwrap_or_default();
+    let rows = table["trajectories"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
     for (i, row) in rows.iter().enumerate() {
         out.push_str(&serde_json::to_string(row).map_err(err)?);
         out.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });

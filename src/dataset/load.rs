@@ -103,7 +103,10 @@ fn load_dir(dir: &Path) -> Result<Dataset> {
         Some(m) => {
             let p = dir.join(m);
             if !p.is_file() {
-                return Err(Error::data(&manifest_path, format!("motion file {m} is missing")));
+                return Err(Error::data(
+                    &manifest_path,
+                    format!("motion file {m} is missing"),
+                ));
             }
             Some(p)
         }
@@ -211,7 +214,9 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
             let x: f64 = value.parse().map_err(|_| {
                 Error::data(
                     path,
-                    format!("line {line} (id `{id}`), column `{column}`: `{value}` is not a number"),
+                    format!(
+                        "line {line} (id `{id}`), column `{column}`: `{value}` is not a number"
+                    ),
                 )
             })?;
             if !x.is_finite() {
@@ -249,7 +254,10 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
     let mut names = HashSet::new();
     for name in &dataset.feature_names {
         if !names.insert(name) {
-            return Err(Error::data(path, format!("feature name `{name}` appears twice")));
+            return Err(Error::data(
+                path,
+                format!("feature name `{name}` appears twice"),
+            ));
         }
     }
     if dataset.trajectories.len() < 2 {

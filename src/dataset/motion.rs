@@ -53,7 +53,9 @@ impl MotionSet {
     /// The motion of trajectory `id`.
     pub fn get(&self, id: &str) -> Option<Motion<'_>> {
         match self {
-            MotionSet::LunarLander { trajectories } => trajectories.get(id).map(Motion::LunarLander),
+            MotionSet::LunarLander { trajectories } => {
+                trajectories.get(id).map(Motion::LunarLander)
+            }
             MotionSet::Fetch { trajectories } => trajectories.get(id).map(Motion::Fetch),
         }
     }
@@ -93,7 +95,10 @@ impl MotionSet {
         let set = parsed.set;
         for t in &dataset.trajectories {
             let Some(motion) = set.get(&t.id) else {
-                return Err(Error::data(path, format!("no motion for trajectory `{}`", t.id)));
+                return Err(Error::data(
+                    path,
+                    format!("no motion for trajectory `{}`", t.id),
+                ));
             };
             motion
                 .check()
@@ -130,10 +135,15 @@ impl Motion<'_> {
 
     /// Checks lengths and finiteness; the message says what is wrong.
     pub fn check(&self) -> std::result::Result<(), String> {
-        fn finite(name: &str, xs: &mut dyn Iterator<Item = f64>) -> std::result::Result<(), String> {
+        fn finite(
+            name: &str,
+            xs: &mut dyn Iterator<Item = f64>,
+        ) -> std::result::Result<(), String> {
             for x in xs {
                 if !x.is_finite() {
-                    return Err(format!("motion field `{name}` has a value that is not finite"));
+                    return Err(format!(
+                        "motion field `{name}` has a value that is not finite"
+                    ));
                 }
             }
             Ok(())
@@ -154,7 +164,9 @@ impl Motion<'_> {
                     ("engine", m.engine.len()),
                 ] {
                     if len != n {
-                        return Err(format!("motion field `{name}` has {len} frames, `x` has {n}"));
+                        return Err(format!(
+                            "motion field `{name}` has {len} frames, `x` has {n}"
+                        ));
                     }
                 }
                 if m.terrain_x.len() != m.terrain_y.len() || m.terrain_x.len() < 2 {

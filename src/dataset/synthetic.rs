@@ -19,9 +19,7 @@ pub fn generate(seed: u64) -> Dataset {
     for (group, &(count, std)) in GROUPS.iter().enumerate() {
         let normal = Normal::new(0.0, std).expect("positive standard deviation");
         for i in 0..count {
-            let features: Vec<f64> = (0..3)
-                .map(|_| round6(normal.sample(&mut rng)))
-                .collect();
+            let features: Vec<f64> = (0..3).map(|_| round6(normal.sample(&mut rng))).collect();
             let mut metadata = Map::new();
             metadata.insert("group".into(), json!(group));
             trajectories.push(Trajectory {
@@ -33,9 +31,10 @@ pub fn generate(seed: u64) -> Dataset {
     }
     Dataset {
         name: "synthetic".into(),
-        description: "Synthetic set of the paper's App. J.1: 1110 points in R^3 from N(0, I) (10), \
+        description:
+            "Synthetic set of the paper's App. J.1: 1110 points in R^3 from N(0, I) (10), \
                       std 0.1 (100) and std 0.01 (1000)."
-            .into(),
+                .into(),
         feature_names: vec!["x1".into(), "x2".into(), "x3".into()],
         trajectories,
         instructions: Vec::new(),

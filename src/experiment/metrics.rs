@@ -96,7 +96,13 @@ pub fn mse(truth: &Params, estimate: &Params) -> Option<f64> {
         })
         .collect();
     let assignment = hungarian(&cost);
-    Some(assignment.iter().enumerate().map(|(i, &j)| cost[i][j]).sum())
+    Some(
+        assignment
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| cost[i][j])
+            .sum(),
+    )
 }
 
 /// Largest query size whose K! orderings are enumerated exactly; larger queries use samples.
@@ -184,10 +190,16 @@ pub fn permutations(k: usize) -> Vec<Vec<usize>> {
     let mut all = vec![current.clone()];
     loop {
         // Next lexicographic permutation.
-        let Some(i) = (0..k.saturating_sub(1)).rev().find(|&i| current[i] < current[i + 1]) else {
+        let Some(i) = (0..k.saturating_sub(1))
+            .rev()
+            .find(|&i| current[i] < current[i + 1])
+        else {
             return all;
         };
-        let j = (i + 1..k).rev().find(|&j| current[j] > current[i]).unwrap_or(i + 1);
+        let j = (i + 1..k)
+            .rev()
+            .find(|&j| current[j] > current[i])
+            .unwrap_or(i + 1);
         current.swap(i, j);
         current[i + 1..].reverse();
         all.push(current.clone());
@@ -218,10 +230,22 @@ mod tests {
 
     #[test]
     fn mse_matches_modes() {
-        let truth = Params { alpha: vec![0.5, 0.5], omega: vec![1.0, 0.0, 0.0, 1.0], d: 2 };
-        let swapped = Params { alpha: vec![0.5, 0.5], omega: vec![0.0, 1.0, 1.0, 0.0], d: 2 };
+        let truth = Params {
+            alpha: vec![0.5, 0.5],
+            omega: vec![1.0, 0.0, 0.0, 1.0],
+            d: 2,
+        };
+        let swapped = Params {
+            alpha: vec![0.5, 0.5],
+            omega: vec![0.0, 1.0, 1.0, 0.0],
+            d: 2,
+        };
         assert_eq!(mse(&truth, &swapped), Some(0.0));
-        let uni = Params { alpha: vec![1.0], omega: vec![0.0, 0.0], d: 2 };
+        let uni = Params {
+            alpha: vec![1.0],
+            omega: vec![0.0, 0.0],
+            d: 2,
+        };
         assert_eq!(mse(&truth, &uni), Some(2.0));
     }
 

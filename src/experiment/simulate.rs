@@ -115,7 +115,12 @@ pub fn simulate(
         let ll: Vec<Vec<f64>> = runs.iter().map(|r| r.ll.clone()).collect();
         let auc_mse = mse
             .iter()
-            .map(|c| c.iter().copied().collect::<Option<Vec<f64>>>().map(|v| auc(&v)))
+            .map(|c| {
+                c.iter()
+                    .copied()
+                    .collect::<Option<Vec<f64>>>()
+                    .map(|v| auc(&v))
+            })
             .collect();
         let auc_ll = ll.iter().map(|c| auc(c)).collect();
         methods.insert(
@@ -174,9 +179,11 @@ fn simulate_run(
             })?;
             let posterior = engine.update_posterior(&mut rng).clone();
             curves.ll.push(eval.log_likelihood(features, &posterior));
-            curves
-                .mse
-                .push(engine.map().and_then(|(estimate, _)| mse(&truth, &estimate)));
+            curves.mse.push(
+                engine
+                    .map()
+                    .and_then(|(estimate, _)| mse(&truth, &estimate)),
+            );
             curves.info.push(selection.information);
         }
         out.push(curves);
@@ -237,7 +244,10 @@ pub struct Comparison {
 
 impl MethodCurves {
     fn finals_mse(&self) -> Option<Vec<f64>> {
-        self.mse.iter().map(|c| c.last().copied().flatten()).collect()
+        self.mse
+            .iter()
+            .map(|c| c.last().copied().flatten())
+            .collect()
     }
     fn auc_mse_values(&self) -> Option<Vec<f64>> {
         self.auc_mse.iter().copied().collect()

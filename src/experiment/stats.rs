@@ -65,7 +65,11 @@ pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<TTest> {
         let p = if m == 0.0 { 1.0 } else { 0.0 };
         return Some(TTest {
             mean_difference: m,
-            t: if m == 0.0 { 0.0 } else { m.signum() * f64::INFINITY },
+            t: if m == 0.0 {
+                0.0
+            } else {
+                m.signum() * f64::INFINITY
+            },
             df,
             p,
         });

@@ -67,7 +67,12 @@ fn objective(
     value
 }
 
-fn ascend(likelihood: &LnLikelihood, prior: &Prior, start: &Params, iterations: usize) -> (Params, f64) {
+fn ascend(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    start: &Params,
+    iterations: usize,
+) -> (Params, f64) {
     let modes = start.modes();
     let mut x = start.clone();
     let mut logits: Vec<f64> = x.alpha.iter().map(|a| a.ln()).collect();

@@ -61,7 +61,10 @@ impl Prior {
     /// Checks that both values are positive and finite.
     pub fn validate(&self) -> crate::Result<()> {
         if !(self.omega_std.is_finite() && self.omega_std > 0.0) {
-            return Err(crate::Error::param("prior omega_std", "must be positive and finite"));
+            return Err(crate::Error::param(
+                "prior omega_std",
+                "must be positive and finite",
+            ));
         }
         if !(self.concentration.is_finite() && self.concentration > 0.0) {
             return Err(crate::Error::param(

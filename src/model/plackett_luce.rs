@@ -431,11 +431,21 @@ mod tests {
             vec![1.0, 0.5, -0.3, 0.2, 0.8, -1.0, 0.0, 0.4, -0.6, -0.9],
         );
         let answers = vec![
-            Answer { query: vec![0, 1, 2, 3], ranking: vec![2, 0, 3, 1] },
-            Answer { query: vec![1, 2, 3, 4], ranking: vec![4, 1] },
+            Answer {
+                query: vec![0, 1, 2, 3],
+                ranking: vec![2, 0, 3, 1],
+            },
+            Answer {
+                query: vec![1, 2, 3, 4],
+                ranking: vec![4, 1],
+            },
         ];
         let lik = LnLikelihood::new(&features, &answers);
-        let params = Params { alpha: vec![0.3, 0.7], omega: vec![0.5, -1.0, 1.5, 0.2], d: 2 };
+        let params = Params {
+            alpha: vec![0.3, 0.7],
+            omega: vec![0.5, -1.0, 1.5, 0.2],
+            d: 2,
+        };
         let mut go = vec![0.0; 4];
         let mut gl = vec![0.0; 2];
         let f0 = lik.ln_likelihood_grad(&params, &mut go, &mut gl);
@@ -451,7 +461,10 @@ mod tests {
             let mut logits: Vec<f64> = params.alpha.iter().map(|a| a.ln()).collect();
             logits[m] += h;
             let z: f64 = logits.iter().map(|l| l.exp()).sum();
-            let p = Params { alpha: logits.iter().map(|l| l.exp() / z).collect(), ..params.clone() };
+            let p = Params {
+                alpha: logits.iter().map(|l| l.exp() / z).collect(),
+                ..params.clone()
+            };
             let num = (lik.ln_likelihood(&p) - f0) / h;
             assert!((num - gl[m]).abs() < 1e-4, "logit {m}: {num} vs {}", gl[m]);
         }

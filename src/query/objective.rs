@@ -194,7 +194,8 @@ impl<'a> Objective<'a> {
             } else {
                 None
             };
-            let ln_sum = fast.unwrap_or_else(|| self.ln_probabilities(&scratch.rewards, ranking, 0).0);
+            let ln_sum =
+                fast.unwrap_or_else(|| self.ln_probabilities(&scratch.rewards, ranking, 0).0);
             out.push(ln_sum - ln_n);
         }
     }
@@ -214,8 +215,15 @@ impl<'a> Objective<'a> {
 
     /// The estimated mutual information ln N − L/N of `query`, in nats, from fresh answers.
     pub fn information<R: Rng + ?Sized>(&self, query: &[usize], rng: &mut R) -> f64 {
-        let noise: Vec<f64> = (0..self.noise_len(query.len())).map(|_| rng.gen()).collect();
-        let loss = self.loss_of(ObjectiveKind::InfoGain, query, &noise, &mut Scratch::default());
+        let noise: Vec<f64> = (0..self.noise_len(query.len()))
+            .map(|_| rng.gen())
+            .collect();
+        let loss = self.loss_of(
+            ObjectiveKind::InfoGain,
+            query,
+            &noise,
+            &mut Scratch::default(),
+        );
         self.information_from_loss(loss)
     }
 

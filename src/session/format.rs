@@ -212,11 +212,23 @@ impl SessionFile {
             ));
         }
         let k = self.config.engine.query_size;
-        if self.standardizer.mean.len() != dataset.dim() || self.standardizer.std.len() != dataset.dim()
+        let fitted = dataset.standardizer();
+        let close = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0))
+        };
+        if !close(&self.standardizer.mean, &fitted.mean)
+            || !close(&self.standardizer.std, &fitted.std)
         {
             return Err(Error::data(
                 path,
-                format!("standardizer: expected {} features", dataset.dim()),
+                format!(
+                    "standardizer: the stored statistics do not match set `{}` ({} features)",
+                    dataset.name,
+                    dataset.dim()
+                ),
             ));
         }
         let schedule = self.config.study.then(|| study::schedule(self.config.seed));

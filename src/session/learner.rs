@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use rand::Rng as _;
 
-use crate::dataset::{Dataset, Standardizer};
+use crate::dataset::Dataset;
 use crate::engine::Engine;
 use crate::model::{Answer, Features, Params};
 use crate::query::{random_query, AskedQueries, Method, Selection};
@@ -60,13 +60,12 @@ pub struct Learner {
 }
 
 impl Learner {
-    /// A learner with no answers.
-    pub fn new(
-        dataset: Arc<Dataset>,
-        standardizer: &Standardizer,
-        config: SessionConfig,
-    ) -> Result<Self> {
-        let features = Arc::new(dataset.features(standardizer));
+    /// A learner with no answers. The features are standardised with statistics fitted to
+    /// `dataset` afresh, not with the stored copy: JSON does not round-trip every f64 to the
+    /// last bit, and resuming must see bit-identical features to repeat the same queries. (The
+    /// stored copy is checked to agree, see [`SessionFile::check_against`].)
+    pub fn new(dataset: Arc<Dataset>, config: SessionConfig) -> Result<Self> {
+        let features = Arc::new(dataset.features(&dataset.standardizer()));
         let roles: Vec<(Role, Method)> = if config.study {
             vec![(Role::Ig, Method::InfoGain), (Role::Random, Method::Random)]
         } else {
@@ -90,7 +89,7 @@ impl Learner {
 
     /// Rebuilds the learner of a (checked) session file from its stored answers.
     pub fn from_file(dataset: Arc<Dataset>, file: &SessionFile) -> Result<Self> {
-        let mut learner = Learner::new(dataset, &file.standardizer, file.config.clone())?;
+        let mut learner = Learner::new(dataset, file.config.clone())?;
         for record in &file.queries {
             let answer = learner.answer_of(record)?;
             learner.add(record.role, answer)?;
@@ -102,7 +101,10 @@ impl Learner {
     pub fn answer_of(&self, record: &QueryRecord) -> Result<Answer> {
         let index = |id: &String| {
             self.dataset.index_of(id).ok_or_else(|| {
-                Error::param("answer", format!("item `{id}` is not in set `{}`", self.dataset.name))
+                Error::param(
+                    "answer",
+                    format!("item `{id}` is not in set `{}`", self.dataset.name),
+                )
             })
         };
         Ok(Answer {
@@ -161,7 +163,10 @@ impl Learner {
         if role != expected {
             return Err(Error::param(
                 "answer",
-                format!("query {} is a {expected:?} query, not {role:?}", self.answers.len()),
+                format!(
+                    "query {} is a {expected:?} query, not {role:?}",
+                    self.answers.len()
+                ),
             ));
         }
         for (r, _, engine) in &mut self.engines {
@@ -193,7 +198,13 @@ impl Learner {
         let engines = self
             .engines
             .iter()
-            .map(|(r, m, _)| Ok((*r, *m, Engine::new(self.features.clone(), self.config.engine.clone())?)))
+            .map(|(r, m, _)| {
+                Ok((
+                    *r,
+                    *m,
+                    Engine::new(self.features.clone(), self.config.engine.clone())?,
+                ))
+            })
             .collect::<Result<Vec<_>>>()?;
         Ok(Learner {
             dataset: self.dataset.clone(),
@@ -237,7 +248,10 @@ impl Learner {
             }));
         }
         let Some((_, method, engine)) = self.engines.iter_mut().find(|(r, _, _)| *r == role) else {
-            return Err(Error::param("session", format!("no learner for {role:?} queries")));
+            return Err(Error::param(
+                "session",
+                format!("no learner for {role:?} queries"),
+            ));
         };
         let t0 = Instant::now();
         if !engine.answers().is_empty() {

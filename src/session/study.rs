@@ -125,7 +125,12 @@ pub fn table(result: &StudyResult) -> String {
         let _ = write!(s, " {:>10}", c.method.name());
     }
     let _ = writeln!(s);
-    let rows = result.curves.iter().map(|c| c.ln_likelihood.len()).max().unwrap_or(0);
+    let rows = result
+        .curves
+        .iter()
+        .map(|c| c.ln_likelihood.len())
+        .max()
+        .unwrap_or(0);
     for t in 0..rows {
         let _ = write!(s, "{:>8}", t + 1);
         for c in &result.curves {
@@ -175,7 +180,9 @@ pub fn plot(result: &StudyResult, path: &Path) -> Result<Option<String>> {
         .collect();
     let (lo, hi) = values
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let (lo, hi) = if lo.is_finite() && hi > lo {
         (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
     } else if lo.is_finite() {
@@ -183,14 +190,23 @@ pub fn plot(result: &StudyResult, path: &Path) -> Result<Option<String>> {
     } else {
         (-1.0, 0.0)
     };
-    let n = result.curves.iter().map(|c| c.ln_likelihood.len()).max().unwrap_or(1).max(2);
+    let n = result
+        .curves
+        .iter()
+        .map(|c| c.ln_likelihood.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
     let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut builder = ChartBuilder::on(&root);
     builder.margin(20);
     if font {
         builder
-            .caption("Study: log-likelihood of evaluation rankings", ("sans-serif", 22))
+            .caption(
+                "Study: log-likelihood of evaluation rankings",
+                ("sans-serif", 22),
+            )
             .x_label_area_size(40)
             .y_label_area_size(60);
     }
@@ -199,12 +215,17 @@ pub fn plot(result: &StudyResult, path: &Path) -> Result<Option<String>> {
         .map_err(|e| err(&e))?;
     let mut mesh = chart.configure_mesh();
     if font {
-        mesh.x_desc("queries of the method").y_desc("log-likelihood");
+        mesh.x_desc("queries of the method")
+            .y_desc("log-likelihood");
     } else {
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw().map_err(|e| err(&e))?;
-    let colors = [RGBColor(200, 60, 40), RGBColor(40, 90, 200), RGBColor(40, 150, 60)];
+    let colors = [
+        RGBColor(200, 60, 40),
+        RGBColor(40, 90, 200),
+        RGBColor(40, 150, 60),
+    ];
     for (c, curve) in result.curves.iter().enumerate() {
         let color = colors[c % colors.len()];
         let points: Vec<(f64, f64)> = curve

@@ -332,11 +332,21 @@ impl App {
         let items = &step.selection.query;
         let ids = items
             .iter()
-            .map(|&i| self.dataset.trajectories.get(i).map_or_else(|| format!("#{i}"), |t| t.id.clone()))
+            .map(|&i| {
+                self.dataset
+                    .trajectories
+                    .get(i)
+                    .map_or_else(|| format!("#{i}"), |t| t.id.clone())
+            })
             .collect();
         let raw = items
             .iter()
-            .map(|&i| self.dataset.trajectories.get(i).map_or_else(Vec::new, |t| t.features.clone()))
+            .map(|&i| {
+                self.dataset
+                    .trajectories
+                    .get(i)
+                    .map_or_else(Vec::new, |t| t.features.clone())
+            })
             .collect();
         let z = items
             .iter()

@@ -117,6 +117,9 @@ impl ScriptedEvents {
 impl EventSource for ScriptedEvents {
     fn next(&mut self, _timeout: Duration) -> Option<Event> {
         if let Ok(e) = self.rx.try_recv() {
+            if ends_step(&e) && self.script.front() == Some(&Scripted::WaitWorker) {
+                self.script.pop_front();
+            }
             return Some(e);
         }
         match self.script.front() {
@@ -128,14 +131,7 @@ impl EventSource for ScriptedEvents {
             }
             Some(Scripted::WaitWorker) => match self.rx.recv_timeout(Duration::from_secs(30)) {
                 Ok(e) => {
-                    if matches!(
-                        e,
-                        Event::Worker(
-                            WorkerEvent::Ready { .. }
-                                | WorkerEvent::Complete { .. }
-                                | WorkerEvent::Failed { .. }
-                        )
-                    ) {
+                    if ends_step(&e) {
                         self.script.pop_front();
                     }
                     Some(e)
@@ -144,4 +140,14 @@ impl EventSource for ScriptedEvents {
             },
         }
     }
+}
+
+/// Whether a worker event ends a step (what [`Scripted::WaitWorker`] waits for).
+fn ends_step(e: &Event) -> bool {
+    matches!(
+        e,
+        Event::Worker(
+            WorkerEvent::Ready { .. } | WorkerEvent::Complete { .. } | WorkerEvent::Failed { .. }
+        )
+    )
 }

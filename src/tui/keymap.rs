@@ -219,7 +219,10 @@ mod tests {
                 KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL),
                 Some(Action::Quit),
             ),
-            (KeyEvent::new(KeyCode::Char('q'), KeyModifiers::CONTROL), None),
+            (
+                KeyEvent::new(KeyCode::Char('q'), KeyModifiers::CONTROL),
+                None,
+            ),
             (key(KeyCode::Char('x')), None),
         ];
         for (k, expected) in table {

@@ -30,7 +30,10 @@ impl Replay for NoReplay {
         format!("replay is not available in this build (trajectory {id})")
     }
     fn open_query(&self, ids: &[String]) -> String {
-        format!("replay is not available in this build ({} trajectories)", ids.len())
+        format!(
+            "replay is not available in this build ({} trajectories)",
+            ids.len()
+        )
     }
     fn link(&self, _id: &str) -> Option<String> {
         None

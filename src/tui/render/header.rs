@@ -54,7 +54,9 @@ pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             Span::styled(i.text.clone(), TASK),
             Span::styled(format!("  (drawn with p = {:.2})", i.probability), DIM),
         ]),
-        None if app.query.is_some() => Line::styled(" Task: rank the trajectories best first", TASK),
+        None if app.query.is_some() => {
+            Line::styled(" Task: rank the trajectories best first", TASK)
+        }
         None => Line::raw(""),
     };
     Paragraph::new(line).render(area, buf);

@@ -19,7 +19,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Line::raw(""),
     ];
     let lines_k = keymap::help_lines(app.info.query_size);
-    let w = lines_k.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0);
+    let w = lines_k
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .max()
+        .unwrap_or(0);
     for (keys, help) in lines_k {
         lines.push(Line::from(vec![
             Span::styled(format!("  {keys:<w$}  "), KEY),
@@ -28,8 +32,13 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
     lines.push(Line::raw(""));
     lines.push(Line::styled(
-        format!("resume later: mixrank annotate --session {}", app.info.session_path),
+        format!(
+            "resume later: mixrank annotate --session {}",
+            app.info.session_path
+        ),
         DIM,
     ));
-    Paragraph::new(lines).wrap(Wrap { trim: false }).render(inner, buf);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .render(inner, buf);
 }

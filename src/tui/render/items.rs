@@ -136,7 +136,9 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
         WorkerState::Failed(m) => vec![Line::styled(format!("error: {m}"), super::BAD)],
         _ => vec![Line::raw(format!("{spin} choosing the next query …"))],
     };
-    Paragraph::new(lines).wrap(Wrap { trim: false }).render(area, buf);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .render(area, buf);
 }
 
 fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
@@ -149,7 +151,12 @@ fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
         .iter()
         .enumerate()
         .map(|(f, name)| {
-            let raw = q.raw.get(r).and_then(|v| v.get(f)).copied().unwrap_or(f64::NAN);
+            let raw = q
+                .raw
+                .get(r)
+                .and_then(|v| v.get(f))
+                .copied()
+                .unwrap_or(f64::NAN);
             let z = q.z.get(r).and_then(|v| v.get(f)).copied().unwrap_or(0.0);
             let (c, s) = bar(z);
             Line::from(vec![
@@ -181,12 +188,21 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
     let Some(q) = &app.query else { return };
     let r = app.highlight.min(q.ids.len().saturating_sub(1));
     let mut spans = vec![Span::styled(
-        format!(" [{}] {}: ", r + 1, q.ids.get(r).cloned().unwrap_or_default()),
+        format!(
+            " [{}] {}: ",
+            r + 1,
+            q.ids.get(r).cloned().unwrap_or_default()
+        ),
         KEY,
     )];
     // Narrow screens: names and raw values only (the bars above show the z-scores).
     for (f, name) in app.feature_names.iter().enumerate() {
-        let raw = q.raw.get(r).and_then(|v| v.get(f)).copied().unwrap_or(f64::NAN);
+        let raw = q
+            .raw
+            .get(r)
+            .and_then(|v| v.get(f))
+            .copied()
+            .unwrap_or(f64::NAN);
         spans.push(Span::styled(format!("{name}="), DIM));
         spans.push(Span::raw(format!("{} ", compact(raw))));
     }

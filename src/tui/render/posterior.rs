@@ -33,7 +33,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 let name_w = ((inner.width as usize).saturating_sub(12) / TOP).clamp(4, 18) - 2;
                 let mut spans = vec![Span::raw(format!("α̂{} {:.2} ", m + 1, map.alpha[m]))];
                 for &f in order.iter().take(TOP) {
-                    let (sign, style) = if w[f] >= 0.0 { ("+", GOOD) } else { ("−", BAD) };
+                    let (sign, style) = if w[f] >= 0.0 {
+                        ("+", GOOD)
+                    } else {
+                        ("−", BAD)
+                    };
                     let name = app.feature_names.get(f).map_or("?", String::as_str);
                     spans.push(Span::styled(format!("{sign}{} ", cut(name, name_w)), style));
                 }

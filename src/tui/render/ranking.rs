@@ -34,7 +34,10 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     // Keep the newest pick visible when the panel is short.
     let h = inner.height as usize;
     let skip = if lines.len() > h {
-        app.picks.len().saturating_sub(h.saturating_sub(1)).min(lines.len() - h)
+        app.picks
+            .len()
+            .saturating_sub(h.saturating_sub(1))
+            .min(lines.len() - h)
     } else {
         0
     };

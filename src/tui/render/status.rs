@@ -26,7 +26,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         WorkerState::Failed(_) => vec![Span::styled(" ● failed", BAD)],
     };
     if let Some(ms) = app.latency_ms {
-        let compute = app.compute_ms.map_or(String::new(), |c| format!(", compute {c:.0} ms"));
+        let compute = app
+            .compute_ms
+            .map_or(String::new(), |c| format!(", compute {c:.0} ms"));
         spans.push(Span::styled(
             format!(" · last update {ms:.0} ms{compute}"),
             DIM,

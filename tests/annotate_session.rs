@@ -1,0 +1,102 @@
+//! A scripted whole session through the real event loop and the real worker thread: pick, undo,
+//! submit, quit, resume; the resumed session shows the query the original would have shown.
+
+mod common;
+
+use common::{keys, lunar, new_session, run_script, Drive};
+use mixrank::session::{Learner, SessionStore};
+use mixrank::tui::WorkerState;
+
+#[test]
+fn pick_undo_submit_quit_resume() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 5);
+    let path = store.path().to_path_buf();
+    // Query 1: pick 3,1, undo, pick 2,6,4,5 (1 implied), submit. Query 2: full ranking via
+    // Enter on highlighted rows after an undo, submit. Query 3: open row 2, pick one, quit.
+    let script = "|31u2645\n|\n\n\x08\n\n\n\n\n|o2s4q";
+    let (app, _, replay) = run_script(&mut store, 100, 30, keys(script), Drive::Thread);
+    assert!(app.quit);
+    let file = SessionStore::read(&path).expect("session reads back");
+    assert_eq!(file.queries.len(), 2);
+    let q0 = &file.queries[0];
+    let pos = |id: &String| q0.items.iter().position(|x| x == id).map(|p| p + 1);
+    let order: Vec<_> = q0
+        .ranking
+        .iter()
+        .map(pos)
+        .map(Option::unwrap_or_default)
+        .collect();
+    assert_eq!(order, vec![3, 2, 6, 4, 5, 1]);
+    // Rows picked by Enter follow the highlight: 1, 2, (undo of 2 re-highlights 2) 2, 3, 4, 5.
+    let q1 = &file.queries[1];
+    let pos1 = |id: &String| q1.items.iter().position(|x| x == id).map(|p| p + 1);
+    let order1: Vec<_> = q1
+        .ranking
+        .iter()
+        .map(pos1)
+        .map(Option::unwrap_or_default)
+        .collect();
+    assert_eq!(order1, vec![1, 2, 3, 4, 5, 6]);
+    assert!(q0.instruction.is_some() && q0.seconds >= 0.0 && !q0.timestamp.is_empty());
+    assert_eq!(app.worker, WorkerState::Ready);
+    let shown_before_quit = app
+        .query
+        .as_ref()
+        .map(|q| q.ids.clone())
+        .expect("query 3 shown");
+    assert_eq!(app.query.as_ref().map(|q| q.step.index), Some(2));
+    // The replay ran on its own thread; it may or may not have reported before quitting.
+    let _ = replay;
+
+    // Resume: the same third query, from the stored answers alone.
+    let mut resumed = SessionStore::open(&path, &lunar()).expect("resume");
+    let (app2, _, _) = run_script(&mut resumed, 80, 24, keys("|q"), Drive::Thread);
+    let shown_after_resume = app2
+        .query
+        .as_ref()
+        .map(|q| q.ids.clone())
+        .expect("query shown");
+    assert_eq!(shown_after_resume, shown_before_quit);
+    assert_eq!(app2.answers, 2);
+    assert_eq!(SessionStore::read(&path).expect("reads").queries.len(), 2);
+}
+
+#[test]
+fn resume_reproduces_the_next_query_for_every_prefix() {
+    // The original learner answers 4 queries; a learner rebuilt from each stored prefix chooses
+    // the same next query.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let store = new_session(dir.path(), "s.json", false, 9);
+    let mut original = Learner::from_file(lunar(), store.file()).expect("learner");
+    let never = || false;
+    let mut steps = Vec::new();
+    for _ in 0..4 {
+        let step = original
+            .step(&never, &mut |_| {})
+            .expect("step")
+            .expect("a query");
+        let mut ranking = step.selection.query.clone();
+        ranking.reverse();
+        steps.push(step.clone());
+        original
+            .add(
+                step.role,
+                mixrank::model::Answer {
+                    query: step.selection.query,
+                    ranking,
+                },
+            )
+            .expect("add");
+    }
+    for n in 0..4 {
+        let mut rebuilt = Learner::from_file(lunar(), store.file()).expect("learner");
+        rebuilt.sync(&original.answers()[..n]).expect("sync");
+        let step = rebuilt
+            .step(&never, &mut |_| {})
+            .expect("step")
+            .expect("a query");
+        assert_eq!(step.selection.query, steps[n].selection.query, "query {n}");
+        assert_eq!(step.instruction, steps[n].instruction, "instruction {n}");
+    }
+}

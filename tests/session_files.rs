@@ -1,0 +1,247 @@
+//! Session files: crash safety, and clear errors (never an overwrite) for truncated, corrupt,
+//! foreign, future-version and mismatched-set files; export, study and report end to end.
+
+mod common;
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use common::{lunar, new_session};
+use mixrank::dataset;
+use mixrank::model::Answer;
+use mixrank::session::{Learner, QueryRecord, SessionStore};
+use predicates::prelude::*;
+
+/// Answers `n` queries of `store` with a fixed simulated expert, recording each durably.
+fn answer(store: &mut SessionStore, n: usize) {
+    let mut learner = Learner::from_file(lunar(), store.file()).expect("learner");
+    let truth = mixrank::model::Params {
+        alpha: vec![0.6, 0.4],
+        omega: vec![
+            0.0, 0.0, -1.0, 0.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0, 1.0, 0.0,
+        ],
+        d: 8,
+    };
+    let mut rng = mixrank::rng::seeded(99);
+    for _ in 0..n {
+        let Some(step) = learner.step(&|| false, &mut |_| {}).expect("step") else {
+            break;
+        };
+        let query = step.selection.query.clone();
+        let ranking = truth.sample_ranking(learner.features(), &query, &mut rng);
+        let id = |i: &usize| lunar().trajectories[*i].id.clone();
+        store
+            .record(QueryRecord {
+                index: step.index,
+                role: step.role,
+                method: step.selection.method,
+                items: query.iter().map(id).collect(),
+                instruction: step.instruction.clone(),
+                information: step.selection.information,
+                ranking: ranking.iter().map(id).collect(),
+                seconds: 1.0,
+                timestamp: "2025-01-01T00:00:00+00:00".into(),
+            })
+            .expect("record");
+        learner
+            .add(step.role, Answer { query, ranking })
+            .expect("add");
+    }
+}
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("binary")
+}
+
+/// `annotate --session path` fails naming `what`, and leaves the file byte for byte.
+fn refuses(path: &Path, what: &str) {
+    let before = std::fs::read(path).expect("read");
+    let err = SessionStore::open(path, &lunar())
+        .expect_err("must not open")
+        .to_string();
+    assert!(err.contains(what), "{err}");
+    mixrank()
+        .args(["annotate", "--session"])
+        .arg(path)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(what));
+    assert_eq!(
+        std::fs::read(path).expect("read"),
+        before,
+        "file was modified"
+    );
+}
+
+#[test]
+fn bad_files_get_clear_errors_and_are_never_overwritten() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "good.json", false, 1);
+    answer(&mut store, 3);
+    let good = std::fs::read(store.path()).expect("read");
+    let text = String::from_utf8(good.clone()).expect("utf8");
+
+    let truncated = dir.path().join("truncated.json");
+    std::fs::write(&truncated, &good[..good.len() / 2]).expect("write");
+    refuses(&truncated, "truncated");
+
+    let empty = dir.path().join("empty.json");
+    std::fs::write(&empty, b"").expect("write");
+    refuses(&empty, "empty");
+
+    let corrupt = dir.path().join("corrupt.json");
+    std::fs::write(&corrupt, text.replacen("\"queries\"", "\"queries\" ]", 1)).expect("write");
+    refuses(&corrupt, "not valid JSON");
+
+    let foreign = dir.path().join("foreign.json");
+    std::fs::write(&foreign, br#"{"name": "lunar_lander", "trajectories": []}"#).expect("write");
+    refuses(&foreign, "not a mixrank session");
+
+    let future = dir.path().join("future.json");
+    std::fs::write(
+        &future,
+        text.replacen("\"version\": 1", "\"version\": 7", 1),
+    )
+    .expect("write");
+    refuses(&future, "newer mixrank");
+
+    let other = dataset::load("synthetic").expect("synthetic");
+    let mismatched = dir.path().join("mismatched.json");
+    std::fs::write(
+        &mismatched,
+        text.replacen(&lunar().content_hash(), &other.content_hash(), 1),
+    )
+    .expect("write");
+    refuses(&mismatched, "refusing to mix sets");
+
+    let bad_ranking = dir.path().join("bad_ranking.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["queries"][1]["ranking"][0] = v["queries"][1]["ranking"][1].clone();
+    std::fs::write(&bad_ranking, serde_json::to_vec(&v).expect("json")).expect("write");
+    refuses(&bad_ranking, "queries[1]");
+}
+
+#[test]
+fn a_crash_mid_write_loses_nothing_submitted() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 2);
+    for n in 1..=3 {
+        answer(&mut store, 1);
+        // After each record() returns, the file on disk holds every submitted answer.
+        let on_disk = SessionStore::open(store.path(), &lunar()).expect("reopen");
+        assert_eq!(on_disk.file().queries.len(), n);
+    }
+    // A writer killed between creating and renaming its temporary file leaves only that
+    // temporary file behind; the session itself is the previous complete version.
+    let tmp = dir.path().join(".s.json.tmp-4242");
+    std::fs::write(&tmp, b"{\"format\": \"mixrank-se").expect("write");
+    let on_disk = SessionStore::open(store.path(), &lunar()).expect("reopen");
+    assert_eq!(on_disk.file().queries.len(), 3);
+    assert_eq!(on_disk.file().queries.len(), store.file().queries.len());
+    assert_eq!(
+        on_disk.file().queries[2].ranking,
+        store.file().queries[2].ranking
+    );
+}
+
+#[test]
+fn conflicting_flags_on_resume_are_named() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let store = new_session(dir.path(), "s.json", false, 3);
+    mixrank()
+        .args([
+            "annotate",
+            "--method",
+            "random",
+            "--query-size",
+            "5",
+            "--session",
+        ])
+        .arg(store.path())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "--method random (the session uses ig)",
+        ))
+        .stderr(predicate::str::contains(
+            "--query-size 5 (the session uses 6)",
+        ));
+}
+
+#[test]
+fn annotate_without_a_terminal_fails_cleanly() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("new.json");
+    mixrank()
+        .args(["annotate", "--seed", "1", "--session"])
+        .arg(&path)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("interactive terminal"));
+}
+
+#[test]
+fn export_writes_the_model() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 4);
+    answer(&mut store, 4);
+    let out = dir.path().join("model.json");
+    mixrank()
+        .args(["export", "--session"])
+        .arg(store.path())
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
+    let model = &v["models"][0];
+    assert_eq!(model["answers"], 4);
+    let modes = model["map"]["modes"].as_array().expect("modes");
+    assert_eq!(modes.len(), 2);
+    assert!(modes[0]["omega"]["score"].is_number());
+    assert_eq!(
+        model["posterior_samples"].as_array().map(Vec::len),
+        Some(100)
+    );
+    assert_eq!(v["queries"].as_array().map(Vec::len), Some(4));
+}
+
+#[test]
+fn study_protocol_and_report() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "study.json", true, 5);
+    answer(&mut store, 100);
+    let file = store.file();
+    assert_eq!(file.queries.len(), 40);
+    let count = |r| file.queries.iter().filter(|q| q.role == r).count();
+    use mixrank::session::Role;
+    assert_eq!(
+        (count(Role::Ig), count(Role::Random), count(Role::Eval)),
+        (15, 15, 10)
+    );
+    assert!(file.queries[30..].iter().all(|q| q.role == Role::Eval));
+    let png = dir.path().join("study.png");
+    mixrank()
+        .args(["report", "--session"])
+        .arg(store.path())
+        .arg("--plot")
+        .arg(&png)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("queries         ig     random"))
+        .stdout(predicate::str::contains("\n      15 "));
+    assert!(std::fs::metadata(&png)
+        .map(|m| m.len() > 1000)
+        .unwrap_or(false));
+    // The result was stored in the session.
+    let stored = SessionStore::read(store.path()).expect("read");
+    let result = stored.study_result.expect("stored result");
+    assert_eq!(result.curves.len(), 2);
+    assert!(result.curves.iter().all(|c| c.ln_likelihood.len() == 15));
+    assert!(result
+        .curves
+        .iter()
+        .flat_map(|c| &c.ln_likelihood)
+        .all(|v| v.is_finite() && *v < 0.0));
+}
