@@ -89,14 +89,14 @@ fn resume_reproduces_the_next_query_for_every_prefix() {
             )
             .expect("add");
     }
-    for n in 0..4 {
+    for (n, expected) in steps.iter().enumerate() {
         let mut rebuilt = Learner::from_file(lunar(), store.file()).expect("learner");
         rebuilt.sync(&original.answers()[..n]).expect("sync");
         let step = rebuilt
             .step(&never, &mut |_| {})
             .expect("step")
             .expect("a query");
-        assert_eq!(step.selection.query, steps[n].selection.query, "query {n}");
-        assert_eq!(step.instruction, steps[n].instruction, "instruction {n}");
+        assert_eq!(step.selection.query, expected.selection.query, "query {n}");
+        assert_eq!(step.instruction, expected.instruction, "instruction {n}");
     }
 }

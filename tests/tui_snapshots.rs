@@ -93,3 +93,18 @@ fn hyperlinks_are_osc8() {
     });
     assert!(found, "no OSC 8 link for {id}");
 }
+
+#[test]
+fn study_done() {
+    for (w, h) in SIZES {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = new_session(dir.path(), "s.json", true, 7);
+        // 40 rankings: each is five picks (the sixth implied) and Enter.
+        let script = "12345\n".repeat(40);
+        let (mut app, mut terminal, _) = run_script(&mut store, w, h, keys(&script), Drive::Sync);
+        assert_eq!(store.file().queries.len(), 40);
+        assert!(store.file().study_result.is_some());
+        let screen = stable_screen(&mut app, &mut terminal);
+        insta::assert_snapshot!(format!("study_done_{w}x{h}"), screen);
+    }
+}

@@ -1,6 +1,6 @@
 //! `annotate`, `export` and `report`: the annotation session commands.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc;
 use std::sync::Arc;
@@ -242,7 +242,7 @@ fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
 /// The learned model of a session as JSON (see `mixrank export`).
 pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> crate::Result<Value> {
     let file = store.file();
-    let mut learner = Learner::from_file(set.clone(), file)?;
+    let learner = Learner::from_file(set.clone(), file)?;
     let names = &set.feature_names;
     let n = file.queries.len();
     let mut models = Vec::new();
@@ -281,7 +281,6 @@ pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> crate::Result<Val
             "acceptance": posterior.acceptance,
         }));
     }
-    let _ = &mut learner;
     Ok(json!({
         "format": "mixrank-model",
         "version": 1,
@@ -353,9 +352,4 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// The default sessions folder.
-pub fn default_sessions_dir() -> PathBuf {
-    PathBuf::from("sessions")
 }

@@ -117,7 +117,7 @@ pub fn table(result: &StudyResult) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "log-likelihood of {} evaluation rankings (mean over rankings of ln E_posterior P(x|Q,θ)); higher is better",
+        "ln-likelihood of {} evaluation rankings, mean of ln E_post P(x|Q,θ) (higher is better)",
         result.eval_queries
     );
     let _ = write!(s, "{:>8}", "queries");

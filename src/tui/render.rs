@@ -69,6 +69,17 @@ impl Widget for &App {
         .areas(area);
         header::render(self, head, buf);
         header::render_task(self, task, buf);
+        if let (Some(result), None) = (&self.study, &self.query) {
+            // The finished study gets the whole middle of the screen.
+            let middle = Rect {
+                height: bottom.bottom().saturating_sub(rows.y),
+                ..rows
+            };
+            items::render_study(result, middle, buf);
+            status::render(self, state, buf);
+            status::render_footer(self, footer, buf);
+            return;
+        }
         if wide {
             let [list, pane] =
                 Layout::horizontal([Constraint::Min(50), Constraint::Length(44)]).areas(rows);

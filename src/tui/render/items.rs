@@ -141,6 +141,17 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
         .render(area, buf);
 }
 
+pub(super) fn render_study(result: &crate::session::StudyResult, area: Rect, buf: &mut Buffer) {
+    let block = Block::bordered().title(Span::styled(" Study result · q quits ", TITLE));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    let lines: Vec<Line> = crate::session::study::table(result)
+        .lines()
+        .map(|l| Line::raw(l.to_string()))
+        .collect();
+    Paragraph::new(lines).render(inner, buf);
+}
+
 fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
     let Some(q) = &app.query else {
         return Vec::new();
