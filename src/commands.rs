@@ -1,5 +1,7 @@
 //! What each subcommand does: read its inputs, call the library, print or write the result.
 
+pub mod annotate;
+
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
@@ -27,6 +29,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Generate(args) => generate_command(args),
         Command::Experiment(args) => experiment_command(args),
         Command::Record(args) => record_command(args),
+        Command::Annotate(args) => annotate::annotate_command(args),
+        Command::Export(args) => annotate::export_command(args),
+        Command::Report(args) => annotate::report_command(args),
     }
 }
 

@@ -19,6 +19,9 @@ pub mod inference;
 pub mod model;
 pub mod query;
 pub mod rng;
+pub mod session;
+pub mod tui;
 pub mod viz;
+pub mod worker;
 
 pub use error::{Error, Result};
