@@ -39,7 +39,7 @@ use crate::worker::Worker;
 pub use action::{Action, Effect, Submission};
 pub use app::{App, SessionInfo, WorkerState};
 pub use event::{ChannelEvents, Event, EventSource, Scripted, ScriptedEvents};
-pub use replay::{FakeReplay, NoReplay, Replay};
+pub use replay::{FakeReplay, NoReplay, Replay, VizReplay};
 
 /// Spinner frame interval while the worker is busy.
 const TICK: Duration = Duration::from_millis(100);

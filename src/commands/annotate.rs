@@ -20,7 +20,10 @@ use crate::session::{
     SessionStore,
 };
 use crate::tui::terminal::{install_panic_hook, restore_stdout, Crossterm, TerminalGuard};
-use crate::tui::{self, App, ChannelEvents, Context, Event, NoReplay, Replay, SessionInfo};
+use crate::tui::{
+    self, App, ChannelEvents, Context, Event, NoReplay, Replay, SessionInfo, VizReplay,
+};
+use crate::viz::Recorder;
 use crate::worker::Worker;
 use crate::{rng, Error};
 
@@ -163,18 +166,25 @@ pub fn app_for(store: &SessionStore, learner: &Learner) -> App {
 
 pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let (mut store, set) = open_session(&args)?;
+    let set_for_replay = Arc::clone(&set);
     let learner = Learner::from_file(set, store.file())
         .with_context(|| format!("cannot rebuild the learner of {}", store.path().display()))?;
     let answers: Vec<(Role, _)> = learner.answers().to_vec();
     let mut app = app_for(&store, &learner);
-    app.hyperlinks = true;
+    app.hyperlinks = crate::viz::terminal_supports_hyperlinks();
     let (tx, rx) = mpsc::channel();
     let notify_tx = tx.clone();
     let mut worker = Worker::spawn(learner, move |e| {
         let _ = notify_tx.send(Event::Worker(e));
     })
     .context("cannot start the worker thread")?;
-    let replay: Arc<dyn Replay> = Arc::new(NoReplay);
+    let replay: Arc<dyn Replay> = match Recorder::new(set_for_replay, None) {
+        Ok(recorder) => Arc::new(VizReplay::new(recorder)),
+        Err(e) => {
+            eprintln!("note: replay is off: {e}");
+            Arc::new(NoReplay)
+        }
+    };
     let result = {
         install_panic_hook(|| {
             let _ = restore_stdout();

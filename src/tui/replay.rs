@@ -1,15 +1,16 @@
 //! Replaying trajectories in the Rerun viewer, behind a small trait so the interface does not
 //! depend on `viz` and tests use a fake.
 //!
-//! THE ONE PLACE for the real implementation over `crate::viz` (`Recorder::record_trajectory`,
-//! `record_query`, `open_in_viewer`, `hyperlink`): add a `VizReplay` here when `viz` is merged
-//! and construct it in `commands::annotate_command` instead of [`NoReplay`].
+//! [`VizReplay`] is the real implementation over `crate::viz`; [`NoReplay`] and [`FakeReplay`]
+//! serve sets that cannot be recorded and the tests.
 //!
 //! The event loop calls `open_*` on a short-lived background thread, so an implementation may
 //! record (slow) without blocking the terminal; `link` is called on the UI thread when a query
 //! is shown and must be fast (no recording: return the path a recording has or will have).
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
+
+use crate::viz::{self, OpenOutcome, Recorder};
 
 /// Opens recordings and names their files.
 pub trait Replay: Send + Sync {
@@ -19,6 +20,72 @@ pub trait Replay: Send + Sync {
     fn open_query(&self, ids: &[String]) -> String;
     /// The link target (a `file://` URL) of a trajectory's recording, if there is one.
     fn link(&self, id: &str) -> Option<String>;
+}
+
+/// Replay through Rerun recordings made on demand in the cache folder.
+pub struct VizReplay {
+    recorder: Arc<Recorder>,
+}
+
+impl VizReplay {
+    /// Wraps a recorder (build it once: it reads the set's motion file).
+    pub fn new(recorder: Recorder) -> Self {
+        VizReplay {
+            recorder: Arc::new(recorder),
+        }
+    }
+
+    fn open(&self, made: crate::Result<viz::Recording>) -> String {
+        let recording = match made {
+            Ok(r) => r,
+            Err(e) => return format!("cannot make the recording: {e}"),
+        };
+        let note = recording
+            .note
+            .map(|n| format!(" ({n})"))
+            .unwrap_or_default();
+        match viz::open_in_viewer(&recording.path) {
+            OpenOutcome::Spawned { pid } => format!(
+                "opened {} in Rerun (pid {pid}){note}",
+                recording.path.display()
+            ),
+            // The status line has one line: keep the message's first sentence-line.
+            OpenOutcome::NoViewer { message } => {
+                let first = message
+                    .lines()
+                    .next()
+                    .unwrap_or("no Rerun viewer")
+                    .to_string();
+                format!("{first}{note}")
+            }
+        }
+    }
+}
+
+impl Replay for VizReplay {
+    fn open_trajectory(&self, id: &str) -> String {
+        self.open(self.recorder.record_trajectory(id))
+    }
+
+    fn open_query(&self, ids: &[String]) -> String {
+        self.open(self.recorder.record_query(ids))
+    }
+
+    fn link(&self, id: &str) -> Option<String> {
+        let path = self.recorder.trajectory_cache_path(id).ok()?;
+        if !path.exists() {
+            // Make it in the background (tens of ms) so the link works by the time it is clicked.
+            let recorder = Arc::clone(&self.recorder);
+            let id = id.to_string();
+            std::thread::Builder::new()
+                .name("mixrank-record".into())
+                .spawn(move || {
+                    let _ = recorder.record_trajectory(&id);
+                })
+                .ok()?;
+        }
+        Some(viz::file_url(&path))
+    }
 }
 
 /// No viewer: says so.
