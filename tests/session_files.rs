@@ -244,4 +244,28 @@ fn study_protocol_and_report() {
         .iter()
         .flat_map(|c| &c.ln_likelihood)
         .all(|v| v.is_finite() && *v < 0.0));
+
+    // App. K on study sessions: the baseline and the mixture MAP scored on their evaluation rankings.
+    let mut second = new_session(dir.path(), "study2.json", true, 6);
+    answer(&mut second, 100);
+    let out = dir.path().join("baseline");
+    mixrank()
+        .args([
+            "experiment",
+            "unimodal-baseline",
+            "--runs",
+            "2",
+            "--queries",
+            "3",
+            "--out",
+        ])
+        .arg(&out)
+        .arg("--sessions")
+        .arg(store.path())
+        .arg(second.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "| lunar_lander | study sessions (2) |",
+        ));
 }

@@ -271,10 +271,32 @@ pub fn run(
                 );
             }
             if !options.sessions.is_empty() {
-                let _ = writeln!(
-                    table,
-                    "\nStudy sessions given ({}): reading `mixrank annotate --study` sessions is not implemented in this build, so they were not scored.",
-                    options.sessions.len()
+                let scored = study_sessions_baseline(&options.sessions, options.seed)?;
+                let mut sets: Vec<&str> = scored.iter().map(|s| s.0.as_str()).collect();
+                sets.dedup();
+                for set in sets {
+                    let rows: Vec<&(String, f64, f64)> =
+                        scored.iter().filter(|s| s.0 == set).collect();
+                    let baseline: Vec<f64> = rows.iter().map(|r| r.1).collect();
+                    let mixture: Vec<f64> = rows.iter().map(|r| r.2).collect();
+                    let p = paired_t_test(&mixture, &baseline)
+                        .map_or("n/a (needs 2 sessions)".to_string(), |t| format_p(t.p));
+                    let _ = writeln!(
+                        table,
+                        "| {set} | study sessions ({}) | {:.3} ± {:.3} | {:.3} ± {:.3} | {p} |",
+                        rows.len(),
+                        mean(&baseline),
+                        std_err(&baseline),
+                        mean(&mixture),
+                        std_err(&mixture)
+                    );
+                }
+                json.insert(
+                    "sessions".into(),
+                    json!(scored
+                        .iter()
+                        .map(|(set, b, m)| json!({"set": set, "baseline_ll": b, "mixture_ll": m}))
+                        .collect::<Vec<_>>()),
                 );
             }
             out.summary.push_str("Log-likelihood of the evaluation rankings under a point estimate: the baseline ω = Σ_t φ(top choice of query t) / ‖·‖ (one mode, α = 1) against the bimodal MAP, both from the same 15 random queries; 10 random evaluation queries per run (App. K). Mean ± s.e. over runs.\n\n");
@@ -374,6 +396,85 @@ fn unimodal_baseline(
         mixture.push(eval.log_likelihood(features, &point(map)));
     }
     Ok((baseline, mixture))
+}
+
+/// App. K on annotation sessions of the study protocol (`mixrank annotate --study`): per session,
+/// the mean log-likelihood of its evaluation rankings under the baseline and under the mixture MAP,
+/// both learned from the session's random-query answers. Returns (set, baseline, mixture) rows.
+fn study_sessions_baseline(paths: &[PathBuf], seed: u64) -> Result<Vec<(String, f64, f64)>> {
+    use crate::engine::Engine;
+    use crate::model::{ln_mixture, Answer};
+    use crate::session::{load_dataset_for, Role, SessionStore};
+    let mut rows = Vec::new();
+    for path in paths {
+        let file = SessionStore::read(path)?;
+        let set = load_dataset_for(&file, None)?;
+        file.check_against(path, &set)?;
+        let features = Arc::new(set.features(&set.standardizer()));
+        let answer = |items: &[String], ranking: &[String]| -> Result<Answer> {
+            let index = |id: &String| {
+                set.index_of(id)
+                    .ok_or_else(|| Error::data(path, format!("unknown trajectory id `{id}`")))
+            };
+            Ok(Answer {
+                query: items.iter().map(index).collect::<Result<_>>()?,
+                ranking: ranking.iter().map(index).collect::<Result<_>>()?,
+            })
+        };
+        let of_role = |role: Role| -> Result<Vec<Answer>> {
+            file.queries
+                .iter()
+                .filter(|q| q.role == role && !q.ranking.is_empty())
+                .map(|q| answer(&q.items, &q.ranking))
+                .collect()
+        };
+        let train = of_role(Role::Random)?;
+        let eval = of_role(Role::Eval)?;
+        if train.is_empty() || eval.is_empty() {
+            return Err(Error::data(
+                path,
+                "not a finished study session: it needs answered random and evaluation queries",
+            ));
+        }
+        let mut engine = Engine::new(features.clone(), file.config.engine.clone())?;
+        for a in &train {
+            engine.add_answer(a.clone())?;
+        }
+        engine.update_posterior(&mut crate::rng::seeded(seed));
+        let (map, _) = engine
+            .map()
+            .ok_or_else(|| Error::data(path, "no posterior"))?;
+        let mut sum = vec![0.0; features.d()];
+        for a in &train {
+            if let Some(&top) = a.ranking.first() {
+                for (s, x) in sum.iter_mut().zip(features.row(top)) {
+                    *s += x;
+                }
+            }
+        }
+        let norm = sum
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        let baseline = Params {
+            alpha: vec![1.0],
+            omega: sum.iter().map(|x| x / norm).collect(),
+            d: features.d(),
+        };
+        let ll = |p: &Params| {
+            mean(
+                &eval
+                    .iter()
+                    .map(|a| ln_mixture(p, &features, a))
+                    .collect::<Vec<_>>(),
+            )
+        };
+        rows.push((set.name.clone(), ll(&baseline), ll(&map)));
+    }
+    rows.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(rows)
 }
 
 /// Collects the summary text and the files written.
