@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use serde_json::{json, Value};
 
-use super::plot::{line_chart, Series};
+use super::plot::{line_chart_at, Series};
 use super::policy_reward::{self, PolicyRewardConfig};
 use super::simulate::{run_truth, simulate, Arm, Metric, SimConfig, SimResults};
 use super::stats::{format_p, mean, paired_t_test, quantile, std_err};
@@ -241,10 +241,12 @@ pub fn run(
             };
             let pr = policy_reward::evaluate(&set, &results, &pr_config, &|| progress(1))?;
             out.summary.push_str(&pr.summary());
-            out.figure(
+            let at: Vec<f64> = pr.config.checkpoints.iter().map(|&c| c as f64).collect();
+            out.figure_at(
                 pr.figure_series(),
+                &at,
                 "policy_reward.png",
-                "Learned policy reward (lunar_lander)",
+                "Learned policy reward (lunar_lander, mean ± s.e.)",
                 "true reward of the learned policy",
             )?;
             json.insert("lunar_lander".into(), results.to_json());
@@ -500,8 +502,22 @@ impl Output {
         title: &str,
         y_label: &str,
     ) -> Result<()> {
+        let n = series.iter().map(|s| s.center.len()).max().unwrap_or(1);
+        let at: Vec<f64> = (1..n + 1).map(|x| x as f64).collect();
+        self.figure_at(series, &at, file, title, y_label)
+    }
+
+    /// A figure whose points sit at the query counts `at`.
+    fn figure_at(
+        &mut self,
+        series: Vec<Series>,
+        at: &[f64],
+        file: &str,
+        title: &str,
+        y_label: &str,
+    ) -> Result<()> {
         let path = self.dir.join(file);
-        line_chart(&path, title, "number of queries", y_label, &series)?;
+        line_chart_at(&path, title, "number of queries", y_label, at, &series)?;
         let _ = writeln!(self.summary, "\n![{title}]({file})\n");
         self.files.push(path);
         Ok(())

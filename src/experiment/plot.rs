@@ -46,7 +46,21 @@ pub fn line_chart(
     y_label: &str,
     series: &[Series],
 ) -> Result<()> {
-    draw(path, title, x_label, y_label, series)
+    let n = series.iter().map(|s| s.center.len()).max().unwrap_or(1);
+    let xs: Vec<f64> = (1..n + 1).map(|x| x as f64).collect();
+    line_chart_at(path, title, x_label, y_label, &xs, series)
+}
+
+/// Draws `series` against the given x positions (one per value) into a PNG at `path`.
+pub fn line_chart_at(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    xs: &[f64],
+    series: &[Series],
+) -> Result<()> {
+    draw(path, title, x_label, y_label, xs, series)
         .map_err(|e| Error::param("figure", format!("{}: cannot draw: {e}", path.display())))
 }
 
@@ -55,17 +69,14 @@ fn draw(
     title: &str,
     x_label: &str,
     y_label: &str,
+    x_at: &[f64],
     series: &[Series],
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
-    let n = series
-        .iter()
-        .map(|s| s.center.len())
-        .max()
-        .unwrap_or(1)
-        .max(2);
+    let x_lo = x_at.first().copied().unwrap_or(1.0);
+    let x_hi = x_at.last().copied().unwrap_or(2.0).max(x_lo + 1.0);
     let values = series
         .iter()
         .flat_map(|s| s.center.iter().chain(&s.lower).chain(&s.upper))
@@ -85,12 +96,12 @@ fn draw(
         .margin(18)
         .x_label_area_size(55)
         .y_label_area_size(80)
-        .build_cartesian_2d(1f64..n as f64, (lo - pad)..(hi + pad))?;
+        .build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad))?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_labels(n.min(16))
+        .x_labels(((x_hi - x_lo) as usize + 1).min(16))
         .x_label_formatter(&|x| format!("{}", x.round() as i64))
         .light_line_style(RGBColor(235, 235, 235))
         .label_style(("sans-serif", 18))
@@ -98,7 +109,7 @@ fn draw(
         .draw()?;
     for s in series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let xs = (1..s.center.len() + 1).map(|x| x as f64);
+        let xs = x_at.iter().copied().take(s.center.len());
         if !s.dashed {
             let mut band: Vec<(f64, f64)> = xs.clone().zip(s.upper.iter().copied()).collect();
             let lower: Vec<(f64, f64)> = xs.clone().zip(s.lower.iter().copied()).collect();

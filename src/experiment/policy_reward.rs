@@ -277,8 +277,7 @@ impl PolicyRewards {
         s
     }
 
-    /// One series per arm over the checkpoints (x = checkpoint index + 1 is relabelled in the
-    /// summary), mean ± s.e.
+    /// One series per arm over the checkpoints, mean ± s.e.
     pub fn figure_series(&self) -> Vec<super::plot::Series> {
         self.rewards
             .iter()
@@ -287,7 +286,7 @@ impl PolicyRewards {
                 let m: Vec<f64> = per_checkpoint.iter().map(|v| mean(v)).collect();
                 let se: Vec<f64> = per_checkpoint.iter().map(|v| std_err(v)).collect();
                 super::plot::Series {
-                    label: format!("{name} (x = checkpoint {:?})", self.config.checkpoints),
+                    label: name.clone(),
                     lower: m.iter().zip(&se).map(|(a, b)| a - b).collect(),
                     upper: m.iter().zip(&se).map(|(a, b)| a + b).collect(),
                     center: m,
