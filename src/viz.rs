@@ -29,9 +29,7 @@ pub mod points;
 mod viewer;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use rerun::blueprint::{
@@ -311,7 +309,7 @@ impl Recorder {
                 e,
             )
         })?;
-        write_unique_atomic(&path, &bytes)?;
+        crate::fsutil::write_atomic(&path, &bytes)?;
         Ok(Recording { path, note })
     }
 
@@ -541,29 +539,6 @@ fn recording_error(what: &str, e: impl std::fmt::Display) -> Error {
         what: what.to_string(),
         message: e.to_string(),
     }
-}
-
-/// Writes via a temporary file unique to this process and call, then renames, so concurrent
-/// writers of the same recording (TUI and CLI, or two threads) never see a half-written file.
-fn write_unique_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "recording.rrd".into());
-    let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
-    let result = (|| {
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, "cannot write the recording", e)
-    })
 }
 
 #[cfg(test)]
