@@ -110,12 +110,15 @@ const EXACT_MAX_K: usize = 6;
 /// Answers sampled per evaluation query when K! is too large to enumerate.
 const SAMPLED_ANSWERS: usize = 200;
 
+/// An evaluation query's answers: (ranking of positions, weight) pairs whose weights sum to 1.
+type WeightedAnswers = Vec<(Vec<usize>, f64)>;
+
 /// A fixed set of evaluation queries with the true expert's answer distribution, shared by all
 /// methods of a run so their log-likelihoods are paired (App. H.2).
 #[derive(Debug, Clone)]
 pub struct EvalSet {
     /// Per query: its items, and (ranking of positions, weight) pairs whose weights sum to 1.
-    queries: Vec<(Vec<usize>, Vec<(Vec<usize>, f64)>)>,
+    queries: Vec<(Vec<usize>, WeightedAnswers)>,
 }
 
 impl EvalSet {

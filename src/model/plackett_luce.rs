@@ -246,7 +246,8 @@ impl LnLikelihood {
                     *r -= mx;
                     lowest = lowest.min(*r);
                 }
-                if !(lowest > FAST_PATH_MIN_LOG) {
+                // Written so that NaN also takes the exact path.
+                if lowest.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
                     scratch.exact[t] = true;
                 }
             }
@@ -272,7 +273,8 @@ impl LnLikelihood {
                 .zip(&scratch.per_mode[t * modes..(t + 1) * modes])
                 .map(|(a, p)| a * p)
                 .sum();
-            if scratch.exact[t] || !(p > 1e-250) {
+            // A NaN or underflowing probability takes the exact path too.
+            if scratch.exact[t] || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
                 total += self.ln_answer_exact(params, t);
                 continue;
             }
@@ -451,11 +453,11 @@ mod tests {
         let f0 = lik.ln_likelihood_grad(&params, &mut go, &mut gl);
         assert!((f0 - lik.ln_likelihood(&params)).abs() < 1e-12);
         let h = 1e-6;
-        for i in 0..4 {
+        for (i, &g) in go.iter().enumerate() {
             let mut p = params.clone();
             p.omega[i] += h;
             let num = (lik.ln_likelihood(&p) - f0) / h;
-            assert!((num - go[i]).abs() < 1e-4, "omega {i}: {num} vs {}", go[i]);
+            assert!((num - g).abs() < 1e-4, "omega {i}: {num} vs {g}");
         }
         for m in 0..2 {
             let mut logits: Vec<f64> = params.alpha.iter().map(|a| a.ln()).collect();

@@ -120,6 +120,8 @@ pub fn anneal<R: Rng + ?Sized>(
     best.ok_or_else(|| Error::param("annealing chains", "must be at least 1"))
 }
 
+// The arguments are one chain's whole context; bundling them in a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 fn run_chain<R: Rng>(
     objective: &Objective,
     n_items: usize,
