@@ -450,11 +450,15 @@ impl SimResults {
             c.runs,
             c.queries,
             c.engine.query_size,
-            c.arms
-                .iter()
-                .map(|a| a.modes.to_string())
-                .collect::<Vec<_>>()
-                .join("/"),
+            {
+                let mut modes: Vec<usize> = c.arms.iter().map(|a| a.modes).collect();
+                modes.dedup();
+                modes
+                    .iter()
+                    .map(|m| m.to_string())
+                    .collect::<Vec<_>>()
+                    .join("/")
+            },
             c.true_modes,
             c.seed
         );
