@@ -4,6 +4,7 @@
 //! was generated), `trajectories.json` (the single-file JSON import format, each trajectory with
 //! its metadata) and, when the set has motion, `motion.json.gz`.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde_json::{json, Map, Value};
@@ -71,26 +72,53 @@ pub fn generate(name: &str, seed: u64) -> Result<Generated> {
     }
 }
 
-fn generate_lunar_lander(seed: u64) -> Generated {
-    let set = lunar_lander::generate(seed);
-    let mut motions = std::collections::BTreeMap::new();
-    let trajectories = set
-        .trajectories
+/// One generated trajectory: its id, features, metadata fields (in order) and motion.
+struct Item<M> {
+    id: String,
+    features: Vec<f64>,
+    metadata: Vec<(&'static str, Value)>,
+    motion: M,
+}
+
+/// Splits generated items into the set's trajectories and the motion by id.
+fn split<M>(items: Vec<Item<M>>) -> (Vec<Trajectory>, BTreeMap<String, M>) {
+    let mut motions = BTreeMap::new();
+    let trajectories = items
         .into_iter()
-        .map(|t| {
-            let mut metadata = Map::new();
-            metadata.insert("policy".into(), json!(t.policy));
-            metadata.insert("seed".into(), json!(t.seed));
-            metadata.insert("landed_on_pad".into(), json!(t.landed_on_pad));
-            metadata.insert("episode_return".into(), json!(t.episode_return));
-            motions.insert(t.id.clone(), t.motion);
+        .map(|item| {
+            motions.insert(item.id.clone(), item.motion);
             Trajectory {
-                id: t.id,
-                features: t.features,
-                metadata,
+                id: item.id,
+                features: item.features,
+                metadata: item
+                    .metadata
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), v))
+                    .collect::<Map<String, Value>>(),
             }
         })
         .collect();
+    (trajectories, motions)
+}
+
+fn generate_lunar_lander(seed: u64) -> Generated {
+    let set = lunar_lander::generate(seed);
+    let (trajectories, motions) = split(
+        set.trajectories
+            .into_iter()
+            .map(|t| Item {
+                metadata: vec![
+                    ("policy", json!(t.policy)),
+                    ("seed", json!(t.seed)),
+                    ("landed_on_pad", json!(t.landed_on_pad)),
+                    ("episode_return", json!(t.episode_return)),
+                ],
+                id: t.id,
+                features: t.features,
+                motion: t.motion,
+            })
+            .collect(),
+    );
     let description = format!(
         "LunarLander (our Gymnasium port on box2d-rs): 10 policies x 100 rollouts, 8 features (App. G.1).\n{}",
         set.description
@@ -116,26 +144,24 @@ fn generate_lunar_lander(seed: u64) -> Generated {
 
 fn generate_fetch() -> Generated {
     let set = fetch::generate();
-    let mut motions = std::collections::BTreeMap::new();
-    let trajectories = set
-        .trajectories
-        .into_iter()
-        .map(|t| {
-            let mut metadata = Map::new();
-            metadata.insert("shelf".into(), json!(t.shelf));
-            metadata.insert("speed".into(), json!(t.speed));
-            metadata.insert("grasp".into(), json!(t.grasp));
-            metadata.insert("height".into(), json!(t.height));
-            metadata.insert("width".into(), json!(t.width));
-            metadata.insert("success".into(), json!(t.success));
-            motions.insert(t.id.clone(), t.motion);
-            Trajectory {
+    let (trajectories, motions) = split(
+        set.trajectories
+            .into_iter()
+            .map(|t| Item {
+                metadata: vec![
+                    ("shelf", json!(t.shelf)),
+                    ("speed", json!(t.speed)),
+                    ("grasp", json!(t.grasp)),
+                    ("height", json!(t.height)),
+                    ("width", json!(t.width)),
+                    ("success", json!(t.success)),
+                ],
                 id: t.id,
                 features: t.features,
-                metadata,
-            }
-        })
-        .collect();
+                motion: t.motion,
+            })
+            .collect(),
+    );
     let description = format!(
         "Fetch-like arm placing a banana on a shelf (kinematic re-creation of App. G.2, not the paper's robot recordings): 351 trajectories, 13 features.\n{}",
         set.description
