@@ -526,6 +526,25 @@ impl Recorder {
     }
 }
 
+/// Logs, once, the colour and legend name of each time series `prefix/series/<entity>`.
+pub(crate) fn log_series_styles(
+    rec: &RecordingStream,
+    prefix: &str,
+    color: impl Into<rerun::Color> + Copy,
+    label: &str,
+    series: &[(&str, &str)],
+) -> rerun::RecordingStreamResult<()> {
+    for (entity, name) in series {
+        rec.log_static(
+            format!("{prefix}/series/{entity}"),
+            &rerun::SeriesLines::new()
+                .with_colors([color.into()])
+                .with_names([format!("{label} {name}")]),
+        )?;
+    }
+    Ok(())
+}
+
 fn sanitize(c: char) -> char {
     if c.is_ascii_alphanumeric() || c == '.' || c == '_' || c == '-' {
         c

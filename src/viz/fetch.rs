@@ -9,7 +9,7 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use rerun::{
     Boxes3D, FillMode, LineStrips3D, Points3D, Quaternion, RecordingStream, RecordingStreamResult,
-    Scalars, SeriesLines, ViewCoordinates,
+    Scalars, ViewCoordinates,
 };
 
 use super::TIMELINE;
@@ -90,14 +90,7 @@ pub fn log(
                 .with_fill_mode(fill),
         )?;
     }
-    for (entity, name) in SERIES {
-        rec.log_static(
-            format!("{prefix}/series/{entity}"),
-            &SeriesLines::new()
-                .with_colors([color])
-                .with_names([format!("{label} {name}")]),
-        )?;
-    }
+    super::log_series_styles(rec, prefix, color, label, &SERIES)?;
 
     let banana_half = [
         (BANANA_SIZE[0] / 2.0) as f32,

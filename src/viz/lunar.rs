@@ -5,7 +5,7 @@
 //! The motion stores the hull's pose and each leg's ground contact, not the legs' angles, so the
 //! legs are drawn at their spring's rest angle and turn green while they touch the ground.
 
-use rerun::{Color, LineStrips2D, RecordingStream, RecordingStreamResult, Scalars, SeriesLines};
+use rerun::{Color, LineStrips2D, RecordingStream, RecordingStreamResult, Scalars};
 
 use super::TIMELINE;
 use crate::dataset::lunar_lander::env::H;
@@ -145,14 +145,7 @@ pub fn log(
         .with_colors([FRAME])
         .with_radii([0.02]),
     )?;
-    for (entity, name) in SERIES {
-        rec.log_static(
-            format!("{prefix}/series/{entity}"),
-            &SeriesLines::new()
-                .with_colors([color])
-                .with_names([format!("{label} {name}")]),
-        )?;
-    }
+    super::log_series_styles(rec, prefix, color, label, &SERIES)?;
 
     let mut path: Vec<[f32; 2]> = Vec::with_capacity(m.x.len());
     for k in 0..m.x.len() {
