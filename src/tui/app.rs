@@ -60,6 +60,17 @@ pub struct Shown {
     pub shown_at: Instant,
 }
 
+impl Shown {
+    /// Raw feature `f` of row `r` (NaN when out of range).
+    pub fn raw_value(&self, r: usize, f: usize) -> f64 {
+        self.raw
+            .get(r)
+            .and_then(|v| v.get(f))
+            .copied()
+            .unwrap_or(f64::NAN)
+    }
+}
+
 /// The whole interface state.
 #[derive(Debug, Clone)]
 pub struct App {

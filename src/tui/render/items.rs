@@ -162,12 +162,7 @@ fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
         .iter()
         .enumerate()
         .map(|(f, name)| {
-            let raw = q
-                .raw
-                .get(r)
-                .and_then(|v| v.get(f))
-                .copied()
-                .unwrap_or(f64::NAN);
+            let raw = q.raw_value(r, f);
             let z = q.z.get(r).and_then(|v| v.get(f)).copied().unwrap_or(0.0);
             let (c, s) = bar(z);
             Line::from(vec![
@@ -208,12 +203,7 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
     )];
     // Narrow screens: names and raw values only (the bars above show the z-scores).
     for (f, name) in app.feature_names.iter().enumerate() {
-        let raw = q
-            .raw
-            .get(r)
-            .and_then(|v| v.get(f))
-            .copied()
-            .unwrap_or(f64::NAN);
+        let raw = q.raw_value(r, f);
         spans.push(Span::styled(format!("{name}="), DIM));
         spans.push(Span::raw(format!("{} ", compact(raw))));
     }
