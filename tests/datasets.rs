@@ -75,7 +75,7 @@ fn lunar_lander_trajectories_regenerate() {
         let policy = t.metadata["policy"].as_u64().unwrap() as usize;
         let c: Vec<f64> = serde_json::from_value(constants[policy].clone()).unwrap();
         let params = lunar_lander::HeuristicParams {
-            c: c.try_into().expect("nine constants"),
+            c: c.try_into().expect("ten constants"),
         };
         let again = lunar_lander::rollout(&params, t.metadata["seed"].as_u64().unwrap());
         assert_eq!(again.features, t.features, "{id}");

@@ -3,7 +3,8 @@
 //! * [`env`]: our own LunarLander environment, rebuilt from the facts of Gymnasium's
 //!   `gymnasium/envs/box2d/lunar_lander.py` (identical in gym 0.21 / LunarLander-v2), with the
 //!   Box2D port `box2d-rs` hidden inside it.
-//! * [`heuristic`]: Gymnasium's built-in heuristic controller, with its nine constants exposed.
+//! * [`heuristic`]: Gymnasium's built-in heuristic controller, with its nine constants exposed
+//!   and a tenth, the x it steers to.
 //! * [`policy`]: the eight trajectory features of the paper (App. G.1, "LunarLander
 //!   Trajectories", and its Fig. 7) and a cross-entropy-method search over the heuristic's
 //!   constants that maximises a linear reward of those features.
@@ -22,7 +23,7 @@ pub use env::{Action, LunarLander, Obs, Step, Terrain};
 pub use generate::{
     generate, generate_with, rollout, GenerateConfig, LunarMotion, LunarSet, LunarTrajectory,
 };
-pub use heuristic::{check, HeuristicCheck, HeuristicParams};
+pub use heuristic::{check, HeuristicCheck, HeuristicParams, N_CONSTANTS};
 pub use policy::{CemConfig, EpisodeRecord, Features, Outcome, FEATURE_NAMES};
 
 /// Seed stream of [`heuristic::check`]'s episodes.

@@ -1,11 +1,19 @@
 //! The LunarLander trajectory set of the paper's App. G.1: random linear rewards
-//! `w_p ~ N(0, I_8)`, one policy per reward (here: the cross-entropy method over the
+//! `w ~ N(0, I_8)`, one policy per reward (here: the cross-entropy method over the
 //! heuristic's constants, see [`super::policy`]), and 100 rollouts of each policy.
 //!
-//! Everything is a pure function of the seed: the policies are searched one after the other
-//! (each search is parallel but thread-count independent) and rollout `r` of policy `p` uses
-//! the episode seed `derive_seed(seed, ROLLOUT_STREAM, 100·p + r)`. Motion floats are rounded
-//! to 4 decimals and features to 6, so regenerated output is bit-stable across runs.
+//! Most random rewards are best served by a few behaviours (fall at once, hover to the time
+//! limit), so ten independent draws gave look-alike policies: in our first set three of ten
+//! fell and crashed within 1.5 s. The set is for people to rank, who must see a difference,
+//! so a reward draw whose policy [`Signature::looks_like`] an accepted policy, or would be the
+//! fourth policy with the same dominant [`Behaviour`], is rejected and the next reward drawn.
+//! Rejected draws are listed in the manifest's generator parameters.
+//!
+//! Everything is a pure function of the seed: rewards are drawn one after the other from one
+//! generator, draw `d` is searched with seed `derive_seed(seed, CEM_SEED_STREAM, d)` (each
+//! search is parallel but thread-count independent), and rollout `r` of policy `p` uses the
+//! episode seed `derive_seed(seed, ROLLOUT_STREAM, 100·p + r)`. Motion floats are rounded to 4
+//! decimals and features to 6, so regenerated output is bit-stable across runs.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -20,7 +28,7 @@ use super::env::FPS;
 use super::heuristic::HeuristicParams;
 use super::policy::{
     features, landed_on_pad, run_episode, search, CemConfig, EpisodeRecord, Features, Outcome,
-    FEATURE_NAMES, FEATURE_SCALES, N_FEATURES,
+    SearchResult, FEATURE_NAMES, FEATURE_SCALES, N_FEATURES, TARGET_RANGE,
 };
 
 /// Rate of the stored motion: every second physics step.
@@ -87,6 +95,9 @@ pub struct GenerateConfig {
     pub policies: usize,
     pub rollouts_per_policy: usize,
     pub cem: CemConfig,
+    /// Reward draws after which the look-alike rule is dropped and every draw is kept, so
+    /// generation always ends (each draw costs one policy search, about 4 s on 2 cores).
+    pub max_reward_draws: usize,
 }
 
 impl GenerateConfig {
@@ -95,6 +106,7 @@ impl GenerateConfig {
         policies: 10,
         rollouts_per_policy: 100,
         cem: CemConfig::DEFAULT,
+        max_reward_draws: 80,
     };
 }
 
@@ -103,6 +115,144 @@ impl Default for GenerateConfig {
         Self::DEFAULT
     }
 }
+
+/// What a viewer sees one episode do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Behaviour {
+    /// The hull hits the ground within [`Behaviour::FALL_SECONDS`]: little or no thrust.
+    Falls,
+    /// The hull hits the ground later, after flying.
+    CrashesLater,
+    /// Leaves the screen sideways.
+    LeavesScreen,
+    /// Still in the air (or not at rest) at the 20 s limit.
+    Hovers,
+    LandsOnPad,
+    /// Comes to rest anywhere else, or on the pad after touching the ground with the hull.
+    LandsOffPad,
+}
+
+impl Behaviour {
+    pub const ALL: [Behaviour; 6] = [
+        Behaviour::Falls,
+        Behaviour::CrashesLater,
+        Behaviour::LeavesScreen,
+        Behaviour::Hovers,
+        Behaviour::LandsOnPad,
+        Behaviour::LandsOffPad,
+    ];
+
+    /// A free fall from the start height takes about 1.4 s.
+    pub const FALL_SECONDS: f64 = 3.0;
+
+    fn of(trajectory: &LunarTrajectory, outcome: Outcome) -> Behaviour {
+        match outcome {
+            Outcome::Crashed if trajectory.features[6] < Self::FALL_SECONDS => Behaviour::Falls,
+            Outcome::Crashed => Behaviour::CrashesLater,
+            Outcome::OutOfBounds => Behaviour::LeavesScreen,
+            Outcome::TimeLimit => Behaviour::Hovers,
+            Outcome::Rested if trajectory.landed_on_pad => Behaviour::LandsOnPad,
+            Outcome::Rested => Behaviour::LandsOffPad,
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Behaviour::Falls => "falls",
+            Behaviour::CrashesLater => "crashes later",
+            Behaviour::LeavesScreen => "leaves the screen",
+            Behaviour::Hovers => "hovers",
+            Behaviour::LandsOnPad => "lands on the pad",
+            Behaviour::LandsOffPad => "lands off the pad",
+        }
+    }
+}
+
+/// A policy as a viewer sees it, over its rollouts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Signature {
+    /// Share of rollouts with each behaviour, in [`Behaviour::ALL`] order.
+    pub shares: [f64; 6],
+    /// Mean over rollouts of the mean absolute angle, `total_angle / completion_time` (rad).
+    pub tilt: f64,
+    /// Mean final distance to the pad's landing point (m).
+    pub distance: f64,
+    /// Mean path length (m).
+    pub path: f64,
+    /// Mean episode duration (s).
+    pub duration: f64,
+}
+
+impl Signature {
+    /// How far apart two policies must be, in at least one respect, to look different:
+    /// a quarter of the episodes ending differently (total variation 0.5 would be half), a
+    /// lean of 43°, 3 m of final position, 30 m of path (a steady hover flies 7–15 m, a
+    /// wobbling drift 30–60 m) or 6 s of duration. Chosen by eye on 70 reward draws.
+    const SHARES_TV: f64 = 0.5;
+    const TILT_RAD: f64 = 0.75;
+    const DISTANCE_M: f64 = 3.0;
+    const PATH_M: f64 = 30.0;
+    const DURATION_S: f64 = 6.0;
+
+    fn of(rollouts: &[(LunarTrajectory, Outcome)]) -> Signature {
+        let n = rollouts.len().max(1) as f64;
+        let mut sig = Signature {
+            shares: [0.0; 6],
+            tilt: 0.0,
+            distance: 0.0,
+            path: 0.0,
+            duration: 0.0,
+        };
+        for (t, outcome) in rollouts {
+            let b = Behaviour::of(t, *outcome);
+            if let Some(k) = Behaviour::ALL.iter().position(|&a| a == b) {
+                sig.shares[k] += 1.0 / n;
+            }
+            let f = &t.features;
+            sig.tilt += f[1] / f[6].max(1.0 / FPS) / n;
+            sig.distance += f[2] / n;
+            sig.path += f[4] / n;
+            sig.duration += f[6] / n;
+        }
+        // Rounded like the rest of the manifest; the comparisons use the rounded values.
+        sig.shares = sig.shares.map(round4);
+        for v in [&mut sig.tilt, &mut sig.distance, &mut sig.path, &mut sig.duration] {
+            *v = round4(*v);
+        }
+        sig
+    }
+
+    /// The most common behaviour (the first of equals).
+    pub fn dominant(&self) -> Behaviour {
+        let mut best = 0;
+        for k in 1..self.shares.len() {
+            if self.shares[k] > self.shares[best] {
+                best = k;
+            }
+        }
+        Behaviour::ALL[best]
+    }
+
+    /// Whether a viewer would hardly tell the two policies apart: close in every respect.
+    pub fn looks_like(&self, other: &Signature) -> bool {
+        let tv: f64 = self
+            .shares
+            .iter()
+            .zip(&other.shares)
+            .map(|(a, b)| (a - b).abs())
+            .sum::<f64>()
+            / 2.0;
+        tv < Self::SHARES_TV
+            && (self.tilt - other.tilt).abs() < Self::TILT_RAD
+            && (self.distance - other.distance).abs() < Self::DISTANCE_M
+            && (self.path - other.path).abs() < Self::PATH_M
+            && (self.duration - other.duration).abs() < Self::DURATION_S
+    }
+}
+
+/// At most this many policies of a set share one dominant behaviour.
+const MAX_POLICIES_PER_BEHAVIOUR: usize = 3;
 
 fn round4(x: f64) -> f64 {
     round_to(x, 4)
@@ -171,19 +321,17 @@ pub fn generate(seed: u64) -> LunarSet {
     generate_with(seed, &GenerateConfig::DEFAULT)
 }
 
-/// The reward weights `w_p ~ N(0, I_8)` of a set, drawn in policy order and rounded to 6
-/// decimals (so the weights stored in JSON are exactly the ones searched with).
-pub fn reward_weights(seed: u64, policies: usize) -> Vec<Features> {
+/// The stream of reward weights `w ~ N(0, I_8)` of a set, each rounded to 6 decimals (so the
+/// weights stored in JSON are exactly the ones searched with).
+fn reward_draws(seed: u64) -> impl Iterator<Item = Features> {
     let mut rng = ChaCha8Rng::seed_from_u64(super::derive_seed(seed, super::REWARD_STREAM, 0));
-    (0..policies)
-        .map(|_| {
-            let mut w = [0.0; N_FEATURES];
-            for v in w.iter_mut() {
-                *v = round_to(StandardNormal.sample(&mut rng), 6);
-            }
-            w
-        })
-        .collect()
+    std::iter::repeat_with(move || {
+        let mut w = [0.0; N_FEATURES];
+        for v in w.iter_mut() {
+            *v = round_to(StandardNormal.sample(&mut rng), 6);
+        }
+        w
+    })
 }
 
 /// Episode seed of rollout `r` of policy `p`.
@@ -195,64 +343,105 @@ pub fn episode_seed(seed: u64, rollouts_per_policy: usize, p: usize, r: usize) -
     )
 }
 
+/// One accepted policy of a set.
+struct Policy {
+    draw: usize,
+    weights: Features,
+    search: SearchResult,
+    signature: Signature,
+    rollouts: Vec<(LunarTrajectory, Outcome)>,
+}
+
 /// A set of any size (tests use small ones).
 pub fn generate_with(seed: u64, config: &GenerateConfig) -> LunarSet {
-    let weights = reward_weights(seed, config.policies);
-    // Policies one after the other; each search parallelises its episodes internally.
-    let searches: Vec<_> = weights
-        .iter()
-        .enumerate()
-        .map(|(p, w)| {
-            let search_seed = super::derive_seed(seed, super::CEM_SEED_STREAM, p as u64);
-            search(w, &config.cem, search_seed)
-        })
-        .collect();
-
     let n = config.rollouts_per_policy;
-    let rolled: Vec<(LunarTrajectory, Outcome)> = (0..config.policies * n)
-        .into_par_iter()
-        .map(|job| {
-            let (p, r) = (job / n, job % n);
-            let (mut tr, outcome) =
-                rollout_with_outcome(&searches[p].params, episode_seed(seed, n, p, r));
-            tr.id = format!("p{p}_r{r:03}");
-            tr.policy = p;
-            (tr, outcome)
-        })
-        .collect();
+    let mut policies: Vec<Policy> = Vec::with_capacity(config.policies);
+    let mut rejected = Vec::new();
+    for (draw, weights) in reward_draws(seed).enumerate() {
+        if policies.len() == config.policies {
+            break;
+        }
+        let p = policies.len();
+        let search_seed = super::derive_seed(seed, super::CEM_SEED_STREAM, draw as u64);
+        let found = search(&weights, &config.cem, search_seed);
+        let rollouts: Vec<(LunarTrajectory, Outcome)> = (0..n)
+            .into_par_iter()
+            .map(|r| {
+                let (mut tr, outcome) =
+                    rollout_with_outcome(&found.params, episode_seed(seed, n, p, r));
+                tr.id = format!("p{p}_r{r:03}");
+                tr.policy = p;
+                (tr, outcome)
+            })
+            .collect();
+        let signature = Signature::of(&rollouts);
+        let twin = policies
+            .iter()
+            .position(|q| q.signature.looks_like(&signature));
+        let same_behaviour = policies
+            .iter()
+            .filter(|q| q.signature.dominant() == signature.dominant())
+            .count();
+        let reason = match twin {
+            Some(q) => Some(format!("looks like p{q}")),
+            None if same_behaviour >= MAX_POLICIES_PER_BEHAVIOUR => Some(format!(
+                "would be policy {} that mostly {}",
+                same_behaviour + 1,
+                signature.dominant().label()
+            )),
+            None => None,
+        };
+        match reason {
+            Some(reason) if draw + 1 < config.max_reward_draws => rejected.push(json!({
+                "draw": draw,
+                "reward_weights": weights,
+                "reason": reason,
+                "signature": signature,
+            })),
+            _ => policies.push(Policy {
+                draw,
+                weights,
+                search: found,
+                signature,
+                rollouts,
+            }),
+        }
+    }
+    let draws = policies.last().map_or(0, |p| p.draw + 1);
 
     let mut description = format!(
         "LunarLander trajectories (paper App. G.1): {} random linear rewards w ~ N(0, I_8) over \
          the features scaled by {:?}, one policy per reward found by the cross-entropy method \
-         over Gymnasium's heuristic constants, {} rollouts each; seed {seed}.\n\
-         Per policy: outcome rates, then mean features ({}).\n",
+         over Gymnasium's heuristic constants and a target x, {} rollouts each; seed {seed}. \
+         {} reward draws, {} rejected because their policy looked like an earlier one or would \
+         have been the {}th to share its main behaviour.\n\
+         Per policy: behaviour shares, then mean features ({}).\n",
         config.policies,
         FEATURE_SCALES,
         n,
+        draws,
+        rejected.len(),
+        MAX_POLICIES_PER_BEHAVIOUR + 1,
         FEATURE_NAMES.join(", ")
     );
-    for p in 0..config.policies {
-        let group: Vec<&(LunarTrajectory, Outcome)> =
-            rolled.iter().filter(|(t, _)| t.policy == p).collect();
-        let count = group.len().max(1) as f64;
-        let rate = |f: &dyn Fn(&(LunarTrajectory, Outcome)) -> bool| {
-            100.0 * group.iter().filter(|g| f(g)).count() as f64 / count
-        };
+    for (p, policy) in policies.iter().enumerate() {
+        let count = policy.rollouts.len().max(1) as f64;
         let mut mean = [0.0; N_FEATURES];
-        for (t, _) in &group {
+        for (t, _) in &policy.rollouts {
             for (m, f) in mean.iter_mut().zip(&t.features) {
                 *m += f / count;
             }
         }
+        let shares: Vec<String> = Behaviour::ALL
+            .iter()
+            .zip(&policy.signature.shares)
+            .map(|(b, s)| format!("{} {:.0}%", b.label(), 100.0 * s))
+            .collect();
         let mean_text: Vec<String> = mean.iter().map(|m| format!("{m:.3}")).collect();
         description.push_str(&format!(
-            "p{p}: landed on pad {:.0}%, rested {:.0}%, crashed {:.0}%, out of bounds {:.0}%, \
-             time limit {:.0}%; mean features [{}]\n",
-            rate(&|g| g.0.landed_on_pad),
-            rate(&|g| g.1 == Outcome::Rested),
-            rate(&|g| g.1 == Outcome::Crashed),
-            rate(&|g| g.1 == Outcome::OutOfBounds),
-            rate(&|g| g.1 == Outcome::TimeLimit),
+            "p{p}: mostly {}; {}; mean features [{}]\n",
+            policy.signature.dominant().label(),
+            shares.join(", "),
             mean_text.join(", ")
         ));
     }
@@ -262,16 +451,22 @@ pub fn generate_with(seed: u64, config: &GenerateConfig) -> LunarSet {
         "policies": config.policies,
         "rollouts_per_policy": n,
         "cem": config.cem,
+        "max_reward_draws": config.max_reward_draws,
         "feature_scales": FEATURE_SCALES,
-        "reward_weights": weights,
-        "search_space": "c_k = gymnasium_k * exp(u_k), CEM over u",
-        "heuristic_constant_order": "c0 angle_targ·s0, c1 angle_targ·s2, c2 angle clip, \
-            c3 hover_targ·|s0|, c4 angle gain, c5 angular-velocity damping, c6 hover gain, \
-            c7 vertical-velocity damping, c8 action threshold",
-        "policy_constants": searches.iter().map(|s| s.params.c).collect::<Vec<_>>(),
-        "cem_best_per_iteration": searches
+        "reward_weights": policies.iter().map(|p| p.weights).collect::<Vec<_>>(),
+        "reward_draw_of_policy": policies.iter().map(|p| p.draw).collect::<Vec<_>>(),
+        "rejected_draws": rejected,
+        "signatures": policies.iter().map(|p| &p.signature).collect::<Vec<_>>(),
+        "search_space": format!(
+            "c_k = gymnasium_k * exp(u_k) for k < 9, c9 = {TARGET_RANGE} tanh(u_9); CEM over u"
+        ),
+        "heuristic_constant_order": "c0 angle_targ·(s0 − c9), c1 angle_targ·s2, c2 angle clip, \
+            c3 hover_targ·|s0 − c9|, c4 angle gain, c5 angular-velocity damping, c6 hover gain, \
+            c7 vertical-velocity damping, c8 action threshold, c9 target x",
+        "policy_constants": policies.iter().map(|p| p.search.params.c).collect::<Vec<_>>(),
+        "cem_best_per_iteration": policies
             .iter()
-            .map(|s| s.best_per_iteration.clone())
+            .map(|p| p.search.best_per_iteration.clone())
             .collect::<Vec<_>>(),
         "motion_rate_hz": MOTION_RATE_HZ,
     });
@@ -280,12 +475,16 @@ pub fn generate_with(seed: u64, config: &GenerateConfig) -> LunarSet {
         feature_names: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
         description,
         parameters,
-        trajectories: rolled.into_iter().map(|(t, _)| t).collect(),
+        trajectories: policies
+            .into_iter()
+            .flat_map(|p| p.rollouts.into_iter().map(|(t, _)| t))
+            .collect(),
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::heuristic::N_CONSTANTS;
     use super::*;
 
     #[test]
@@ -323,13 +522,14 @@ mod tests {
                 episodes: 1,
                 ..CemConfig::DEFAULT
             },
+            max_reward_draws: 6,
         };
         let set = generate_with(5, &config);
         assert_eq!(set.trajectories.len(), 6);
         assert_eq!(set.trajectories[4].id, "p1_r001");
         assert_eq!(set.description.lines().count(), 2 + 2);
         let constants = &set.parameters["policy_constants"][1];
-        let mut c = [0.0; 9];
+        let mut c = [0.0; N_CONSTANTS];
         for (k, v) in c.iter_mut().enumerate() {
             *v = constants[k].as_f64().unwrap_or(f64::NAN);
         }

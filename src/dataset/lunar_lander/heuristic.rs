@@ -1,11 +1,12 @@
 //! Gymnasium's built-in LunarLander heuristic controller, with its nine constants exposed so
-//! that a policy search can move them (see [`super::policy`]).
+//! that a policy search can move them (see [`super::policy`]), plus a tenth of ours: the x the
+//! controller steers to, which Gymnasium fixes at the pad's centre (0).
 //!
-//! With the constants `c[0..9]` (Gymnasium's values in brackets), and the observation `s`:
+//! With the constants `c[0..10]` (Gymnasium's values in brackets), and the observation `s`:
 //!
 //! ```text
-//! angle_targ = clip(c0·s0 + c1·s2, −c2, +c2)        c0 = 0.5, c1 = 1.0, c2 = 0.4
-//! hover_targ = c3·|s0|                               c3 = 0.55
+//! angle_targ = clip(c0·(s0 − c9) + c1·s2, −c2, +c2)  c0 = 0.5, c1 = 1.0, c2 = 0.4, c9 = 0
+//! hover_targ = c3·|s0 − c9|                          c3 = 0.55
 //! angle_todo = c4·(angle_targ − s4) − c5·s5          c4 = 0.5, c5 = 1.0
 //! hover_todo = c6·(hover_targ − s1) − c7·s3          c6 = 0.5, c7 = 0.5
 //! if a leg touches: angle_todo = 0, hover_todo = −c7·s3
@@ -15,7 +16,10 @@
 //!          none  otherwise
 //! ```
 //!
-//! The order is the order in which the constants appear in `SIMULATORS.md`. Gymnasium writes
+//! The order is the order in which the constants appear in `SIMULATORS.md`; `c9` comes last.
+//! With `c9 = 0` the arithmetic is Gymnasium's exactly. A nonzero `c9` (in observation units,
+//! where the pad spans about ±0.2 and the screen ±1) lets a policy land off the pad on purpose,
+//! which the paper's DQN policies could and the nine constants alone cannot. Gymnasium writes
 //! the leg-contact damping as a literal 0.5; here it shares `c7` (the same role: damping of
 //! vertical speed), so the Gymnasium values reproduce Gymnasium's controller exactly.
 
@@ -24,10 +28,13 @@ use serde::{Deserialize, Serialize};
 
 use super::env::{Action, LunarLander, Obs};
 
-/// The nine constants of the heuristic, in the order documented in the module docs.
+/// Number of constants of [`HeuristicParams`].
+pub const N_CONSTANTS: usize = 10;
+
+/// The ten constants of the heuristic, in the order documented in the module docs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HeuristicParams {
-    pub c: [f64; 9],
+    pub c: [f64; N_CONSTANTS],
 }
 
 /// Outcome of [`check`]: how well a controller does on the original task.
@@ -40,9 +47,9 @@ pub struct HeuristicCheck {
 }
 
 impl HeuristicParams {
-    /// Gymnasium's constants.
+    /// Gymnasium's constants (and the pad's centre as the target).
     pub const GYMNASIUM: HeuristicParams = HeuristicParams {
-        c: [0.5, 1.0, 0.4, 0.55, 0.5, 1.0, 0.5, 0.5, 0.05],
+        c: [0.5, 1.0, 0.4, 0.55, 0.5, 1.0, 0.5, 0.5, 0.05, 0.0],
     };
 
     /// The action for observation `obs`.
@@ -51,8 +58,9 @@ impl HeuristicParams {
         let s = obs;
         // Written with max/min rather than clamp: clamp panics when the search proposes a
         // negative bound c2, whereas this form simply yields −c2 (a legal, odd controller).
-        let angle_targ = (c[0] * s[0] + c[1] * s[2]).min(c[2]).max(-c[2]);
-        let hover_targ = c[3] * s[0].abs();
+        let dx = s[0] - c[9];
+        let angle_targ = (c[0] * dx + c[1] * s[2]).min(c[2]).max(-c[2]);
+        let hover_targ = c[3] * dx.abs();
         let mut angle_todo = c[4] * (angle_targ - s[4]) - c[5] * s[5];
         let mut hover_todo = c[6] * (hover_targ - s[1]) - c[7] * s[3];
         if s[6] > 0.5 || s[7] > 0.5 {

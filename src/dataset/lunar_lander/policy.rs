@@ -23,7 +23,7 @@
 //!
 //! # Policy search
 //!
-//! [`search`] runs the cross-entropy method over the heuristic's nine constants
+//! [`search`] runs the cross-entropy method over the heuristic's ten constants
 //! ([`HeuristicParams`]) to maximise the mean over episodes of `wᵀ (φ / FEATURE_SCALES)`.
 //! Dividing by fixed rough scales makes every feature count about equally, so a random
 //! `w ~ N(0, I)` is a meaningful reward; centring is not needed because a constant shift does
@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::env::{Action, LunarLander, Terrain, FPS, LEG_DOWN, SCALE};
-use super::heuristic::HeuristicParams;
+use super::heuristic::{HeuristicParams, N_CONSTANTS};
 
 /// Number of trajectory features.
 pub const N_FEATURES: usize = 8;
@@ -267,29 +267,35 @@ pub struct SearchResult {
     pub best_per_iteration: Vec<f64>,
 }
 
-/// Cross-entropy method over the heuristic's nine constants, maximising the mean over episodes
+/// How far from the pad's centre the search may put the controller's target `c9`, in
+/// observation units (the screen spans ±1, the pad about ±0.2).
+pub const TARGET_RANGE: f64 = 0.7;
+
+/// Cross-entropy method over the heuristic's ten constants, maximising the mean over episodes
 /// of [`scaled_reward`].
 ///
-/// Search space: `c_k = g_k · exp(u_k)` with `g` Gymnasium's constants and `u ~ N(m, diag σ²)`,
-/// starting at `m = 0` (Gymnasium's controller), `σ = init_log_std`. Searching the log of the
+/// Search space: `c_k = g_k · exp(u_k)` for Gymnasium's nine constants `g` and
+/// `c9 = TARGET_RANGE · tanh(u_9)` for the target, with `u ~ N(m, diag σ²)`, starting at
+/// `m = 0` (Gymnasium's controller), `σ = init_log_std`. Searching the log of the
 /// magnitudes keeps each constant's sign, i.e. the controller's structure (steer towards the
-/// pad, damp, descend), while letting any gain shrink towards zero or grow by large factors:
-/// that is enough to crash (no thrust), hover (high target), spin, drift and land off the pad,
-/// or land well. A search in the raw constants mostly found sign flips that fire the main
-/// engine for ever and fly off the top of the screen, since distances and path lengths then
-/// grow without bound and dominate any reward that values them.
+/// target, damp, descend), while letting any gain shrink towards zero or grow by large factors:
+/// that is enough to crash (no thrust), hover (high target), spin, drift, land off the pad (a
+/// target beside it), or land well. A search in the raw constants mostly found sign flips that
+/// fire the main engine for ever and fly off the top of the screen, since distances and path
+/// lengths then grow without bound and dominate any reward that values them.
 ///
 /// Deterministic in `seed`, whatever the number of rayon threads: all candidates are drawn
 /// sequentially from one generator and episode seeds are pure functions of
 /// (seed, iteration, episode).
 pub fn search(weights: &Features, config: &CemConfig, seed: u64) -> SearchResult {
-    const DIM: usize = 9;
+    const DIM: usize = N_CONSTANTS;
     let base = HeuristicParams::GYMNASIUM.c;
     let to_params = |u: &[f64; DIM]| {
         let mut c = [0.0; DIM];
-        for k in 0..DIM {
+        for k in 0..DIM - 1 {
             c[k] = base[k] * u[k].exp();
         }
+        c[DIM - 1] = TARGET_RANGE * u[DIM - 1].tanh();
         HeuristicParams { c }
     };
     let mut mean = [0.0f64; DIM];
@@ -366,9 +372,11 @@ mod tests {
     fn features_are_finite() {
         let params = [
             HeuristicParams::GYMNASIUM,
-            HeuristicParams { c: [0.0; 9] },
             HeuristicParams {
-                c: [-1.0, 2.0, -0.4, 3.0, 0.5, -1.0, 2.0, 0.5, -0.05],
+                c: [0.0; N_CONSTANTS],
+            },
+            HeuristicParams {
+                c: [-1.0, 2.0, -0.4, 3.0, 0.5, -1.0, 2.0, 0.5, -0.05, 0.5],
             },
         ];
         for p in &params {
