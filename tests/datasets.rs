@@ -64,6 +64,35 @@ fn lunar_lander_set_is_varied() {
     assert_eq!(set.instructions.len(), 2);
 }
 
+/// The shipped policies pass the generator's look-alike rule pairwise, and between them show at
+/// four different main behaviours (falls, hovers, leaves the screen, lands on the pad).
+#[test]
+fn lunar_lander_policies_look_different() {
+    let set = dataset::load("lunar_lander").unwrap();
+    let params = &set.generator.as_ref().unwrap()["parameters"];
+    let signatures: Vec<lunar_lander::generate::Signature> =
+        serde_json::from_value(params["signatures"].clone()).unwrap();
+    assert_eq!(signatures.len(), 10);
+    for (i, a) in signatures.iter().enumerate() {
+        for (j, b) in signatures.iter().enumerate().skip(i + 1) {
+            assert!(!a.looks_like(b), "p{i} looks like p{j}: {a:?} {b:?}");
+        }
+    }
+    let mut main: Vec<_> = signatures.iter().map(|s| s.dominant()).collect();
+    main.sort_by_key(|b| format!("{b:?}"));
+    main.dedup();
+    assert!(main.len() >= 4, "main behaviours {main:?}");
+    // The stored signature of a policy is what its shipped rollouts show.
+    for (p, sig) in signatures.iter().enumerate() {
+        let landed = set
+            .trajectories
+            .iter()
+            .filter(|t| t.metadata["policy"] == p && t.metadata["landed_on_pad"] == true)
+            .count();
+        assert_eq!(landed as f64 / 100.0, sig.shares[4], "p{p}");
+    }
+}
+
 /// A few LunarLander trajectories regenerated from their stored policy and episode seed give the
 /// shipped features exactly.
 #[test]

@@ -243,7 +243,7 @@ impl PolicyRewards {
     /// The summary section.
     pub fn summary(&self) -> String {
         let mut s = String::from(
-            "Policy search: the cross-entropy method over the nine constants of Gymnasium's heuristic controller \
+            "Policy search: the cross-entropy method over the heuristic controller's ten constants, Gymnasium's nine and a target x \
              (the generator of the lunar_lander set; the paper trained a DQN), maximising each mode's MAP reward; \
              each policy is scored by the mean true reward ω*ᵀz(φ) of its matched true mode over fixed episodes \
              (the same for every arm). Values are mean ± s.e. over runs × true modes.\n\n",

@@ -542,4 +542,32 @@ mod tests {
         let back: Result<LunarSet, _> = serde_json::from_str(&text);
         assert!(matches!(back, Ok(ref b) if *b == set));
     }
+
+    fn signature(shares: [f64; 6], tilt: f64, path: f64) -> Signature {
+        Signature {
+            shares,
+            tilt,
+            distance: 2.5,
+            path,
+            duration: 10.0,
+        }
+    }
+
+    #[test]
+    fn look_alike_rule() {
+        let falls = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let straight = signature(falls, 0.0, 10.0);
+        assert!(straight.looks_like(&signature(falls, 0.4, 12.0)));
+        // Falling upside down is a different sight.
+        assert!(!straight.looks_like(&signature(falls, 1.6, 10.0)));
+        // As is a quarter of the episodes ending another way (total variation 0.5).
+        let mixed = [0.5, 0.0, 0.0, 0.5, 0.0, 0.0];
+        assert!(!straight.looks_like(&signature(mixed, 0.0, 10.0)));
+        assert!(straight.looks_like(&signature([0.6, 0.0, 0.0, 0.4, 0.0, 0.0], 0.0, 10.0)));
+        assert_eq!(signature(mixed, 0.0, 10.0).dominant(), Behaviour::Falls);
+        let hovers = signature([0.0, 0.0, 0.1, 0.9, 0.0, 0.0], 0.0, 10.0);
+        assert_eq!(hovers.dominant(), Behaviour::Hovers);
+        assert!(!hovers.looks_like(&signature(hovers.shares, 0.0, 45.0)));
+    }
+
 }
