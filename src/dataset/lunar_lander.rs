@@ -12,7 +12,8 @@
 //!   100 rollouts per policy, 1000 trajectories in all.
 //!
 //! The paper trained one DQN per reward; we search the heuristic's constants instead, which is
-//! fast, deterministic and still gives policies that crash, hover, land on or off the pad.
+//! fast and deterministic, and redraw a reward whose policy looks like an earlier one, so the
+//! ten policies visibly differ (they fall, hover, wander, leave the screen, land on the pad).
 
 pub mod env;
 pub mod generate;

@@ -129,7 +129,7 @@ pub enum Behaviour {
     /// Still in the air (or not at rest) at the 20 s limit.
     Hovers,
     LandsOnPad,
-    /// Comes to rest anywhere else, or on the pad after touching the ground with the hull.
+    /// Comes to rest beside the pad, or astride its edge with one leg off it.
     LandsOffPad,
 }
 
@@ -251,7 +251,8 @@ impl Signature {
     }
 }
 
-/// At most this many policies of a set share one dominant behaviour.
+/// At most this many policies of a set share one dominant behaviour (the description calls
+/// the next one "the fourth").
 const MAX_POLICIES_PER_BEHAVIOUR: usize = 3;
 
 fn round4(x: f64) -> f64 {
@@ -414,14 +415,13 @@ pub fn generate_with(seed: u64, config: &GenerateConfig) -> LunarSet {
          the features scaled by {:?}, one policy per reward found by the cross-entropy method \
          over Gymnasium's heuristic constants and a target x, {} rollouts each; seed {seed}. \
          {} reward draws, {} rejected because their policy looked like an earlier one or would \
-         have been the {}th to share its main behaviour.\n\
+         have been the fourth to share its main behaviour.\n\
          Per policy: behaviour shares, then mean features ({}).\n",
         config.policies,
         FEATURE_SCALES,
         n,
         draws,
         rejected.len(),
-        MAX_POLICIES_PER_BEHAVIOUR + 1,
         FEATURE_NAMES.join(", ")
     );
     for (p, policy) in policies.iter().enumerate() {
