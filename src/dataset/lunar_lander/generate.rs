@@ -217,7 +217,12 @@ impl Signature {
         }
         // Rounded like the rest of the manifest; the comparisons use the rounded values.
         sig.shares = sig.shares.map(round4);
-        for v in [&mut sig.tilt, &mut sig.distance, &mut sig.path, &mut sig.duration] {
+        for v in [
+            &mut sig.tilt,
+            &mut sig.distance,
+            &mut sig.path,
+            &mut sig.duration,
+        ] {
             *v = round4(*v);
         }
         sig
@@ -569,5 +574,4 @@ mod tests {
         assert_eq!(hovers.dominant(), Behaviour::Hovers);
         assert!(!hovers.looks_like(&signature(hovers.shares, 0.0, 45.0)));
     }
-
 }
