@@ -120,35 +120,33 @@ pub fn run<B: Backend>(
     }
 }
 
+/// Runs a replay request off the UI thread (recording may take a while); its status line
+/// comes back as an event.
+fn replay_in_background(
+    app: &mut App,
+    ctx: &Context<'_>,
+    open: impl FnOnce(&dyn Replay) -> String + Send + 'static,
+) {
+    let replay = ctx.replay.clone();
+    let tx = ctx.events.clone();
+    let spawned = std::thread::Builder::new()
+        .name("mixrank-replay".into())
+        .spawn(move || {
+            let _ = tx.send(Event::Status(open(replay.as_ref())));
+        });
+    if let Err(e) = spawned {
+        app.status = Some(format!("cannot start replay: {e}"));
+    }
+}
+
 fn perform(effect: Effect, app: &mut App, ctx: &mut Context<'_>) {
     match effect {
         Effect::None | Effect::Quit => {}
         Effect::Submit(submission) => submit(submission, app, ctx),
         Effect::OpenTrajectory(id) => {
-            let replay = ctx.replay.clone();
-            let tx = ctx.events.clone();
-            // Recording may take a while: never on the UI thread.
-            let spawned = std::thread::Builder::new()
-                .name("mixrank-replay".into())
-                .spawn(move || {
-                    let _ = tx.send(Event::Status(replay.open_trajectory(&id)));
-                });
-            if let Err(e) = spawned {
-                app.status = Some(format!("cannot start replay: {e}"));
-            }
+            replay_in_background(app, ctx, move |r| r.open_trajectory(&id))
         }
-        Effect::OpenQuery(ids) => {
-            let replay = ctx.replay.clone();
-            let tx = ctx.events.clone();
-            let spawned = std::thread::Builder::new()
-                .name("mixrank-replay".into())
-                .spawn(move || {
-                    let _ = tx.send(Event::Status(replay.open_query(&ids)));
-                });
-            if let Err(e) = spawned {
-                app.status = Some(format!("cannot start replay: {e}"));
-            }
-        }
+        Effect::OpenQuery(ids) => replay_in_background(app, ctx, move |r| r.open_query(&ids)),
         Effect::StoreStudy(result) => match ctx.store.set_study_result(result) {
             Ok(()) => app.status = Some("study complete; result saved (q quits)".into()),
             Err(e) => app.status = Some(format!("NOT SAVED: {e}")),

@@ -148,27 +148,43 @@ impl Motion<'_> {
             }
             Ok(())
         }
+        /// Every field has `n` frames, as many as the reference field `first`.
+        fn frames(
+            first: &str,
+            n: usize,
+            fields: &[(&str, usize)],
+        ) -> std::result::Result<(), String> {
+            if n == 0 {
+                return Err("motion has no frames".into());
+            }
+            match fields.iter().find(|(_, len)| *len != n) {
+                Some((name, len)) => Err(format!(
+                    "motion field `{name}` has {len} frames, `{first}` has {n}"
+                )),
+                None => Ok(()),
+            }
+        }
+        fn rate(rate_hz: f64) -> std::result::Result<(), String> {
+            (rate_hz > 0.0 && rate_hz.is_finite())
+                .then_some(())
+                .ok_or_else(|| "rate_hz must be positive".to_string())
+        }
         match self {
             Motion::LunarLander(m) => {
                 let n = m.x.len();
-                if n == 0 {
-                    return Err("motion has no frames".into());
-                }
-                for (name, len) in [
-                    ("y", m.y.len()),
-                    ("angle", m.angle.len()),
-                    ("vx", m.vx.len()),
-                    ("vy", m.vy.len()),
-                    ("leg_left", m.leg_left.len()),
-                    ("leg_right", m.leg_right.len()),
-                    ("engine", m.engine.len()),
-                ] {
-                    if len != n {
-                        return Err(format!(
-                            "motion field `{name}` has {len} frames, `x` has {n}"
-                        ));
-                    }
-                }
+                frames(
+                    "x",
+                    n,
+                    &[
+                        ("y", m.y.len()),
+                        ("angle", m.angle.len()),
+                        ("vx", m.vx.len()),
+                        ("vy", m.vy.len()),
+                        ("leg_left", m.leg_left.len()),
+                        ("leg_right", m.leg_right.len()),
+                        ("engine", m.engine.len()),
+                    ],
+                )?;
                 if m.terrain_x.len() != m.terrain_y.len() || m.terrain_x.len() < 2 {
                     return Err("terrain_x and terrain_y must be equally long (at least 2)".into());
                 }
@@ -184,27 +200,20 @@ impl Motion<'_> {
                     finite(name, &mut xs.iter().copied())?;
                 }
                 finite("helipad", &mut m.helipad.iter().copied())?;
-                (m.rate_hz > 0.0 && m.rate_hz.is_finite())
-                    .then_some(())
-                    .ok_or_else(|| "rate_hz must be positive".to_string())
+                rate(m.rate_hz)
             }
             Motion::Fetch(m) => {
                 let n = m.joints.len();
-                if n == 0 {
-                    return Err("motion has no frames".into());
-                }
-                for (name, len) in [
-                    ("torso", m.torso.len()),
-                    ("gripper", m.gripper.len()),
-                    ("banana", m.banana.len()),
-                    ("banana_held", m.banana_held.len()),
-                ] {
-                    if len != n {
-                        return Err(format!(
-                            "motion field `{name}` has {len} frames, `joints` has {n}"
-                        ));
-                    }
-                }
+                frames(
+                    "joints",
+                    n,
+                    &[
+                        ("torso", m.torso.len()),
+                        ("gripper", m.gripper.len()),
+                        ("banana", m.banana.len()),
+                        ("banana_held", m.banana_held.len()),
+                    ],
+                )?;
                 finite("torso", &mut m.torso.iter().copied())?;
                 finite("gripper", &mut m.gripper.iter().copied())?;
                 finite("joints", &mut m.joints.iter().flatten().copied())?;
@@ -215,9 +224,7 @@ impl Motion<'_> {
                     }
                     finite("falling_object", &mut f.positions.iter().flatten().copied())?;
                 }
-                (m.rate_hz > 0.0 && m.rate_hz.is_finite())
-                    .then_some(())
-                    .ok_or_else(|| "rate_hz must be positive".to_string())
+                rate(m.rate_hz)
             }
         }
     }

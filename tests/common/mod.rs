@@ -10,7 +10,7 @@ use mixrank::dataset::{self, Dataset};
 use mixrank::engine::EngineConfig;
 use mixrank::query::Method;
 use mixrank::session::{Learner, SessionConfig, SessionStore};
-use mixrank::tui::{self, App, Context, Event, FakeReplay, Scripted, ScriptedEvents};
+use mixrank::tui::{self, App, Context, Event, FakeReplay, Jobs, Scripted, ScriptedEvents};
 use mixrank::worker::{SyncWorker, Worker};
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
@@ -80,30 +80,27 @@ pub fn run_script(
     let notify_fn = move |e| {
         let _ = notify.send(Event::Worker(e));
     };
-    match drive {
+    // Both workers are declared here so the chosen one outlives the loop that borrows it.
+    let mut sync_jobs;
+    let mut thread_jobs;
+    let jobs: &mut dyn Jobs = match drive {
         Drive::Sync => {
-            let mut jobs = SyncWorker::new(learner, notify_fn);
-            let mut ctx = Context {
-                store,
-                answers,
-                jobs: &mut jobs,
-                replay: replay.clone(),
-                events: tx,
-            };
-            tui::run(&mut terminal, &mut app, &mut events, &mut ctx).expect("loop");
+            sync_jobs = SyncWorker::new(learner, notify_fn);
+            &mut sync_jobs
         }
         Drive::Thread => {
-            let mut jobs = Worker::spawn(learner, notify_fn).expect("worker");
-            let mut ctx = Context {
-                store,
-                answers,
-                jobs: &mut jobs,
-                replay: replay.clone(),
-                events: tx,
-            };
-            tui::run(&mut terminal, &mut app, &mut events, &mut ctx).expect("loop");
+            thread_jobs = Worker::spawn(learner, notify_fn).expect("worker");
+            &mut thread_jobs
         }
-    }
+    };
+    let mut ctx = Context {
+        store,
+        answers,
+        jobs,
+        replay: replay.clone(),
+        events: tx,
+    };
+    tui::run(&mut terminal, &mut app, &mut events, &mut ctx).expect("loop");
     (app, terminal, replay)
 }
 

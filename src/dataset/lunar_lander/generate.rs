@@ -134,6 +134,7 @@ pub enum Behaviour {
 }
 
 impl Behaviour {
+    /// Every behaviour, in declaration order.
     pub const ALL: [Behaviour; 6] = [
         Behaviour::Falls,
         Behaviour::CrashesLater,
@@ -205,10 +206,8 @@ impl Signature {
             duration: 0.0,
         };
         for (t, outcome) in rollouts {
-            let b = Behaviour::of(t, *outcome);
-            if let Some(k) = Behaviour::ALL.iter().position(|&a| a == b) {
-                sig.shares[k] += 1.0 / n;
-            }
+            // The enum's order is `ALL`'s, so its discriminant is the index.
+            sig.shares[Behaviour::of(t, *outcome) as usize] += 1.0 / n;
             let f = &t.features;
             sig.tilt += f[1] / f[6].max(1.0 / FPS) / n;
             sig.distance += f[2] / n;
