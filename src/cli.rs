@@ -2,7 +2,75 @@
 
 use std::path::PathBuf;
 
+use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand};
+
+use mixrank::experiment::paper;
+use mixrank::query::Method;
+
+/// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
+pub const MAX_THREADS: usize = 256;
+/// The most items per query: one digit key per item in the terminal.
+pub const MAX_QUERY_SIZE: usize = 9;
+
+/// A whole number in `lo..=hi`, or clap's message saying what is expected.
+fn count_in(s: &str, lo: usize, hi: usize, why: &str) -> Result<usize, String> {
+    let n: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a whole number"))?;
+    match (n < lo, n > hi) {
+        (false, false) => Ok(n),
+        _ if hi == usize::MAX => Err(format!("must be at least {lo}")),
+        _ => Err(format!("must be {lo} to {hi}{why}")),
+    }
+}
+
+/// A count of at least 1.
+fn at_least_one(s: &str) -> Result<usize, String> {
+    count_in(s, 1, usize::MAX, "")
+}
+
+/// Items per query K: 2 to [`MAX_QUERY_SIZE`].
+fn query_size(s: &str) -> Result<usize, String> {
+    count_in(s, 2, MAX_QUERY_SIZE, " (one digit key per item)")
+}
+
+/// Worker threads: 1 to [`MAX_THREADS`].
+fn threads(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_THREADS, " (the work is CPU-bound)")
+}
+
+/// An experiment's name from the one table, or `list` or `all`.
+fn experiment_name() -> PossibleValuesParser {
+    PossibleValuesParser::new(paper::names().chain(["list", "all"]))
+}
+
+/// The flags of a sweep of seeded runs, shared by `simulate` and `experiment`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Independent runs (simulated experts) [default: simulate 75; experiment the paper's
+    /// count, or a few with --quick].
+    #[arg(long, value_parser = at_least_one)]
+    pub runs: Option<usize>,
+    /// Queries per run [default: 15].
+    #[arg(long, value_parser = at_least_one)]
+    pub queries: Option<usize>,
+    /// Seed of everything.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores; at most 256). Results do not depend on it.
+    #[arg(long, value_parser = threads)]
+    pub threads: Option<usize>,
+}
+
+/// `--dataset`, shared by the commands that need a set.
+#[derive(Debug, Args)]
+pub struct DatasetArg {
+    /// A bundled set's name, or a JSON/CSV file, or a set folder.
+    #[arg(long)]
+    pub dataset: String,
+}
 
 /// Learn multimodal reward functions from rankings of robot trajectories.
 #[derive(Debug, Parser)]
@@ -40,19 +108,10 @@ pub enum Command {
 #[derive(Debug, Args)]
 pub struct ExperimentArgs {
     /// An experiment's name, `list`, or `all`.
+    #[arg(value_parser = experiment_name())]
     pub name: String,
-    /// Runs (default: the paper's count; with --quick a few).
-    #[arg(long)]
-    pub runs: Option<usize>,
-    /// Queries per run.
-    #[arg(long)]
-    pub queries: Option<usize>,
-    /// Seed of everything.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub sweep: SweepArgs,
     /// Output folder (default `results/<name>`; with `all`, one subfolder per experiment).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -68,9 +127,8 @@ pub struct ExperimentArgs {
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("what").required(true).args(["id", "query"])))]
 pub struct RecordArgs {
-    /// A bundled set's name, or a JSON/CSV file, or a set folder.
-    #[arg(long)]
-    pub dataset: String,
+    #[command(flatten)]
+    pub set: DatasetArg,
     /// One trajectory id.
     #[arg(long)]
     pub id: Option<String>,
@@ -112,36 +170,30 @@ pub struct GenerateArgs {
 /// `mixrank simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// A bundled set's name, or a JSON/CSV file, or a set folder.
-    #[arg(long)]
-    pub dataset: String,
-    /// Comma-separated methods: ig, random, volume.
-    #[arg(long, default_value = "ig,random,volume")]
-    pub methods: String,
-    /// Independent runs (simulated experts).
-    #[arg(long, default_value_t = 75)]
-    pub runs: usize,
-    /// Queries per run.
-    #[arg(long, default_value_t = 15)]
-    pub queries: usize,
+    #[command(flatten)]
+    pub set: DatasetArg,
+    /// Comma-separated methods.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "ig,random,volume"
+    )]
+    pub methods: Vec<Method>,
+    #[command(flatten)]
+    pub sweep: SweepArgs,
     /// Mixture components the learner fits.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub modes: usize,
     /// Mixture components of the simulated truth.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub true_modes: usize,
     /// Items per query K.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, value_parser = query_size)]
     pub query_size: usize,
     /// Evaluation queries per run for the log-likelihood metric.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub eval_queries: usize,
-    /// Seed of everything.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
     /// Write every curve and the config as JSON here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -161,16 +213,16 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 15)]
     pub history: usize,
     /// Posterior samples N (Metropolis–Hastings chains).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
     pub samples: usize,
     /// Timed repetitions.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub repeats: usize,
     /// Mixture components.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub modes: usize,
     /// Items per query K.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, value_parser = query_size)]
     pub query_size: usize,
     /// Seed.
     #[arg(long, default_value_t = 0)]
@@ -216,17 +268,17 @@ pub struct AnnotateArgs {
     /// --sessions-dir named by date and time).
     #[arg(long)]
     pub session: Option<PathBuf>,
-    /// Query method: ig, random or volume (default: ig).
-    #[arg(long)]
-    pub method: Option<String>,
+    /// Query method (default: ig).
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
     /// The paper's user-study protocol: 15 ig + 15 random queries shuffled, then 10 evaluation.
     #[arg(long)]
     pub study: bool,
     /// Mixture components M the learner fits (default: 2).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub modes: Option<usize>,
     /// Items per query K (default: 6, at most 9: one digit key per item).
-    #[arg(long)]
+    #[arg(long, value_parser = query_size)]
     pub query_size: Option<usize>,
     /// Seed of every random choice (default: drawn from the clock and stored).
     #[arg(long)]

@@ -7,18 +7,18 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::bench::{self, BenchConfig};
 use crate::cli::{
     BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs,
     RecordArgs, SimulateArgs,
 };
-use crate::dataset::{self, Dataset};
-use crate::engine::EngineConfig;
-use crate::experiment::paper::{self, ExperimentOptions, EXPERIMENTS};
-use crate::experiment::stats::{mean, quantile, std_dev};
-use crate::experiment::{simulate, Arm, SimConfig};
-use crate::fsutil::write_atomic;
-use crate::query::Method;
+use mixrank::bench::{self, BenchConfig};
+use mixrank::dataset::{self, Dataset};
+use mixrank::engine::EngineConfig;
+use mixrank::experiment::paper::{self, ExperimentOptions, EXPERIMENTS};
+use mixrank::experiment::stats::{mean, quantile, std_dev};
+use mixrank::experiment::{simulate, Arm, SimConfig};
+use mixrank::fsutil::{check_writable_file, check_writable_folder, write_atomic};
+use mixrank::query::Method;
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
@@ -35,26 +35,21 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Parses a comma-separated list of methods, rejecting unknown and repeated names.
-pub fn parse_methods(list: &str) -> Result<Vec<Method>> {
-    let mut methods = Vec::new();
-    for name in list.split(',').filter(|s| !s.trim().is_empty()) {
-        let m: Method = name.parse()?;
-        if methods.contains(&m) {
-            bail!("method `{}` is listed twice", m);
+/// The methods of `--methods` (clap has parsed each name), refusing a repeated one.
+fn distinct_methods(methods: &[Method]) -> Result<Vec<Method>> {
+    let mut distinct = Vec::new();
+    for &m in methods {
+        if distinct.contains(&m) {
+            bail!("method `{m}` is listed twice in --methods");
         }
-        methods.push(m);
+        distinct.push(m);
     }
-    if methods.is_empty() {
-        bail!("--methods names no method (expected some of ig, random, volume)");
-    }
-    Ok(methods)
+    Ok(distinct)
 }
 
-/// Runs `f` on a pool of `threads` workers (all cores when `None`).
+/// Runs `f` on a pool of `threads` workers (all cores when `None`; clap bounds the count).
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
     match threads {
-        Some(0) => bail!("--threads must be at least 1"),
         Some(n) => Ok(rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
@@ -76,8 +71,11 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
 }
 
 fn simulate_command(args: SimulateArgs) -> Result<()> {
-    let set = dataset::load(&args.dataset)?;
-    let methods = parse_methods(&args.methods)?;
+    if let Some(out) = &args.out {
+        check_writable_file(out)?;
+    }
+    let set = dataset::load(&args.set.dataset)?;
+    let methods = distinct_methods(&args.methods)?;
     let mut engine = EngineConfig {
         modes: args.modes,
         query_size: args.query_size,
@@ -86,23 +84,29 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     engine.anneal.common_random_numbers = !args.fresh_answers;
     let config = SimConfig {
         dataset: set.name.clone(),
+        query_size: engine.query_size,
+        truth_prior: engine.prior.clone(),
         arms: methods
             .into_iter()
-            .map(|m| Arm::method(m, args.modes))
+            .map(|m| Arm::method(m, engine.clone()))
             .collect(),
-        runs: args.runs,
-        queries: args.queries,
+        runs: args.sweep.runs.unwrap_or(75),
+        queries: args.sweep.queries.unwrap_or(15),
         true_modes: args.true_modes,
         eval_queries: args.eval_queries,
-        seed: args.seed,
-        engine,
+        seed: args.sweep.seed,
     };
-    for warning in config.validate(set.len())? {
+    let warnings = config
+        .validate(set.len())
+        .with_context(|| format!("cannot simulate on {}", set.source.display()))?;
+    for warning in warnings {
         eprintln!("{warning}");
     }
     let features = Arc::new(set.features(&set.standardizer()));
     let bar = progress_bar((config.runs * config.arms.len()) as u64, "simulate");
-    let results = with_threads(args.threads, || simulate(features, &config, &|| bar.inc(1)))??;
+    let results = with_threads(args.sweep.threads, || {
+        simulate(features, &config, &|| bar.inc(1))
+    })??;
     bar.finish_and_clear();
     print!("{}", results.table());
     if let Some(out) = &args.out {
@@ -226,36 +230,37 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
         }
         return Ok(());
     }
-    if args.runs == Some(0) {
-        bail!("--runs must be at least 1");
-    }
-    if args.queries == Some(0) {
-        bail!("--queries must be at least 1");
-    }
     let chosen: Vec<&paper::Experiment> = if args.name == "all" {
         EXPERIMENTS.iter().collect()
     } else {
         vec![paper::find(&args.name)?]
     };
     let root = args.out.clone().unwrap_or_else(|| "results".into());
-    for experiment in chosen {
-        let out = if args.name == "all" || args.out.is_none() {
+    let out_of = |experiment: &paper::Experiment| {
+        if args.name == "all" || args.out.is_none() {
             root.join(experiment.name)
         } else {
             root.clone()
-        };
+        }
+    };
+    // Every output folder is checked before the first run starts, not after the last.
+    for experiment in &chosen {
+        check_writable_folder(&out_of(experiment))?;
+    }
+    for experiment in chosen {
+        let out = out_of(experiment);
         let options = ExperimentOptions {
-            runs: args.runs,
-            queries: args.queries,
-            seed: args.seed,
+            runs: args.sweep.runs,
+            queries: args.sweep.queries,
+            seed: args.sweep.seed,
             out,
             quick: args.quick,
             sessions: args.sessions.clone(),
         };
-        let bar = progress_bar(paper::ticks(experiment, &options), experiment.name);
+        let bar = progress_bar(experiment.ticks(&options), experiment.name);
         let started = std::time::Instant::now();
-        let written = with_threads(args.threads, || {
-            paper::run(experiment, &options, &|n| bar.inc(n))
+        let written = with_threads(args.sweep.threads, || {
+            experiment.run(&options, &|n| bar.inc(n))
         })??;
         bar.finish_and_clear();
         println!("{}", written.summary);
@@ -279,7 +284,7 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
         if args.name != "lunar_lander" {
             bail!("--check is the LunarLander fidelity check; it needs `generate lunar_lander`");
         }
-        let check = dataset::lunar_lander::check(args.episodes, args.seed);
+        let check = mixrank::sim::lunar_lander::check(args.episodes, args.seed);
         println!(
             "{}",
             serde_json::json!({
@@ -309,8 +314,11 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
 }
 
 fn record_command(args: RecordArgs) -> Result<()> {
-    use crate::viz::{self, OpenOutcome, Recorder};
-    let set = Arc::new(dataset::load(&args.dataset)?);
+    use mixrank::viz::{self, OpenOutcome, Recorder};
+    if let Some(out) = &args.out {
+        check_writable_file(out)?;
+    }
+    let set = Arc::new(dataset::load(&args.set.dataset)?);
     let loaded = std::time::Instant::now();
     let recorder = Recorder::new(set, args.cache_dir.clone())?;
     let motion_s = loaded.elapsed().as_secs_f64();

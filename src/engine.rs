@@ -1,5 +1,6 @@
-//! The learner as one object: the standardised features, the answers so far, the posterior, and
-//! the next query. `simulate`, `bench`, the annotation worker and the tests all drive this type.
+//! One learner as one object: the standardised features, the answers so far, the posterior, and
+//! the next query under one configuration. `simulate`, `bench` and the tests drive it directly;
+//! an annotation session holds one or more of them ([`crate::session::SessionEngines`]).
 
 use std::sync::Arc;
 
@@ -43,6 +44,14 @@ impl Default for EngineConfig {
 }
 
 impl EngineConfig {
+    /// The paper's defaults with `modes` mixture components.
+    pub fn with_modes(modes: usize) -> Self {
+        EngineConfig {
+            modes,
+            ..Default::default()
+        }
+    }
+
     /// Checks the configuration against a set of `n_items`; returns warnings that do not stop a
     /// run (a mixture beyond the identifiability bound).
     pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
@@ -70,6 +79,7 @@ impl EngineConfig {
         self.prior.validate()?;
         self.mh.validate()?;
         self.anneal.validate()?;
+        self.map.validate()?;
         Ok(identifiability_warning(self.modes, self.query_size)
             .into_iter()
             .collect())
@@ -88,7 +98,35 @@ pub fn identifiability_warning(modes: usize, query_size: usize) -> Option<String
     })
 }
 
-/// The learner's state.
+/// One learner's state: answers, posterior samples, and the queries already asked.
+///
+/// ```
+/// use std::sync::Arc;
+/// use mixrank::engine::{Engine, EngineConfig};
+/// use mixrank::model::{Answer, Features};
+/// use mixrank::query::Method;
+///
+/// // Eight items with two features each.
+/// let data: Vec<f64> = (0..16).map(|i| (i as f64 * 0.37).sin()).collect();
+/// let features = Arc::new(Features::new(8, 2, data));
+/// let config = EngineConfig { query_size: 3, ..EngineConfig::default() };
+/// let mut engine = Engine::new(features, config).unwrap();
+/// let mut rng = mixrank::rng::seeded(7);
+///
+/// // The first query is random (no posterior yet); the person ranks item 2 first.
+/// let first = engine.next_query(Method::InfoGain, &mut rng).unwrap();
+/// assert_eq!(first.query.len(), 3);
+/// let mut ranking = first.query.clone();
+/// ranking.sort();
+/// engine.add_answer(Answer { query: first.query, ranking }).unwrap();
+/// engine.update_posterior(&mut rng);
+///
+/// // Now information gain chooses, and reports what it expects to learn.
+/// let next = engine.next_query(Method::InfoGain, &mut rng).unwrap();
+/// assert!(next.information.unwrap() >= 0.0);
+/// let (map, _ln_posterior) = engine.map().unwrap();
+/// assert_eq!(map.modes(), 2);
+/// ```
 #[derive(Debug, Clone)]
 pub struct Engine {
     features: Arc<Features>,
@@ -149,19 +187,18 @@ impl Engine {
         let n = self.features.n();
         let k = answer.query.len();
         if k < 2 {
-            return Err(Error::param("answer", "a query holds at least 2 items"));
+            return Err(Error::answer("a query holds at least 2 items"));
         }
         if let Some(&bad) = answer.query.iter().find(|&&i| i >= n) {
-            return Err(Error::param(
-                "answer",
-                format!("item {bad} is not in the set of {n}"),
-            ));
+            return Err(Error::answer(format!(
+                "item {bad} is not in the set of {n}"
+            )));
         }
         let mut seen = answer.query.clone();
         seen.sort_unstable();
         seen.dedup();
         if seen.len() != k {
-            return Err(Error::param("answer", "a query lists an item twice"));
+            return Err(Error::answer("a query lists an item twice"));
         }
         let mut ranked = answer.ranking.clone();
         ranked.sort_unstable();
@@ -169,8 +206,7 @@ impl Engine {
         if ranked.len() != answer.ranking.len()
             || answer.ranking.iter().any(|r| !answer.query.contains(r))
         {
-            return Err(Error::param(
-                "answer",
+            return Err(Error::answer(
                 "the ranking must list distinct items of its query",
             ));
         }

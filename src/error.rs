@@ -5,13 +5,13 @@ use std::path::PathBuf;
 /// Errors raised by the library. Messages name the file, the row or field, and the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read or written.
-    #[error("{path}: {action}: {source}")]
+    /// A file could not be read or written. The cause is part of the message and not also a
+    /// `source()`, so a printed chain shows it once.
+    #[error("{path}: {action}: {cause}")]
     Io {
         path: PathBuf,
         action: &'static str,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A file was read but its content is invalid.
     #[error("{path}: {message}")]
@@ -19,6 +19,28 @@ pub enum Error {
     /// A configuration value is out of its valid range.
     #[error("invalid {name}: {message}")]
     Param { name: &'static str, message: String },
+    /// An answer that does not fit its query or set.
+    #[error("invalid answer: {0}")]
+    Answer(String),
+    /// A name (method, generator, experiment) that is not one of the known ones.
+    #[error("unknown {kind} `{name}` (expected {expected})")]
+    UnknownName {
+        kind: &'static str,
+        name: String,
+        expected: String,
+    },
+    /// A value could not be written as JSON.
+    #[error("cannot encode {what} as JSON: {cause}")]
+    Encode {
+        what: &'static str,
+        cause: serde_json::Error,
+    },
+    /// A figure could not be drawn.
+    #[error("{path}: cannot draw the figure: {message}")]
+    Plot { path: PathBuf, message: String },
+    /// A broken internal invariant: a bug in mixrank, not bad input.
+    #[error("internal error (please report it): {0}")]
+    Invariant(String),
     /// A dataset name that is neither bundled nor an existing file.
     #[error("unknown dataset `{0}`: not a bundled set (see `mixrank datasets`) and no such file")]
     UnknownDataset(String),
@@ -48,6 +70,18 @@ impl Error {
         }
     }
 
+    pub(crate) fn answer(message: impl Into<String>) -> Self {
+        Error::Answer(message.into())
+    }
+
+    pub(crate) fn encode(what: &'static str) -> impl Fn(serde_json::Error) -> Self + Copy {
+        move |cause| Error::Encode { what, cause }
+    }
+
+    pub(crate) fn invariant(message: impl Into<String>) -> Self {
+        Error::Invariant(message.into())
+    }
+
     pub(crate) fn io(
         path: impl Into<PathBuf>,
         action: &'static str,
@@ -56,7 +90,7 @@ impl Error {
         Error::Io {
             path: path.into(),
             action,
-            source,
+            cause: source,
         }
     }
 }

@@ -13,10 +13,7 @@ use crate::{Error, Result};
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let dir = folder_of(path);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -36,4 +33,69 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, "cannot write", e)
     })
+}
+
+/// The folder a file `path` goes into (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Checks, before any work, that a file can later be written at `path`: it is not a folder and
+/// its folder exists and takes a new file (probed with a temporary file, removed at once).
+pub fn check_writable_file(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        return Err(Error::data(path, "is a folder; give a file name to write"));
+    }
+    probe_folder(folder_of(path)).map_err(|e| Error::io(path, "cannot write into its folder", e))
+}
+
+/// Checks, before any work, that files can be written into the folder `dir`, creating it (and
+/// its parents) when missing.
+pub fn check_writable_folder(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::data(dir, "is a file; give a folder to write into"));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create", e))?;
+    probe_folder(dir).map_err(|e| Error::io(dir, "cannot write into", e))
+}
+
+fn probe_folder(dir: &Path) -> std::io::Result<()> {
+    let probe = dir.join(format!(".mixrank-probe-{}", std::process::id()));
+    std::fs::File::create(&probe)?;
+    std::fs::remove_file(&probe)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writability_is_checked_up_front() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(check_writable_file(&dir.path().join("out.json")).is_ok());
+        let err = check_writable_file(dir.path()).unwrap_err().to_string();
+        assert!(err.contains("is a folder"), "{err}");
+        let missing = dir.path().join("no").join("such").join("out.json");
+        let err = check_writable_file(&missing).unwrap_err().to_string();
+        assert!(
+            err.contains("out.json") && err.contains("cannot write"),
+            "{err}"
+        );
+        let sub = dir.path().join("a").join("b");
+        assert!(check_writable_folder(&sub).is_ok() && sub.is_dir());
+        let file = dir.path().join("f");
+        std::fs::write(&file, b"x").unwrap();
+        assert!(check_writable_folder(&file)
+            .unwrap_err()
+            .to_string()
+            .contains("is a file"));
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "probe files left"
+        );
+    }
 }

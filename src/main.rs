@@ -1,13 +1,21 @@
-//! The `mixrank` binary: parse the command line and dispatch to the library.
+//! The `mixrank` binary: parse the command line and dispatch to the library. The command line
+//! ([`cli`]) and what each subcommand does ([`commands`]) live here, behind the binary; all the
+//! work is in the `mixrank` library.
+
+mod cli;
+mod commands;
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let cli = mixrank::cli::Cli::parse();
-    match mixrank::commands::run(cli) {
+    let cli = cli::Cli::parse();
+    match commands::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err:#}");
+            // Messages quote ids and names from input files: never print their control codes.
+            let message = format!("{err:#}");
+            let shown: Vec<_> = message.lines().map(mixrank::text::escape_control).collect();
+            eprintln!("error: {}", shown.join("\n"));
             std::process::ExitCode::FAILURE
         }
     }

@@ -19,11 +19,12 @@ use crate::model::Features;
 use crate::{Error, Result};
 
 /// How the next query is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Maximise the estimated mutual information I(X; Θ | Q, D) (Eq. 5).
     #[serde(rename = "ig")]
+    #[value(name = "ig")]
     InfoGain,
     /// Minimise the expected posterior predictive probability of the answer (App. F.2).
     Volume,
@@ -58,10 +59,11 @@ impl FromStr for Method {
             "ig" | "infogain" | "info-gain" | "information-gain" => Ok(Method::InfoGain),
             "volume" | "volume-removal" | "vr" => Ok(Method::Volume),
             "random" => Ok(Method::Random),
-            other => Err(Error::param(
-                "method",
-                format!("unknown method `{other}` (expected ig, random or volume)"),
-            )),
+            other => Err(Error::UnknownName {
+                kind: "method",
+                name: other.to_string(),
+                expected: "ig, random or volume".into(),
+            }),
         }
     }
 }
@@ -111,6 +113,21 @@ pub struct Selection {
 
 /// Chooses the next query. Without a posterior (no answers yet) every method asks at random, as
 /// the paper does. Never returns a query in `asked`.
+///
+/// ```
+/// use mixrank::model::Features;
+/// use mixrank::query::{select_query, AnnealParams, AskedQueries, Method};
+///
+/// let features = Features::new(5, 1, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+/// let mut asked = AskedQueries::default();
+/// let mut rng = mixrank::rng::seeded(3);
+/// let s = select_query(Method::Random, None, &features, 2, &asked,
+///                      &AnnealParams::default(), &mut rng).unwrap();
+/// assert_eq!(s.query.len(), 2);
+/// assert_eq!(s.information, None); // nothing is known before the first answer
+/// asked.insert(&s.query);
+/// assert!(asked.contains(&s.query));
+/// ```
 pub fn select_query<R: Rng + ?Sized>(
     method: Method,
     posterior: Option<&Posterior>,

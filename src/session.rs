@@ -1,5 +1,5 @@
 //! Annotation sessions (SPEC §6; paper Sec. 6 and App. I.2): the session file, its durable
-//! writes, resuming, and the user-study protocol.
+//! writes, resuming, the user-study protocol, and the export of the learned model.
 //!
 //! A session is one JSON document rewritten atomically (temporary file, fsync, rename, fsync of
 //! the folder) after every submitted ranking, so a crash at any moment leaves either the previous
@@ -11,14 +11,18 @@
 //! from `rng::derive(seed, i)`, so a resumed session presents the same next query as the
 //! original would have.
 
+mod engines;
+mod export;
 mod format;
-mod learner;
+pub mod protocol;
+pub mod report;
 mod store;
-pub mod study;
+mod study;
 
+pub use engines::{SessionEngines, Stage, Step};
+pub use export::export_json;
 pub use format::{
-    DatasetRef, InstructionRecord, QueryRecord, Role, SessionConfig, SessionFile, FORMAT, VERSION,
+    DatasetRef, InstructionRecord, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION,
 };
-pub use learner::{Learner, Stage, Step};
+pub use protocol::{Role, StudyCurve, StudyResult};
 pub use store::{default_session_path, load_dataset_for, SessionStore};
-pub use study::{StudyCurve, StudyResult};

@@ -121,44 +121,38 @@ impl std::fmt::Debug for Recorder {
 
 /// What is being recorded: one trajectory, or a query shown together.
 #[derive(Clone, Copy)]
-enum Selection<'a> {
+enum Subject<'a> {
     Trajectory(&'a str),
     Query(&'a [String]),
 }
 
-impl Selection<'_> {
+impl Subject<'_> {
     fn ids(&self) -> Vec<&str> {
         match self {
-            Selection::Trajectory(id) => vec![id],
-            Selection::Query(ids) => ids.iter().map(String::as_str).collect(),
+            Subject::Trajectory(id) => vec![id],
+            Subject::Query(ids) => ids.iter().map(String::as_str).collect(),
         }
     }
 
     fn prefix(&self, index: usize) -> String {
         match self {
-            Selection::Trajectory(_) => "trajectory".into(),
-            Selection::Query(_) => format!("query/{}", index + 1),
+            Subject::Trajectory(_) => "trajectory".into(),
+            Subject::Query(_) => format!("query/{}", index + 1),
         }
     }
 }
 
-/// The cache folder: `$MIXRANK_CACHE_DIR`, else `$XDG_CACHE_HOME/mixrank/recordings`, else
-/// `~/.cache/mixrank/recordings`, else a folder under the system's temporary directory.
+/// The cache folder: `$MIXRANK_CACHE_DIR`, else `mixrank/recordings` in the platform's cache
+/// folder (`$XDG_CACHE_HOME` or `~/.cache` on Linux, `~/Library/Caches` on macOS), else a
+/// folder under the system's temporary directory.
 pub fn default_cache_dir() -> PathBuf {
-    let non_empty = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
-    if let Some(dir) = non_empty(CACHE_DIR_ENV) {
+    if let Some(dir) = std::env::var_os(CACHE_DIR_ENV).filter(|v| !v.is_empty()) {
         return PathBuf::from(dir);
     }
-    if let Some(xdg) = non_empty("XDG_CACHE_HOME") {
-        return PathBuf::from(xdg).join("mixrank").join("recordings");
+    match dirs::cache_dir() {
+        Some(cache) => cache.join("mixrank").join("recordings"),
+        None => std::env::temp_dir().join("mixrank-recordings"),
     }
-    if let Some(home) = non_empty("HOME") {
-        return PathBuf::from(home)
-            .join(".cache")
-            .join("mixrank")
-            .join("recordings");
-    }
-    std::env::temp_dir().join("mixrank-recordings")
 }
 
 impl Recorder {
@@ -200,38 +194,38 @@ impl Recorder {
 
     /// One trajectory's recording, made now or reused from the cache.
     pub fn record_trajectory(&self, id: &str) -> Result<Recording> {
-        self.record(Selection::Trajectory(id))
+        self.record(Subject::Trajectory(id))
     }
 
     /// All of a query's trajectories side by side on one timeline (the "Sync"), made now or
     /// reused from the cache.
     pub fn record_query(&self, ids: &[String]) -> Result<Recording> {
-        self.record(Selection::Query(ids))
+        self.record(Subject::Query(ids))
     }
 
     /// The cache file [`Self::record_trajectory`] writes, whether or not it exists yet.
     pub fn trajectory_cache_path(&self, id: &str) -> Result<PathBuf> {
-        self.check(Selection::Trajectory(id))?;
-        Ok(self.cache_path(Selection::Trajectory(id)))
+        self.check(Subject::Trajectory(id))?;
+        Ok(self.cache_path(Subject::Trajectory(id)))
     }
 
     /// The cache file [`Self::record_query`] writes, whether or not it exists yet.
     pub fn query_cache_path(&self, ids: &[String]) -> Result<PathBuf> {
-        self.check(Selection::Query(ids))?;
-        Ok(self.cache_path(Selection::Query(ids)))
+        self.check(Subject::Query(ids))?;
+        Ok(self.cache_path(Subject::Query(ids)))
     }
 
     /// What [`Self::record_trajectory`] would write, read back from an in-memory sink.
     pub fn summarize_trajectory(&self, id: &str) -> Result<RecordingSummary> {
-        self.summarize(Selection::Trajectory(id))
+        self.summarize(Subject::Trajectory(id))
     }
 
     /// What [`Self::record_query`] would write, read back from an in-memory sink.
     pub fn summarize_query(&self, ids: &[String]) -> Result<RecordingSummary> {
-        self.summarize(Selection::Query(ids))
+        self.summarize(Subject::Query(ids))
     }
 
-    fn check(&self, sel: Selection<'_>) -> Result<()> {
+    fn check(&self, sel: Subject<'_>) -> Result<()> {
         let ids = sel.ids();
         if ids.is_empty() {
             return Err(Error::param("query", "names no trajectory"));
@@ -259,7 +253,7 @@ impl Recorder {
         })
     }
 
-    fn cache_path(&self, sel: Selection<'_>) -> PathBuf {
+    fn cache_path(&self, sel: Subject<'_>) -> PathBuf {
         let ids = sel.ids();
         let mut h = Sha256::new();
         for id in &ids {
@@ -268,8 +262,8 @@ impl Recorder {
         }
         let ids_hash = format!("{:x}", h.finalize());
         let kind = match sel {
-            Selection::Trajectory(_) => "t",
-            Selection::Query(_) => "q",
+            Subject::Trajectory(_) => "t",
+            Subject::Query(_) => "q",
         };
         // Readable but bounded; the hash keeps sanitised or truncated names apart.
         let mut readable: String = ids.join("+").chars().map(sanitize).take(60).collect();
@@ -290,7 +284,7 @@ impl Recorder {
         self.cache_dir.join(name)
     }
 
-    fn record(&self, sel: Selection<'_>) -> Result<Recording> {
+    fn record(&self, sel: Subject<'_>) -> Result<Recording> {
         self.check(sel)?;
         let path = self.cache_path(sel);
         let note = self.note();
@@ -313,7 +307,7 @@ impl Recorder {
         Ok(Recording { path, note })
     }
 
-    fn summarize(&self, sel: Selection<'_>) -> Result<RecordingSummary> {
+    fn summarize(&self, sel: Subject<'_>) -> Result<RecordingSummary> {
         self.check(sel)?;
         let (rec, storage) = self.memory_stream(sel)?;
         self.log_all(&rec, sel)?;
@@ -350,10 +344,10 @@ impl Recorder {
         Ok(summary)
     }
 
-    fn describe(&self, sel: Selection<'_>) -> String {
+    fn describe(&self, sel: Subject<'_>) -> String {
         match sel {
-            Selection::Trajectory(id) => format!("of `{id}` in set `{}`", self.dataset.name),
-            Selection::Query(ids) => {
+            Subject::Trajectory(id) => format!("of `{id}` in set `{}`", self.dataset.name),
+            Subject::Query(ids) => {
                 format!("of query {} in set `{}`", ids.join(","), self.dataset.name)
             }
         }
@@ -361,7 +355,7 @@ impl Recorder {
 
     fn memory_stream(
         &self,
-        sel: Selection<'_>,
+        sel: Subject<'_>,
     ) -> Result<(RecordingStream, rerun::sink::MemorySinkStorage)> {
         let name = self.cache_path(sel);
         let recording_id = name
@@ -378,7 +372,7 @@ impl Recorder {
     }
 
     /// Logs the blueprint, then every trajectory of the selection under its prefix.
-    fn log_all(&self, rec: &RecordingStream, sel: Selection<'_>) -> Result<()> {
+    fn log_all(&self, rec: &RecordingStream, sel: Subject<'_>) -> Result<()> {
         let what = self.describe(sel);
         let err = |e: rerun::RecordingStreamError| recording_error(&what, e);
         let ids = sel.ids();
@@ -391,9 +385,11 @@ impl Recorder {
         }
         for (i, (id, prefix)) in ids.iter().zip(&prefixes).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
+            // Labels and texts quote the id: shown with its control characters written out.
+            let shown = crate::text::escape_control(id);
             let label = match sel {
-                Selection::Trajectory(_) => id.to_string(),
-                Selection::Query(_) => format!("{}: {id}", i + 1),
+                Subject::Trajectory(_) => shown.to_string(),
+                Subject::Query(_) => format!("{}: {shown}", i + 1),
             };
             rec.log_static(
                 format!("{prefix}/features"),
@@ -495,13 +491,18 @@ impl Recorder {
     fn features_markdown(&self, id: &str, label: &str) -> String {
         use std::fmt::Write as _;
         let set = &self.dataset;
-        let mut s = format!("## {label}\n\nset `{}` · trajectory `{id}`\n\n", set.name);
+        let esc = crate::text::escape_control;
+        let mut s = format!(
+            "## {label}\n\nset `{}` · trajectory `{}`\n\n",
+            esc(&set.name),
+            esc(id)
+        );
         let Some(t) = set.index_of(id).map(|i| &set.trajectories[i]) else {
             return s;
         };
         let _ = writeln!(s, "| feature | value |\n|---|---:|");
         for (name, value) in set.feature_names.iter().zip(&t.features) {
-            let _ = writeln!(s, "| {name} | {value:.6} |");
+            let _ = writeln!(s, "| {} | {value:.6} |", esc(name));
         }
         let scalars: Vec<(&String, String)> = t
             .metadata

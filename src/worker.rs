@@ -1,5 +1,5 @@
 //! The background inference thread (SPEC §6): a latest-wins job in the manner of gitui's
-//! `asyncjob`. A named std thread owns the [`Learner`]; each request carries the full list of
+//! `asyncjob`. A named std thread owns the [`SessionEngines`]; each request carries the full list of
 //! answers and a generation number, the thread keeps only the newest request, and every event it
 //! sends back carries the generation it was computed for, so the UI drops stale ones. A cancel
 //! flag and the newest generation are checked between the stages of a step, so quitting or a
@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use crate::model::Answer;
-use crate::session::{Learner, Role, Stage, Step, StudyResult};
+use crate::session::{Role, SessionEngines, Stage, Step, StudyResult};
 
 /// What the worker reports.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,7 +65,7 @@ pub struct Worker {
 impl Worker {
     /// Starts the thread; `notify` is called on it with every event.
     pub fn spawn(
-        learner: Learner,
+        learner: SessionEngines,
         notify: impl Fn(WorkerEvent) + Send + 'static,
     ) -> std::io::Result<Worker> {
         let (tx, rx) = mpsc::channel();
@@ -127,7 +127,7 @@ impl Drop for Worker {
 
 /// Serves jobs until the channel closes or the cancel flag is set.
 fn run_jobs(
-    learner: &mut Learner,
+    learner: &mut SessionEngines,
     jobs: Receiver<Job>,
     latest: &AtomicU64,
     cancel: &AtomicBool,
@@ -192,14 +192,14 @@ fn run_jobs(
 /// once on the caller's thread and its events delivered through `notify` in order. Seeded like
 /// the real worker, so it produces the same queries.
 pub struct SyncWorker<F: Fn(WorkerEvent)> {
-    learner: Learner,
+    learner: SessionEngines,
     notify: F,
     generation: u64,
 }
 
 impl<F: Fn(WorkerEvent)> SyncWorker<F> {
     /// Wraps a learner.
-    pub fn new(learner: Learner, notify: F) -> Self {
+    pub fn new(learner: SessionEngines, notify: F) -> Self {
         SyncWorker {
             learner,
             notify,

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{keys, lunar, new_session, run_script, Drive};
-use mixrank::session::{Learner, SessionStore};
+use mixrank::session::{SessionEngines, SessionStore};
 use mixrank::tui::WorkerState;
 
 #[test]
@@ -68,7 +68,7 @@ fn resume_reproduces_the_next_query_for_every_prefix() {
     // the same next query.
     let dir = tempfile::tempdir().expect("tempdir");
     let store = new_session(dir.path(), "s.json", false, 9);
-    let mut original = Learner::from_file(lunar(), store.file()).expect("learner");
+    let mut original = SessionEngines::from_file(lunar(), store.file()).expect("learner");
     let never = || false;
     let mut steps = Vec::new();
     for _ in 0..4 {
@@ -90,7 +90,7 @@ fn resume_reproduces_the_next_query_for_every_prefix() {
             .expect("add");
     }
     for (n, expected) in steps.iter().enumerate() {
-        let mut rebuilt = Learner::from_file(lunar(), store.file()).expect("learner");
+        let mut rebuilt = SessionEngines::from_file(lunar(), store.file()).expect("learner");
         rebuilt.sync(&original.answers()[..n]).expect("sync");
         let step = rebuilt
             .step(&never, &mut |_| {})

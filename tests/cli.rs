@@ -130,14 +130,33 @@ fn fewer_items_than_query_size() {
 fn bad_parameters() {
     let dir = tempfile::tempdir().unwrap();
     let p = small_csv(dir.path(), 20);
-    simulate_fails(&p, &["--modes", "0"], "modes: must be at least 1");
-    simulate_fails(&p, &["--query-size", "1"], "query size: 1 is too small");
-    simulate_fails(&p, &["--methods", "ig,dqn"], "unknown method `dqn`");
+    simulate_fails(
+        &p,
+        &["--modes", "0"],
+        "'--modes <MODES>': must be at least 1",
+    );
+    simulate_fails(
+        &p,
+        &["--query-size", "1"],
+        "must be 2 to 9 (one digit key per item)",
+    );
+    simulate_fails(&p, &["--query-size", "10"], "must be 2 to 9");
+    simulate_fails(
+        &p,
+        &["--methods", "ig,dqn"],
+        "invalid value 'dqn' for '--methods",
+    );
+    simulate_fails(&p, &["--methods", "ig,ig"], "method `ig` is listed twice");
+    // A thread count far beyond the cores is refused before any thread starts.
+    simulate_fails(&p, &["--threads", "10000"], "must be 1 to 256");
+    simulate_fails(&p, &["--threads", "0"], "must be 1 to 256");
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "0"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("runs: must be at least 1"));
+        .stderr(predicate::str::contains(
+            "'--runs <RUNS>': must be at least 1",
+        ));
 }
 
 #[test]
@@ -236,7 +255,8 @@ fn experiments_list_and_run() {
         .args(["experiment", "fig-99"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("unknown experiment `fig-99`"));
+        .stderr(predicate::str::contains("invalid value 'fig-99'"))
+        .stderr(predicate::str::contains("unimodal-vs-bimodal"));
     let dir = tempfile::tempdir().unwrap();
     for name in ["unimodal-vs-bimodal", "unimodal-baseline"] {
         let out = dir.path().join(name);
@@ -256,4 +276,77 @@ fn experiments_list_and_run() {
     }
     let png = std::fs::read(dir.path().join("unimodal-vs-bimodal/mse.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn small_set_names_the_file_and_the_real_constraint() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 7);
+    simulate_fails(
+        &p,
+        &["--methods", "random"],
+        "20 evaluation queries need 20 distinct queries of 6 items, but a set of 7 items has only 7",
+    );
+    simulate_fails(&p, &["--methods", "random"], "small.csv");
+}
+
+#[test]
+fn unwritable_outputs_are_refused_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 20);
+    let missing = dir.path().join("no").join("such").join("out.json");
+    // 10000 runs would take minutes: failing at once shows the check comes first.
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--runs", "10000", "--out"])
+        .arg(&missing)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "out.json: cannot write into its folder",
+        ));
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--runs", "10000", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("is a folder"));
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    mixrank()
+        .args(["experiment", "querying", "--out"])
+        .arg(&file)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("a-file: is a file"));
+}
+
+#[test]
+fn io_errors_print_their_cause_once() {
+    let out = mixrank()
+        .args(["simulate", "--dataset", "synthetic", "--out", "/nonexistent/dir/out.json"])
+        .assert()
+        .failure()
+        .get_output()
+        .stderr
+        .clone();
+    let text = String::from_utf8_lossy(&out);
+    assert_eq!(text.matches("os error 2").count(), 1, "{text}");
+}
+
+#[test]
+fn control_characters_in_ids_never_reach_the_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("evil.csv");
+    std::fs::write(&p, "id,a\nx\x1b]2;pwned\x07,1\nx\x1b]2;pwned\x07,2\n").unwrap();
+    let out = mixrank()
+        .args(["simulate", "--dataset"])
+        .arg(&p)
+        .assert()
+        .failure()
+        .get_output()
+        .stderr
+        .clone();
+    let text = String::from_utf8_lossy(&out);
+    assert!(!text.contains('\x1b') && !text.contains('\x07'), "{text:?}");
+    assert!(text.contains("\\x1b]2;pwned\\x07"), "{text}");
 }

@@ -70,7 +70,7 @@ fn lunar_lander_set_is_varied() {
 fn lunar_lander_policies_look_different() {
     let set = dataset::load("lunar_lander").unwrap();
     let params = &set.generator.as_ref().unwrap()["parameters"];
-    let signatures: Vec<lunar_lander::generate::Signature> =
+    let signatures: Vec<lunar_lander::Signature> =
         serde_json::from_value(params["signatures"].clone()).unwrap();
     assert_eq!(signatures.len(), 10);
     for (i, a) in signatures.iter().enumerate() {
@@ -103,7 +103,7 @@ fn lunar_lander_trajectories_regenerate() {
         let t = &set.trajectories[set.index_of(id).unwrap()];
         let policy = t.metadata["policy"].as_u64().unwrap() as usize;
         let c: Vec<f64> = serde_json::from_value(constants[policy].clone()).unwrap();
-        let params = lunar_lander::HeuristicParams {
+        let params = mixrank::sim::lunar_lander::HeuristicParams {
             c: c.try_into().expect("ten constants"),
         };
         let again = lunar_lander::rollout(&params, t.metadata["seed"].as_u64().unwrap());

@@ -9,12 +9,12 @@ use assert_cmd::Command;
 use common::{lunar, new_session};
 use mixrank::dataset;
 use mixrank::model::Answer;
-use mixrank::session::{Learner, QueryRecord, SessionStore};
+use mixrank::session::{QueryRecord, SessionEngines, SessionStore};
 use predicates::prelude::*;
 
 /// Answers `n` queries of `store` with a fixed simulated expert, recording each durably.
 fn answer(store: &mut SessionStore, n: usize) {
-    let mut learner = Learner::from_file(lunar(), store.file()).expect("learner");
+    let mut learner = SessionEngines::from_file(lunar(), store.file()).expect("learner");
     let truth = mixrank::model::Params {
         alpha: vec![0.6, 0.4],
         omega: vec![

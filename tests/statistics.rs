@@ -18,15 +18,16 @@ fn information_gain_beats_random_on_synthetic() {
     let config = SimConfig {
         dataset: set.name.clone(),
         arms: vec![
-            Arm::method(Method::InfoGain, 2),
-            Arm::method(Method::Random, 2),
+            Arm::method(Method::InfoGain, EngineConfig::with_modes(2)),
+            Arm::method(Method::Random, EngineConfig::with_modes(2)),
         ],
         runs: 50,
         queries: 15,
         true_modes: 2,
         eval_queries: 20,
         seed: 1,
-        engine: EngineConfig::default(),
+        query_size: 6,
+        truth_prior: EngineConfig::default().prior,
     };
     let results = simulate(features, &config, &|| {}).unwrap();
     let cmp = &results.comparisons()[0];
@@ -41,7 +42,7 @@ fn information_gain_beats_random_on_synthetic() {
 #[test]
 #[ignore]
 fn lunar_lander_heuristic_matches_gymnasium() {
-    let check = dataset::lunar_lander::check(1000, 0);
+    let check = mixrank::sim::lunar_lander::check(1000, 0);
     assert!((check.mean_return - 235.0).abs() <= 10.0, "{check:?}");
     assert!(check.success_rate >= 0.85, "{check:?}");
 }

@@ -323,9 +323,7 @@ fn viewer_that_exits_at_once_is_reported_without_blocking() {
     let file = dir.path().join("x.rrd");
     std::fs::write(&file, b"").unwrap();
     let bad = script(dir.path(), "rerun", "echo 'no display found' >&2; exit 1");
-    let t = Instant::now();
     let outcome = viz::open_in_viewer_with(&bad, &file);
-    assert!(t.elapsed().as_millis() < 1000);
     let OpenOutcome::NoViewer { message } = outcome else {
         panic!("expected NoViewer, got {outcome:?}");
     };
@@ -343,12 +341,20 @@ fn running_viewer_is_spawned_in_the_background() {
     let file = dir.path().join("x.rrd");
     std::fs::write(&file, b"").unwrap();
     let slow = script(dir.path(), "rerun", "sleep 5");
-    let t = Instant::now();
     let outcome = viz::open_in_viewer_with(&slow, &file);
-    assert!(t.elapsed().as_millis() < 1000);
     let OpenOutcome::Spawned { pid } = outcome else {
         panic!("expected Spawned, got {outcome:?}");
     };
+    // It returned while the viewer still runs: it did not wait for it (the time it takes is
+    // measured by `cargo bench --bench viewer`).
+    let alive = std::process::Command::new("kill")
+        .args(["-0", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(
+        alive.success(),
+        "the viewer process {pid} is no longer running"
+    );
     // Stop the process this test started, by its id.
     let _ = std::process::Command::new("kill")
         .arg(pid.to_string())

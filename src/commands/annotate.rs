@@ -8,35 +8,24 @@ use std::sync::Arc;
 use anyhow::{bail, Context as _, Result};
 use ratatui::backend::CrosstermBackend;
 use ratatui::Terminal;
-use serde_json::{json, Value};
 
 use crate::cli::{AnnotateArgs, ExportArgs, ReportArgs};
-use crate::dataset::{self, Dataset};
-use crate::engine::EngineConfig;
-use crate::fsutil::write_atomic;
-use crate::query::Method;
-use crate::session::{
-    default_session_path, load_dataset_for, study, Learner, Role, SessionConfig, SessionFile,
-    SessionStore,
+use mixrank::dataset::{self, Dataset};
+use mixrank::engine::EngineConfig;
+use mixrank::fsutil::{check_writable_file, write_atomic};
+use mixrank::query::Method;
+use mixrank::session::{
+    self, default_session_path, load_dataset_for, report, Role, SessionConfig, SessionEngines,
+    SessionFile, SessionStore,
 };
-use crate::tui::terminal::{install_panic_hook, restore_stdout, Crossterm, TerminalGuard};
-use crate::tui::{
-    self, App, ChannelEvents, Context, Event, NoReplay, Replay, SessionInfo, VizReplay,
-};
-use crate::viz::Recorder;
-use crate::worker::Worker;
-use crate::{rng, Error};
-
-/// The most items per query: one digit key per item.
-const MAX_QUERY_SIZE: usize = 9;
+use mixrank::tui::terminal::{install_panic_hook, restore_stdout, Crossterm, TerminalGuard};
+use mixrank::tui::{self, App, ChannelEvents, Context, Event, NoReplay, Replay, VizReplay};
+use mixrank::viz::Recorder;
+use mixrank::worker::Worker;
 
 /// Opens (resumes or creates) the session the flags name, without touching the terminal.
 pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)> {
-    let method = args
-        .method
-        .as_deref()
-        .map(str::parse::<Method>)
-        .transpose()?;
+    let method = args.method;
     if let Some(path) = args.session.as_ref().filter(|p| p.exists()) {
         let file = SessionStore::read(path)?;
         check_flags(path, &file, args, method)?;
@@ -60,12 +49,6 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         query_size: args.query_size.unwrap_or(6),
         ..Default::default()
     };
-    if engine.query_size > MAX_QUERY_SIZE {
-        bail!(
-            "--query-size {} is more than {MAX_QUERY_SIZE}: each item is picked with one digit key",
-            engine.query_size
-        );
-    }
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }
@@ -134,44 +117,14 @@ fn check_flags(
     Ok(())
 }
 
-/// The header facts of a session.
-pub fn session_info(store: &SessionStore, learner: &Learner) -> SessionInfo {
-    let c = &store.file().config;
-    SessionInfo {
-        dataset: store.file().dataset.name.clone(),
-        session_path: store.path().display().to_string(),
-        method: c.method,
-        study: c.study,
-        total: learner.total(),
-        query_size: c.engine.query_size,
-    }
-}
-
-/// An app showing the state of a session that has `answers` answers.
-pub fn app_for(store: &SessionStore, learner: &Learner) -> App {
-    let mut app = App::new(
-        session_info(store, learner),
-        learner.dataset().clone(),
-        learner.features().clone(),
-    );
-    app.answers = store.file().queries.len();
-    app.information = store
-        .file()
-        .queries
-        .iter()
-        .map(|q| q.information.unwrap_or(0.0).max(0.0))
-        .collect();
-    app
-}
-
 pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let (mut store, set) = open_session(&args)?;
     let set_for_replay = Arc::clone(&set);
-    let learner = Learner::from_file(set, store.file())
+    let learner = SessionEngines::from_file(set, store.file())
         .with_context(|| format!("cannot rebuild the learner of {}", store.path().display()))?;
     let answers: Vec<(Role, _)> = learner.answers().to_vec();
-    let mut app = app_for(&store, &learner);
-    app.hyperlinks = crate::viz::terminal_supports_hyperlinks();
+    let mut app = App::for_session(&store, &learner);
+    app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
     let (tx, rx) = mpsc::channel();
     let notify_tx = tx.clone();
     let mut worker = Worker::spawn(learner, move |e| {
@@ -249,65 +202,12 @@ fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
     Ok((store, Arc::new(set)))
 }
 
-/// The learned model of a session as JSON (see `mixrank export`).
-pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> crate::Result<Value> {
-    let file = store.file();
-    let learner = Learner::from_file(set.clone(), file)?;
-    let names = &set.feature_names;
-    let n = file.queries.len();
-    let mut models = Vec::new();
-    let engines: Vec<(Role, Method)> = learner.engines().map(|(r, m, _)| (r, m)).collect();
-    for (role, method) in engines {
-        // The posterior the session's next step would sample, from the same stream.
-        let mut rng = rng::derive(file.config.seed, n as u64);
-        let mut engine = learner
-            .engines()
-            .find(|(r, _, _)| *r == role)
-            .map(|(_, _, e)| e.clone())
-            .ok_or_else(|| Error::param("session", "no learner"))?;
-        let posterior = engine.update_posterior(&mut rng).clone();
-        let map = engine.map();
-        let mode_json = |alpha: f64, omega: &[f64]| {
-            let w: serde_json::Map<String, Value> = names
-                .iter()
-                .zip(omega)
-                .map(|(k, v)| (k.clone(), json!(v)))
-                .collect();
-            json!({ "alpha": alpha, "omega": w })
-        };
-        models.push(json!({
-            "learner": role,
-            "method": method,
-            "answers": engine.answers().len(),
-            "map": map.as_ref().map(|(p, ln)| json!({
-                "ln_posterior": ln,
-                "modes": (0..p.modes()).map(|m| mode_json(p.alpha[m], p.omega(m))).collect::<Vec<_>>(),
-            })),
-            "posterior_samples": posterior.samples.iter().zip(&posterior.ln_posterior).map(|(s, ln)| json!({
-                "ln_posterior": ln,
-                "alpha": s.alpha,
-                "omega": (0..s.modes()).map(|m| s.omega(m).to_vec()).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "acceptance": posterior.acceptance,
-        }));
-    }
-    Ok(json!({
-        "format": "mixrank-model",
-        "version": 1,
-        "session": store.path().display().to_string(),
-        "dataset": file.dataset,
-        "feature_names": names,
-        "standardizer": file.standardizer,
-        "config": file.config,
-        "models": models,
-        "queries": file.queries,
-        "study_result": file.study_result,
-    }))
-}
-
 pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
+    if let Some(out) = &args.out {
+        check_writable_file(out)?;
+    }
     let (store, set) = read_checked(&args.session)?;
-    let value = export_json(&store, set)?;
+    let value = session::export_json(&store, set)?;
     let bytes = serde_json::to_vec_pretty(&value)?;
     match &args.out {
         Some(out) => {
@@ -324,6 +224,9 @@ pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
 }
 
 pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
+    if let Some(plot) = &args.plot {
+        check_writable_file(plot)?;
+    }
     let (mut store, set) = read_checked(&args.session)?;
     let file = store.file().clone();
     if !file.config.study {
@@ -335,7 +238,7 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
     let result = match file.study_result.clone() {
         Some(r) => r,
         None => {
-            let learner = Learner::from_file(set, &file)?;
+            let learner = SessionEngines::from_file(set, &file)?;
             let total = learner.total().unwrap_or(0);
             if !learner.is_complete() {
                 bail!(
@@ -353,13 +256,10 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
             r
         }
     };
-    print!("{}", study::table(&result));
+    print!("{}", report::table(&result));
     if let Some(path) = &args.plot {
-        let note = study::plot(&result, path)?;
+        report::plot(&result, path)?;
         eprintln!("wrote {}", path.display());
-        if let Some(note) = note {
-            eprintln!("{note}");
-        }
     }
     Ok(())
 }

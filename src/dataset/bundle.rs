@@ -62,13 +62,11 @@ pub fn generate(name: &str, seed: u64) -> Result<Generated> {
             dataset: synthetic::generate(seed),
             motion: None,
         }),
-        other => Err(Error::param(
-            "generator",
-            format!(
-                "unknown set `{other}` (expected one of {})",
-                GENERATORS.join(", ")
-            ),
-        )),
+        other => Err(Error::UnknownName {
+            kind: "generator",
+            name: other.to_string(),
+            expected: format!("one of {}", GENERATORS.join(", ")),
+        }),
     }
 }
 
@@ -206,15 +204,14 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
         "trajectories": set.trajectories,
     });
     write_atomic(&dir.join("trajectories.json"), &to_json_lines(&table)?)?;
-    let mut text = serde_json::to_vec_pretty(&manifest)
-        .map_err(|e| Error::param("manifest", e.to_string()))?;
+    let mut text = serde_json::to_vec_pretty(&manifest).map_err(Error::encode("the manifest"))?;
     text.push(b'\n');
     write_atomic(&dir.join("manifest.json"), &text)
 }
 
 /// JSON with one trajectory per line, so diffs of a regenerated set stay readable.
 fn to_json_lines(table: &Value) -> Result<Vec<u8>> {
-    let err = |e: serde_json::Error| Error::param("trajectories", e.to_string());
+    let err = Error::encode("the trajectory table");
     let mut out = format!(
         "{{\"name\":{},\"feature_names\":{},\"trajectories\":[\n",
         serde_json::to_string(&table["name"]).map_err(err)?,

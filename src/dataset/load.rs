@@ -33,6 +33,16 @@ pub fn bundled_names() -> Vec<String> {
 }
 
 /// Loads a set by bundled name or path (see the module docs of [`crate::dataset`]).
+///
+/// ```
+/// let set = mixrank::dataset::load("synthetic").unwrap();
+/// assert_eq!(set.len(), 1110);
+/// let features = set.features(&set.standardizer());
+/// assert_eq!((features.n(), features.d()), (1110, 3));
+///
+/// let err = mixrank::dataset::load("no-such-set").unwrap_err();
+/// assert!(err.to_string().contains("no-such-set"));
+/// ```
 pub fn load(spec: &str) -> Result<Dataset> {
     let bundled = bundled_dir().join(spec);
     if !spec.contains(['/', '\\']) && bundled.join("manifest.json").is_file() {

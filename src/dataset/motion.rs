@@ -113,13 +113,13 @@ impl MotionSet {
             format_version: MOTION_FORMAT_VERSION,
             set: self.clone(),
         };
-        let json = serde_json::to_vec(&file).map_err(|e| Error::param("motion", e.to_string()))?;
+        let json = serde_json::to_vec(&file).map_err(Error::encode("the motion file"))?;
         let mut enc = flate2::GzBuilder::new()
             .mtime(0)
             .write(Vec::new(), flate2::Compression::best());
         enc.write_all(&json)
             .and_then(|_| enc.finish())
-            .map_err(|e| Error::param("motion", e.to_string()))
+            .map_err(|e| Error::invariant(format!("gzip into memory failed: {e}")))
     }
 }
 

@@ -5,6 +5,7 @@ use rand_distr::{Distribution, Normal};
 use serde_json::{json, Map};
 
 use super::{Dataset, Trajectory};
+use crate::num::round_to;
 
 /// The seed of the built-in and shipped synthetic set.
 pub const DEFAULT_SEED: u64 = 0;
@@ -19,7 +20,9 @@ pub fn generate(seed: u64) -> Dataset {
     for (group, &(count, std)) in GROUPS.iter().enumerate() {
         let normal = Normal::new(0.0, std).expect("positive standard deviation");
         for i in 0..count {
-            let features: Vec<f64> = (0..3).map(|_| round6(normal.sample(&mut rng))).collect();
+            let features: Vec<f64> = (0..3)
+                .map(|_| round_to(normal.sample(&mut rng), 6))
+                .collect();
             let mut metadata = Map::new();
             metadata.insert("group".into(), json!(group));
             trajectories.push(Trajectory {
@@ -42,8 +45,4 @@ pub fn generate(seed: u64) -> Dataset {
         motion_path: None,
         source: "built-in synthetic".into(),
     }
-}
-
-fn round6(x: f64) -> f64 {
-    (x * 1e6).round() / 1e6
 }

@@ -166,6 +166,30 @@ impl EvalSet {
         Ok(EvalSet { queries })
     }
 
+    /// Observed answers as an evaluation set, each ranking with weight 1 (a study session's
+    /// evaluation queries). Every ranking must order its whole query.
+    pub fn from_answers(answers: &[Answer]) -> Result<Self> {
+        let mut queries = Vec::with_capacity(answers.len());
+        for a in answers {
+            let perm: Option<Vec<usize>> = a
+                .ranking
+                .iter()
+                .map(|item| a.query.iter().position(|q| q == item))
+                .collect();
+            match perm {
+                Some(perm) if perm.len() == a.query.len() => {
+                    queries.push((a.query.clone(), vec![(perm, 1.0)]))
+                }
+                _ => {
+                    return Err(crate::Error::answer(
+                        "an evaluation ranking must order every item of its query",
+                    ))
+                }
+            }
+        }
+        Ok(EvalSet { queries })
+    }
+
     /// The queries.
     pub fn queries(&self) -> impl Iterator<Item = &[usize]> {
         self.queries.iter().map(|(q, _)| q.as_slice())
@@ -173,7 +197,7 @@ impl EvalSet {
 
     /// E_Q E_{x ~ P(x|Q,Θ*)} ln E_{θ ~ P(θ|D)} P(x | Q, θ): the log of the posterior mean
     /// probability, not the mean of logs.
-    pub fn log_likelihood(&self, features: &Features, posterior: &Posterior) -> f64 {
+    pub fn ln_likelihood(&self, features: &Features, posterior: &Posterior) -> f64 {
         let objective = Objective::new(features, posterior, ObjectiveKind::InfoGain);
         let mut ln_pred = Vec::new();
         let mut total = 0.0;

@@ -9,9 +9,9 @@ use serde::Serialize;
 use super::metrics::hungarian;
 use super::simulate::SimResults;
 use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
-use crate::dataset::lunar_lander::{self, policy, CemConfig};
 use crate::dataset::{Dataset, Standardizer};
 use crate::model::Params;
+use crate::sim::lunar_lander::{self, policy, CemConfig};
 use crate::{rng, Error, Result};
 
 /// Settings of the evaluation.
@@ -97,7 +97,7 @@ fn score(
 
 /// Weights for the policy search (which rewards wᵀ(φ / FEATURE_SCALES)) equal to a reward ωᵀz on
 /// standardised features z = (φ − μ)/σ, up to a constant.
-fn search_weights(omega: &[f64], standardizer: &Standardizer) -> policy::Features {
+fn search_weights(omega: &[f64], standardizer: &Standardizer) -> policy::Phi {
     let mut w = [0.0; policy::N_FEATURES];
     for (f, wf) in w.iter_mut().enumerate() {
         let s = standardizer.std[f];
@@ -171,10 +171,9 @@ pub fn evaluate(
                 .cloned()
                 .flatten()
                 .ok_or_else(|| {
-                    Error::param(
-                        "results",
-                        format!("run {run} of {name} has no MAP after {checkpoint} queries"),
-                    )
+                    Error::invariant(format!(
+                        "run {run} of {name} has no MAP after {checkpoint} queries"
+                    ))
                 })?;
             let truth = &results.truths[run];
             let learned = match_modes(truth, &estimate)[mode];
@@ -278,14 +277,14 @@ impl PolicyRewards {
     }
 
     /// One series per arm over the checkpoints, mean ± s.e.
-    pub fn figure_series(&self) -> Vec<super::plot::Series> {
+    pub fn figure_series(&self) -> Vec<crate::plot::Series> {
         self.rewards
             .iter()
             .enumerate()
             .map(|(i, (name, per_checkpoint))| {
                 let m: Vec<f64> = per_checkpoint.iter().map(|v| mean(v)).collect();
                 let se: Vec<f64> = per_checkpoint.iter().map(|v| std_err(v)).collect();
-                super::plot::Series {
+                crate::plot::Series {
                     label: name.clone(),
                     lower: m.iter().zip(&se).map(|(a, b)| a - b).collect(),
                     upper: m.iter().zip(&se).map(|(a, b)| a + b).collect(),

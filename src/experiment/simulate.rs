@@ -12,30 +12,36 @@ use serde::{Deserialize, Serialize};
 use super::metrics::{auc, mse, EvalSet};
 use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::engine::{identifiability_warning, Engine, EngineConfig};
+use crate::model::Prior;
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
 use crate::rng;
 use crate::{Error, Result};
 
-/// One learner compared in a simulation: a query method and the number of modes it fits.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+/// One learner compared in a simulation: a query method and its whole engine configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Arm {
     /// The name results are keyed by (e.g. `ig`, or `unimodal`).
     pub name: String,
     /// How it chooses queries.
     pub method: Method,
-    /// Mixture components it fits.
-    pub modes: usize,
+    /// How it learns (modes M, query size K, prior, sampler, annealing, MAP search).
+    pub engine: EngineConfig,
 }
 
 impl Arm {
     /// An arm named after its method.
-    pub fn method(method: Method, modes: usize) -> Self {
+    pub fn method(method: Method, engine: EngineConfig) -> Self {
         Arm {
             name: method.name().to_string(),
             method,
-            modes,
+            engine,
         }
+    }
+
+    /// Mixture components it fits.
+    pub fn modes(&self) -> usize {
+        self.engine.modes
     }
 }
 
@@ -56,8 +62,10 @@ pub struct SimConfig {
     pub eval_queries: usize,
     /// Seed of everything.
     pub seed: u64,
-    /// The learner's settings (each arm sets its own `modes`).
-    pub engine: EngineConfig,
+    /// Items per query K, of every arm's queries and of the evaluation queries.
+    pub query_size: usize,
+    /// The prior the simulated truth Θ* is drawn from.
+    pub truth_prior: Prior,
 }
 
 impl SimConfig {
@@ -85,26 +93,45 @@ impl SimConfig {
         }
         let mut warnings = Vec::new();
         for arm in &self.arms {
-            for w in self.arm_engine(arm).validate(n_items)? {
+            if arm.engine.query_size != self.query_size {
+                return Err(Error::param(
+                    "query size",
+                    format!(
+                        "arm `{}` asks queries of {} items, the simulation {}",
+                        arm.name, arm.engine.query_size, self.query_size
+                    ),
+                ));
+            }
+            for w in arm.engine.validate(n_items)? {
                 if !warnings.contains(&w) {
                     warnings.push(w);
                 }
             }
         }
-        if self.arms.iter().all(|a| a.modes != self.true_modes) {
-            if let Some(w) = identifiability_warning(self.true_modes, self.engine.query_size) {
+        self.truth_prior.validate()?;
+        // Each run asks distinct queries of K items, and its evaluation queries are distinct too.
+        let distinct = crate::query::binomial(n_items, self.query_size);
+        for (count, name, what) in [
+            (self.eval_queries, "eval queries", "evaluation queries"),
+            (self.queries, "queries", "queries per run"),
+        ] {
+            if (count as u128) > distinct {
+                return Err(Error::param(
+                    name,
+                    format!(
+                        "{count} {what} need {count} distinct queries of {} items, but a set of \
+                         {n_items} items has only {distinct}",
+                        self.query_size
+                    ),
+                ));
+            }
+        }
+        if self.arms.iter().all(|a| a.modes() != self.true_modes) {
+            if let Some(w) = identifiability_warning(self.true_modes, self.query_size) {
                 warnings.push(w.replace("modes", "true modes"));
             }
         }
         Ok(warnings)
-    }
-
-    /// The engine configuration of one arm.
-    pub fn arm_engine(&self, arm: &Arm) -> EngineConfig {
-        EngineConfig {
-            modes: arm.modes,
-            ..self.engine.clone()
-        }
     }
 
     /// The arm the others are tested against: information gain if present, else the first.
@@ -163,14 +190,13 @@ pub fn run_truth(
 ) -> Result<(Params, EvalSet, u64)> {
     let mut run_rng = rng::derive(config.seed, run);
     let truth = config
-        .engine
-        .prior
+        .truth_prior
         .sample(config.true_modes, features.d(), &mut run_rng);
     let eval = EvalSet::new(
         features,
         &truth,
         config.eval_queries,
-        config.engine.query_size,
+        config.query_size,
         &mut run_rng,
     )?;
     let arm_seed: u64 = rand::Rng::gen(&mut run_rng);
@@ -237,7 +263,7 @@ fn simulate_run(
         // random, query and the same expert noise where their choices agree), and an arm's result
         // does not depend on which other arms run beside it.
         let mut rng = rng::derive(arm_seed, 0);
-        let mut engine = Engine::new(features.clone(), config.arm_engine(arm))?;
+        let mut engine = Engine::new(features.clone(), arm.engine.clone())?;
         let mut curves = RunCurves {
             mse: Vec::with_capacity(config.queries),
             ll: Vec::with_capacity(config.queries),
@@ -255,7 +281,7 @@ fn simulate_run(
             engine.add_answer(answer.clone())?;
             engine.update_posterior(&mut rng);
             if let Some(posterior) = engine.posterior() {
-                curves.ll.push(eval.log_likelihood(features, posterior));
+                curves.ll.push(eval.ln_likelihood(features, posterior));
             }
             let map = engine.map().map(|(estimate, _)| estimate);
             curves
@@ -449,9 +475,9 @@ impl SimResults {
             c.dataset,
             c.runs,
             c.queries,
-            c.engine.query_size,
+            c.query_size,
             {
-                let mut modes: Vec<usize> = c.arms.iter().map(|a| a.modes).collect();
+                let mut modes: Vec<usize> = c.arms.iter().map(Arm::modes).collect();
                 modes.dedup();
                 modes
                     .iter()

@@ -39,11 +39,11 @@ pub fn quantile(xs: &[f64], q: f64) -> f64 {
     v[lo] + (v[hi] - v[lo]) * (pos - lo as f64)
 }
 
-/// A p-value for tables: below 1e-15 the t distribution's tail is beyond f64 precision, so it is
-/// shown as a bound rather than as 0.
+/// A p-value for tables, in scientific notation; a tail smaller than the smallest f64 is shown
+/// as that bound rather than as 0.
 pub fn format_p(p: f64) -> String {
-    if p < 1e-15 {
-        "< 1e-15".to_string()
+    if p == 0.0 {
+        "< 1e-307".to_string()
     } else {
         format!("{p:.3e}")
     }
@@ -86,7 +86,8 @@ pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<TTest> {
     }
     let t = m / se;
     let dist = StudentsT::new(0.0, 1.0, df as f64).ok()?;
-    let p = (2.0 * (1.0 - dist.cdf(t.abs()))).clamp(0.0, 1.0);
+    // The survival function keeps its precision far into the tail, where 1 − cdf is 0.
+    let p = (2.0 * dist.sf(t.abs())).clamp(0.0, 1.0);
     Some(TTest {
         mean_difference: m,
         t,
@@ -109,6 +110,18 @@ mod tests {
         assert_eq!(r.df, 3);
         // Two-sided p for t = 3.873 with 3 df is 0.03047 (t tables).
         assert!((r.p - 0.030466).abs() < 1e-4, "{}", r.p);
+    }
+
+    #[test]
+    fn tiny_p_values_are_not_rounded_to_zero() {
+        // 40 pairs with differences 1 ± 0.01: t ≈ 1e3, p far below 1e-16.
+        let a: Vec<f64> = (0..40)
+            .map(|i| 1.0 + 0.01 * ((i % 3) as f64 - 1.0))
+            .collect();
+        let b = vec![0.0; 40];
+        let r = paired_t_test(&a, &b).unwrap();
+        assert!(r.p > 0.0 && r.p < 1e-30, "{}", r.p);
+        assert!(format_p(r.p).contains("e-"), "{}", format_p(r.p));
     }
 
     #[test]

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Posterior;
 use crate::model::{LnLikelihood, Params, Prior};
+use crate::{Error, Result};
 
 /// Settings of the MAP search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -14,6 +15,19 @@ pub struct MapParams {
     pub starts: usize,
     /// Gradient steps per start.
     pub iterations: usize,
+}
+
+impl MapParams {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        if self.starts == 0 {
+            return Err(Error::param("map starts", "must be at least 1"));
+        }
+        if self.iterations == 0 {
+            return Err(Error::param("map iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
 }
 
 impl Default for MapParams {

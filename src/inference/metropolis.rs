@@ -69,6 +69,15 @@ pub struct Posterior {
 }
 
 impl Posterior {
+    /// A posterior of one point, for scoring a point estimate with the posterior's metrics.
+    pub fn point(params: Params) -> Self {
+        Posterior {
+            samples: vec![params],
+            ln_posterior: vec![0.0],
+            acceptance: 1.0,
+        }
+    }
+
     /// Number of modes of the samples.
     pub fn modes(&self) -> usize {
         self.samples.first().map_or(0, Params::modes)

@@ -5,6 +5,16 @@ use rand_distr::{Distribution, Gamma, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// Mixture parameters: weights α on the simplex and one reward vector ω_m per mode.
+///
+/// ```
+/// use mixrank::model::Params;
+///
+/// let p = Params { alpha: vec![0.3, 0.7], omega: vec![1.0, 0.0, 0.0, -1.0], d: 2 };
+/// assert_eq!(p.modes(), 2);
+/// assert_eq!(p.omega(1), &[0.0, -1.0]);
+/// // Sorted by weight, the heavier mode comes first.
+/// assert_eq!(p.sorted_by_weight().alpha, vec![0.7, 0.3]);
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Params {
     /// Mixing coefficients α_m, summing to 1.
@@ -40,6 +50,17 @@ impl Params {
 }
 
 /// The prior: ω_m ~ N(0, s²I) independently, α ~ Dirichlet(c, …, c). The paper uses s = 1, c = 1.
+///
+/// ```
+/// use mixrank::model::Prior;
+///
+/// let prior = Prior::default();
+/// prior.validate().unwrap();
+/// let theta = prior.sample(2, 3, &mut mixrank::rng::seeded(1));
+/// assert_eq!((theta.modes(), theta.d), (2, 3));
+/// assert!((theta.alpha.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+/// assert!(Prior { omega_std: 0.0, ..Prior::default() }.validate().is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Prior {
     /// Standard deviation s of each reward weight.

@@ -66,14 +66,14 @@ fn exact_ln_plackett_luce(rewards: &[f64], factors: usize) -> f64 {
     let mut suffix = ln_sum_exp(&rewards[factors..k]);
     let mut total = 0.0;
     for i in (0..factors).rev() {
-        suffix = log_add_exp(suffix, rewards[i]);
+        suffix = ln_add_exp(suffix, rewards[i]);
         total += rewards[i] - suffix;
     }
     total
 }
 
 #[inline]
-fn log_add_exp(a: f64, b: f64) -> f64 {
+fn ln_add_exp(a: f64, b: f64) -> f64 {
     if a == f64::NEG_INFINITY {
         return b;
     }
@@ -328,7 +328,7 @@ impl LnLikelihood {
                 lse.resize(k, 0.0);
                 let mut acc = f64::NEG_INFINITY;
                 for i in (0..k).rev() {
-                    acc = log_add_exp(acc, rewards[i]);
+                    acc = ln_add_exp(acc, rewards[i]);
                     lse[i] = acc;
                 }
                 let g = &mut grads[m * d..(m + 1) * d];

@@ -20,7 +20,7 @@ use crate::engine::EngineConfig;
 use crate::query::Method;
 use crate::{Error, Result};
 
-use super::study::{self, StudyResult};
+use super::protocol::{self, Role, StudyResult};
 
 /// The value of the `format` field of every session file.
 pub const FORMAT: &str = "mixrank-session";
@@ -71,32 +71,6 @@ pub struct SessionConfig {
     pub seed: u64,
     /// The learner's settings.
     pub engine: EngineConfig,
-}
-
-/// What a query was for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Role {
-    /// A query of an ordinary session.
-    Learn,
-    /// A study query chosen by information gain for the information-gain learner.
-    Ig,
-    /// A study query chosen at random for the random learner.
-    Random,
-    /// A study evaluation query (random, learned by neither).
-    Eval,
-}
-
-impl Role {
-    /// A short label for the screen.
-    pub fn label(self) -> &'static str {
-        match self {
-            Role::Learn => "learn",
-            Role::Ig => "study: ig",
-            Role::Random => "study: random",
-            Role::Eval => "study: evaluation",
-        }
-    }
 }
 
 /// The task instruction shown with a query.
@@ -231,7 +205,10 @@ impl SessionFile {
                 ),
             ));
         }
-        let schedule = self.config.study.then(|| study::schedule(self.config.seed));
+        let schedule = self
+            .config
+            .study
+            .then(|| protocol::schedule(self.config.seed));
         if let Some(s) = &schedule {
             if self.queries.len() > s.len() {
                 return Err(Error::data(

@@ -7,7 +7,7 @@ use crate::fsutil::write_atomic;
 use crate::{Error, Result};
 
 use super::format::{DatasetRef, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION};
-use super::study::StudyResult;
+use super::protocol::StudyResult;
 
 /// A session file on disk and its content. Every change is written atomically before the call
 /// returns, so what a caller has been told is saved survives `kill -9`.

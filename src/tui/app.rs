@@ -6,7 +6,7 @@ use std::time::Instant;
 use crate::dataset::Dataset;
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
-use crate::session::{Stage, Step, StudyResult};
+use crate::session::{SessionEngines, SessionStore, Stage, Step, StudyResult};
 use crate::worker::WorkerEvent;
 
 use super::action::{Action, Effect, Submission};
@@ -118,11 +118,38 @@ pub struct App {
 }
 
 impl App {
+    /// The interface for a session as stored, with its answers so far, waiting for the next query.
+    pub fn for_session(store: &SessionStore, learner: &SessionEngines) -> App {
+        let c = &store.file().config;
+        let info = SessionInfo {
+            dataset: store.file().dataset.name.clone(),
+            session_path: store.path().display().to_string(),
+            method: c.method,
+            study: c.study,
+            total: learner.total(),
+            query_size: c.engine.query_size,
+        };
+        let mut app = App::new(info, learner.dataset().clone(), learner.features().clone());
+        app.answers = store.file().queries.len();
+        app.information = store
+            .file()
+            .queries
+            .iter()
+            .map(|q| q.information.unwrap_or(0.0).max(0.0))
+            .collect();
+        app
+    }
+
     /// A fresh interface waiting for the first query.
     pub fn new(info: SessionInfo, dataset: Arc<Dataset>, features: Arc<Features>) -> App {
         App {
             info,
-            feature_names: dataset.feature_names.clone(),
+            // Shown only: control characters written out (see `crate::text`).
+            feature_names: dataset
+                .feature_names
+                .iter()
+                .map(|n| crate::text::escape_control(n).into_owned())
+                .collect(),
             query: None,
             picks: Vec::new(),
             highlight: 0,

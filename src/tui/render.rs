@@ -36,6 +36,38 @@ pub(crate) const SPINNER: [&str; 8] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴",
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
+        let links = self.draw(area, buf);
+        // Text from a set or a session file may hold control characters: never let one reach
+        // the terminal. The hyperlinks, our own escape sequences, are written after this pass.
+        show_controls(buf, area);
+        if let (true, Some(list)) = (self.hyperlinks, links) {
+            items::write_hyperlinks(self, list, buf);
+        }
+    }
+}
+
+/// Replaces every control character in the drawn cells by a visible one-column picture of it.
+fn show_controls(buf: &mut Buffer, area: Rect) {
+    for y in area.top()..area.bottom() {
+        for x in area.left()..area.right() {
+            let Some(cell) = buf.cell_mut((x, y)) else {
+                continue;
+            };
+            if cell.symbol().chars().any(char::is_control) {
+                let shown: String = cell
+                    .symbol()
+                    .chars()
+                    .map(|c| crate::text::control_picture(c).unwrap_or(c))
+                    .collect();
+                cell.set_symbol(&shown);
+            }
+        }
+    }
+}
+
+impl App {
+    /// Draws every panel; returns the trajectory table's area (where the links go), if drawn.
+    fn draw(&self, area: Rect, buf: &mut Buffer) -> Option<Rect> {
         if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
             Paragraph::new(vec![
                 Line::styled("terminal too small", BAD),
@@ -46,11 +78,11 @@ impl Widget for &App {
             ])
             .wrap(Wrap { trim: true })
             .render(area, buf);
-            return;
+            return None;
         }
         if self.help {
             help::render(self, area, buf);
-            return;
+            return None;
         }
         let k = self.info.query_size as u16;
         let d = self.feature_names.len() as u16;
@@ -78,17 +110,19 @@ impl Widget for &App {
             items::render_study(result, middle, buf);
             status::render(self, state, buf);
             status::render_footer(self, footer, buf);
-            return;
+            return None;
         }
-        if wide {
+        let list = if wide {
             let [list, pane] =
                 Layout::horizontal([Constraint::Min(50), Constraint::Length(44)]).areas(rows);
             items::render(self, list, buf);
             items::render_detail_pane(self, pane, buf);
+            list
         } else {
             items::render(self, rows, buf);
             items::render_detail_lines(self, detail, buf);
-        }
+            rows
+        };
         let [rank, post] =
             Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)])
                 .areas(bottom);
@@ -96,6 +130,7 @@ impl Widget for &App {
         posterior::render(self, post, buf);
         status::render(self, state, buf);
         status::render_footer(self, footer, buf);
+        Some(list)
     }
 }
 

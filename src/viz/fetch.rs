@@ -2,7 +2,7 @@
 //! kinematics of the stored joints, the gripper path, and the banana.
 //!
 //! The motion stores the banana's centre, not its orientation. While held it lies along the
-//! gripper's z axis ([`crate::dataset::fetch::scene::gripper_rotation_for_heading`]); once let
+//! gripper's z axis ([`crate::sim::fetch::kinematics::gripper_rotation_for_heading`]); once let
 //! go (placed or knocked out) it keeps the orientation it last had in the gripper, and before
 //! the grasp it lies on the table along x.
 
@@ -13,9 +13,9 @@ use rerun::{
 };
 
 use super::TIMELINE;
-use crate::dataset::fetch::kinematics::{forward, link_points, ArmConfig};
-use crate::dataset::fetch::scene::{scene, SceneBox, BANANA_SIZE};
 use crate::dataset::fetch::FetchMotion;
+use crate::sim::fetch::kinematics::{forward, link_points, ArmConfig};
+use crate::sim::fetch::scene::{scene, SceneBox, BANANA_SIZE};
 
 /// The time series under `<prefix>/series/`: entity name and view title.
 pub const SERIES: [(&str, &str); 2] = [
@@ -200,7 +200,7 @@ pub fn log(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::fetch::kinematics::gripper_rotation_for_heading;
+    use crate::sim::fetch::kinematics::gripper_rotation_for_heading;
 
     #[test]
     fn held_banana_lies_along_the_gripper_z_axis() {

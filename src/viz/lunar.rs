@@ -1,16 +1,16 @@
 //! A LunarLander episode as a 2D recording (paper App. G.1), drawn like Gymnasium's renderer.
 //!
 //! Rerun's 2D views put y downwards (image convention), so world height `y` is drawn at
-//! `H − y` ([`crate::dataset::lunar_lander::env::H`]); the time series carry the true values.
+//! `H − y` ([`crate::sim::lunar_lander::env::H`]); the time series carry the true values.
 //! The motion stores the hull's pose and each leg's ground contact, not the legs' angles, so the
 //! legs are drawn at their spring's rest angle and turn green while they touch the ground.
 
 use rerun::{Color, LineStrips2D, RecordingStream, RecordingStreamResult, Scalars};
 
 use super::TIMELINE;
-use crate::dataset::lunar_lander::env::H;
-use crate::dataset::lunar_lander::env::{LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_W, SCALE, W};
 use crate::dataset::lunar_lander::LunarMotion;
+use crate::sim::lunar_lander::env::H;
+use crate::sim::lunar_lander::env::{LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_W, SCALE, W};
 
 /// The time series under `<prefix>/series/`: entity name and view title.
 pub const SERIES: [(&str, &str); 3] = [

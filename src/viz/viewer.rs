@@ -174,22 +174,10 @@ fn strip_ansi(s: &str) -> String {
 
 /// The `file://` URL of `path` made absolute (against the current folder), percent-encoded.
 pub fn file_url(path: &Path) -> String {
-    let absolute = if path.is_absolute() {
-        path.to_path_buf()
-    } else {
-        std::env::current_dir()
-            .map(|d| d.join(path))
-            .unwrap_or_else(|_| path.to_path_buf())
-    };
-    let mut url = String::from("file://");
-    for b in absolute.to_string_lossy().bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
-            url.push(b as char);
-        } else {
-            url.push_str(&format!("%{b:02X}"));
-        }
-    }
-    url
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    url::Url::from_file_path(&absolute)
+        .map(String::from)
+        .unwrap_or_else(|()| format!("file://{}", absolute.display()))
 }
 
 /// `text` as an OSC 8 terminal hyperlink to `path` ([`file_url`]). Terminals without OSC 8
@@ -198,43 +186,10 @@ pub fn hyperlink(path: &Path, text: &str) -> String {
     format!("\x1b]8;;{}\x1b\\{text}\x1b]8;;\x1b\\", file_url(path))
 }
 
-/// A best guess whether standard output is a terminal that understands OSC 8 hyperlinks.
-/// `FORCE_HYPERLINK=1` or `=0` overrides it.
+/// A best guess whether standard output is a terminal that understands OSC 8 hyperlinks
+/// (the `supports-hyperlinks` crate's; `FORCE_HYPERLINK=1` or `=0` overrides it).
 pub fn terminal_supports_hyperlinks() -> bool {
-    use std::io::IsTerminal;
-    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
-    if let Some(force) = var("FORCE_HYPERLINK") {
-        return force != "0";
-    }
-    if !std::io::stdout().is_terminal() || var("TERM").is_some_and(|t| t == "dumb") {
-        return false;
-    }
-    let known_program = var("TERM_PROGRAM").is_some_and(|p| {
-        [
-            "iTerm.app",
-            "WezTerm",
-            "vscode",
-            "ghostty",
-            "Hyper",
-            "Tabby",
-        ]
-        .contains(&p.as_str())
-    });
-    let vte = var("VTE_VERSION")
-        .and_then(|v| v.parse::<u32>().ok())
-        .is_some_and(|v| v >= 5000);
-    known_program
-        || vte
-        || [
-            "WT_SESSION",
-            "KONSOLE_VERSION",
-            "KITTY_WINDOW_ID",
-            "WEZTERM_EXECUTABLE",
-        ]
-        .iter()
-        .any(|k| var(k).is_some())
-        || var("TERM")
-            .is_some_and(|t| t.contains("kitty") || t.contains("alacritty") || t == "foot")
+    supports_hyperlinks::on(supports_hyperlinks::Stream::Stdout)
 }
 
 #[cfg(test)]

@@ -5,11 +5,10 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::sync::{Arc, OnceLock};
 
-use mixrank::commands::annotate::app_for;
 use mixrank::dataset::{self, Dataset};
 use mixrank::engine::EngineConfig;
 use mixrank::query::Method;
-use mixrank::session::{Learner, SessionConfig, SessionStore};
+use mixrank::session::{SessionConfig, SessionEngines, SessionStore};
 use mixrank::tui::{self, App, Context, Event, FakeReplay, Jobs, Scripted, ScriptedEvents};
 use mixrank::worker::{SyncWorker, Worker};
 use ratatui::backend::TestBackend;
@@ -69,9 +68,9 @@ pub fn run_script(
     script: Vec<Scripted>,
     drive: Drive,
 ) -> (App, Terminal<TestBackend>, Arc<FakeReplay>) {
-    let learner = Learner::from_file(lunar(), store.file()).expect("learner");
+    let learner = SessionEngines::from_file(lunar(), store.file()).expect("learner");
     let answers = learner.answers().to_vec();
-    let mut app = app_for(store, &learner);
+    let mut app = App::for_session(store, &learner);
     let (tx, rx) = mpsc::channel();
     let notify = tx.clone();
     let replay = Arc::new(FakeReplay::default());

@@ -34,9 +34,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let sep = Span::styled(" · ", DIM);
     let line = Line::from(vec![
         Span::styled(" mixrank ", TITLE),
-        Span::raw(app.info.dataset.clone()),
+        Span::raw(crate::text::escape_control(&app.info.dataset).into_owned()),
         sep.clone(),
-        Span::styled(cut(&app.info.session_path, room), DIM),
+        Span::styled(
+            cut(&crate::text::escape_control(&app.info.session_path), room),
+            DIM,
+        ),
         sep.clone(),
         Span::raw(query),
         sep.clone(),
@@ -51,7 +54,7 @@ pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
     let line = match app.query.as_ref().and_then(|q| q.step.instruction.as_ref()) {
         Some(i) => Line::from(vec![
             Span::raw(" Task: "),
-            Span::styled(i.text.clone(), TASK),
+            Span::styled(crate::text::escape_control(&i.text).into_owned(), TASK),
             Span::styled(format!("  (drawn with p = {:.2})", i.probability), DIM),
         ]),
         None if app.query.is_some() => {

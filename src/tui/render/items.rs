@@ -63,7 +63,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let row = Row::new(vec![
                 Cell::from(Span::styled(format!("[{}]", r + 1), KEY)),
                 Cell::from(rank),
-                Cell::from(id.clone()),
+                Cell::from(crate::text::escape_control(id).into_owned()),
                 Cell::from(Line::from(bars)),
                 Cell::from(link),
             ]);
@@ -85,14 +85,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ];
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
-    if app.hyperlinks {
-        write_hyperlinks(app, area, buf);
-    }
 }
 
 /// Rewrites each row's link text as an OSC 8 hyperlink. The text is written two characters per
 /// cell (ratatui's hyperlink recipe) because the escape sequence has no width of its own.
-fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
     let Some(q) = &app.query else { return };
     let width = LINK_TEXT.chars().count() as u16;
     // Inside the border, after the header row; the link column is the last, right-aligned by
@@ -127,7 +124,7 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
     let spin = SPINNER[app.spinner % SPINNER.len()];
     let lines = match &app.worker {
         WorkerState::Done => match &app.study {
-            Some(result) => crate::session::study::table(result)
+            Some(result) => crate::session::report::table(result)
                 .lines()
                 .map(|l| Line::raw(l.to_string()))
                 .collect(),
@@ -145,7 +142,7 @@ pub(super) fn render_study(result: &crate::session::StudyResult, area: Rect, buf
     let block = Block::bordered().title(Span::styled(" Study result · q quits ", TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
-    let lines: Vec<Line> = crate::session::study::table(result)
+    let lines: Vec<Line> = crate::session::report::table(result)
         .lines()
         .map(|l| Line::raw(l.to_string()))
         .collect();
@@ -180,7 +177,7 @@ pub(super) fn render_detail_pane(app: &App, area: Rect, buf: &mut Buffer) {
         Some(q) => format!(
             " [{}] {} ",
             app.highlight + 1,
-            q.ids.get(app.highlight).cloned().unwrap_or_default()
+            crate::text::escape_control(q.ids.get(app.highlight).map_or("", String::as_str))
         ),
         None => " Features ".to_string(),
     };
@@ -197,7 +194,7 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
         format!(
             " [{}] {}: ",
             r + 1,
-            q.ids.get(r).cloned().unwrap_or_default()
+            crate::text::escape_control(q.ids.get(r).map_or("", String::as_str))
         ),
         KEY,
     )];

@@ -21,7 +21,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 Line::from(vec![
                     Span::raw(format!("{}. ", place + 1)),
                     Span::styled(format!("[{}] ", row + 1), KEY),
-                    Span::raw(q.ids[row].clone()),
+                    Span::raw(crate::text::escape_control(&q.ids[row]).into_owned()),
                     Span::styled(if implied { " (implied)" } else { "" }, DIM),
                 ])
             }

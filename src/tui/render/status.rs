@@ -36,7 +36,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
     if let Some(s) = &app.status {
         spans.push(Span::raw(" · "));
-        spans.push(Span::raw(s.clone()));
+        spans.push(Span::raw(crate::text::escape_control(s).into_owned()));
     }
     Paragraph::new(Line::from(spans)).render(area, buf);
 }

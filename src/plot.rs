@@ -1,4 +1,5 @@
-//! PNG figures with plotters: mean (or median) lines over the query budget with shaded bands.
+//! Every PNG figure mixrank draws (experiments and study reports), with plotters: lines over the
+//! query budget with shaded bands, text in the compiled-in font.
 
 use std::path::Path;
 use std::sync::Once;
@@ -10,7 +11,7 @@ use crate::{Error, Result};
 
 /// DejaVu Sans (its licence is beside it in `assets/fonts/`), compiled in so figures have text on
 /// any machine.
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// One line with its band.
@@ -60,8 +61,10 @@ pub fn line_chart_at(
     xs: &[f64],
     series: &[Series],
 ) -> Result<()> {
-    draw(path, title, x_label, y_label, xs, series)
-        .map_err(|e| Error::param("figure", format!("{}: cannot draw: {e}", path.display())))
+    draw(path, title, x_label, y_label, xs, series).map_err(|e| Error::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 fn draw(

@@ -106,7 +106,7 @@ pub fn check(episodes: usize, seed: u64) -> HeuristicCheck {
     let returns: Vec<f64> = (0..episodes)
         .into_par_iter()
         .map(|i| {
-            let episode_seed = super::derive_seed(seed, super::CHECK_STREAM, i as u64);
+            let episode_seed = crate::rng::derive_seed(seed, super::CHECK_STREAM, i as u64);
             episode_return(&HeuristicParams::GYMNASIUM, episode_seed)
         })
         .collect();

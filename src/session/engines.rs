@@ -1,5 +1,6 @@
-//! The session's learner: one engine for an ordinary session, one per method for a study, and the
-//! deterministic step that chooses the next query.
+//! The engines of one session: one [`Engine`] for an ordinary session, one per method for a
+//! study (with the study's schedule of roles), and the deterministic step that chooses the next
+//! query.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -12,8 +13,9 @@ use crate::model::{Answer, Features, Params};
 use crate::query::{random_query, AskedQueries, Method, Selection};
 use crate::{rng, Error, Result};
 
-use super::format::{InstructionRecord, QueryRecord, Role, SessionConfig, SessionFile};
-use super::study::{self, StudyResult};
+use super::format::{InstructionRecord, QueryRecord, SessionConfig, SessionFile};
+use super::protocol::{self, Role, StudyResult};
+use super::study;
 
 /// Salt of the instruction stream, so drawing instructions never shifts the query stream.
 const INSTRUCTION_SALT: u64 = 0x1257_7AC7_0000_0001;
@@ -46,9 +48,9 @@ pub struct Step {
     pub query_ms: f64,
 }
 
-/// The learners of one session.
+/// The engines of one session and, for a study, its schedule of roles.
 #[derive(Debug, Clone)]
-pub struct Learner {
+pub struct SessionEngines {
     dataset: Arc<Dataset>,
     features: Arc<Features>,
     config: SessionConfig,
@@ -59,7 +61,7 @@ pub struct Learner {
     schedule: Option<Vec<Role>>,
 }
 
-impl Learner {
+impl SessionEngines {
     /// A learner with no answers. The features are standardised with statistics fitted to
     /// `dataset` afresh, not with the stored copy: JSON does not round-trip every f64 to the
     /// last bit, and resuming must see bit-identical features to repeat the same queries. (The
@@ -75,8 +77,8 @@ impl Learner {
             .into_iter()
             .map(|(r, m)| Ok((r, m, Engine::new(features.clone(), config.engine.clone())?)))
             .collect::<Result<Vec<_>>>()?;
-        let schedule = config.study.then(|| study::schedule(config.seed));
-        Ok(Learner {
+        let schedule = config.study.then(|| protocol::schedule(config.seed));
+        Ok(SessionEngines {
             dataset,
             features,
             config,
@@ -89,7 +91,7 @@ impl Learner {
 
     /// Rebuilds the learner of a (checked) session file from its stored answers.
     pub fn from_file(dataset: Arc<Dataset>, file: &SessionFile) -> Result<Self> {
-        let mut learner = Learner::new(dataset, file.config.clone())?;
+        let mut learner = SessionEngines::new(dataset, file.config.clone())?;
         for record in &file.queries {
             let answer = learner.answer_of(record)?;
             learner.add(record.role, answer)?;
@@ -101,10 +103,7 @@ impl Learner {
     pub fn answer_of(&self, record: &QueryRecord) -> Result<Answer> {
         let index = |id: &String| {
             self.dataset.index_of(id).ok_or_else(|| {
-                Error::param(
-                    "answer",
-                    format!("item `{id}` is not in set `{}`", self.dataset.name),
-                )
+                Error::answer(format!("item `{id}` is not in set `{}`", self.dataset.name))
             })
         };
         Ok(Answer {
@@ -161,13 +160,10 @@ impl Learner {
     pub fn add(&mut self, role: Role, answer: Answer) -> Result<()> {
         let expected = self.role_at(self.answers.len());
         if role != expected {
-            return Err(Error::param(
-                "answer",
-                format!(
-                    "query {} is a {expected:?} query, not {role:?}",
-                    self.answers.len()
-                ),
-            ));
+            return Err(Error::answer(format!(
+                "query {} is a {expected:?} query, not {role:?}",
+                self.answers.len()
+            )));
         }
         for (r, _, engine) in &mut self.engines {
             if *r == role {
@@ -194,7 +190,7 @@ impl Learner {
         Ok(())
     }
 
-    fn clone_empty(&self) -> Result<Learner> {
+    fn clone_empty(&self) -> Result<SessionEngines> {
         let engines = self
             .engines
             .iter()
@@ -206,7 +202,7 @@ impl Learner {
                 ))
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(Learner {
+        Ok(SessionEngines {
             dataset: self.dataset.clone(),
             features: self.features.clone(),
             config: self.config.clone(),
@@ -248,10 +244,7 @@ impl Learner {
             }));
         }
         let Some((_, method, engine)) = self.engines.iter_mut().find(|(r, _, _)| *r == role) else {
-            return Err(Error::param(
-                "session",
-                format!("no learner for {role:?} queries"),
-            ));
+            return Err(Error::invariant(format!("no learner for {role:?} queries")));
         };
         let t0 = Instant::now();
         if !engine.answers().is_empty() {

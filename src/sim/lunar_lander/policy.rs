@@ -42,7 +42,7 @@ use super::heuristic::{HeuristicParams, N_CONSTANTS};
 pub const N_FEATURES: usize = 8;
 
 /// The eight features of one trajectory, in [`FEATURE_NAMES`] order.
-pub type Features = [f64; N_FEATURES];
+pub type Phi = [f64; N_FEATURES];
 
 /// Feature names, snake_case, in feature order.
 pub const FEATURE_NAMES: [&str; N_FEATURES] = [
@@ -62,7 +62,7 @@ pub const FEATURE_NAMES: [&str; N_FEATURES] = [
 /// rounded: mean angle 0.23 rad, total angle 0.65 rad·s, distance 8.3 m, rotation 1.2 rad,
 /// path 6.2 m, final vy 5.3 m/s, time 4.2 s, score 330. Those episodes crashed (49%), left the
 /// screen (33%), came to rest (12%; 7% on the pad) or hit the time limit (6%).
-pub const FEATURE_SCALES: Features = [0.2, 0.5, 5.0, 1.0, 5.0, 5.0, 5.0, 200.0];
+pub const FEATURE_SCALES: Phi = [0.2, 0.5, 5.0, 1.0, 5.0, 5.0, 5.0, 200.0];
 
 /// How an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -163,7 +163,7 @@ pub fn run_episode(params: &HeuristicParams, episode_seed: u64) -> EpisodeRecord
 }
 
 /// The eight features of a recorded episode (definitions in the module docs).
-pub fn features(rec: &EpisodeRecord) -> Features {
+pub fn features(rec: &EpisodeRecord) -> Phi {
     let dt = 1.0 / FPS;
     let n = rec.x.len();
     if n == 0 {
@@ -214,7 +214,7 @@ pub fn landed_on_pad(rec: &EpisodeRecord) -> bool {
 }
 
 /// The linear reward `wᵀ (φ / FEATURE_SCALES)` that [`search`] maximises.
-pub fn scaled_reward(weights: &Features, phi: &Features) -> f64 {
+pub fn scaled_reward(weights: &Phi, phi: &Phi) -> f64 {
     weights
         .iter()
         .zip(phi.iter().zip(FEATURE_SCALES.iter()))
@@ -287,7 +287,7 @@ pub const TARGET_RANGE: f64 = 0.7;
 /// Deterministic in `seed`, whatever the number of rayon threads: all candidates are drawn
 /// sequentially from one generator and episode seeds are pure functions of
 /// (seed, iteration, episode).
-pub fn search(weights: &Features, config: &CemConfig, seed: u64) -> SearchResult {
+pub fn search(weights: &Phi, config: &CemConfig, seed: u64) -> SearchResult {
     const DIM: usize = N_CONSTANTS;
     let base = HeuristicParams::GYMNASIUM.c;
     let to_params = |u: &[f64; DIM]| {
@@ -301,7 +301,7 @@ pub fn search(weights: &Features, config: &CemConfig, seed: u64) -> SearchResult
     let mut mean = [0.0f64; DIM];
     let mut std = [config.init_log_std; DIM];
     let mut rng =
-        ChaCha8Rng::seed_from_u64(super::derive_seed(seed, super::CEM_SAMPLING_STREAM, 0));
+        ChaCha8Rng::seed_from_u64(crate::rng::derive_seed(seed, super::CEM_SAMPLING_STREAM, 0));
     let population = config.population.max(1);
     let elites = config.elites.clamp(1, population);
     let episodes = config.episodes.max(1);
@@ -322,7 +322,7 @@ pub fn search(weights: &Features, config: &CemConfig, seed: u64) -> SearchResult
         let episode_seeds: Vec<u64> = (0..episodes)
             .map(|e| {
                 let index = (iteration * episodes + e) as u64;
-                super::derive_seed(seed, super::CEM_EPISODE_STREAM, index)
+                crate::rng::derive_seed(seed, super::CEM_EPISODE_STREAM, index)
             })
             .collect();
         // One parallel task per (candidate, episode); collected in order.
@@ -355,11 +355,11 @@ pub fn search(weights: &Features, config: &CemConfig, seed: u64) -> SearchResult
     // Rounded so that the constants written to JSON are exactly the ones the rollouts use.
     SearchResult {
         params: HeuristicParams {
-            c: to_params(&mean).c.map(|v| super::round_to(v, 9)),
+            c: to_params(&mean).c.map(|v| crate::num::round_to(v, 9)),
         },
         best_per_iteration: best_per_iteration
             .into_iter()
-            .map(|v| super::round_to(v, 6))
+            .map(|v| crate::num::round_to(v, 6))
             .collect(),
     }
 }

@@ -1,0 +1,67 @@
+//! The learned model of a session as one JSON document (`mixrank export`): per learner the MAP,
+//! the posterior samples the session's next step would draw, and the query log.
+
+use std::sync::Arc;
+
+use serde_json::{json, Value};
+
+use super::{Role, SessionEngines, SessionStore};
+use crate::dataset::Dataset;
+use crate::query::Method;
+use crate::{rng, Error, Result};
+
+/// The learned model of a session as JSON (see `mixrank export`).
+pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> Result<Value> {
+    let file = store.file();
+    let learner = SessionEngines::from_file(set.clone(), file)?;
+    let names = &set.feature_names;
+    let n = file.queries.len();
+    let mut models = Vec::new();
+    let engines: Vec<(Role, Method)> = learner.engines().map(|(r, m, _)| (r, m)).collect();
+    for (role, method) in engines {
+        // The posterior the session's next step would sample, from the same stream.
+        let mut rng = rng::derive(file.config.seed, n as u64);
+        let mut engine = learner
+            .engines()
+            .find(|(r, _, _)| *r == role)
+            .map(|(_, _, e)| e.clone())
+            .ok_or_else(|| Error::invariant("the session has no learner of this role"))?;
+        let posterior = engine.update_posterior(&mut rng).clone();
+        let map = engine.map();
+        let mode_json = |alpha: f64, omega: &[f64]| {
+            let w: serde_json::Map<String, Value> = names
+                .iter()
+                .zip(omega)
+                .map(|(k, v)| (k.clone(), json!(v)))
+                .collect();
+            json!({ "alpha": alpha, "omega": w })
+        };
+        models.push(json!({
+            "learner": role,
+            "method": method,
+            "answers": engine.answers().len(),
+            "map": map.as_ref().map(|(p, ln)| json!({
+                "ln_posterior": ln,
+                "modes": (0..p.modes()).map(|m| mode_json(p.alpha[m], p.omega(m))).collect::<Vec<_>>(),
+            })),
+            "posterior_samples": posterior.samples.iter().zip(&posterior.ln_posterior).map(|(s, ln)| json!({
+                "ln_posterior": ln,
+                "alpha": s.alpha,
+                "omega": (0..s.modes()).map(|m| s.omega(m).to_vec()).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "acceptance": posterior.acceptance,
+        }));
+    }
+    Ok(json!({
+        "format": "mixrank-model",
+        "version": 1,
+        "session": store.path().display().to_string(),
+        "dataset": file.dataset,
+        "feature_names": names,
+        "standardizer": file.standardizer,
+        "config": file.config,
+        "models": models,
+        "queries": file.queries,
+        "study_result": file.study_result,
+    }))
+}

@@ -1,0 +1,63 @@
+//! Untrusted text (ids, feature names, instructions, paths, anything from a set or a session
+//! file) made safe to show: control characters would otherwise reach the terminal raw, where
+//! `ESC ] 2 ;` retitles it, `ESC [2J` clears it and `\r` overwrites what was drawn.
+
+use std::borrow::Cow;
+
+/// `s` with every control character (C0, DEL, C1) written out visibly as `\xNN` (or `\u{…}`).
+/// Text without control characters is returned as it is, without copying.
+pub fn escape_control(s: &str) -> Cow<'_, str> {
+    if !s.chars().any(char::is_control) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if c.is_control() {
+            let code = c as u32;
+            if code <= 0xff {
+                out.push_str(&format!("\\x{code:02x}"));
+            } else {
+                out.push_str(&format!("\\u{{{code:x}}}"));
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// One visible, one-column stand-in for a control character (the Unicode "control pictures"
+/// ␛ ␇ ␍ … for C0 and DEL, `�` for C1), for a terminal cell that holds exactly one character.
+pub fn control_picture(c: char) -> Option<char> {
+    match c as u32 {
+        code @ 0x00..=0x1f => char::from_u32(0x2400 + code),
+        0x7f => Some('\u{2421}'),
+        0x80..=0x9f => Some('\u{fffd}'),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_written_out() {
+        assert_eq!(escape_control("p9_r099"), "p9_r099");
+        assert!(matches!(escape_control("plain"), Cow::Borrowed(_)));
+        assert_eq!(
+            escape_control("a\x1b]2;title\x07b\rc\u{9b}"),
+            "a\\x1b]2;title\\x07b\\x0dc\\x9b"
+        );
+        assert_eq!(escape_control("tab\there"), "tab\\x09here");
+    }
+
+    #[test]
+    fn control_pictures_are_one_visible_character() {
+        assert_eq!(control_picture('\x1b'), Some('␛'));
+        assert_eq!(control_picture('\r'), Some('␍'));
+        assert_eq!(control_picture('\x7f'), Some('␡'));
+        assert_eq!(control_picture('\u{85}'), Some('�'));
+        assert_eq!(control_picture('a'), None);
+    }
+}
