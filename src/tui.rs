@@ -198,6 +198,7 @@ fn submit(submission: Submission, app: &mut App, ctx: &mut Context<'_>) {
             app.submitted(generation, started);
         }
         Err(e) => {
+            app.unsaved = true;
             app.status = Some(format!("NOT SAVED: {e} (Enter retries)"));
         }
     }

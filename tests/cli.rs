@@ -323,7 +323,13 @@ fn unwritable_outputs_are_refused_before_the_work() {
 #[test]
 fn io_errors_print_their_cause_once() {
     let out = mixrank()
-        .args(["simulate", "--dataset", "synthetic", "--out", "/nonexistent/dir/out.json"])
+        .args([
+            "simulate",
+            "--dataset",
+            "synthetic",
+            "--out",
+            "/nonexistent/dir/out.json",
+        ])
         .assert()
         .failure()
         .get_output()

@@ -177,7 +177,84 @@ fn annotate_without_a_terminal_fails_cleanly() {
         .arg(&path)
         .assert()
         .failure()
+        .stdout(predicate::str::is_empty())
         .stderr(predicate::str::contains("interactive terminal"));
+    assert!(
+        !path.exists(),
+        "a session file was created without a terminal"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn a_session_is_locked_while_open() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let store = new_session(dir.path(), "s.json", false, 1);
+    let held = store.lock().expect("first lock");
+    let other = SessionStore::open(store.path(), &lunar()).expect("open");
+    let err = other.lock().expect_err("second lock").to_string();
+    assert!(
+        err.contains("s.json") && err.contains("another mixrank"),
+        "{err}"
+    );
+    assert!(err.contains(&std::process::id().to_string()), "{err}");
+    // The binary refuses too, naming the holder, and changes nothing.
+    let before = std::fs::read(store.path()).unwrap();
+    mixrank()
+        .args(["annotate", "--session"])
+        .arg(store.path())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("another mixrank"));
+    assert_eq!(std::fs::read(store.path()).unwrap(), before);
+    // A lock ends with its holder (the kernel drops it for a killed process too).
+    drop(held);
+    other.lock().expect("lock after release");
+}
+
+#[test]
+fn stray_temporaries_of_an_interrupted_save_are_removed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let store = new_session(dir.path(), "s.json", false, 1);
+    let stray = dir.path().join(".s.json.tmp-4242-0");
+    std::fs::write(&stray, b"{}").unwrap();
+    let unrelated = dir.path().join(".other.json.tmp-4242-0");
+    std::fs::write(&unrelated, b"{}").unwrap();
+    assert_eq!(store.remove_stray_temporaries(), vec![stray.clone()]);
+    assert!(!stray.exists() && unrelated.exists());
+}
+
+#[test]
+fn a_bad_stored_configuration_names_the_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let store = new_session(dir.path(), "s.json", false, 1);
+    let path = store.path().to_path_buf();
+    for (field, bad) in [
+        ("modes", "0"),
+        ("chains", "0"),
+        ("cooling", "5"),
+        ("omega_std", "0"),
+    ] {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let engine = &mut v["config"]["engine"];
+        let slot = match field {
+            "modes" => &mut engine["modes"],
+            "chains" => &mut engine["mh"]["chains"],
+            "cooling" => &mut engine["anneal"]["cooling"],
+            _ => &mut engine["prior"]["omega_std"],
+        };
+        *slot = serde_json::from_str(bad).unwrap();
+        let bad_path = dir.path().join(format!("bad-{field}.json"));
+        std::fs::write(&bad_path, serde_json::to_vec(&v).unwrap()).unwrap();
+        mixrank()
+            .args(["export", "--session"])
+            .arg(&bad_path)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(format!("bad-{field}.json")))
+            .stderr(predicate::str::contains("stored configuration"));
+    }
 }
 
 #[test]

@@ -151,3 +151,25 @@ fn nothing_to_pick_before_the_first_query() {
         assert!(app.picks.is_empty());
     }
 }
+
+#[test]
+fn quitting_with_an_unsaved_ranking_asks_first() {
+    let mut app = ready_app();
+    app.quit = false; // the script that drew the first query ended the loop
+    app.unsaved = true;
+    let first = app.update(Action::Quit);
+    assert_eq!(kind(&app, &first), Kind::None);
+    assert!(!app.quit);
+    assert!(
+        app.status.as_deref().unwrap_or("").contains("NOT SAVED"),
+        "{:?}",
+        app.status
+    );
+    // Another key in between withdraws the question.
+    app.update(Action::Down);
+    let asked_again = app.update(Action::Quit);
+    assert_eq!(kind(&app, &asked_again), Kind::None);
+    let second = app.update(Action::Quit);
+    assert_eq!(kind(&app, &second), Kind::Quit);
+    assert!(app.quit);
+}

@@ -118,7 +118,21 @@ fn check_flags(
 }
 
 pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
+    // A new session is created only where it can be annotated; a stored one is checked first,
+    // so a bad file is reported as such (reading it writes nothing).
+    let resuming = args.session.as_ref().is_some_and(|p| p.exists());
+    if !resuming {
+        require_terminal()?;
+    }
     let (mut store, set) = open_session(&args)?;
+    let _lock = store.lock()?;
+    require_terminal()?;
+    for stray in store.remove_stray_temporaries() {
+        eprintln!(
+            "removed {} (a temporary file of an interrupted save)",
+            stray.display()
+        );
+    }
     let set_for_replay = Arc::clone(&set);
     let learner = SessionEngines::from_file(set, store.file())
         .with_context(|| format!("cannot rebuild the learner of {}", store.path().display()))?;
@@ -170,7 +184,14 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     drop(worker);
     result.context("the terminal interface failed")?;
     let n = store.file().queries.len();
-    println!("session saved: {} ({n} rankings)", store.path().display());
+    if app.unsaved {
+        println!(
+            "NOT saved: the last ranking (its save failed); {} holds the {n} rankings before it",
+            store.path().display()
+        );
+    } else {
+        println!("session saved: {} ({n} rankings)", store.path().display());
+    }
     println!(
         "resume with:   mixrank annotate --session {}",
         store.path().display()
@@ -183,6 +204,18 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         println!(
             "study result:  mixrank report --session {}",
             store.path().display()
+        );
+    }
+    Ok(())
+}
+
+/// Fails, before the terminal is touched, when standard input or output is not a terminal.
+fn require_terminal() -> Result<()> {
+    use std::io::IsTerminal;
+    if !std::io::stdin().is_terminal() || !std::io::stdout().is_terminal() {
+        bail!(
+            "annotate needs an interactive terminal (standard input and output are not one); \
+             nothing was created or changed"
         );
     }
     Ok(())

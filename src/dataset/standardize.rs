@@ -13,35 +13,28 @@ pub struct Standardizer {
 }
 
 impl Standardizer {
-    /// Fits the statistics of `rows` (all of equal length).
+    /// Fits the statistics of `rows` (all of equal length). Columns whose squares would
+    /// overflow (values beyond about 1e154) are fitted on values scaled by their largest
+    /// magnitude, so every statistic of finite values is finite.
     pub fn fit(rows: &[Vec<f64>]) -> Self {
         let d = rows.first().map_or(0, Vec::len);
-        let n = rows.len().max(1) as f64;
-        let mut mean = vec![0.0; d];
-        for r in rows {
-            for (m, x) in mean.iter_mut().zip(r) {
-                *m += x / n;
-            }
-        }
-        let mut var = vec![0.0; d];
-        for r in rows {
-            for ((v, x), m) in var.iter_mut().zip(r).zip(&mean) {
-                *v += (x - m) * (x - m) / n;
-            }
-        }
-        let std = var
-            .into_iter()
-            .zip(&mean)
-            .map(|(v, m)| {
-                let s = v.sqrt();
-                // Treat spreads at rounding level as a constant column.
-                if s <= 1e-12 * m.abs().max(1.0) {
-                    0.0
-                } else {
-                    s
+        let (mut mean, mut std) = (Vec::with_capacity(d), Vec::with_capacity(d));
+        for f in 0..d {
+            let column = || rows.iter().map(move |r| r[f]);
+            let (mut m, mut s) = moments(column(), 1.0);
+            if !(m.is_finite() && s.is_finite()) {
+                let scale = column().fold(0.0f64, |a, x| a.max(x.abs()));
+                if scale.is_finite() && scale > 0.0 {
+                    (m, s) = moments(column(), scale);
                 }
-            })
-            .collect();
+            }
+            // Treat spreads at rounding level as a constant column.
+            if s <= 1e-12 * m.abs().max(1.0) {
+                s = 0.0;
+            }
+            mean.push(m);
+            std.push(s);
+        }
         Standardizer { mean, std }
     }
 
@@ -50,9 +43,28 @@ impl Standardizer {
         raw.iter()
             .zip(&self.mean)
             .zip(&self.std)
-            .map(|((x, m), s)| if *s > 0.0 { (x - m) / s } else { 0.0 })
+            .map(|((x, m), s)| match (*s > 0.0, x - m) {
+                (false, _) => 0.0,
+                (true, diff) if diff.is_finite() => diff / s,
+                // x and m far apart near the end of the f64 range.
+                (true, _) => x / s - m / s,
+            })
             .collect()
     }
+}
+
+/// Population mean and standard deviation of `values`, computed on `values / scale` and scaled
+/// back (scale 1 is the plain computation).
+fn moments(values: impl Iterator<Item = f64> + Clone, scale: f64) -> (f64, f64) {
+    let n = values.clone().count().max(1) as f64;
+    let mean = values.clone().map(|x| x / scale / n).sum::<f64>();
+    let var = values
+        .map(|x| {
+            let c = x / scale - mean;
+            c * c / n
+        })
+        .sum::<f64>();
+    (mean * scale, var.sqrt() * scale)
 }
 
 #[cfg(test)]
@@ -67,5 +79,18 @@ mod tests {
         assert_eq!(s.std, vec![1.0, 0.0]);
         assert_eq!(s.apply(&rows[0]), vec![-1.0, 0.0]);
         assert_eq!(s.apply(&rows[1]), vec![1.0, 0.0]);
+    }
+
+    #[test]
+    fn huge_finite_values_give_finite_statistics() {
+        let rows = vec![vec![2e154, 1.0], vec![-2e154, 2.0], vec![1.7e308, 3.0]];
+        let s = Standardizer::fit(&rows);
+        assert!(s.mean.iter().chain(&s.std).all(|v| v.is_finite()), "{s:?}");
+        assert!(s.std[0] > 0.0);
+        for r in &rows {
+            assert!(s.apply(r).iter().all(|z| z.is_finite()), "{:?}", s.apply(r));
+        }
+        // Ordinary columns keep the plain computation.
+        assert_eq!(s.mean[1], 2.0);
     }
 }

@@ -185,6 +185,11 @@ impl SessionFile {
                 ),
             ));
         }
+        // A bad stored configuration is a bad file: say which one.
+        self.config
+            .engine
+            .validate(dataset.len())
+            .map_err(|e| Error::data(path, format!("stored configuration: {e}")))?;
         let k = self.config.engine.query_size;
         let fitted = dataset.standardizer();
         let close = |a: &[f64], b: &[f64]| {

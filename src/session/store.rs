@@ -95,6 +95,78 @@ impl SessionStore {
         SessionStore { path, file }
     }
 
+    /// Takes the exclusive lock of this session (an advisory lock on `.NAME.lock` beside it,
+    /// holding the owner's process id), so a second mixrank cannot open the same session and
+    /// overwrite its answers. The kernel drops the lock when its process ends, so a killed
+    /// process never leaves a stale lock. Held until the returned value is dropped.
+    pub fn lock(&self) -> Result<SessionLock> {
+        use std::io::{Read, Seek, Write};
+        let name = self
+            .path
+            .file_name()
+            .map_or_else(|| "session".into(), |n| n.to_string_lossy().into_owned());
+        let lock_path = self.path.with_file_name(format!(".{name}.lock"));
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&lock_path)
+            .map_err(|e| Error::io(&lock_path, "cannot open the session's lock file", e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                let holder = holder.trim();
+                let who = if holder.is_empty() {
+                    "another process".to_string()
+                } else {
+                    format!("process {holder}")
+                };
+                return Err(Error::data(
+                    &self.path,
+                    format!(
+                        "this session is open in another mixrank ({who}); close that one first \
+                         (two writers would overwrite each other's answers)"
+                    ),
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(Error::io(&lock_path, "cannot lock", e))
+            }
+        }
+        let _ = file.set_len(0);
+        let _ = file.rewind();
+        let _ = write!(file, "{}", std::process::id());
+        let _ = file.sync_all();
+        Ok(SessionLock { _file: file })
+    }
+
+    /// Removes the temporary files that a save killed mid-way left beside the session
+    /// (`.NAME.tmp-PID-N`, see [`write_atomic`]); the session itself always holds the last
+    /// complete save. Returns what was removed.
+    pub fn remove_stray_temporaries(&self) -> Vec<PathBuf> {
+        let (Some(dir), Some(name)) = (self.path.parent(), self.path.file_name()) else {
+            return Vec::new();
+        };
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let prefix = format!(".{}.tmp-", name.to_string_lossy());
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return Vec::new();
+        };
+        entries
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .map(|e| e.path())
+            .filter(|p| std::fs::remove_file(p).is_ok())
+            .collect()
+    }
+
     /// Where the file is.
     pub fn path(&self) -> &Path {
         &self.path
@@ -130,4 +202,10 @@ impl SessionStore {
             .map_err(|e| Error::data(&self.path, format!("cannot encode session: {e}")))?;
         write_atomic(&self.path, &json)
     }
+}
+
+/// The exclusive lock of an open session ([`SessionStore::lock`]); released when dropped.
+#[derive(Debug)]
+pub struct SessionLock {
+    _file: std::fs::File,
 }

@@ -112,6 +112,10 @@ pub struct App {
     pub hyperlinks: bool,
     /// Set once the loop should end.
     pub quit: bool,
+    /// A complete ranking whose save failed (shown as NOT SAVED until a retry succeeds).
+    pub unsaved: bool,
+    /// `q` was pressed once with an unsaved ranking: a second `q` quits without it.
+    quit_asked: bool,
     dataset: Arc<Dataset>,
     features: Arc<Features>,
     submitted_at: Option<Instant>,
@@ -167,6 +171,8 @@ impl App {
             study: None,
             hyperlinks: false,
             quit: false,
+            unsaved: false,
+            quit_asked: false,
             dataset,
             features,
             submitted_at: None,
@@ -186,9 +192,19 @@ impl App {
     /// Applies an action; returns what the loop must do.
     pub fn update(&mut self, action: Action) -> Effect {
         if action == Action::Quit {
+            if self.unsaved && !self.quit_asked {
+                // Never drop an answer silently: ask once.
+                self.quit_asked = true;
+                self.status = Some(
+                    "the last ranking is NOT SAVED: q again quits without it, Enter retries the save"
+                        .into(),
+                );
+                return Effect::None;
+            }
             self.quit = true;
             return Effect::Quit;
         }
+        self.quit_asked = false;
         if self.help {
             // Any key closes the help; `?` too.
             self.help = false;
@@ -321,6 +337,7 @@ impl App {
         self.generation = generation;
         self.worker = WorkerState::Busy(Stage::Sampling);
         self.submitted_at = Some(now);
+        self.unsaved = false;
         self.status = Some(format!("saved ranking {}", self.answers));
     }
 
