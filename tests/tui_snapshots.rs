@@ -108,3 +108,26 @@ fn study_done() {
         insta::assert_snapshot!(format!("study_done_{w}x{h}"), screen);
     }
 }
+
+#[test]
+fn every_row_shows_at_the_smallest_accepted_size() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 3);
+    let (app, _, _) = run_script(&mut store, 80, 24, keys(""), Drive::Sync);
+    let ids = app.query.as_ref().expect("a query").ids.clone();
+    for w in [40, 60, 99] {
+        let mut t = Terminal::new(TestBackend::new(w, 19)).expect("terminal");
+        t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+        assert!(t.backend().to_string().contains("too small"), "{w}×19");
+        let mut t = Terminal::new(TestBackend::new(w, 20)).expect("terminal");
+        t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+        let screen = t.backend().to_string();
+        for (r, id) in ids.iter().enumerate() {
+            let shown: String = id.chars().take(6).collect();
+            assert!(
+                screen.contains(&shown),
+                "row {r} ({id}) missing at {w}×20:\n{screen}"
+            );
+        }
+    }
+}

@@ -1,7 +1,10 @@
 //! `annotate`, `export` and `report`: the annotation session commands.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+use signal_hook::iterator::Signals;
 use std::sync::mpsc;
 use std::sync::Arc;
 
@@ -125,7 +128,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         require_terminal()?;
     }
     let (mut store, set) = open_session(&args)?;
-    let _lock = store.lock()?;
+    let lock = store.lock()?;
     require_terminal()?;
     for stray in store.remove_stray_temporaries() {
         eprintln!(
@@ -140,6 +143,23 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let mut app = App::for_session(&store, &learner);
     app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
     let (tx, rx) = mpsc::channel();
+    // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is
+    // already saved, the terminal is restored, and the exit status is 128 + the signal.
+    let caught = Arc::new(AtomicI32::new(0));
+    let mut signals = Signals::new([SIGTERM, SIGHUP, SIGINT]).context("cannot watch signals")?;
+    let signal_handle = signals.handle();
+    {
+        let (caught, tx) = (Arc::clone(&caught), tx.clone());
+        std::thread::Builder::new()
+            .name("signals".into())
+            .spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    caught.store(signal, Ordering::SeqCst);
+                    let _ = tx.send(Event::Closed);
+                }
+            })
+            .context("cannot start the signal thread")?;
+    }
     let notify_tx = tx.clone();
     let mut worker = Worker::spawn(learner, move |e| {
         let _ = notify_tx.send(Event::Worker(e));
@@ -174,7 +194,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
             };
             tui::run(&mut terminal, &mut app, &mut events, &mut ctx)
         })();
-        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        stop.store(true, Ordering::SeqCst);
         let _ = input.join();
         let left = guard.leave();
         result.and(left)
@@ -182,6 +202,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     // Cancels work in progress and joins the thread (at most one stage).
     worker.cancel();
     drop(worker);
+    signal_handle.close();
     result.context("the terminal interface failed")?;
     let n = store.file().queries.len();
     if app.unsaved {
@@ -206,7 +227,13 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
             store.path().display()
         );
     }
-    Ok(())
+    match caught.load(Ordering::SeqCst) {
+        0 => Ok(()),
+        signal => {
+            drop(lock);
+            std::process::exit(128 + signal)
+        }
+    }
 }
 
 /// Fails, before the terminal is touched, when standard input or output is not a terminal.

@@ -18,7 +18,8 @@ use super::app::App;
 
 /// Below this the screen shows only a note.
 pub const MIN_WIDTH: u16 = 40;
-/// Below this the screen shows only a note.
+/// Below this the screen shows only a note (and below the height that shows every row of a
+/// query, K + 14 lines on narrow screens).
 pub const MIN_HEIGHT: u16 = 12;
 /// From this width on, the highlighted row's features get their own pane beside the rows.
 pub const WIDE: u16 = 100;
@@ -68,11 +69,18 @@ fn show_controls(buf: &mut Buffer, area: Rect) {
 impl App {
     /// Draws every panel; returns the trajectory table's area (where the links go), if drawn.
     fn draw(&self, area: Rect, buf: &mut Buffer) -> Option<Rect> {
-        if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        let k = self.info.query_size as u16;
+        let d = self.feature_names.len() as u16;
+        let wide = area.width >= WIDE;
+        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
+        let detail_h = if wide { 0 } else { 3 };
+        // Every trajectory row must be visible: the minimum height follows from the layout.
+        let min_height = MIN_HEIGHT.max(table_h + detail_h + 8);
+        if area.width < MIN_WIDTH || area.height < min_height {
             Paragraph::new(vec![
                 Line::styled("terminal too small", BAD),
                 Line::raw(format!(
-                    "{}×{}, need {MIN_WIDTH}×{MIN_HEIGHT}; q quits",
+                    "{}×{}, need {MIN_WIDTH}×{min_height} to show all {k} rows; q quits",
                     area.width, area.height
                 )),
             ])
@@ -84,11 +92,6 @@ impl App {
             help::render(self, area, buf);
             return None;
         }
-        let k = self.info.query_size as u16;
-        let d = self.feature_names.len() as u16;
-        let wide = area.width >= WIDE;
-        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
-        let detail_h = if wide { 0 } else { 3 };
         let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
             Constraint::Length(1),
             Constraint::Length(1),
