@@ -161,3 +161,26 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
         t
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_control_character_survives_the_drawing() {
+        let area = Rect::new(0, 0, 30, 1);
+        let mut buf = Buffer::empty(area);
+        Paragraph::new("id\x1b]2;owned\x07 \x1b[2J\rX").render(area, &mut buf);
+        assert!(
+            buf.content().iter().any(|c| c.symbol().contains('\x1b')),
+            "ratatui keeps them in the cells, so the pass is needed"
+        );
+        show_controls(&mut buf, area);
+        let text: String = buf.content().iter().map(|c| c.symbol()).collect();
+        assert!(!text.chars().any(char::is_control), "{text:?}");
+        assert!(
+            text.contains('␛') && text.contains('␇') && text.contains('␍'),
+            "{text}"
+        );
+    }
+}
