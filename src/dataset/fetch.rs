@@ -31,6 +31,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::num::round_to;
+
+/// Fetch's files never show "-0.0" (as generated): [`round_to`] plus `0.0`.
+fn fetch_round(x: f64, decimals: i32) -> f64 {
+    round_to(x, decimals) + 0.0
+}
 use crate::sim::fetch::kinematics::{
     forward, solve_ik, ArmConfig, IkOptions, IkSolution, IkTarget, HOME,
 };
@@ -368,7 +373,7 @@ fn ballistic(p0: [f64; 3], v0: [f64; 3], dt: f64, floor: f64) -> [f64; 3] {
 }
 
 fn round3(p: [f64; 3]) -> [f64; 3] {
-    p.map(|v| round_to(v, 4))
+    p.map(|v| fetch_round(v, 4))
 }
 
 /// Which middle-shelf fruit a bad placement knocks off: the one nearest (in y) to the banana's
@@ -492,9 +497,9 @@ fn motion(
     for k in 0..n {
         let t = (k as f64 / params.rate_hz).min(total);
         let c = config_at(t);
-        m.torso.push(round_to(c.torso, 4));
-        m.joints.push(c.joints.map(|v| round_to(v, 4)));
-        m.gripper.push(round_to(c.gripper, 4));
+        m.torso.push(fetch_round(c.torso, 4));
+        m.joints.push(c.joints.map(|v| fetch_round(v, 4)));
+        m.gripper.push(fetch_round(c.gripper, 4));
         let held = t >= t_grasp && t < t_drop;
         let banana = if t < t_grasp {
             BANANA_REST
@@ -592,8 +597,8 @@ pub fn generate_with(params: &FetchParams) -> FetchSet {
         "success_rule": "risk = speed + |grasp - width|; middle shelf: success iff risk <= 0.5 (else a fruit is knocked off); top/bottom: success iff risk < 1.5 (else the banana hits the side post and falls)",
         "joint_names": crate::sim::fetch::JOINT_NAMES,
         "frames": frames,
-        "max_ik_position_error_m": round_to(max_pos_err, 6),
-        "max_ik_orientation_error_rad": round_to(max_rot_err, 6),
+        "max_ik_position_error_m": fetch_round(max_pos_err, 6),
+        "max_ik_orientation_error_rad": fetch_round(max_rot_err, 6),
     });
     FetchSet {
         feature_names: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
@@ -775,8 +780,8 @@ mod tests {
             // Starts and ends at home with the banana not held.
             assert!(!m.banana_held[0] && !m.banana_held[n - 1]);
             assert_eq!(m.banana[0], round3(BANANA_REST));
-            assert_eq!(m.joints[0], HOME.joints.map(|v| round_to(v, 4)));
-            assert_eq!(m.joints[n - 1], HOME.joints.map(|v| round_to(v, 4)));
+            assert_eq!(m.joints[0], HOME.joints.map(|v| fetch_round(v, 4)));
+            assert_eq!(m.joints[n - 1], HOME.joints.map(|v| fetch_round(v, 4)));
             assert!(m.banana_held.iter().any(|&h| h));
             let shelf = shelf_of(&t.shelf);
             let end = m.banana[n - 1];
