@@ -19,10 +19,12 @@ fn count_in(s: &str, lo: usize, hi: usize, why: &str) -> Result<usize, String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{s}` is not a whole number"))?;
-    match (n < lo, n > hi) {
-        (false, false) => Ok(n),
-        _ if hi == usize::MAX => Err(format!("must be at least {lo}")),
-        _ => Err(format!("must be {lo} to {hi}{why}")),
+    if (lo..=hi).contains(&n) {
+        Ok(n)
+    } else if hi == usize::MAX {
+        Err(format!("must be at least {lo}"))
+    } else {
+        Err(format!("must be {lo} to {hi}{why}"))
     }
 }
 
@@ -176,6 +178,7 @@ pub struct SimulateArgs {
     #[arg(
         long,
         value_enum,
+        ignore_case = true,
         value_delimiter = ',',
         default_value = "ig,random,volume"
     )]
@@ -269,7 +272,7 @@ pub struct AnnotateArgs {
     #[arg(long)]
     pub session: Option<PathBuf>,
     /// Query method (default: ig).
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum, ignore_case = true)]
     pub method: Option<Method>,
     /// The paper's user-study protocol: 15 ig + 15 random queries shuffled, then 10 evaluation.
     #[arg(long)]

@@ -24,9 +24,10 @@ use crate::{Error, Result};
 pub enum Method {
     /// Maximise the estimated mutual information I(X; Θ | Q, D) (Eq. 5).
     #[serde(rename = "ig")]
-    #[value(name = "ig")]
+    #[value(name = "ig", aliases = ["infogain", "info-gain", "information-gain"])]
     InfoGain,
     /// Minimise the expected posterior predictive probability of the answer (App. F.2).
+    #[value(aliases = ["volume-removal", "vr"])]
     Volume,
     /// K distinct items uniformly at random (App. F.1).
     Random,

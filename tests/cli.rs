@@ -356,3 +356,15 @@ fn control_characters_in_ids_never_reach_the_terminal() {
     assert!(!text.contains('\x1b') && !text.contains('\x07'), "{text:?}");
     assert!(text.contains("\\x1b]2;pwned\\x07"), "{text}");
 }
+
+#[test]
+fn method_names_keep_their_aliases() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 20);
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--runs", "1", "--queries", "1"])
+        .args(["--eval-queries", "2", "--methods", "VR,Info-Gain"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("volume"));
+}

@@ -31,11 +31,6 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::num::round_to;
-
-/// Fetch's files never show "-0.0" (as generated): [`round_to`] plus `0.0`.
-fn fetch_round(x: f64, decimals: i32) -> f64 {
-    round_to(x, decimals) + 0.0
-}
 use crate::sim::fetch::kinematics::{
     forward, solve_ik, ArmConfig, IkOptions, IkSolution, IkTarget, HOME,
 };
@@ -43,6 +38,11 @@ use crate::sim::fetch::scene::{
     grasp_point, middle_shelf_fruit, placement_point, ShelfId, BANANA_HALF_THICKNESS, BANANA_REST,
     BANANA_SIZE, FRUIT_RADIUS, GRASP_HEADING, SHELF_FRONT_X, SHELF_HEADING,
 };
+
+/// Fetch's files never show "-0.0" (as generated): [`round_to`] plus `0.0`.
+fn fetch_round(x: f64, decimals: i32) -> f64 {
+    round_to(x, decimals) + 0.0
+}
 
 /// The three movement speeds y_speed.
 pub const SPEEDS: [f64; 3] = [0.0, 0.5, 1.0];

@@ -143,28 +143,10 @@ impl SessionStore {
         Ok(SessionLock { _file: file })
     }
 
-    /// Removes the temporary files that a save killed mid-way left beside the session
-    /// (`.NAME.tmp-PID-N`, see [`write_atomic`]); the session itself always holds the last
-    /// complete save. Returns what was removed.
+    /// Removes the temporary files that a save killed mid-way left beside the session (see
+    /// [`crate::fsutil::remove_stray_temporaries`]). Returns what was removed.
     pub fn remove_stray_temporaries(&self) -> Vec<PathBuf> {
-        let (Some(dir), Some(name)) = (self.path.parent(), self.path.file_name()) else {
-            return Vec::new();
-        };
-        let dir = if dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            dir
-        };
-        let prefix = format!(".{}.tmp-", name.to_string_lossy());
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            return Vec::new();
-        };
-        entries
-            .flatten()
-            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-            .map(|e| e.path())
-            .filter(|p| std::fs::remove_file(p).is_ok())
-            .collect()
+        crate::fsutil::remove_stray_temporaries(&self.path)
     }
 
     /// Where the file is.
