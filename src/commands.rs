@@ -85,7 +85,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     let config = SimConfig {
         dataset: set.name.clone(),
         query_size: engine.query_size,
-        truth_prior: engine.prior.clone(),
+        truth_prior: engine.prior,
         arms: methods
             .into_iter()
             .map(|m| Arm::method(m, engine.clone()))

@@ -100,3 +100,43 @@ fn resume_reproduces_the_next_query_for_every_prefix() {
         assert_eq!(step.instruction, expected.instruction, "instruction {n}");
     }
 }
+
+/// A set of exactly K items has one distinct query: after it the session is complete, not failed.
+#[test]
+fn a_set_of_k_items_completes_after_its_only_query() {
+    use mixrank::engine::EngineConfig;
+    use mixrank::model::Answer;
+    use mixrank::query::Method;
+    use mixrank::session::SessionConfig;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("six.csv");
+    let rows: String = (0..6)
+        .map(|i| format!("t{i},{}\n", i as f64 * 0.5))
+        .collect();
+    std::fs::write(&csv, format!("id,a\n{rows}")).unwrap();
+    let set = std::sync::Arc::new(mixrank::dataset::load_file(&csv).unwrap());
+    let config = SessionConfig {
+        method: Method::InfoGain,
+        study: false,
+        seed: 1,
+        engine: EngineConfig::default(),
+    };
+    let mut engines = SessionEngines::new(set, config).unwrap();
+    assert!(!engines.is_complete());
+    let step = engines
+        .step(&|| false, &mut |_| {})
+        .unwrap()
+        .expect("the only query");
+    let query = step.selection.query.clone();
+    engines
+        .add(
+            step.role,
+            Answer {
+                ranking: query.clone(),
+                query,
+            },
+        )
+        .unwrap();
+    assert!(engines.is_complete());
+    assert!(engines.step(&|| false, &mut |_| {}).unwrap().is_none());
+}

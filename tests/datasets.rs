@@ -293,3 +293,25 @@ fn simulate_runs_on_bundled_sets() {
             .stdout(predicate::str::contains(format!("dataset {name}")));
     }
 }
+
+#[test]
+fn bad_text_gets_a_line_and_blank_names_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = |name: &str, bytes: &[u8], want: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        let err = dataset::load_file(&p).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(want), "{err}");
+    };
+    bad(
+        "latin1.csv",
+        b"id,a\nx,1\ny\xe9,2\n",
+        "line 3, column 2: not UTF-8 text (byte 0xe9)",
+    );
+    bad("blank.csv", b"id,a\n   ,1\ny,2\n", "trajectory 0: empty id");
+    bad(
+        "noname.json",
+        br#"{"feature_names":["a"," "],"trajectories":[{"id":"x","features":[1,2]},{"id":"y","features":[3,4]}]}"#,
+        "feature 1: empty name",
+    );
+}

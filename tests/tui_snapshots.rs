@@ -131,3 +131,30 @@ fn every_row_shows_at_the_smallest_accepted_size() {
         }
     }
 }
+
+#[test]
+fn a_long_status_wraps_instead_of_being_cut() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 3);
+    let (mut app, _, _) = run_script(&mut store, 80, 24, keys(""), Drive::Sync);
+    app.status = Some(format!(
+        "no Rerun viewer (`rerun`) on PATH. The recording is /home/someone/.cache/mixrank/\
+         recordings/{}/p9_r099.rrd. Get the viewer with `pip install rerun-sdk==0.36.3` END",
+        "0123456789abcdef".repeat(2)
+    ));
+    for (w, h) in [(80, 24), (120, 36)] {
+        let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+        t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+        let screen = t.backend().to_string();
+        assert!(
+            screen.contains("END"),
+            "{w}×{h}: the message's end is cut:\n{screen}"
+        );
+        let ids = &app.query.as_ref().unwrap().ids;
+        let last: String = ids[ids.len() - 1].chars().take(6).collect();
+        assert!(
+            screen.contains(&last),
+            "{w}×{h}: the last row is gone:\n{screen}"
+        );
+    }
+}

@@ -180,7 +180,26 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
 }
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        // Name the line and column of the first bad byte, as for any other bad input.
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = at
+            - before
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1)
+            + 1;
+        Error::data(
+            path,
+            format!(
+                "line {line}, column {column}: not UTF-8 text (byte 0x{:02x})",
+                e.as_bytes()[at]
+            ),
+        )
+    })
 }
 
 fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
@@ -262,7 +281,10 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
         return Err(Error::data(path, "no feature names"));
     }
     let mut names = HashSet::new();
-    for name in &dataset.feature_names {
+    for (f, name) in dataset.feature_names.iter().enumerate() {
+        if name.trim().is_empty() {
+            return Err(Error::data(path, format!("feature {f}: empty name")));
+        }
         if !names.insert(name) {
             return Err(Error::data(
                 path,
@@ -281,7 +303,7 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
     }
     let mut ids = HashSet::new();
     for (row, t) in dataset.trajectories.iter().enumerate() {
-        if t.id.is_empty() {
+        if t.id.trim().is_empty() {
             return Err(Error::data(path, format!("trajectory {row}: empty id")));
         }
         if !ids.insert(t.id.as_str()) {

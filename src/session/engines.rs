@@ -137,9 +137,17 @@ impl SessionEngines {
         self.schedule.as_ref().map(Vec::len)
     }
 
-    /// Whether every query of a study was answered.
+    /// Whether the session has ended: every query of a study answered, or every distinct query
+    /// of the set asked.
     pub fn is_complete(&self) -> bool {
-        self.total().is_some_and(|t| self.answers.len() >= t)
+        match self.total() {
+            Some(total) => self.answers.len() >= total,
+            // An ordinary session ends when every distinct query of the set has been asked.
+            None => {
+                let k = self.config.engine.query_size;
+                self.all_asked.len() as u128 >= crate::query::binomial(self.features.n(), k)
+            }
+        }
     }
 
     /// The role of query `index`.

@@ -92,13 +92,17 @@ impl App {
             help::render(self, area, buf);
             return None;
         }
+        // A long status wraps into lines taken from the panels below the rows (4 lines at the
+        // minimum height, of which 2 may go), never from the rows themselves.
+        let spare = area.height - min_height + 2;
+        let state_h = status::height(self, area.width).min(1 + spare);
         let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
             Constraint::Length(1),
             Constraint::Length(1),
             Constraint::Length(table_h),
             Constraint::Length(detail_h),
-            Constraint::Min(4),
-            Constraint::Length(1),
+            Constraint::Min(2),
+            Constraint::Length(state_h),
             Constraint::Length(1),
         ])
         .areas(area);

@@ -29,24 +29,30 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             _ => app.info.method.to_string(),
         }
     };
-    let fixed = app.info.dataset.len() + query.len() + method.len() + 30;
-    let room = (area.width as usize).saturating_sub(fixed).max(8);
+    let dataset = crate::text::escape_control(&app.info.dataset).into_owned();
+    let answers = format!("{} answers", app.answers);
     let sep = Span::styled(" · ", DIM);
-    let line = Line::from(vec![
-        Span::styled(" mixrank ", TITLE),
-        Span::raw(crate::text::escape_control(&app.info.dataset).into_owned()),
-        sep.clone(),
-        Span::styled(
-            cut(&crate::text::escape_control(&app.info.session_path), room),
-            DIM,
-        ),
+    // Everything but the session path, which is cut to the room left (and left out below 4).
+    let fixed = [" mixrank ", &dataset, &query, &method, &answers]
+        .iter()
+        .map(|s| s.chars().count())
+        .sum::<usize>()
+        + 3 * sep.content.chars().count();
+    let room = (area.width as usize).saturating_sub(fixed + sep.content.chars().count());
+    let mut spans = vec![Span::styled(" mixrank ", TITLE), Span::raw(dataset)];
+    if room >= 4 {
+        let path = crate::text::escape_control(&app.info.session_path);
+        spans.extend([sep.clone(), Span::styled(cut(&path, room), DIM)]);
+    }
+    spans.extend([
         sep.clone(),
         Span::raw(query),
         sep.clone(),
         Span::raw(method),
         sep,
-        Span::raw(format!("{} answers", app.answers)),
+        Span::raw(answers),
     ]);
+    let line = Line::from(spans);
     Paragraph::new(line).render(area, buf);
 }
 

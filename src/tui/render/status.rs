@@ -10,7 +10,43 @@ use crate::session::Stage;
 use crate::tui::app::{App, WorkerState};
 use crate::tui::keymap;
 
+/// The most lines the status may take; a longer message (a path, an install command) wraps
+/// into them instead of being cut at the screen's edge.
+const MAX_LINES: u16 = 3;
+
+/// How many lines the status needs at `width` (1 to [`MAX_LINES`]).
+pub(super) fn height(app: &App, width: u16) -> u16 {
+    (wrapped(status_line(app), width).len() as u16).clamp(1, MAX_LINES)
+}
+
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    Paragraph::new(wrapped(status_line(app), area.width)).render(area, buf);
+}
+
+/// `line` cut into lines of exactly `width` characters (the last one shorter), styles kept: a
+/// path has no spaces to wrap at, so this breaks anywhere and its line count is exact.
+fn wrapped(line: Line<'static>, width: u16) -> Vec<Line<'static>> {
+    let width = usize::from(width.max(1));
+    let mut lines = vec![Line::default()];
+    let mut used = 0;
+    for span in line.spans {
+        let mut chars = span.content.chars().peekable();
+        while chars.peek().is_some() {
+            if used == width {
+                lines.push(Line::default());
+                used = 0;
+            }
+            let piece: String = chars.by_ref().take(width - used).collect();
+            used += piece.chars().count();
+            if let Some(last) = lines.last_mut() {
+                last.spans.push(Span::styled(piece, span.style));
+            }
+        }
+    }
+    lines
+}
+
+fn status_line(app: &App) -> Line<'static> {
     let spin = SPINNER[app.spinner % SPINNER.len()];
     let mut spans = match &app.worker {
         WorkerState::Starting => vec![Span::raw(format!(" {spin} starting"))],
@@ -38,7 +74,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         spans.push(Span::raw(" · "));
         spans.push(Span::raw(crate::text::escape_control(s).into_owned()));
     }
-    Paragraph::new(Line::from(spans)).render(area, buf);
+    Line::from(spans)
 }
 
 pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer) {
