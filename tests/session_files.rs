@@ -346,3 +346,38 @@ fn study_protocol_and_report() {
             "| lunar_lander | study sessions (2) |",
         ));
 }
+
+#[test]
+fn huge_finite_features_make_a_session_that_reads_back() {
+    use mixrank::engine::EngineConfig;
+    use mixrank::query::Method;
+    use mixrank::session::SessionConfig;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = dir.path().join("huge.csv");
+    let rows: String = (0..8)
+        .map(|i| format!("t{i},{}e154,{}\n", if i % 2 == 0 { 2 } else { -2 }, i))
+        .collect();
+    std::fs::write(&csv, format!("id,big,small\n{rows}t8,1.7e308,9\n")).unwrap();
+    let set = dataset::load_file(&csv).unwrap();
+    assert!(set
+        .standardizer()
+        .std
+        .iter()
+        .all(|s| s.is_finite() && *s > 0.0));
+    let config = SessionConfig {
+        method: Method::InfoGain,
+        study: false,
+        seed: 1,
+        engine: EngineConfig::default(),
+    };
+    let path = dir.path().join("s.json");
+    let store = SessionStore::create(&path, &set, csv.to_str().unwrap(), config).unwrap();
+    drop(store);
+    let store = SessionStore::open(&path, &set).expect("resumes");
+    let model = mixrank::session::export_json(&store, std::sync::Arc::new(set)).expect("exports");
+    assert!(
+        model["standardizer"]["std"][0].is_f64(),
+        "{}",
+        model["standardizer"]
+    );
+}

@@ -175,3 +175,77 @@ fn kill_9_never_loses_a_confirmed_answer() {
          their kill, {before_saved} kills before an answer was stored; none lost, no duplicate"
     );
 }
+
+/// SIGTERM, SIGHUP and SIGINT sent to the process (not typed): it exits with 128 + the signal,
+/// the pane is back on the normal screen with the cursor shown, and the ranking submitted before
+/// is kept. Ignored by default (needs tmux): `cargo test --release --test soak -- --ignored`.
+#[test]
+#[ignore]
+fn signals_save_and_restore_the_terminal() {
+    let bin = env!("CARGO_BIN_EXE_mixrank");
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("sig.json");
+    for (answers, (name, number)) in [("TERM", 15), ("HUP", 1), ("INT", 2)]
+        .into_iter()
+        .enumerate()
+    {
+        let rc = dir.path().join(format!("rc-{name}"));
+        let cmd = format!(
+            "{bin} annotate --seed 1 --session {}; echo $? > {}; sleep 30",
+            session.display(),
+            rc.display()
+        );
+        tmux(&["kill-session", "-t", TMUX]);
+        tmux(&[
+            "new-session",
+            "-d",
+            "-s",
+            TMUX,
+            "-x",
+            "100",
+            "-y",
+            "30",
+            &cmd,
+        ]);
+        assert!(
+            wait_for("● ready", Duration::from_secs(20)).is_some(),
+            "{}",
+            screen()
+        );
+        for key in ["3", "1", "2", "6", "4", "Enter"] {
+            tmux(&["send-keys", "-t", TMUX, key]);
+        }
+        let saved = format!("saved ranking {}", answers + 1);
+        assert!(
+            wait_for(&saved, Duration::from_secs(10)).is_some(),
+            "{}",
+            screen()
+        );
+        let pid = mixrank_pid().expect("mixrank runs");
+        Command::new("kill")
+            .args([&format!("-{name}"), &pid.to_string()])
+            .status()
+            .unwrap();
+        let start = Instant::now();
+        while !rc.exists() && start.elapsed().as_secs() < 10 {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let status = std::fs::read_to_string(&rc).expect("mixrank exited");
+        assert_eq!(status.trim(), (128 + number).to_string(), "SIG{name}");
+        let flags = tmux(&[
+            "display",
+            "-p",
+            "-t",
+            TMUX,
+            "#{alternate_on} #{cursor_flag}",
+        ]);
+        assert_eq!(
+            flags.trim(),
+            "0 1",
+            "SIG{name}: alternate screen / cursor left as is"
+        );
+        let file = SessionStore::read(&session).unwrap();
+        assert_eq!(file.queries.len(), answers + 1, "SIG{name}");
+    }
+    tmux(&["kill-session", "-t", TMUX]);
+}
