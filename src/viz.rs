@@ -570,4 +570,21 @@ mod tests {
         let s: String = "a/b c:d_e-1.2".chars().map(sanitize).collect();
         assert_eq!(s, "a_b_c_d_e-1.2");
     }
+
+    #[test]
+    fn texts_in_recordings_show_control_characters_written_out() {
+        let dir = std::env::temp_dir().join(format!("mixrank-viz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = dir.join("evil.csv");
+        std::fs::write(&csv, "id,a\x1b]2;x\x07,b\nt\x1b[2J,1,2\nu,3,4\n").unwrap();
+        let set = Arc::new(crate::dataset::load_file(&csv).unwrap());
+        let rec = Recorder::new(set, Some(dir.join("cache"))).unwrap();
+        let text = rec.features_markdown("t\x1b[2J", "label");
+        assert!(!text.contains('\x1b') && !text.contains('\x07'), "{text:?}");
+        assert!(
+            text.contains("t\\x1b[2J") && text.contains("a\\x1b]2;x\\x07"),
+            "{text}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
