@@ -375,6 +375,9 @@ fn record_command(args: RecordArgs) -> Result<()> {
     if args.open {
         match viz::open_in_viewer(&path) {
             OpenOutcome::Spawned { pid } => eprintln!("opened in the Rerun viewer (pid {pid})"),
+            OpenOutcome::SentToRunningViewer => {
+                eprintln!("sent to the Rerun viewer already running")
+            }
             OpenOutcome::NoViewer { message } => eprintln!("{message}"),
         }
     }

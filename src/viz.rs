@@ -33,8 +33,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, Tabs,
-    TextDocumentView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, TextDocumentView,
+    TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use sha2::{Digest, Sha256};
@@ -48,9 +48,11 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 1;
+pub const RECORDING_FORMAT_VERSION: u32 = 2;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
+/// Entity of a query's feature comparison table.
+const COMPARISON: &str = "query/compared";
 /// Environment variable that overrides the cache folder.
 pub const CACHE_DIR_ENV: &str = "MIXRANK_CACHE_DIR";
 
@@ -86,6 +88,10 @@ pub struct RecordingSummary {
     pub timelines: BTreeMap<String, (i64, i64)>,
     /// Whether a blueprint (the viewer layout) is included.
     pub has_blueprint: bool,
+    /// The application id the recording is filed under (the viewer keeps one layout per id).
+    pub application_id: String,
+    /// The recording's name, as the viewer lists it.
+    pub recording_name: Option<String>,
     /// The note the recording would carry.
     pub note: Option<String>,
 }
@@ -138,6 +144,32 @@ impl Subject<'_> {
         match self {
             Subject::Trajectory(_) => "trajectory".into(),
             Subject::Query(_) => format!("query/{}", index + 1),
+        }
+    }
+
+    /// The viewer keeps one active layout per application id, so recordings that share an id
+    /// must share their layout: one id per set and kind (a trajectory, or a query of K).
+    /// Rerun turns characters it does not allow (dots among them) into `-` and adds a short
+    /// hash of the original.
+    fn application_id(&self, set: &str) -> String {
+        match self {
+            Subject::Trajectory(_) => format!("mixrank_{set}_trajectory"),
+            Subject::Query(ids) => format!("mixrank_{set}_query_of_{}", ids.len()),
+        }
+    }
+
+    /// What the viewer lists the recording as: the set and the ids.
+    fn recording_name(&self, set: &str) -> String {
+        let shown = |id: &str| crate::text::escape_control(id).into_owned();
+        match self {
+            Subject::Trajectory(id) => format!("{set}: {}", shown(id)),
+            Subject::Query(ids) => format!(
+                "{set} query: {}",
+                ids.iter()
+                    .map(|id| shown(id))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         }
     }
 }
@@ -316,8 +348,15 @@ impl Recorder {
             ..Default::default()
         };
         for msg in storage.take() {
-            let rerun::log::LogMsg::ArrowMsg(store, arrow) = &msg else {
-                continue;
+            let (store, arrow) = match &msg {
+                rerun::log::LogMsg::SetStoreInfo(info)
+                    if info.info.store_id.kind() == rerun::StoreKind::Recording =>
+                {
+                    summary.application_id = info.info.store_id.application_id().to_string();
+                    continue;
+                }
+                rerun::log::LogMsg::ArrowMsg(store, arrow) => (store, arrow),
+                _ => continue,
             };
             if store.kind() == rerun::StoreKind::Blueprint {
                 summary.has_blueprint = true;
@@ -327,6 +366,15 @@ impl Recorder {
                 .map_err(|e| recording_error(&self.describe(sel), e))?;
             let path = chunk.entity_path().to_string();
             let path = path.trim_start_matches('/').to_string();
+            if path.starts_with("__properties") {
+                summary.recording_name = chunk
+                    .iter_slices::<String>("RecordingInfo:name".into())
+                    .flatten()
+                    .map(|s| s.to_string())
+                    .last()
+                    .or(summary.recording_name.take());
+                continue;
+            }
             if chunk.is_static() {
                 summary.static_paths.insert(path.clone());
             }
@@ -362,12 +410,20 @@ impl Recorder {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| self.key.clone());
-        let (rec, storage) = RecordingStreamBuilder::new("mixrank")
+        let set = &self.dataset.name;
+        let err = |e| recording_error(&self.describe(sel), e);
+        let app = rerun::ApplicationId::try_new(sel.application_id(set))
+            .map_err(|e| recording_error(&self.describe(sel), e))?;
+        let (rec, storage) = RecordingStreamBuilder::new(app)
             .recording_id(recording_id)
             .memory()
-            .map_err(|e| recording_error(&self.describe(sel), e))?;
+            .map_err(err)?;
         // One timeline only: wall-clock `log_time` would be noise beside the motion's time.
         rec.set_log_time_enabled(false);
+        // A fixed recording id stops the builder from sending the name (and a start time that
+        // would make the file differ from run to run), so the name is sent alone.
+        rec.send_recording_name(sel.recording_name(set))
+            .map_err(err)?;
         Ok((rec, storage))
     }
 
@@ -383,7 +439,19 @@ impl Recorder {
         if self.motion.is_none() {
             points::log_set(rec, &self.dataset).map_err(err)?;
         }
-        for (i, (id, prefix)) in ids.iter().zip(&prefixes).enumerate() {
+        let motions: Vec<Option<Motion<'_>>> = ids
+            .iter()
+            .map(|id| self.motion.as_ref().and_then(|m| m.get(id)))
+            .collect();
+        let lunar_bounds = lunar::bounds(motions.iter().filter_map(|m| match m {
+            Some(Motion::LunarLander(m)) => Some(*m),
+            _ => None,
+        }));
+        let fetch_bounds = fetch::bounds(motions.iter().filter_map(|m| match m {
+            Some(Motion::Fetch(m)) => Some(*m),
+            _ => None,
+        }));
+        for (i, ((id, prefix), motion)) in ids.iter().zip(&prefixes).zip(&motions).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             // Labels and texts quote the id: shown with its control characters written out.
             let shown = crate::text::escape_control(id);
@@ -396,15 +464,67 @@ impl Recorder {
                 &rerun::TextDocument::from_markdown(self.features_markdown(id, &label)),
             )
             .map_err(err)?;
-            match self.motion.as_ref().and_then(|m| m.get(id)) {
-                Some(Motion::LunarLander(m)) => lunar::log(rec, prefix, m, color, &label),
-                Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label),
+            match motion {
+                Some(Motion::LunarLander(m)) => {
+                    lunar::log(rec, prefix, m, color, &label, lunar_bounds)
+                }
+                Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label, fetch_bounds),
                 None => points::log_item(rec, prefix, &self.dataset, id, color, &label),
             }
             .map_err(err)?;
             rec.reset_time();
         }
+        if ids.len() > 1 {
+            rec.log_static(
+                COMPARISON,
+                &rerun::TextDocument::from_markdown(self.comparison_markdown(&ids)),
+            )
+            .map_err(err)?;
+        }
         Ok(())
+    }
+
+    /// A query's features side by side: one row per feature, one column per trajectory, the
+    /// highest value of each row in bold and the lowest in italics (ranking is comparing).
+    fn comparison_markdown(&self, ids: &[&str]) -> String {
+        use std::fmt::Write as _;
+        let set = &self.dataset;
+        let esc = crate::text::escape_control;
+        let rows: Vec<&[f64]> = ids
+            .iter()
+            .filter_map(|id| set.index_of(id))
+            .map(|i| set.trajectories[i].features.as_slice())
+            .collect();
+        let mut s = format!(
+            "## query of {} in `{}`\n\n| feature |",
+            ids.len(),
+            esc(&set.name)
+        );
+        for (i, id) in ids.iter().enumerate() {
+            let _ = write!(s, " {}: `{}` |", i + 1, esc(id));
+        }
+        s.push_str("\n|---|");
+        s.push_str(&"---:|".repeat(ids.len()));
+        s.push('\n');
+        for (f, name) in set.feature_names.iter().enumerate() {
+            let values: Vec<f64> = rows.iter().map(|r| r[f]).collect();
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let _ = write!(s, "| {} |", esc(name));
+            for v in values {
+                let cell = format!("{v:.3}");
+                let _ = if hi > lo && v == hi {
+                    write!(s, " **{cell}** |")
+                } else if hi > lo && v == lo {
+                    write!(s, " *{cell}* |")
+                } else {
+                    write!(s, " {cell} |")
+                };
+            }
+            s.push('\n');
+        }
+        s.push_str("\nbold: highest of the row · italics: lowest\n");
+        s
     }
 
     /// The layout: one spatial view per trajectory side by side, the time series below, the
@@ -412,11 +532,13 @@ impl Recorder {
     fn blueprint(&self, ids: &[&str], prefixes: &[String]) -> Blueprint {
         let is_lunar = matches!(self.motion, Some(MotionSet::LunarLander { .. }));
         let is_fetch = matches!(self.motion, Some(MotionSet::Fetch { .. }));
+        // Recordings of one set and kind share an application id and so one layout in the
+        // viewer: titles name the position, the data (corner label, table) names the id.
         let title = |i: usize| {
             if ids.len() == 1 {
-                ids[i].to_string()
+                "trajectory".to_string()
             } else {
-                format!("{}: {}", i + 1, ids[i])
+                format!("{}", i + 1)
             }
         };
         let mut rows: Vec<ContainerLike> = Vec::new();
@@ -466,24 +588,36 @@ impl Recorder {
                 .collect();
             rows.push(Horizontal::new(views).into());
         }
-        let docs: Vec<ContainerLike> = (0..ids.len())
-            .map(|i| {
-                TextDocumentView::new(format!("features {}", title(i)))
-                    .with_origin(format!("/{}/features", prefixes[i]))
-                    .into()
-            })
-            .collect();
-        rows.push(Tabs::new(docs).into());
+        let features: ContainerLike = if ids.len() == 1 {
+            TextDocumentView::new("features")
+                .with_origin(format!("/{}/features", prefixes[0]))
+                .into()
+        } else {
+            TextDocumentView::new("features compared")
+                .with_origin(format!("/{COMPARISON}"))
+                .into()
+        };
+        rows.push(if self.motion.is_some() {
+            features
+        } else {
+            let about: ContainerLike = TextDocumentView::new("what this view shows")
+                .with_origin(format!("/{}", points::ABOUT))
+                .into();
+            Horizontal::new(vec![about, features]).into()
+        });
         let shares: Vec<f32> = match rows.len() {
             3 => vec![3.0, 1.5, 1.0],
             _ => vec![3.0, 1.0],
         };
         let mut time_panel = TimePanel::new().with_timeline(TIMELINE);
-        if self.motion.is_some() {
-            time_panel = time_panel
+        time_panel = if self.motion.is_some() {
+            time_panel
                 .with_play_state(rerun::blueprint::components::PlayState::Playing)
-                .with_loop_mode(rerun::blueprint::components::LoopMode::All);
-        }
+                .with_loop_mode(rerun::blueprint::components::LoopMode::All)
+        } else {
+            // Nothing moves: a time panel would only be an empty bar.
+            time_panel.with_state(rerun::blueprint::components::PanelState::Hidden)
+        };
         Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel)
     }
 

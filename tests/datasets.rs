@@ -64,6 +64,37 @@ fn lunar_lander_set_is_varied() {
     assert_eq!(set.instructions.len(), 2);
 }
 
+/// The ending read off the stored motion agrees with the generator's own record of landing on
+/// the pad, and every kind of ending occurs in the shipped set.
+#[test]
+fn lunar_lander_endings_match_the_generator() {
+    use lunar_lander::Ending;
+    let set = dataset::load("lunar_lander").unwrap();
+    let motion = set.motion().unwrap().unwrap();
+    let mut seen = std::collections::BTreeMap::new();
+    let mut disagree = Vec::new();
+    for t in &set.trajectories {
+        let Some(Motion::LunarLander(m)) = motion.get(&t.id) else {
+            panic!("no LunarLander motion for {}", t.id);
+        };
+        let (ending, at) = m.ending().unwrap();
+        assert!((at - m.x.len().saturating_sub(1) as f64 / m.rate_hz).abs() < 1e-9);
+        *seen.entry(format!("{ending:?}")).or_insert(0) += 1;
+        if (ending == Ending::LandedOnPad) != (t.metadata["landed_on_pad"] == true) {
+            disagree.push(t.id.clone());
+        }
+    }
+    eprintln!("endings {seen:?}; disagreeing with landed_on_pad: {disagree:?}");
+    assert!(
+        disagree.is_empty(),
+        "{} disagree: {disagree:?}",
+        disagree.len()
+    );
+    for kind in ["LandedOnPad", "Crashed", "LeftScreen", "TimeLimit"] {
+        assert!(seen.contains_key(kind), "no {kind} in {seen:?}");
+    }
+}
+
 /// The shipped policies pass the generator's look-alike rule pairwise, and between them show at
 /// four different main behaviours (falls, hovers, leaves the screen, lands on the pad).
 #[test]

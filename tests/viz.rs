@@ -163,6 +163,65 @@ fn user_csv_set_with_two_features_falls_back_to_points() {
     assert!(recording.path.is_file() && recording.note.is_some());
 }
 
+/// The viewer keeps one layout per application id: recordings of one set and kind share it (and
+/// the same entity paths, so a later recording's layout never empties an earlier one's views),
+/// others do not; each recording is listed under a name that says what it shows.
+#[test]
+fn recordings_are_named_and_filed_by_set_and_kind() {
+    let cache = tempfile::tempdir().unwrap();
+    let rec = recorder("lunar_lander", cache.path());
+    let query = |ids: &[&str]| -> Vec<String> { ids.iter().map(|s| s.to_string()).collect() };
+    let a = rec.summarize_query(&query(&["p3_r010", "p0_r000"])).unwrap();
+    let b = rec.summarize_query(&query(&["p7_r099", "p1_r001"])).unwrap();
+    let one = rec.summarize_trajectory("p3_r010").unwrap();
+    assert_eq!(a.application_id, "mixrank_lunar_lander_query_of_2");
+    assert_eq!(a.application_id, b.application_id);
+    assert_eq!(a.entity_paths, b.entity_paths);
+    assert_eq!(one.application_id, "mixrank_lunar_lander_trajectory");
+    assert_eq!(
+        a.recording_name.as_deref(),
+        Some("lunar_lander query: p3_r010, p0_r000")
+    );
+    assert_eq!(one.recording_name.as_deref(), Some("lunar_lander: p3_r010"));
+    let fetch = recorder("fetch", cache.path());
+    let id = fetch.dataset().trajectories[0].id.clone();
+    let f = fetch.summarize_trajectory(&id).unwrap();
+    assert_eq!(f.application_id, "mixrank_fetch_trajectory");
+}
+
+/// Every view of a query frames the same fixed box, names its trajectory where it hides
+/// nothing, and marks how the episode ended; the query's features are one table.
+#[test]
+fn query_views_share_bounds_and_mark_endings() {
+    let cache = tempfile::tempdir().unwrap();
+    let rec = recorder("lunar_lander", cache.path());
+    let ids: Vec<String> = ["p3_r010", "p0_r000"].iter().map(|s| s.to_string()).collect();
+    let summary = rec.summarize_query(&ids).unwrap();
+    for i in 1..=2 {
+        for part in ["scene/bounds", "scene/name", "ended/ring", "ended/note"] {
+            assert_paths(&summary, &[&format!("query/{i}/{part}")]);
+        }
+        assert!(summary.static_paths.contains(&format!("query/{i}/scene/bounds")));
+    }
+    assert_paths(&summary, &["query/compared"]);
+    let set = rec.dataset();
+    let motion = set.motion().unwrap().unwrap();
+    let motions: Vec<_> = ids
+        .iter()
+        .map(|id| match motion.get(id) {
+            Some(dataset::Motion::LunarLander(m)) => m,
+            _ => panic!("no motion"),
+        })
+        .collect();
+    let [lo, hi] = viz::lunar::bounds(motions.iter().copied());
+    for m in &motions {
+        for (&x, &y) in m.x.iter().zip(&m.y) {
+            let sy = (mixrank::sim::lunar_lander::env::H - y) as f32;
+            assert!(lo[0] <= x as f32 && x as f32 <= hi[0] && lo[1] <= sy && sy <= hi[1]);
+        }
+    }
+}
+
 #[test]
 fn query_of_three_shares_one_timeline_in_the_given_order() {
     let cache = tempfile::tempdir().unwrap();
@@ -332,6 +391,23 @@ fn viewer_that_exits_at_once_is_reported_without_blocking() {
         "{message}"
     );
     assert!(message.contains("x.rrd"), "{message}");
+}
+
+/// `rerun FILE` with a viewer already running streams the file to it and exits with 0 at once:
+/// that is success, not a broken install.
+#[cfg(unix)]
+#[test]
+fn viewer_that_hands_the_file_to_a_running_one_is_success() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("x.rrd");
+    std::fs::write(&file, b"").unwrap();
+    let forwarding = script(
+        dir.path(),
+        "rerun",
+        "echo 'INFO Another viewer is already running, streaming data to it.' >&2; exit 0",
+    );
+    let outcome = viz::open_in_viewer_with(&forwarding, &file);
+    assert_eq!(outcome, OpenOutcome::SentToRunningViewer);
 }
 
 #[cfg(unix)]

@@ -28,7 +28,7 @@ use serde_json::json;
 use crate::num::round_to;
 use crate::rng::derive_seed;
 
-use crate::sim::lunar_lander::env::FPS;
+use crate::sim::lunar_lander::env::{FPS, MAX_STEPS, W};
 use crate::sim::lunar_lander::heuristic::HeuristicParams;
 use crate::sim::lunar_lander::policy::{
     features, landed_on_pad, run_episode, search, CemConfig, EpisodeRecord, Outcome, Phi,
@@ -99,6 +99,82 @@ pub struct LunarMotion {
     /// Action that led to the frame's state: 0 none, 1 left, 2 main, 3 right engine.
     pub engine: Vec<u8>,
 }
+
+/// How an episode ended, read off its last stored frame (for the viewer and the annotator).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// Came to rest on both legs between the flags.
+    LandedOnPad,
+    /// Came to rest on both legs elsewhere.
+    LandedOffPad,
+    /// The hull hit the ground (or the lander ended its episode on its side).
+    Crashed,
+    /// Flew off the left or right edge of the screen.
+    LeftScreen,
+    /// Still flying at the 1000-step limit.
+    TimeLimit,
+}
+
+impl Ending {
+    /// A few words, e.g. "landed on the pad".
+    pub fn words(self) -> &'static str {
+        match self {
+            Ending::LandedOnPad => "landed on the pad",
+            Ending::LandedOffPad => "landed off the pad",
+            Ending::Crashed => "crashed",
+            Ending::LeftScreen => "left the screen",
+            Ending::TimeLimit => "reached the time limit",
+        }
+    }
+}
+
+impl LunarMotion {
+    /// How the episode ended and when (seconds); `None` for an empty motion. Frames hold every
+    /// second physics step, so the last frame can be one step before the end: the edges and
+    /// the time limit are judged with one frame of slack.
+    pub fn ending(&self) -> Option<(Ending, f64)> {
+        let last = self.x.len().checked_sub(1)?;
+        let at = last as f64 / self.rate_hz;
+        let (x, vx) = (self.x[last], self.vx[last]);
+        let step = 1.0 / self.rate_hz;
+        let ending = if !(0.0..=W).contains(&(x + vx * step)) {
+            Ending::LeftScreen
+        } else if (last + 1) as f64 * 2.0 >= MAX_STEPS as f64 {
+            Ending::TimeLimit
+        } else if self.leg_left[last]
+            && self.leg_right[last]
+            && self.angle[last].abs() < 0.5
+            && self.touchdown_speed() < CRASH_SPEED
+        {
+            let [pad_l, pad_r, _] = self.helipad;
+            if (pad_l..=pad_r).contains(&x) {
+                Ending::LandedOnPad
+            } else {
+                Ending::LandedOffPad
+            }
+        } else {
+            Ending::Crashed
+        };
+        Some((ending, at))
+    }
+
+    /// The highest speed from just before the legs last came down to the end (m/s).
+    fn touchdown_speed(&self) -> f64 {
+        let n = self.x.len();
+        let mut first = n.saturating_sub(1);
+        while first > 0 && (self.leg_left[first - 1] || self.leg_right[first - 1]) {
+            first -= 1;
+        }
+        (first.saturating_sub(2)..n)
+            .map(|k| self.vx[k].hypot(self.vy[k]))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A touchdown faster than this smashes the hull into the ground: on the shipped set every
+/// landing the generator counted as on the pad came down at ≤ 4.3 m/s, every crash onto the pad
+/// at ≥ 12.9 m/s.
+const CRASH_SPEED: f64 = 6.0;
 
 /// Size of a generated set.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -49,6 +49,10 @@ impl VizReplay {
                 "opened {} in Rerun (pid {pid}){note}",
                 recording.path.display()
             ),
+            OpenOutcome::SentToRunningViewer => format!(
+                "sent {} to the Rerun viewer already running{note}",
+                recording.path.display()
+            ),
             // The status line has one line: keep the message's first sentence-line.
             OpenOutcome::NoViewer { message } => {
                 let first = message

@@ -24,7 +24,8 @@ pub const SERIES: [(&str, &str); 2] = [
 ];
 
 const BANANA: [u8; 4] = [250, 215, 60, 255];
-const FINGERS: [u8; 4] = [220, 220, 220, 255];
+/// Dark, so the fingers stand out against the grey table and the light shelves.
+const FINGERS: [u8; 4] = [25, 25, 30, 255];
 
 fn box_color(name: &str) -> [u8; 4] {
     match name {
@@ -57,14 +58,56 @@ pub fn held_banana_rotation(r: &[[f64; 3]; 3]) -> Quaternion {
     Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
 }
 
+/// The objects worth naming in the view (shelves, table and base explain themselves).
+fn shown_name(name: &str) -> Option<String> {
+    let named = name.starts_with("fruit") || name.starts_with("toy") || name == "meal_container";
+    named.then(|| name.replace('_', " "))
+}
+
+/// The box (min corner, max corner) that holds the scene and every arm point of `motions`, with
+/// a margin: given to every view of a query, so the 3D views start from the same camera and do
+/// not re-frame while they play.
+pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a FetchMotion>) -> [[f32; 3]; 2] {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut take = |p: [f64; 3]| {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    };
+    for b in scene() {
+        for sign in [-1.0, 1.0] {
+            take([0, 1, 2].map(|i| b.center[i] + sign * b.half_size[i]));
+        }
+    }
+    for m in motions {
+        for k in 0..m.joints.len() {
+            let config = ArmConfig {
+                torso: m.torso[k],
+                joints: m.joints[k],
+                gripper: m.gripper[k],
+            };
+            link_points(&config).into_iter().for_each(&mut take);
+        }
+    }
+    let margin = 0.1;
+    [
+        lo.map(|v| (v - margin) as f32),
+        hi.map(|v| (v + margin) as f32),
+    ]
+}
+
 /// Logs one motion under `prefix`: static scene, then one frame per stored state at
-/// `k / rate_hz` seconds on [`TIMELINE`].
+/// `k / rate_hz` seconds on [`TIMELINE`]. `bounds` ([`bounds`]) fixes what the view frames; the
+/// label (the trajectory's name) floats above it, where it hides nothing.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
     m: &FetchMotion,
     color: [u8; 4],
     label: &str,
+    bounds: [[f32; 3]; 2],
 ) -> RecordingStreamResult<()> {
     rec.log_static(prefix.to_string(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     let falling = m.falling_object.as_ref();
@@ -83,13 +126,29 @@ pub fn log(
         } else {
             FillMode::Solid
         };
-        rec.log_static(
-            format!("{prefix}/scene/{}", b.name),
-            &Boxes3D::from_centers_and_half_sizes([f32x3(b.center)], [half(b)])
-                .with_colors([box_color(&b.name)])
-                .with_fill_mode(fill),
-        )?;
+        let mut boxes = Boxes3D::from_centers_and_half_sizes([f32x3(b.center)], [half(b)])
+            .with_colors([box_color(&b.name)])
+            .with_fill_mode(fill);
+        if let Some(name) = shown_name(&b.name) {
+            boxes = boxes.with_labels([name]);
+        }
+        rec.log_static(format!("{prefix}/scene/{}", b.name), &boxes)?;
     }
+    // Two invisible corners fix the framing; the name floats above the scene's centre.
+    rec.log_static(
+        format!("{prefix}/scene/bounds"),
+        &Points3D::new(bounds)
+            .with_colors([[0, 0, 0, 0]])
+            .with_radii([0.0]),
+    )?;
+    let [lo, hi] = bounds;
+    rec.log_static(
+        format!("{prefix}/scene/name"),
+        &Points3D::new([[(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, hi[2]]])
+            .with_colors([color])
+            .with_radii([0.02])
+            .with_labels([label]),
+    )?;
     super::log_series_styles(rec, prefix, color, label, &SERIES)?;
 
     let banana_half = [
@@ -113,8 +172,7 @@ pub fn log(
             format!("{prefix}/arm/links"),
             &LineStrips3D::new([links.clone()])
                 .with_colors([color])
-                .with_radii([0.03])
-                .with_labels([label]),
+                .with_radii([0.03]),
         )?;
         rec.log(
             format!("{prefix}/arm/joints"),
@@ -153,7 +211,7 @@ pub fn log(
                 vec![base(pose.fingers[0]), base(pose.fingers[1])],
             ])
             .with_colors([FINGERS])
-            .with_radii([0.012]),
+            .with_radii([0.015]),
         )?;
         path.push(f32x3(pose.tip));
         rec.log(

@@ -5,10 +5,10 @@
 //! The motion stores the hull's pose and each leg's ground contact, not the legs' angles, so the
 //! legs are drawn at their spring's rest angle and turn green while they touch the ground.
 
-use rerun::{Color, LineStrips2D, RecordingStream, RecordingStreamResult, Scalars};
+use rerun::{Color, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult, Scalars};
 
 use super::TIMELINE;
-use crate::dataset::lunar_lander::LunarMotion;
+use crate::dataset::lunar_lander::{Ending, LunarMotion};
 use crate::sim::lunar_lander::env::H;
 use crate::sim::lunar_lander::env::{LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_W, SCALE, W};
 
@@ -91,14 +91,46 @@ pub fn flame(x: f64, y: f64, angle: f64, engine: u8) -> Option<Vec<[f32; 2]>> {
     Some(pts)
 }
 
+/// The screen-space box (min corner, max corner) that holds the screen and every path of
+/// `motions`, with a margin: given to every view of a query, so all share one scale that does
+/// not change while they play.
+pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a LunarMotion>) -> [[f32; 2]; 2] {
+    let (mut lo, mut hi) = ([0.0f64, 0.0], [W, H]);
+    for m in motions {
+        for (&x, &y) in m.x.iter().zip(&m.y) {
+            let [sx, sy] = screen(x, y).map(f64::from);
+            lo = [lo[0].min(sx), lo[1].min(sy)];
+            hi = [hi[0].max(sx), hi[1].max(sy)];
+        }
+    }
+    let margin = 1.0;
+    [
+        [(lo[0] - margin) as f32, (lo[1] - margin) as f32],
+        [(hi[0] + margin) as f32, (hi[1] + margin) as f32],
+    ]
+}
+
+/// A closed circle of `radius` around `(cx, cy)` in screen space.
+fn ring([cx, cy]: [f32; 2], radius: f32) -> Vec<[f32; 2]> {
+    (0..=24)
+        .map(|i| {
+            let a = i as f32 / 24.0 * std::f32::consts::TAU;
+            [cx + radius * a.cos(), cy + radius * a.sin()]
+        })
+        .collect()
+}
+
 /// Logs one episode under `prefix`: static scene, then one frame per stored state at
-/// `k / rate_hz` seconds on [`TIMELINE`].
+/// `k / rate_hz` seconds on [`TIMELINE`], then a ring and a note where and how it ended.
+/// `bounds` ([`bounds`]) fixes the view's extent; the label (the trajectory's name) sits in its
+/// top-left corner, where it hides nothing.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
     m: &LunarMotion,
     color: [u8; 4],
     label: &str,
+    bounds: [[f32; 2]; 2],
 ) -> RecordingStreamResult<()> {
     let terrain: Vec<[f32; 2]> = m
         .terrain_x
@@ -145,6 +177,21 @@ pub fn log(
         .with_colors([FRAME])
         .with_radii([0.02]),
     )?;
+    // Two invisible corners: every view of a query frames the same box from the first frame.
+    rec.log_static(
+        format!("{prefix}/scene/bounds"),
+        &Points2D::new(bounds)
+            .with_colors([[0, 0, 0, 0]])
+            .with_radii([0.0]),
+    )?;
+    let [lo, _] = bounds;
+    rec.log_static(
+        format!("{prefix}/scene/name"),
+        &Points2D::new([[lo[0] + 0.6, lo[1] + 0.6]])
+            .with_colors([color])
+            .with_radii([0.15])
+            .with_labels([label]),
+    )?;
     super::log_series_styles(rec, prefix, color, label, &SERIES)?;
 
     let mut path: Vec<[f32; 2]> = Vec::with_capacity(m.x.len());
@@ -155,8 +202,7 @@ pub fn log(
             format!("{prefix}/lander/body"),
             &LineStrips2D::new([hull(x, y, a)])
                 .with_colors([color])
-                .with_radii([0.05])
-                .with_labels([label]),
+                .with_radii([0.05]),
         )?;
         let contact = [m.leg_right[k], m.leg_left[k]];
         rec.log(
@@ -192,6 +238,26 @@ pub fn log(
         ] {
             rec.log(format!("{prefix}/series/{entity}"), &Scalars::single(value))?;
         }
+    }
+    if let (Some((ending, at)), Some(&end)) = (m.ending(), path.last()) {
+        let mark = match ending {
+            Ending::LandedOnPad | Ending::LandedOffPad => CONTACT,
+            Ending::Crashed | Ending::LeftScreen => FLAME,
+            Ending::TimeLimit => FRAME,
+        };
+        rec.log(
+            format!("{prefix}/ended/ring"),
+            &LineStrips2D::new([ring(end, 1.2)])
+                .with_colors([mark])
+                .with_radii([0.05]),
+        )?;
+        rec.log(
+            format!("{prefix}/ended/note"),
+            &Points2D::new([[lo[0] + 0.6, lo[1] + 1.6]])
+                .with_colors([mark])
+                .with_radii([0.15])
+                .with_labels([format!("ended: {} at {at:.1} s", ending.words())]),
+        )?;
     }
     Ok(())
 }

@@ -59,6 +59,40 @@ pub fn log_set(rec: &RecordingStream, dataset: &Dataset) -> RecordingStreamResul
         &Points3D::new(positions)
             .with_colors(colors)
             .with_radii([Radius::new_ui_points(2.0)]),
+    )?;
+    rec.log_static(ABOUT, &rerun::TextDocument::from_markdown(about(dataset)))
+}
+
+/// Entity of the text that explains the view.
+pub const ABOUT: &str = "set/about";
+
+/// What the point view shows, since a set without motion has nothing to play.
+fn about(dataset: &Dataset) -> String {
+    let axis = |i: usize| {
+        dataset
+            .feature_names
+            .get(i)
+            .map_or("0 (the set has fewer features)".to_string(), |n| {
+                format!("`{}`", crate::text::escape_control(n))
+            })
+    };
+    let grouped = dataset
+        .trajectories
+        .iter()
+        .any(|t| t.metadata.contains_key("group"));
+    format!(
+        "## set `{}` has no motion\n\nNothing plays: each point is one item at its standardised \
+         features, x = {}, y = {}, z = {}.\n\n- small dim points: the whole set{}\n- large \
+         bright points: the items shown, labelled with their names\n",
+        crate::text::escape_control(&dataset.name),
+        axis(0),
+        axis(1),
+        axis(2),
+        if grouped {
+            ", coloured by their `group` field"
+        } else {
+            ""
+        }
     )
 }
 

@@ -19,6 +19,9 @@ pub enum OpenOutcome {
         /// Its process id.
         pid: u32,
     },
+    /// A viewer was already running: the one started handed the file to it and exited at once
+    /// with success (Rerun's "Another viewer is already running, streaming data to it").
+    SentToRunningViewer,
     /// No viewer is running: none is on `PATH`, it could not be started, or it exited within
     /// 200 ms (e.g. no display). The message says which, names the file and how to get or run
     /// the viewer.
@@ -66,8 +69,9 @@ pub fn open_in_viewer(path: &Path) -> OpenOutcome {
 
 /// Starts `viewer FILE` in the background with no terminal input and output, so it can never
 /// take over the caller's terminal, and returns after at most ~200 ms. A viewer that exits
-/// within that time is reported as [`OpenOutcome::NoViewer`] with the end of its error output
-/// (kept in `FILE.viewer.log`). A background thread reaps the process when it ends.
+/// with success within that time handed the file to a viewer already running
+/// ([`OpenOutcome::SentToRunningViewer`]); one that fails is reported as
+/// [`OpenOutcome::NoViewer`] with the end of its error output (kept in `FILE.viewer.log`). A background thread reaps the process when it ends.
 pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
     let log_path = {
         let mut s = path.as_os_str().to_owned();
@@ -103,6 +107,7 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
     let started = Instant::now();
     while started.elapsed() < EARLY_EXIT_WINDOW {
         match child.try_wait() {
+            Ok(Some(status)) if status.success() => return OpenOutcome::SentToRunningViewer,
             Ok(Some(status)) => {
                 let tail = std::fs::read_to_string(&log_path)
                     .map(|s| complaint(&s))
