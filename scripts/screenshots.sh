@@ -39,7 +39,8 @@ out=$1; shift
 
 # --- Dependencies: say what is missing (and how to get it) unless --install was given. ---
 missing=0
-if ! "$venv/bin/rerun" --version 2>/dev/null | grep -q '^rerun-cli 0\.36\.3 '; then
+ver=$("$venv/bin/rerun" --version 2>/dev/null || true)   # (not `| grep -q`: SIGPIPE + pipefail)
+if [[ $ver != "rerun-cli 0.36.3 "* ]]; then
   cmd="python3 -m venv '$venv' && '$venv/bin/pip' install rerun-sdk==0.36.3"
   if [[ $install == 1 ]]; then eval "$cmd"; else echo "missing Rerun 0.36.3 viewer; run: $cmd" >&2; missing=1; fi
 fi

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand};
 
-use mixrank::experiment::paper;
+use mixrank::experiment::{paper, Shard};
 use mixrank::query::Method;
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -64,6 +64,14 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores; at most 256). Results do not depend on it.
     #[arg(long, value_parser = threads)]
     pub threads: Option<usize>,
+    /// Run only shard I of N (I from 0): the runs r with r mod N = I, for `mixrank merge` to
+    /// join [default: from a Slurm job array, or a Kubernetes Indexed Job with --shards].
+    #[arg(long, value_parser = Shard::parse, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// How many shards: needed with a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX`), checked
+    /// against `--shard` and Slurm's count otherwise.
+    #[arg(long, value_parser = at_least_one, value_name = "N")]
+    pub shards: Option<usize>,
 }
 
 /// `--dataset`, shared by the commands that need a set.
@@ -104,6 +112,20 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// Write a Rerun recording of one trajectory, or of a query's trajectories on one timeline.
     Record(RecordArgs),
+    /// Join the parts that `simulate` or `experiment` wrote with `--shard I/N` into what one
+    /// machine would have written.
+    Merge(MergeArgs),
+}
+
+/// `mixrank merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Where the joined results go: for `simulate` parts the JSON file, for `experiment`
+    /// parts the folder (with parts of several experiments, one subfolder each).
+    pub out: PathBuf,
+    /// The part files, one per shard, in any order.
+    #[arg(required = true, num_args = 1..)]
+    pub parts: Vec<PathBuf>,
 }
 
 /// `mixrank experiment`.
@@ -197,7 +219,7 @@ pub struct SimulateArgs {
     /// Evaluation queries per run for the log-likelihood metric.
     #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub eval_queries: usize,
-    /// Write every curve and the config as JSON here.
+    /// Write every curve and the config as JSON here (needed with a shard: its part).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Score each annealing proposal against freshly simulated answers, as the paper does,

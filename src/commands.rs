@@ -8,15 +8,17 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::{
-    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs,
-    RecordArgs, SimulateArgs,
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs, MergeArgs,
+    RecordArgs, SimulateArgs, SweepArgs,
 };
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset::{self, Dataset};
 use mixrank::engine::EngineConfig;
-use mixrank::experiment::paper::{self, ExperimentOptions, EXPERIMENTS};
+use mixrank::experiment::paper::{self, ExperimentOptions, ExperimentPart, EXPERIMENTS};
+use mixrank::experiment::part::{read_part, Part};
+use mixrank::experiment::shard::ShardSource;
 use mixrank::experiment::stats::{mean, quantile, std_dev};
-use mixrank::experiment::{simulate, Arm, SimConfig};
+use mixrank::experiment::{simulate_shard, Arm, Shard, SimConfig, SimResults};
 use mixrank::fsutil::{check_writable_file, check_writable_folder, write_atomic};
 use mixrank::query::Method;
 
@@ -29,6 +31,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Generate(args) => generate_command(args),
         Command::Experiment(args) => experiment_command(args),
         Command::Record(args) => record_command(args),
+        Command::Merge(args) => merge_command(args),
         Command::Annotate(args) => annotate::annotate_command(args),
         Command::Export(args) => annotate::export_command(args),
         Command::Report(args) => annotate::report_command(args),
@@ -45,6 +48,33 @@ fn distinct_methods(methods: &[Method]) -> Result<Vec<Method>> {
         distinct.push(m);
     }
     Ok(distinct)
+}
+
+/// The shard of a sweep: `--shard I/N`, else the batch system's (Slurm, Kubernetes), else none.
+fn shard_of(sweep: &SweepArgs) -> Result<Option<Shard>> {
+    let shard = match sweep.shard {
+        Some(shard) => {
+            if let Some(n) = sweep.shards.filter(|&n| n != shard.count) {
+                bail!("--shard {shard} disagrees with --shards {n}");
+            }
+            Some((shard, ShardSource::Flag))
+        }
+        None => {
+            Shard::from_env(sweep.shards, |k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?
+        }
+    };
+    if let Some((shard, source)) = &shard {
+        let from = match source {
+            ShardSource::Flag => "",
+            ShardSource::Slurm => " (from the Slurm job array)",
+            ShardSource::Kubernetes => " (from the Kubernetes Indexed Job)",
+        };
+        eprintln!(
+            "running shard {shard}{from}: runs r with r mod {} = {}",
+            shard.count, shard.index
+        );
+    }
+    Ok(shard.map(|(s, _)| s))
 }
 
 /// Runs `f` on a pool of `threads` workers (all cores when `None`; clap bounds the count).
@@ -71,6 +101,10 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
 }
 
 fn simulate_command(args: SimulateArgs) -> Result<()> {
+    let shard = shard_of(&args.sweep)?;
+    if shard.is_some() && args.out.is_none() {
+        bail!("a shard's results are a part for `mixrank merge`: give --out PART.json");
+    }
     if let Some(out) = &args.out {
         check_writable_file(out)?;
     }
@@ -103,16 +137,77 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         eprintln!("{warning}");
     }
     let features = Arc::new(set.features(&set.standardizer()));
-    let bar = progress_bar((config.runs * config.arms.len()) as u64, "simulate");
+    let runs = shard.map_or(config.runs, |s| s.runs(config.runs).len());
+    let bar = progress_bar((runs * config.arms.len()) as u64, "simulate");
     let results = with_threads(args.sweep.threads, || {
-        simulate(features, &config, &|| bar.inc(1))
+        simulate_shard(features, &config, shard, &|| bar.inc(1))
     })??;
     bar.finish_and_clear();
+    if let Some(shard) = shard {
+        println!("shard {shard}: {runs} of the {} runs", config.runs);
+    }
     print!("{}", results.table());
     if let Some(out) = &args.out {
-        let json = serde_json::to_vec_pretty(&results.to_json())?;
-        write_atomic(out, &json)?;
-        eprintln!("wrote {}", out.display());
+        write_simulation(&results, out)?;
+    }
+    Ok(())
+}
+
+/// The JSON of `simulate --out` (and of `merge` for simulation parts).
+fn write_simulation(results: &SimResults, out: &std::path::Path) -> Result<()> {
+    let json = serde_json::to_vec_pretty(&results.to_json())?;
+    write_atomic(out, &json)?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+fn merge_command(args: MergeArgs) -> Result<()> {
+    let mut simulations = Vec::new();
+    let mut experiments: Vec<(std::path::PathBuf, ExperimentPart)> = Vec::new();
+    for path in &args.parts {
+        match read_part(path)? {
+            Part::Simulation(part) => simulations.push((path.clone(), part)),
+            Part::Experiment(part) => experiments.push((path.clone(), part)),
+        }
+    }
+    if !simulations.is_empty() && !experiments.is_empty() {
+        bail!("the parts mix `simulate` and `experiment` parts: merge each kind on its own");
+    }
+    if !simulations.is_empty() {
+        check_writable_file(&args.out)?;
+        let results = SimResults::merge(simulations)?;
+        print!("{}", results.table());
+        return write_simulation(&results, &args.out);
+    }
+    let mut names: Vec<String> = experiments
+        .iter()
+        .map(|(_, p)| p.experiment.clone())
+        .collect();
+    names.sort();
+    names.dedup();
+    for name in &names {
+        let out = if names.len() == 1 {
+            args.out.clone()
+        } else {
+            args.out.join(name)
+        };
+        check_writable_folder(&out)?;
+        let parts: Vec<_> = experiments
+            .iter()
+            .filter(|(_, p)| &p.experiment == name)
+            .cloned()
+            .collect();
+        let written = paper::Experiment::merge(parts, &out)?;
+        println!("{}", written.summary);
+        eprintln!(
+            "{name}: merged; wrote {}",
+            written
+                .files
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     Ok(())
 }
@@ -243,6 +338,7 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             root.clone()
         }
     };
+    let shard = shard_of(&args.sweep)?;
     // Every output folder is checked before the first run starts, not after the last.
     for experiment in &chosen {
         check_writable_folder(&out_of(experiment))?;
@@ -257,8 +353,23 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             quick: args.quick,
             sessions: args.sessions.clone(),
         };
-        let bar = progress_bar(experiment.ticks(&options), experiment.name);
+        let bar = progress_bar(experiment.ticks(&options, shard), experiment.name);
         let started = std::time::Instant::now();
+        if let Some(shard) = shard {
+            let part = with_threads(args.sweep.threads, || {
+                experiment.run_shard(&options, shard, &|n| bar.inc(n))
+            })??;
+            bar.finish_and_clear();
+            eprintln!(
+                "{} shard {shard} finished in {:.0} s; wrote {} (join the parts with `mixrank \
+                 merge OUT {}...`)",
+                experiment.name,
+                started.elapsed().as_secs_f64(),
+                part.display(),
+                paper::PART_FILE
+            );
+            continue;
+        }
         let written = with_threads(args.sweep.threads, || {
             experiment.run(&options, &|n| bar.inc(n))
         })??;

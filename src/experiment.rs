@@ -5,8 +5,11 @@ pub mod baseline;
 pub mod metrics;
 mod output;
 pub mod paper;
+pub mod part;
 pub mod policy_reward;
+pub mod shard;
 pub mod simulate;
 pub mod stats;
 
-pub use simulate::{simulate, Arm, Metric, SimConfig, SimResults};
+pub use shard::Shard;
+pub use simulate::{simulate, simulate_shard, Arm, Metric, SimConfig, SimResults};

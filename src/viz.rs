@@ -36,6 +36,8 @@ use rerun::blueprint::{
     Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, TextDocumentView,
     TimePanel, TimeSeriesView, Vertical,
 };
+use rerun::datatypes::{Range1D, Range2D};
+use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, VisualBounds2D};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use sha2::{Digest, Sha256};
 
@@ -88,6 +90,8 @@ pub struct RecordingSummary {
     pub timelines: BTreeMap<String, (i64, i64)>,
     /// Whether a blueprint (the viewer layout) is included.
     pub has_blueprint: bool,
+    /// The blueprint's entity paths (views, containers, their settings), without the `/`.
+    pub blueprint_paths: BTreeSet<String>,
     /// The application id the recording is filed under (the viewer keeps one layout per id).
     pub application_id: String,
     /// The recording's name, as the viewer lists it.
@@ -358,12 +362,16 @@ impl Recorder {
                 rerun::log::LogMsg::ArrowMsg(store, arrow) => (store, arrow),
                 _ => continue,
             };
-            if store.kind() == rerun::StoreKind::Blueprint {
-                summary.has_blueprint = true;
-                continue;
-            }
             let chunk = rerun::log::Chunk::from_arrow_msg(arrow)
                 .map_err(|e| recording_error(&self.describe(sel), e))?;
+            if store.kind() == rerun::StoreKind::Blueprint {
+                summary.has_blueprint = true;
+                let path = chunk.entity_path().to_string();
+                summary
+                    .blueprint_paths
+                    .insert(path.trim_start_matches('/').to_string());
+                continue;
+            }
             let path = chunk.entity_path().to_string();
             let path = path.trim_start_matches('/').to_string();
             if path.starts_with("__properties") {
@@ -433,24 +441,20 @@ impl Recorder {
         let err = |e: rerun::RecordingStreamError| recording_error(&what, e);
         let ids = sel.ids();
         let prefixes: Vec<String> = (0..ids.len()).map(|i| sel.prefix(i)).collect();
-        self.blueprint(&ids, &prefixes)
-            .send(rec, Default::default())
-            .map_err(err)?;
-        if self.motion.is_none() {
-            points::log_set(rec, &self.dataset).map_err(err)?;
-        }
         let motions: Vec<Option<Motion<'_>>> = ids
             .iter()
             .map(|id| self.motion.as_ref().and_then(|m| m.get(id)))
             .collect();
-        let lunar_bounds = lunar::bounds(motions.iter().filter_map(|m| match m {
-            Some(Motion::LunarLander(m)) => Some(*m),
-            _ => None,
-        }));
+        let lunar_bounds = lunar::bounds();
         let fetch_bounds = fetch::bounds(motions.iter().filter_map(|m| match m {
             Some(Motion::Fetch(m)) => Some(*m),
             _ => None,
         }));
+        let (blueprint, properties) = self.blueprint(&ids, &prefixes, lunar_bounds, fetch_bounds);
+        send_blueprint(rec, blueprint, &properties).map_err(err)?;
+        if self.motion.is_none() {
+            points::log_set(rec, &self.dataset).map_err(err)?;
+        }
         for (i, ((id, prefix), motion)) in ids.iter().zip(&prefixes).zip(&motions).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             // Labels and texts quote the id: shown with its control characters written out.
@@ -528,8 +532,25 @@ impl Recorder {
     }
 
     /// The layout: one spatial view per trajectory side by side, the time series below, the
-    /// features in tabs; playback starts at once and loops.
-    fn blueprint(&self, ids: &[&str], prefixes: &[String]) -> Blueprint {
+    /// features below them; playback starts at once and loops. Also the view settings the
+    /// layout API cannot express, as (blueprint entity, archetype) pairs: the fixed 2D bounds
+    /// shared by a query's LunarLander views, the fixed Fetch camera, the plot legends hidden
+    /// (the colours are the views' colours, named in each view's corner).
+    fn blueprint(
+        &self,
+        ids: &[&str],
+        prefixes: &[String],
+        lunar_bounds: [[f32; 2]; 2],
+        fetch_bounds: [[f32; 3]; 2],
+    ) -> (Blueprint, Vec<ViewProperty>) {
+        let mut properties: Vec<ViewProperty> = Vec::new();
+        let mut with_property =
+            |view: ContainerLike, name: &str, property: Box<dyn rerun::AsComponents>| {
+                if let ContainerLike::View(v) = &view {
+                    properties.push((format!("{}/{name}", v.blueprint_path()), property));
+                }
+                view
+            };
         let is_lunar = matches!(self.motion, Some(MotionSet::LunarLander { .. }));
         let is_fetch = matches!(self.motion, Some(MotionSet::Fetch { .. }));
         // Recordings of one set and kind share an application id and so one layout in the
@@ -547,9 +568,16 @@ impl Recorder {
                 .map(|i| {
                     let origin = format!("/{}", prefixes[i]);
                     if is_lunar {
-                        Spatial2DView::new(title(i)).with_origin(origin).into()
+                        let [lo, hi] = lunar_bounds;
+                        let bounds = VisualBounds2D::new(Range2D {
+                            x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
+                            y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
+                        });
+                        let view = Spatial2DView::new(title(i)).with_origin(origin).into();
+                        with_property(view, "VisualBounds2D", Box::new(bounds))
                     } else {
-                        Spatial3DView::new(title(i)).with_origin(origin).into()
+                        let view = Spatial3DView::new(title(i)).with_origin(origin).into();
+                        with_property(view, "EyeControls3D", Box::new(fetch::eye(fetch_bounds)))
                     }
                 })
                 .collect()
@@ -563,7 +591,8 @@ impl Recorder {
         rows.push(if scenes.len() <= 3 {
             Horizontal::new(scenes).into()
         } else {
-            Grid::new(scenes).into()
+            // Three to a row whatever the window's shape, in the query's order.
+            Grid::new(scenes).with_grid_columns(3).into()
         });
         let series: &[(&str, &str)] = if is_lunar {
             &lunar::SERIES
@@ -580,10 +609,12 @@ impl Recorder {
                         .iter()
                         .map(|p| format!("+ /{p}/series/{entity}"))
                         .collect();
-                    TimeSeriesView::new(*name)
+                    let view = TimeSeriesView::new(*name)
                         .with_origin("/")
                         .with_contents(contents)
-                        .into()
+                        .into();
+                    let hidden = PlotLegend::new().with_visible(false);
+                    with_property(view, "PlotLegend", Box::new(hidden))
                 })
                 .collect();
             rows.push(Horizontal::new(views).into());
@@ -605,20 +636,24 @@ impl Recorder {
                 .into();
             Horizontal::new(vec![about, features]).into()
         });
-        let shares: Vec<f32> = match rows.len() {
-            3 => vec![3.0, 1.5, 1.0],
+        // A query's feature table has a row per feature: it gets the room to show them.
+        let shares: Vec<f32> = match (rows.len(), ids.len()) {
+            (3, 1) => vec![3.0, 1.5, 1.0],
+            (3, _) => vec![3.0, 1.4, 1.8],
             _ => vec![3.0, 1.0],
         };
-        let mut time_panel = TimePanel::new().with_timeline(TIMELINE);
-        time_panel = if self.motion.is_some() {
-            time_panel
+        let time_panel = if self.motion.is_some() {
+            TimePanel::new()
+                .with_timeline(TIMELINE)
                 .with_play_state(rerun::blueprint::components::PlayState::Playing)
                 .with_loop_mode(rerun::blueprint::components::LoopMode::All)
         } else {
-            // Nothing moves: a time panel would only be an empty bar.
-            time_panel.with_state(rerun::blueprint::components::PanelState::Hidden)
+            // Nothing moves: a time panel would only say there is no timeline.
+            TimePanel::new().with_state(rerun::blueprint::components::PanelState::Hidden)
         };
-        Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel)
+        let blueprint =
+            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel);
+        (blueprint, properties)
     }
 
     /// The features (and scalar metadata) of one trajectory as Markdown.
@@ -659,6 +694,54 @@ impl Recorder {
         }
         s
     }
+}
+
+/// A view setting the layout API does not offer: its blueprint entity and its archetype.
+type ViewProperty = (String, Box<dyn rerun::AsComponents>);
+
+/// Sends `blueprint` with `properties` logged into the same blueprint, then activates it. The
+/// SDK's `Blueprint::send` builds and activates in one go, so it writes into a stream of our own
+/// first; its messages are forwarded with the properties added before the activation.
+fn send_blueprint(
+    rec: &RecordingStream,
+    blueprint: Blueprint,
+    properties: &[ViewProperty],
+) -> rerun::RecordingStreamResult<()> {
+    use rerun::log::LogMsg;
+    let app = rec
+        .store_info()
+        .map(|info| info.application_id().clone())
+        .unwrap_or_else(|| rerun::ApplicationId::from("mixrank"));
+    let (layout, layout_storage) = RecordingStreamBuilder::new(app).memory()?;
+    blueprint.send(&layout, Default::default())?;
+    let mut messages = Vec::new();
+    let mut activation = None;
+    for msg in layout_storage.take() {
+        match msg {
+            LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
+            m if m.store_id().kind() == rerun::StoreKind::Blueprint => messages.push(m),
+            _ => {}
+        }
+    }
+    let Some(activation) = activation else {
+        return Ok(());
+    };
+    let (extra, extra_storage) = RecordingStreamBuilder::from_store_id(&activation.blueprint_id)
+        .send_properties(false)
+        .memory()?;
+    // The viewer reads blueprint data on this timeline.
+    extra.set_time_sequence("blueprint", 0);
+    for (path, property) in properties {
+        extra.log(path.as_str(), property.as_ref())?;
+    }
+    messages.extend(
+        extra_storage
+            .take()
+            .into_iter()
+            .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+    );
+    rec.send_blueprint(messages, activation);
+    Ok(())
 }
 
 /// Logs, once, the colour and legend name of each time series `prefix/series/<entity>`.

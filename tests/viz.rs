@@ -171,8 +171,12 @@ fn recordings_are_named_and_filed_by_set_and_kind() {
     let cache = tempfile::tempdir().unwrap();
     let rec = recorder("lunar_lander", cache.path());
     let query = |ids: &[&str]| -> Vec<String> { ids.iter().map(|s| s.to_string()).collect() };
-    let a = rec.summarize_query(&query(&["p3_r010", "p0_r000"])).unwrap();
-    let b = rec.summarize_query(&query(&["p7_r099", "p1_r001"])).unwrap();
+    let a = rec
+        .summarize_query(&query(&["p3_r010", "p0_r000"]))
+        .unwrap();
+    let b = rec
+        .summarize_query(&query(&["p7_r099", "p1_r001"]))
+        .unwrap();
     let one = rec.summarize_trajectory("p3_r010").unwrap();
     assert_eq!(a.application_id, "mixrank_lunar_lander_query_of_2");
     assert_eq!(a.application_id, b.application_id);
@@ -189,37 +193,45 @@ fn recordings_are_named_and_filed_by_set_and_kind() {
     assert_eq!(f.application_id, "mixrank_fetch_trajectory");
 }
 
-/// Every view of a query frames the same fixed box, names its trajectory where it hides
-/// nothing, and marks how the episode ended; the query's features are one table.
+/// Every view of a query frames the same fixed box (set in the layout), names its trajectory
+/// where it hides nothing, and marks how the episode ended; the query's features are one table.
 #[test]
 fn query_views_share_bounds_and_mark_endings() {
     let cache = tempfile::tempdir().unwrap();
     let rec = recorder("lunar_lander", cache.path());
-    let ids: Vec<String> = ["p3_r010", "p0_r000"].iter().map(|s| s.to_string()).collect();
+    let ids: Vec<String> = ["p3_r010", "p0_r000"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let summary = rec.summarize_query(&ids).unwrap();
     for i in 1..=2 {
-        for part in ["scene/bounds", "scene/name", "ended/ring", "ended/note"] {
+        for part in ["scene/name", "ended/ring", "ended/note"] {
             assert_paths(&summary, &[&format!("query/{i}/{part}")]);
         }
-        assert!(summary.static_paths.contains(&format!("query/{i}/scene/bounds")));
     }
     assert_paths(&summary, &["query/compared"]);
-    let set = rec.dataset();
-    let motion = set.motion().unwrap().unwrap();
-    let motions: Vec<_> = ids
+    let bounds: Vec<&String> = summary
+        .blueprint_paths
         .iter()
-        .map(|id| match motion.get(id) {
-            Some(dataset::Motion::LunarLander(m)) => m,
-            _ => panic!("no motion"),
-        })
+        .filter(|p| p.ends_with("/VisualBounds2D"))
         .collect();
-    let [lo, hi] = viz::lunar::bounds(motions.iter().copied());
-    for m in &motions {
-        for (&x, &y) in m.x.iter().zip(&m.y) {
-            let sy = (mixrank::sim::lunar_lander::env::H - y) as f32;
-            assert!(lo[0] <= x as f32 && x as f32 <= hi[0] && lo[1] <= sy && sy <= hi[1]);
-        }
-    }
+    assert_eq!(bounds.len(), 2, "{:?}", summary.blueprint_paths);
+    let legends = summary
+        .blueprint_paths
+        .iter()
+        .filter(|p| p.ends_with("/PlotLegend"))
+        .count();
+    assert_eq!(legends, viz::lunar::SERIES.len());
+    let fetch = recorder("fetch", cache.path());
+    let id = fetch.dataset().trajectories[0].id.clone();
+    let f = fetch.summarize_trajectory(&id).unwrap();
+    assert_eq!(
+        f.blueprint_paths
+            .iter()
+            .filter(|p| p.ends_with("/EyeControls3D"))
+            .count(),
+        1
+    );
 }
 
 #[test]

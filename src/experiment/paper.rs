@@ -1,20 +1,25 @@
 //! The paper's experiments, each from one call (Sec. 5, App. J, K): settings, runs, and what
 //! they write — `results.json`, `summary.md` and PNG figures.
 //!
-//! [`EXPERIMENTS`] is the one list: each entry carries its own runner and its progress count, so
-//! an experiment cannot be listed without being runnable.
+//! [`EXPERIMENTS`] is the one list: each entry carries its own steps and its progress count, so
+//! an experiment cannot be listed without being runnable. Each runs in two steps: `compute`
+//! (everything done run by run, which a shard does for its runs only) and `report` (figures,
+//! summary and results from every run), so the parts of a sweep spread over machines merge
+//! into exactly what one machine writes.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use super::baseline::{ln_likelihood_of_point, top_choice_estimate};
 use super::metrics::EvalSet;
 use super::output::Output;
-use super::policy_reward::{self, PolicyRewardConfig};
-use super::simulate::{run_truth, simulate, Arm, Metric, SimConfig, SimResults};
+use super::policy_reward::{self, PolicyRewardConfig, PolicyRewards};
+use super::shard::Shard;
+use super::simulate::{run_truth, simulate_shard, Arm, Metric, SimConfig, SimResults};
 use super::stats::{format_p, mean, paired_t_test, std_err};
 use crate::dataset::{self, Dataset};
 use crate::engine::EngineConfig;
@@ -24,7 +29,7 @@ use crate::query::Method;
 use crate::{Error, Result};
 
 /// What the caller chooses.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExperimentOptions {
     /// Runs (default: the paper's count, or the quick count).
     pub runs: Option<usize>,
@@ -52,8 +57,21 @@ pub struct Experiment {
     pub quick_runs: usize,
     /// Progress ticks of `runs` runs (runs × arms, plus policy searches).
     ticks: fn(u64) -> u64,
-    /// Runs it: writes figures and summary text into the output, results into the JSON map.
-    body: fn(&Setup, &mut Output, &mut Map<String, Value>) -> Result<()>,
+    /// Everything that is computed run by run: the simulations, and for `policy-reward` the
+    /// policy searches. With a shard, only its runs.
+    compute: fn(&Setup) -> Result<Computed>,
+    /// Writes figures and summary text into the output, results into the JSON map, from every
+    /// run's computation.
+    report: fn(&Setup, &Computed, &mut Output, &mut Map<String, Value>) -> Result<()>,
+}
+
+/// What an experiment computed run by run, in the order it ran the simulations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Computed {
+    /// Each simulation under the name its results are stored by (usually the set).
+    pub simulations: Vec<(String, SimResults)>,
+    /// The policy searches of `policy-reward`.
+    pub policy_reward: Option<PolicyRewards>,
 }
 
 /// Every experiment, in the paper's order.
@@ -64,7 +82,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 100,
         quick_runs: 8,
         ticks: |runs| 2 * runs,
-        body: unimodal_vs_bimodal,
+        compute: unimodal_vs_bimodal,
+        report: unimodal_vs_bimodal_report,
     },
     Experiment {
         name: "querying",
@@ -72,7 +91,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 75,
         quick_runs: 6,
         ticks: |runs| 6 * runs,
-        body: querying,
+        compute: querying,
+        report: querying_report,
     },
     Experiment {
         name: "synthetic-m5",
@@ -80,7 +100,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 250,
         quick_runs: 6,
         ticks: |runs| 3 * runs,
-        body: synthetic_m5,
+        compute: synthetic_m5,
+        report: synthetic_m5_report,
     },
     Experiment {
         name: "misspecified-m",
@@ -88,7 +109,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 100,
         quick_runs: 5,
         ticks: |runs| 4 * runs,
-        body: misspecified_m,
+        compute: misspecified_m,
+        report: misspecified_m_report,
     },
     Experiment {
         name: "policy-reward",
@@ -96,7 +118,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 75,
         quick_runs: 3,
         ticks: |runs| 2 * runs + policy_reward::ticks(runs as usize),
-        body: policy_reward,
+        compute: policy_reward,
+        report: policy_reward_report,
     },
     Experiment {
         name: "unimodal-baseline",
@@ -104,7 +127,8 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         runs: 75,
         quick_runs: 8,
         ticks: |runs| 2 * runs,
-        body: unimodal_baseline,
+        compute: unimodal_baseline,
+        report: unimodal_baseline_report,
     },
 ];
 
@@ -133,6 +157,28 @@ pub struct Written {
     pub summary: String,
 }
 
+/// One shard's part of an experiment, as `experiment NAME --shard I/N` writes it
+/// ([`PART_FILE`]) and `merge` reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentPart {
+    /// The experiment's name.
+    pub experiment: String,
+    /// The options it ran with (the output folder aside, the same for every part).
+    pub options: ExperimentOptions,
+    /// Which share of the runs.
+    pub shard: Shard,
+    /// What its runs computed.
+    pub computed: Computed,
+}
+
+/// The file name of shard `shard`'s part in the output folder.
+pub fn part_file(shard: Shard) -> String {
+    format!("part-{}-of-{}.json", shard.index, shard.count)
+}
+
+/// The part files' name pattern, for messages.
+pub const PART_FILE: &str = "part-I-of-N.json";
+
 impl Experiment {
     /// The run count these options give.
     fn run_count(&self, options: &ExperimentOptions) -> usize {
@@ -143,9 +189,26 @@ impl Experiment {
         })
     }
 
-    /// How many progress ticks a run with these options makes.
-    pub fn ticks(&self, options: &ExperimentOptions) -> u64 {
-        (self.ticks)(self.run_count(options) as u64)
+    /// How many progress ticks a run with these options makes (of one shard's runs with one).
+    pub fn ticks(&self, options: &ExperimentOptions, shard: Option<Shard>) -> u64 {
+        let runs = self.run_count(options);
+        let runs = shard.map_or(runs, |s| s.runs(runs).len());
+        (self.ticks)(runs as u64)
+    }
+
+    fn setup<'a>(
+        &self,
+        options: &'a ExperimentOptions,
+        shard: Option<Shard>,
+        progress: &'a (dyn Fn(u64) + Sync),
+    ) -> Setup<'a> {
+        Setup {
+            runs: self.run_count(options),
+            queries: options.queries.unwrap_or(15),
+            options,
+            shard,
+            progress,
+        }
     }
 
     /// Runs the experiment; `progress(n)` is called as runs finish, `n` ticks at a time.
@@ -154,14 +217,104 @@ impl Experiment {
         options: &ExperimentOptions,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Written> {
-        let setup = Setup {
-            runs: self.run_count(options),
-            queries: options.queries.unwrap_or(15),
-            options,
-            progress,
+        let setup = self.setup(options, None, progress);
+        create_folder(&options.out)?;
+        let computed = (self.compute)(&setup)?;
+        self.write(&setup, &computed)
+    }
+
+    /// Runs one shard's runs only and writes its part ([`part_file`]) into the output folder,
+    /// for `merge` to join with the other parts.
+    pub fn run_shard(
+        &self,
+        options: &ExperimentOptions,
+        shard: Shard,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<PathBuf> {
+        let setup = self.setup(options, Some(shard), progress);
+        create_folder(&options.out)?;
+        let part = ExperimentPart {
+            experiment: self.name.to_string(),
+            options: options.clone(),
+            shard,
+            computed: (self.compute)(&setup)?,
         };
-        std::fs::create_dir_all(&options.out)
-            .map_err(|e| Error::io(&options.out, "cannot create", e))?;
+        let path = options.out.join(part_file(shard));
+        let bytes = serde_json::to_vec(&part).map_err(Error::encode("the experiment part"))?;
+        write_atomic(&path, &bytes)?;
+        Ok(path)
+    }
+
+    /// Joins the parts of every shard (each with its file) and writes into `out` what one
+    /// machine running all the runs would have written there, byte for byte.
+    pub fn merge(parts: Vec<(PathBuf, ExperimentPart)>, out: &Path) -> Result<Written> {
+        let Some((first_path, first)) = parts.first().cloned() else {
+            return Err(Error::param("parts", "name at least one part to merge"));
+        };
+        let experiment =
+            find(&first.experiment).map_err(|e| Error::data(&first_path, e.to_string()))?;
+        let same = |a: &ExperimentOptions, b: &ExperimentOptions| {
+            ExperimentOptions {
+                out: PathBuf::new(),
+                ..a.clone()
+            } == ExperimentOptions {
+                out: PathBuf::new(),
+                ..b.clone()
+            }
+        };
+        for (path, part) in &parts {
+            if part.experiment != first.experiment || !same(&part.options, &first.options) {
+                return Err(Error::data(
+                    path,
+                    format!(
+                        "it is a part of `{}` with other options than {} (a part of `{}`): \
+                         the parts of one run share every flag but --shard and --out",
+                        part.experiment,
+                        first_path.display(),
+                        first.experiment
+                    ),
+                ));
+            }
+            if part.computed.simulations.len() != first.computed.simulations.len() {
+                return Err(Error::data(path, "it holds another number of simulations"));
+            }
+        }
+        let mut simulations = Vec::new();
+        for (s, (name, _)) in first.computed.simulations.iter().enumerate() {
+            let sims = parts
+                .iter()
+                .map(|(path, part)| (path.clone(), part.computed.simulations[s].1.clone()))
+                .collect();
+            simulations.push((name.clone(), SimResults::merge(sims)?));
+        }
+        let policy_reward = match (&first.computed.policy_reward, simulations.first()) {
+            (Some(_), Some((_, sim))) => {
+                let pieces: Vec<PolicyRewards> = parts
+                    .iter()
+                    .filter_map(|(_, p)| p.computed.policy_reward.clone())
+                    .collect();
+                Some(PolicyRewards::merge(&pieces, sim)?)
+            }
+            _ => None,
+        };
+        let options = ExperimentOptions {
+            out: out.to_path_buf(),
+            ..first.options
+        };
+        let setup = experiment.setup(&options, None, &|_| {});
+        create_folder(out)?;
+        experiment.write(
+            &setup,
+            &Computed {
+                simulations,
+                policy_reward,
+            },
+        )
+    }
+
+    /// Writes `results.json`, `summary.md` and the figures from every run's computation.
+    fn write(&self, setup: &Setup, computed: &Computed) -> Result<Written> {
+        let options = setup.options;
         let mut out = Output::new(&options.out);
         let _ = write!(
             out.summary,
@@ -175,7 +328,7 @@ impl Experiment {
             if options.quick { " --quick" } else { "" }
         );
         let mut json = Map::new();
-        (self.body)(&setup, &mut out, &mut json)?;
+        (self.report)(setup, computed, &mut out, &mut json)?;
         let results_path = options.out.join("results.json");
         let bytes = serde_json::to_vec(&Value::Object(json)).map_err(Error::encode("results"))?;
         write_atomic(&results_path, &bytes)?;
@@ -190,11 +343,17 @@ impl Experiment {
     }
 }
 
-/// What every experiment's body shares: the run and query counts, the options, the progress.
+fn create_folder(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create", e))
+}
+
+/// What every experiment's steps share: the run and query counts, the options, the shard, the
+/// progress.
 struct Setup<'a> {
     runs: usize,
     queries: usize,
     options: &'a ExperimentOptions,
+    shard: Option<Shard>,
     progress: &'a (dyn Fn(u64) + Sync),
 }
 
@@ -223,13 +382,31 @@ impl Setup<'_> {
         Ok((Arc::new(set), features, config))
     }
 
-    /// Runs a simulation, one progress tick per finished (run, arm).
+    /// Runs a simulation (this shard's runs), one progress tick per finished (run, arm).
     fn simulate(&self, features: Arc<Features>, config: &SimConfig) -> Result<SimResults> {
-        simulate(features, config, &|| (self.progress)(1))
+        simulate_shard(features, config, self.shard, &|| (self.progress)(1))
     }
 }
 
-fn unimodal_vs_bimodal(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
+impl Computed {
+    fn one(name: &str, results: SimResults) -> Self {
+        Computed {
+            simulations: vec![(name.to_string(), results)],
+            policy_reward: None,
+        }
+    }
+
+    /// The simulation stored as `name`.
+    fn get(&self, name: &str) -> Result<&SimResults> {
+        self.simulations
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, r)| r)
+            .ok_or_else(|| Error::invariant(format!("no simulation named `{name}`")))
+    }
+}
+
+fn unimodal_vs_bimodal(x: &Setup) -> Result<Computed> {
     let arms = vec![
         Arm {
             name: "bimodal".into(),
@@ -243,10 +420,22 @@ fn unimodal_vs_bimodal(x: &Setup, out: &mut Output, json: &mut Map<String, Value
         },
     ];
     let (_, features, config) = x.base("lunar_lander", arms, 2, 20)?;
-    let results = x.simulate(features, &config)?;
-    out.curves_table(&results, false);
+    Ok(Computed::one(
+        "lunar_lander",
+        x.simulate(features, &config)?,
+    ))
+}
+
+fn unimodal_vs_bimodal_report(
+    _: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    let results = c.get("lunar_lander")?;
+    out.curves_table(results, false);
     out.quantile_figure(
-        &results,
+        results,
         "mse.png",
         "Unimodal vs bimodal learner (random queries, lunar_lander)",
     )?;
@@ -254,28 +443,52 @@ fn unimodal_vs_bimodal(x: &Setup, out: &mut Output, json: &mut Map<String, Value
     Ok(())
 }
 
-fn querying(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
+fn querying(x: &Setup) -> Result<Computed> {
+    let mut simulations = Vec::new();
     for set in ["lunar_lander", "fetch"] {
         let (_, features, config) = x.base(set, three_methods(2), 2, 20)?;
-        let results = x.simulate(features, &config)?;
+        simulations.push((set.to_string(), x.simulate(features, &config)?));
+    }
+    Ok(Computed {
+        simulations,
+        policy_reward: None,
+    })
+}
+
+fn querying_report(
+    _: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    for (set, results) in &c.simulations {
         let _ = writeln!(out.summary, "## {set}\n");
-        out.curves_table(&results, true);
-        out.mean_figures(&results, set)?;
-        json.insert(set.into(), results.to_json());
+        out.curves_table(results, true);
+        out.mean_figures(results, set)?;
+        json.insert(set.clone(), results.to_json());
     }
     Ok(())
 }
 
-fn synthetic_m5(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
+fn synthetic_m5(x: &Setup) -> Result<Computed> {
     let (_, features, config) = x.base("synthetic", three_methods(5), 5, 20)?;
-    let results = x.simulate(features, &config)?;
-    out.curves_table(&results, true);
-    out.mean_figures(&results, "synthetic_m5")?;
+    Ok(Computed::one("synthetic", x.simulate(features, &config)?))
+}
+
+fn synthetic_m5_report(
+    _: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    let results = c.get("synthetic")?;
+    out.curves_table(results, true);
+    out.mean_figures(results, "synthetic_m5")?;
     json.insert("synthetic".into(), results.to_json());
     Ok(())
 }
 
-fn misspecified_m(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
+fn misspecified_m(x: &Setup) -> Result<Computed> {
     // The reference arm is the correctly specified one (listed first).
     let arms = [5, 1, 3, 7]
         .into_iter()
@@ -286,10 +499,19 @@ fn misspecified_m(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) ->
         })
         .collect();
     let (_, features, config) = x.base("synthetic", arms, 5, 20)?;
-    let results = x.simulate(features, &config)?;
-    out.curves_table(&results, true);
+    Ok(Computed::one("synthetic", x.simulate(features, &config)?))
+}
+
+fn misspecified_m_report(
+    _: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    let results = c.get("synthetic")?;
+    out.curves_table(results, true);
     out.metric_figure(
-        &results,
+        results,
         Metric::Ll,
         "ll.png",
         "Misspecified M (truth M = 5, synthetic)",
@@ -299,7 +521,7 @@ fn misspecified_m(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) ->
     Ok(())
 }
 
-fn policy_reward(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
+fn policy_reward(x: &Setup) -> Result<Computed> {
     let arms = vec![
         Arm::method(Method::InfoGain, EngineConfig::with_modes(2)),
         Arm::method(Method::Random, EngineConfig::with_modes(2)),
@@ -312,6 +534,23 @@ fn policy_reward(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> 
         PolicyRewardConfig::default()
     };
     let pr = policy_reward::evaluate(&set, &results, &pr_config, &|| (x.progress)(1))?;
+    Ok(Computed {
+        simulations: vec![("lunar_lander".into(), results)],
+        policy_reward: Some(pr),
+    })
+}
+
+fn policy_reward_report(
+    _: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    let results = c.get("lunar_lander")?;
+    let pr = c
+        .policy_reward
+        .as_ref()
+        .ok_or_else(|| Error::invariant("policy-reward computed no policy rewards"))?;
     out.summary.push_str(&pr.summary());
     let at: Vec<f64> = pr.config.checkpoints.iter().map(|&c| c as f64).collect();
     out.figure_at(
@@ -324,18 +563,35 @@ fn policy_reward(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> 
     json.insert("lunar_lander".into(), results.to_json());
     json.insert(
         "policy_reward".into(),
-        serde_json::to_value(&pr).map_err(Error::encode("the policy-reward results"))?,
+        serde_json::to_value(pr).map_err(Error::encode("the policy-reward results"))?,
     );
     Ok(())
 }
 
-fn unimodal_baseline(x: &Setup, out: &mut Output, json: &mut Map<String, Value>) -> Result<()> {
-    let mut table = String::from("| set | source | baseline LL | mixture MAP LL | p (paired t) |\n| --- | --- | --- | --- | --- |\n");
+fn unimodal_baseline(x: &Setup) -> Result<Computed> {
+    let mut simulations = Vec::new();
     for set in ["lunar_lander", "fetch"] {
         let arms = vec![Arm::method(Method::Random, EngineConfig::with_modes(2))];
         let (_, features, config) = x.base(set, arms, 2, 10)?;
-        let results = x.simulate(features.clone(), &config)?;
-        let (baseline, mixture) = simulated_baseline(&features, &config, &results)?;
+        simulations.push((set.to_string(), x.simulate(features, &config)?));
+    }
+    Ok(Computed {
+        simulations,
+        policy_reward: None,
+    })
+}
+
+fn unimodal_baseline_report(
+    x: &Setup,
+    c: &Computed,
+    out: &mut Output,
+    json: &mut Map<String, Value>,
+) -> Result<()> {
+    let mut table = String::from("| set | source | baseline LL | mixture MAP LL | p (paired t) |\n| --- | --- | --- | --- | --- |\n");
+    for (set, results) in &c.simulations {
+        let loaded = dataset::load(set)?;
+        let features = loaded.features(&loaded.standardizer());
+        let (baseline, mixture) = simulated_baseline(&features, results)?;
         let p = paired_t_test(&mixture, &baseline).map_or(f64::NAN, |t| t.p);
         let _ = writeln!(
             table,
@@ -348,7 +604,7 @@ fn unimodal_baseline(x: &Setup, out: &mut Output, json: &mut Map<String, Value>)
             format_p(p)
         );
         json.insert(
-            set.into(),
+            set.clone(),
             json!({"baseline_ll": baseline, "mixture_ll": mixture, "p": p}),
         );
     }
@@ -394,11 +650,8 @@ fn three_methods(modes: usize) -> Vec<Arm> {
 
 /// App. K on one simulation of random queries: per run, the log-likelihood of the evaluation
 /// answers under the baseline point estimate and under the mixture MAP.
-fn simulated_baseline(
-    features: &Features,
-    config: &SimConfig,
-    results: &SimResults,
-) -> Result<(Vec<f64>, Vec<f64>)> {
+fn simulated_baseline(features: &Features, results: &SimResults) -> Result<(Vec<f64>, Vec<f64>)> {
+    let config = &results.config;
     let arm = &config.arms[0];
     let curves = &results.methods[&arm.name];
     let mut baseline = Vec::new();

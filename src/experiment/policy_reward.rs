@@ -4,9 +4,10 @@
 //! the true reward it was matched to (Hungarian matching of the weights).
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::metrics::hungarian;
+use super::shard::Shard;
 use super::simulate::SimResults;
 use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::dataset::{Dataset, Standardizer};
@@ -15,7 +16,7 @@ use crate::sim::lunar_lander::{self, policy, CemConfig};
 use crate::{rng, Error, Result};
 
 /// Settings of the evaluation.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyRewardConfig {
     /// Query counts after which policies are learned.
     pub checkpoints: Vec<usize>,
@@ -65,7 +66,7 @@ pub fn ticks(runs: usize) -> u64 {
 }
 
 /// The scores: per arm and checkpoint, one value per (run, true mode).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyRewards {
     /// The settings.
     pub config: PolicyRewardConfig,
@@ -75,6 +76,9 @@ pub struct PolicyRewards {
     pub oracle: Vec<f64>,
     /// Paired t-test of the first arm against the second, per checkpoint.
     pub tests: Vec<Option<TTest>>,
+    /// Set when these are one shard's runs only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 /// The true reward ω*ᵀ z(φ) of a policy's mean standardised features over episodes.
@@ -152,21 +156,25 @@ pub fn evaluate(
             .map(|e| rand::Rng::gen(&mut rng::derive(seed ^ 0x5EED, (run as u64) << 16 | e)))
             .collect()
     };
+    // The runs these results hold: every run, or one shard's (position `at` holds run `runs[at]`).
+    let runs: Vec<usize> = results
+        .shard
+        .map_or_else(|| (0..sim.runs).collect(), |s| s.runs(sim.runs));
     let mut tasks = Vec::new();
     for (a, arm) in sim.arms.iter().enumerate() {
         for (c, &checkpoint) in config.checkpoints.iter().enumerate() {
-            for run in 0..sim.runs {
+            for (at, &run) in runs.iter().enumerate() {
                 for mode in 0..modes {
-                    tasks.push((a, arm.name.clone(), c, checkpoint, run, mode));
+                    tasks.push((a, arm.name.clone(), c, checkpoint, at, run, mode));
                 }
             }
         }
     }
     let scores: Vec<((usize, usize, usize, usize), f64)> = tasks
         .into_par_iter()
-        .map(|(a, name, c, checkpoint, run, mode)| {
+        .map(|(a, name, c, checkpoint, at, run, mode)| {
             let curves = &results.methods[&name];
-            let estimate = curves.map[run]
+            let estimate = curves.map[at]
                 .get(checkpoint.min(sim.queries) - 1)
                 .cloned()
                 .flatten()
@@ -175,7 +183,7 @@ pub fn evaluate(
                         "run {run} of {name} has no MAP after {checkpoint} queries"
                     ))
                 })?;
-            let truth = &results.truths[run];
+            let truth = &results.truths[at];
             let learned = match_modes(truth, &estimate)[mode];
             let w = search_weights(estimate.omega(learned), &standardizer);
             let search_seed =
@@ -188,14 +196,17 @@ pub fn evaluate(
                 &eval_seeds(run),
             );
             progress();
-            Ok(((a, c, run, mode), value))
+            Ok(((a, c, at, mode), value))
         })
         .collect::<Result<_>>()?;
-    let oracle: Vec<f64> = (0..sim.runs * modes)
+    let oracle: Vec<f64> = (0..runs.len() * modes)
         .into_par_iter()
-        .map(|k| {
-            let (run, mode) = (k / modes, k % modes);
-            let truth = &results.truths[run];
+        .map(|slot| {
+            let (at, mode) = (slot / modes, slot % modes);
+            let run = runs[at];
+            // Seeded by the run index, so a run scores the same in a shard as in the whole.
+            let k = run * modes + mode;
+            let truth = &results.truths[at];
             let w = search_weights(truth.omega(mode), &standardizer);
             let found = policy::search(
                 &w,
@@ -217,28 +228,93 @@ pub fn evaluate(
         .map(|arm| {
             (
                 arm.name.clone(),
-                vec![vec![0.0; sim.runs * modes]; config.checkpoints.len()],
+                vec![vec![0.0; runs.len() * modes]; config.checkpoints.len()],
             )
         })
         .collect();
-    for ((a, c, run, mode), v) in scores {
-        rewards[a].1[c][run * modes + mode] = v;
+    for ((a, c, at, mode), v) in scores {
+        rewards[a].1[c][at * modes + mode] = v;
     }
-    let tests = (0..config.checkpoints.len())
-        .map(|c| match rewards.as_slice() {
-            [first, second, ..] => paired_t_test(&first.1[c], &second.1[c]),
-            _ => None,
-        })
-        .collect();
-    Ok(PolicyRewards {
-        config: config.clone(),
+    Ok(PolicyRewards::with_tests(
+        config.clone(),
         rewards,
         oracle,
-        tests,
-    })
+        results.shard,
+    ))
 }
 
 impl PolicyRewards {
+    fn with_tests(
+        config: PolicyRewardConfig,
+        rewards: Vec<(String, Vec<Vec<f64>>)>,
+        oracle: Vec<f64>,
+        shard: Option<Shard>,
+    ) -> Self {
+        let tests = (0..config.checkpoints.len())
+            .map(|c| match rewards.as_slice() {
+                [first, second, ..] => paired_t_test(&first.1[c], &second.1[c]),
+                _ => None,
+            })
+            .collect();
+        PolicyRewards {
+            config,
+            rewards,
+            oracle,
+            tests,
+            shard,
+        }
+    }
+
+    /// The scores of every run from the parts of every shard, as one machine computes them.
+    /// `sim` is the merged simulation (for the run count and the true modes); the parts were
+    /// checked to be one sweep's when their simulations merged.
+    pub fn merge(parts: &[PolicyRewards], sim: &SimResults) -> Result<PolicyRewards> {
+        let by_index: std::collections::BTreeMap<usize, &PolicyRewards> = parts
+            .iter()
+            .filter_map(|p| p.shard.map(|s| (s.index, p)))
+            .collect();
+        let count = parts.first().and_then(|p| p.shard).map_or(0, |s| s.count);
+        let first = parts
+            .first()
+            .filter(|_| by_index.len() == count && count > 0);
+        let Some(first) = first else {
+            return Err(Error::param(
+                "parts",
+                "the policy-reward parts do not cover every shard once",
+            ));
+        };
+        let modes = sim.config.true_modes;
+        let slot =
+            |run: usize, mode: usize| (by_index[&(run % count)], (run / count) * modes + mode);
+        let every = |value: &dyn Fn(&PolicyRewards, usize) -> f64| -> Vec<f64> {
+            (0..sim.config.runs)
+                .flat_map(|run| (0..modes).map(move |mode| (run, mode)))
+                .map(|(run, mode)| {
+                    let (part, at) = slot(run, mode);
+                    value(part, at)
+                })
+                .collect()
+        };
+        let rewards = first
+            .rewards
+            .iter()
+            .enumerate()
+            .map(|(a, (name, checkpoints))| {
+                let per_checkpoint = (0..checkpoints.len())
+                    .map(|c| every(&|p: &PolicyRewards, at| p.rewards[a].1[c][at]))
+                    .collect();
+                (name.clone(), per_checkpoint)
+            })
+            .collect();
+        let oracle = every(&|p: &PolicyRewards, at| p.oracle[at]);
+        Ok(PolicyRewards::with_tests(
+            first.config.clone(),
+            rewards,
+            oracle,
+            None,
+        ))
+    }
+
     /// The summary section.
     pub fn summary(&self) -> String {
         let mut s = String::from(

@@ -4,12 +4,14 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::metrics::{auc, mse, EvalSet};
+use super::shard::Shard;
 use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::engine::{identifiability_warning, Engine, EngineConfig};
 use crate::model::Prior;
@@ -171,6 +173,10 @@ pub struct SimResults {
     pub methods: BTreeMap<String, MethodCurves>,
     /// The simulated truth Θ* of each run.
     pub truths: Vec<Params>,
+    /// Set when these are one shard's runs only ([`Shard::runs`], in that order); `None` for
+    /// every run of the configuration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 struct RunCurves {
@@ -210,8 +216,20 @@ pub fn simulate(
     config: &SimConfig,
     progress: &(dyn Fn() + Sync),
 ) -> Result<SimResults> {
+    simulate_shard(features, config, None, progress)
+}
+
+/// [`simulate`] for one shard's runs only (all runs with `None`); the parts of every shard join
+/// with [`SimResults::merge`] into what [`simulate`] returns.
+pub fn simulate_shard(
+    features: Arc<Features>,
+    config: &SimConfig,
+    shard: Option<Shard>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<SimResults> {
     config.validate(features.n())?;
-    let per_run: Vec<(Params, Vec<RunCurves>)> = (0..config.runs)
+    let runs = shard.map_or_else(|| (0..config.runs).collect(), |s| s.runs(config.runs));
+    let per_run: Vec<(Params, Vec<RunCurves>)> = runs
         .into_par_iter()
         .map(|run| simulate_run(&features, config, run as u64, progress))
         .collect::<Result<_>>()?;
@@ -247,6 +265,7 @@ pub fn simulate(
         config: config.clone(),
         methods,
         truths: per_run.into_iter().map(|r| r.0).collect(),
+        shard,
     })
 }
 
@@ -394,7 +413,143 @@ impl MethodCurves {
     }
 }
 
+impl MethodCurves {
+    /// Run `at` of these curves only.
+    fn run(&self, at: usize) -> MethodCurves {
+        MethodCurves {
+            mse: vec![self.mse[at].clone()],
+            ll: vec![self.ll[at].clone()],
+            info: vec![self.info[at].clone()],
+            auc_mse: vec![self.auc_mse[at]],
+            auc_ll: vec![self.auc_ll[at]],
+            map: vec![self.map[at].clone()],
+            answers: vec![self.answers[at].clone()],
+        }
+    }
+
+    fn append(&mut self, mut other: MethodCurves) {
+        self.mse.append(&mut other.mse);
+        self.ll.append(&mut other.ll);
+        self.info.append(&mut other.info);
+        self.auc_mse.append(&mut other.auc_mse);
+        self.auc_ll.append(&mut other.auc_ll);
+        self.map.append(&mut other.map);
+        self.answers.append(&mut other.answers);
+    }
+
+    fn runs(&self) -> usize {
+        self.ll.len()
+    }
+}
+
 impl SimResults {
+    /// The results one machine would have computed, from the parts of every shard (each with
+    /// the file it came from, for the errors): same configuration, every shard of `I/N` once.
+    pub fn merge(parts: Vec<(PathBuf, SimResults)>) -> Result<SimResults> {
+        let Some((first_path, first)) = parts.first() else {
+            return Err(Error::param("parts", "name at least one part to merge"));
+        };
+        let config = first.config.clone();
+        let mut by_index: BTreeMap<usize, (PathBuf, SimResults)> = BTreeMap::new();
+        let mut count = None;
+        for (path, part) in parts.iter().cloned() {
+            let Some(shard) = part.shard else {
+                return Err(Error::data(
+                    &path,
+                    "not a shard's part (it was not written with --shard I/N)",
+                ));
+            };
+            if part.config != config {
+                return Err(Error::data(
+                    &path,
+                    format!(
+                        "its settings differ from those of {}: parts of one sweep share \
+                         every flag but --shard",
+                        first_path.display()
+                    ),
+                ));
+            }
+            if *count.get_or_insert(shard.count) != shard.count {
+                return Err(Error::data(
+                    &path,
+                    format!(
+                        "it is shard {shard}, but {} is of {} shards",
+                        first_path.display(),
+                        count.unwrap_or(0)
+                    ),
+                ));
+            }
+            let expected = shard.runs(config.runs).len();
+            let held = part.truths.len();
+            if held != expected
+                || config
+                    .arms
+                    .iter()
+                    .any(|a| part.methods.get(&a.name).map(MethodCurves::runs) != Some(expected))
+            {
+                return Err(Error::data(
+                    &path,
+                    format!(
+                        "shard {shard} of {} runs should hold {expected} runs",
+                        config.runs
+                    ),
+                ));
+            }
+            if let Some((other, _)) = by_index.get(&shard.index) {
+                return Err(Error::data(
+                    &path,
+                    format!("shard {shard} is given twice (also {})", other.display()),
+                ));
+            }
+            by_index.insert(shard.index, (path, part));
+        }
+        let count = count.unwrap_or(1);
+        let missing: Vec<String> = (0..count)
+            .filter(|i| !by_index.contains_key(i))
+            .map(|i| format!("{i}/{count}"))
+            .collect();
+        if !missing.is_empty() {
+            return Err(Error::param(
+                "parts",
+                format!(
+                    "shard {} missing: merge needs every part",
+                    missing.join(", ")
+                ),
+            ));
+        }
+        let mut methods: BTreeMap<String, MethodCurves> = config
+            .arms
+            .iter()
+            .map(|a| {
+                let empty = MethodCurves {
+                    mse: vec![],
+                    ll: vec![],
+                    info: vec![],
+                    auc_mse: vec![],
+                    auc_ll: vec![],
+                    map: vec![],
+                    answers: vec![],
+                };
+                (a.name.clone(), empty)
+            })
+            .collect();
+        let mut truths = Vec::with_capacity(config.runs);
+        for run in 0..config.runs {
+            let part = &by_index[&(run % count)].1;
+            let at = run / count;
+            truths.push(part.truths[at].clone());
+            for (name, curves) in methods.iter_mut() {
+                curves.append(part.methods[name].run(at));
+            }
+        }
+        Ok(SimResults {
+            config,
+            methods,
+            truths,
+            shard: None,
+        })
+    }
+
     /// Per-arm summaries, in the configured order.
     pub fn summaries(&self) -> Vec<MethodSummary> {
         self.config
@@ -523,12 +678,16 @@ impl SimResults {
 
     /// The JSON written by `--out`: the config, every curve, the summaries and the t-tests.
     pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "config": self.config,
             "methods": self.methods,
             "truths": self.truths,
             "summary": self.summaries(),
             "tests": self.comparisons(),
-        })
+        });
+        if let Some(shard) = self.shard {
+            json["shard"] = serde_json::json!(shard);
+        }
+        json
     }
 }

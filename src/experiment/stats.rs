@@ -50,7 +50,7 @@ pub fn format_p(p: f64) -> String {
 }
 
 /// A paired t-test result.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TTest {
     /// Mean of the differences a − b.
     pub mean_difference: f64,

@@ -58,15 +58,18 @@ pub fn held_banana_rotation(r: &[[f64; 3]; 3]) -> Quaternion {
     Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
 }
 
-/// The objects worth naming in the view (shelves, table and base explain themselves).
+/// The objects worth naming in the view (shelves, table and base explain themselves). The five
+/// fruits sit 11 cm apart, too close for five labels: the middle one names the row.
 fn shown_name(name: &str) -> Option<String> {
-    let named = name.starts_with("fruit") || name.starts_with("toy") || name == "meal_container";
-    named.then(|| name.replace('_', " "))
+    match name {
+        "fruit_pear" => Some("fruit".into()),
+        n if n.starts_with("toy") || n == "meal_container" => Some(n.replace('_', " ")),
+        _ => None,
+    }
 }
 
 /// The box (min corner, max corner) that holds the scene and every arm point of `motions`, with
-/// a margin: given to every view of a query, so the 3D views start from the same camera and do
-/// not re-frame while they play.
+/// a margin: every view of a query gets the same camera on it ([`eye`]), fixed while they play.
 pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a FetchMotion>) -> [[f32; 3]; 2] {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -98,9 +101,29 @@ pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a FetchMotion>) -> [[f32; 
     ]
 }
 
+/// A fixed camera for the box of [`bounds`]: from behind the robot's left shoulder and above,
+/// looking at the box's centre, so the shelf, the table and the arm between them all show.
+pub fn eye(
+    bounds: [[f32; 3]; 2],
+) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
+    let [lo, hi] = bounds;
+    let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
+    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
+    let position = [
+        centre[0] - 0.75 * size,
+        centre[1] + 0.6 * size,
+        centre[2] + 0.5 * size,
+    ];
+    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
+        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
+        .with_position(position)
+        .with_look_target(centre)
+        .with_eye_up([0.0, 0.0, 1.0])
+}
+
 /// Logs one motion under `prefix`: static scene, then one frame per stored state at
-/// `k / rate_hz` seconds on [`TIMELINE`]. `bounds` ([`bounds`]) fixes what the view frames; the
-/// label (the trajectory's name) floats above it, where it hides nothing.
+/// `k / rate_hz` seconds on [`TIMELINE`]. The label (the trajectory's name) floats above the
+/// box `bounds` ([`bounds`]), where it hides nothing.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
@@ -134,13 +157,7 @@ pub fn log(
         }
         rec.log_static(format!("{prefix}/scene/{}", b.name), &boxes)?;
     }
-    // Two invisible corners fix the framing; the name floats above the scene's centre.
-    rec.log_static(
-        format!("{prefix}/scene/bounds"),
-        &Points3D::new(bounds)
-            .with_colors([[0, 0, 0, 0]])
-            .with_radii([0.0]),
-    )?;
+    // The name floats above the scene's centre.
     let [lo, hi] = bounds;
     rec.log_static(
         format!("{prefix}/scene/name"),

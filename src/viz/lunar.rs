@@ -91,22 +91,14 @@ pub fn flame(x: f64, y: f64, angle: f64, engine: u8) -> Option<Vec<[f32; 2]>> {
     Some(pts)
 }
 
-/// The screen-space box (min corner, max corner) that holds the screen and every path of
-/// `motions`, with a margin: given to every view of a query, so all share one scale that does
-/// not change while they play.
-pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a LunarMotion>) -> [[f32; 2]; 2] {
-    let (mut lo, mut hi) = ([0.0f64, 0.0], [W, H]);
-    for m in motions {
-        for (&x, &y) in m.x.iter().zip(&m.y) {
-            let [sx, sy] = screen(x, y).map(f64::from);
-            lo = [lo[0].min(sx), lo[1].min(sy)];
-            hi = [hi[0].max(sx), hi[1].max(sy)];
-        }
-    }
-    let margin = 1.0;
+/// The screen-space box (min corner, max corner) every LunarLander view frames: the screen of
+/// Gymnasium's renderer with a small margin, the same for every view of a query and fixed while
+/// they play (a lander that flies above the top leaves the picture, as on Gymnasium's screen).
+pub fn bounds() -> [[f32; 2]; 2] {
+    let margin = 0.5;
     [
-        [(lo[0] - margin) as f32, (lo[1] - margin) as f32],
-        [(hi[0] + margin) as f32, (hi[1] + margin) as f32],
+        [-margin as f32, -margin as f32],
+        [(W + margin) as f32, (H + margin) as f32],
     ]
 }
 
@@ -122,8 +114,8 @@ fn ring([cx, cy]: [f32; 2], radius: f32) -> Vec<[f32; 2]> {
 
 /// Logs one episode under `prefix`: static scene, then one frame per stored state at
 /// `k / rate_hz` seconds on [`TIMELINE`], then a ring and a note where and how it ended.
-/// `bounds` ([`bounds`]) fixes the view's extent; the label (the trajectory's name) sits in its
-/// top-left corner, where it hides nothing.
+/// `bounds` ([`bounds`]) is the view's extent; the label (the trajectory's name) sits in its
+/// sky, where it hides nothing.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
@@ -177,17 +169,13 @@ pub fn log(
         .with_colors([FRAME])
         .with_radii([0.02]),
     )?;
-    // Two invisible corners: every view of a query frames the same box from the first frame.
-    rec.log_static(
-        format!("{prefix}/scene/bounds"),
-        &Points2D::new(bounds)
-            .with_colors([[0, 0, 0, 0]])
-            .with_radii([0.0]),
-    )?;
-    let [lo, _] = bounds;
+    // The name and, at the end, how it ended: in the sky, side by side, where nothing flies
+    // for long (labels are centred on their point).
+    let [lo, hi] = bounds;
+    let at_width = |share: f32| lo[0] + share * (hi[0] - lo[0]);
     rec.log_static(
         format!("{prefix}/scene/name"),
-        &Points2D::new([[lo[0] + 0.6, lo[1] + 0.6]])
+        &Points2D::new([[at_width(0.25), lo[1] + 1.0]])
             .with_colors([color])
             .with_radii([0.15])
             .with_labels([label]),
@@ -253,7 +241,7 @@ pub fn log(
         )?;
         rec.log(
             format!("{prefix}/ended/note"),
-            &Points2D::new([[lo[0] + 0.6, lo[1] + 1.6]])
+            &Points2D::new([[at_width(0.72), lo[1] + 1.0]])
                 .with_colors([mark])
                 .with_radii([0.15])
                 .with_labels([format!("ended: {} at {at:.1} s", ending.words())]),

@@ -1,0 +1,244 @@
+//! Sweeps spread over machines: `--shard I/N` runs a share of the runs, `merge` joins the parts
+//! into the very bytes one machine writes.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn mixrank() -> Command {
+    let mut c = Command::cargo_bin("mixrank").unwrap();
+    // The tests choose their shards themselves, whatever batch system runs them.
+    for var in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_STEP",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        c.env_remove(var);
+    }
+    c
+}
+
+const SIMULATE: [&str; 11] = [
+    "simulate",
+    "--dataset",
+    "synthetic",
+    "--methods",
+    "ig,random",
+    "--runs",
+    "5",
+    "--queries",
+    "3",
+    "--seed",
+    "3",
+];
+
+fn simulate_to(out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    mixrank()
+        .args(SIMULATE)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .assert()
+}
+
+#[test]
+fn simulate_parts_merge_into_the_bytes_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole.json");
+    simulate_to(&whole, &[]).success();
+    let parts: Vec<PathBuf> = (0..3)
+        .map(|i| dir.path().join(format!("part{i}.json")))
+        .collect();
+    for (i, part) in parts.iter().enumerate() {
+        simulate_to(part, &["--shard", &format!("{i}/3")])
+            .success()
+            .stdout(predicate::str::contains(format!("shard {i}/3")));
+    }
+    let merged = dir.path().join("merged.json");
+    // In any order.
+    mixrank()
+        .arg("merge")
+        .arg(&merged)
+        .args([&parts[2], &parts[0], &parts[1]])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("paired t-test ig vs random"));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&merged).unwrap(),
+        "the merged results differ from one machine's"
+    );
+
+    // A part missing, one given twice, or one of another sweep: refused, naming what.
+    mixrank()
+        .arg("merge")
+        .arg(dir.path().join("m2.json"))
+        .args([&parts[0], &parts[1]])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("shard 2/3 missing"));
+    mixrank()
+        .arg("merge")
+        .arg(dir.path().join("m3.json"))
+        .args([&parts[0], &parts[1], &parts[1], &parts[2]])
+        .assert()
+        .failure()
+        .stderr(
+            predicate::str::contains("given twice").and(predicate::str::contains("part1.json")),
+        );
+    let other = dir.path().join("other.json");
+    simulate_to(&other, &["--shard", "1/3", "--eval-queries", "5"]).success();
+    mixrank()
+        .arg("merge")
+        .arg(dir.path().join("m4.json"))
+        .args([&parts[0], &other, &parts[2]])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("other.json").and(predicate::str::contains("differ")));
+    mixrank()
+        .arg("merge")
+        .arg(dir.path().join("m5.json"))
+        .arg(&whole)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("whole.json").and(predicate::str::contains("not a part")));
+}
+
+#[test]
+fn shards_come_from_the_batch_system_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = dir.path().join("slurm.json");
+    mixrank()
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("SLURM_ARRAY_TASK_MIN", "1")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .args(SIMULATE)
+        .arg("--out")
+        .arg(&part)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(
+            "shard 1/4 (from the Slurm job array)",
+        ));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&part).unwrap()).unwrap();
+    assert_eq!(json["shard"], serde_json::json!({"index": 1, "count": 4}));
+    assert_eq!(
+        json["truths"].as_array().unwrap().len(),
+        1,
+        "runs 1 of 0..5"
+    );
+
+    let k8s = dir.path().join("k8s.json");
+    mixrank()
+        .env("JOB_COMPLETION_INDEX", "0")
+        .args(SIMULATE)
+        .args(["--shards", "2", "--out"])
+        .arg(&k8s)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(
+            "shard 0/2 (from the Kubernetes Indexed Job)",
+        ));
+    mixrank()
+        .env("JOB_COMPLETION_INDEX", "0")
+        .args(SIMULATE)
+        .arg("--out")
+        .arg(dir.path().join("x.json"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--shards N"));
+    mixrank()
+        .args(SIMULATE)
+        .args(["--shard", "3/3"])
+        .arg("--out")
+        .arg(dir.path().join("y.json"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("0/3 to 2/3"));
+    mixrank()
+        .args(SIMULATE)
+        .args(["--shard", "0/2"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--out"));
+}
+
+fn folder_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            !p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("part-")
+        })
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// An experiment's parts, merged, write the same results, summary and figures as one machine.
+fn experiment_merges_exactly(name: &str, flags: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    mixrank()
+        .args(["experiment", name])
+        .args(flags)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success();
+    let mut parts = Vec::new();
+    for i in 0..2 {
+        let out = dir.path().join(format!("shard{i}"));
+        mixrank()
+            .args(["experiment", name])
+            .args(flags)
+            .args(["--shard", &format!("{i}/2"), "--out"])
+            .arg(&out)
+            .assert()
+            .success()
+            .stderr(predicate::str::contains("mixrank merge"));
+        parts.push(out.join(format!("part-{i}-of-2.json")));
+    }
+    let merged = dir.path().join("merged");
+    mixrank()
+        .arg("merge")
+        .arg(&merged)
+        .args(&parts)
+        .assert()
+        .success();
+    let (a, b) = (folder_files(&whole), folder_files(&merged));
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert!(a.iter().any(|f| f.0.ends_with(".png")));
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.1 == y.1, "{name}: {} differs after merging", x.0);
+    }
+}
+
+#[test]
+fn experiment_parts_merge_into_the_files_of_one_run() {
+    experiment_merges_exactly("synthetic-m5", &["--runs", "3", "--queries", "2"]);
+}
+
+#[test]
+fn policy_reward_parts_merge_into_the_files_of_one_run() {
+    experiment_merges_exactly(
+        "policy-reward",
+        &["--quick", "--runs", "3", "--queries", "2"],
+    );
+}
