@@ -70,6 +70,11 @@ pub struct BenchReport {
     pub query_ms: Timing,
     /// Both, per repetition.
     pub total_ms: Timing,
+    /// From raising the cancel flag (as quitting the TUI does) to the posterior update
+    /// returning, over the repetitions where it was still running 5 ms after it started.
+    pub cancel_posterior_ms: Option<Timing>,
+    /// The same for the information-gain search.
+    pub cancel_query_ms: Option<Timing>,
     /// Peak resident memory of the process (VmHWM), in MB.
     pub peak_rss_mb: Option<f64>,
 }
@@ -103,6 +108,7 @@ pub fn run(dataset: &str, features: Arc<Features>, config: &BenchConfig) -> Resu
         query.push((t2 - t1).as_secs_f64() * 1e3);
         total.push((t2 - t0).as_secs_f64() * 1e3);
     }
+    let (cancel_posterior, cancel_query) = cancel_latencies(&mut engine, config, &mut rng);
     Ok(BenchReport {
         dataset: dataset.to_string(),
         items: features.n(),
@@ -116,8 +122,65 @@ pub fn run(dataset: &str, features: Arc<Features>, config: &BenchConfig) -> Resu
         posterior_ms: Timing::of(&post),
         query_ms: Timing::of(&query),
         total_ms: Timing::of(&total),
+        cancel_posterior_ms: (!cancel_posterior.is_empty()).then(|| Timing::of(&cancel_posterior)),
+        cancel_query_ms: (!cancel_query.is_empty()).then(|| Timing::of(&cancel_query)),
         peak_rss_mb: peak_rss_mb(),
     })
+}
+
+/// How long the posterior update and the query search take to stop once cancelled: each runs on
+/// a second thread, the flag is raised 5 ms after it started, and the time until it returns is
+/// kept when it really was cancelled (a stage that finished within 5 ms says nothing).
+fn cancel_latencies<R: rand::Rng>(
+    engine: &mut Engine,
+    config: &BenchConfig,
+    rng: &mut R,
+) -> (Vec<f64>, Vec<f64>) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let lead = std::time::Duration::from_millis(5);
+    let (mut posterior, mut query) = (Vec::new(), Vec::new());
+    for _ in 0..config.repeats.max(1) {
+        let seed: u64 = rng.gen();
+        let flag = AtomicBool::new(false);
+        let cancelled = || flag.load(Ordering::Relaxed);
+        let timed = std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                let stopped = engine
+                    .update_posterior_until(&mut rng::seeded(seed), &cancelled)
+                    .is_none();
+                (stopped, Instant::now())
+            });
+            std::thread::sleep(lead);
+            let raised = Instant::now();
+            flag.store(true, Ordering::Relaxed);
+            let (stopped, at) = worker.join().expect("the benchmark thread panicked");
+            stopped.then(|| (at.saturating_duration_since(raised)).as_secs_f64() * 1e3)
+        });
+        posterior.extend(timed);
+        let flag = AtomicBool::new(false);
+        let cancelled = || flag.load(Ordering::Relaxed);
+        let engine_ref = &*engine;
+        let timed = std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                let stopped = matches!(
+                    engine_ref.next_query_until(
+                        Method::InfoGain,
+                        &mut rng::seeded(seed),
+                        &cancelled
+                    ),
+                    Ok(None)
+                );
+                (stopped, Instant::now())
+            });
+            std::thread::sleep(lead);
+            let raised = Instant::now();
+            flag.store(true, Ordering::Relaxed);
+            let (stopped, at) = worker.join().expect("the benchmark thread panicked");
+            stopped.then(|| (at.saturating_duration_since(raised)).as_secs_f64() * 1e3)
+        });
+        query.extend(timed);
+    }
+    (posterior, query)
 }
 
 /// Peak resident set size of this process from `/proc/self/status` (Linux only).

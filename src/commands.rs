@@ -263,6 +263,18 @@ fn bench_command(args: BenchArgs) -> Result<()> {
                 t.median, t.p95
             );
         }
+        for (what, t) in [
+            ("cancel update", report.cancel_posterior_ms),
+            ("cancel query", report.cancel_query_ms),
+        ] {
+            match t {
+                Some(t) => println!(
+                    "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms   (flag raised → stage returns)",
+                    t.median, t.p95
+                ),
+                None => println!("{what:<17} n/a (the stage finished within 5 ms)"),
+            }
+        }
         match report.peak_rss_mb {
             Some(mb) => println!("peak memory       {mb:.1} MB"),
             None => println!("peak memory       unknown (no /proc/self/status)"),

@@ -7,9 +7,12 @@ use std::sync::Arc;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::inference::{map_estimate, sample_posterior, MapParams, MhParams, Posterior};
+use crate::inference::{
+    map_estimate, sample_posterior, sample_posterior_until, Cancelled, MapParams, MhParams,
+    Posterior,
+};
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
-use crate::query::{select_query, AnnealParams, AskedQueries, Method, Selection};
+use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
 use crate::{Error, Result};
 
 /// Everything that configures learning; the defaults are the paper's.
@@ -230,15 +233,46 @@ impl Engine {
         self.posterior.insert(posterior)
     }
 
+    /// [`Engine::update_posterior`] that stops soon after `cancelled` turns true, returning
+    /// `None` and keeping the previous posterior.
+    pub fn update_posterior_until<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        cancelled: Cancelled<'_>,
+    ) -> Option<&Posterior> {
+        let posterior = sample_posterior_until(
+            &self.likelihood,
+            &self.config.prior,
+            self.config.modes,
+            self.features.d(),
+            &self.config.mh,
+            self.posterior.as_ref(),
+            rng,
+            cancelled,
+        )?;
+        Some(self.posterior.insert(posterior))
+    }
+
     /// Chooses the next query with `method` from the current posterior (random while there is
     /// none). The query is not marked as asked until it is answered.
     pub fn next_query<R: Rng + ?Sized>(&self, method: Method, rng: &mut R) -> Result<Selection> {
+        self.next_query_until(method, rng, &|| false)?
+            .ok_or_else(|| Error::invariant("a query search that is never cancelled stopped"))
+    }
+
+    /// [`Engine::next_query`] that gives up (`Ok(None)`) soon after `cancelled` turns true.
+    pub fn next_query_until<R: Rng + ?Sized>(
+        &self,
+        method: Method,
+        rng: &mut R,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Option<Selection>> {
         let posterior = if self.answers.is_empty() {
             None
         } else {
             self.posterior.as_ref()
         };
-        select_query(
+        select_query_until(
             method,
             posterior,
             &self.features,
@@ -246,6 +280,7 @@ impl Engine {
             &self.asked,
             &self.config.anneal,
             rng,
+            cancelled,
         )
     }
 

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub use anneal::{anneal, AnnealParams, Annealed};
 pub use objective::{Objective, ObjectiveKind, Scratch};
 
-use crate::inference::Posterior;
+use crate::inference::{Cancelled, Posterior};
 use crate::model::Features;
 use crate::{Error, Result};
 
@@ -138,6 +138,32 @@ pub fn select_query<R: Rng + ?Sized>(
     anneal: &AnnealParams,
     rng: &mut R,
 ) -> Result<Selection> {
+    select_query_until(
+        method,
+        posterior,
+        features,
+        query_size,
+        asked,
+        anneal,
+        rng,
+        &|| false,
+    )?
+    .ok_or_else(|| Error::invariant("a query search that is never cancelled stopped"))
+}
+
+/// [`select_query`] that gives up (`Ok(None)`) soon after `cancelled` turns true; uncancelled,
+/// it returns exactly what [`select_query`] does.
+#[allow(clippy::too_many_arguments)]
+pub fn select_query_until<R: Rng + ?Sized>(
+    method: Method,
+    posterior: Option<&Posterior>,
+    features: &Features,
+    query_size: usize,
+    asked: &AskedQueries,
+    anneal: &AnnealParams,
+    rng: &mut R,
+    cancelled: Cancelled<'_>,
+) -> Result<Option<Selection>> {
     let posterior = match posterior {
         Some(p) if method != Method::Random => p,
         _ => {
@@ -145,11 +171,11 @@ pub fn select_query<R: Rng + ?Sized>(
             let information = posterior.map(|p| {
                 Objective::new(features, p, ObjectiveKind::InfoGain).information(&query, rng)
             });
-            return Ok(Selection {
+            return Ok(Some(Selection {
                 query,
                 method,
                 information,
-            });
+            }));
         }
     };
     let kind = match method {
@@ -157,7 +183,7 @@ pub fn select_query<R: Rng + ?Sized>(
         _ => ObjectiveKind::InfoGain,
     };
     let objective = Objective::new(features, posterior, kind);
-    let query = anneal::anneal(
+    let Some(annealed) = anneal::anneal_until(
         &objective,
         features.n(),
         query_size,
@@ -165,14 +191,18 @@ pub fn select_query<R: Rng + ?Sized>(
         anneal,
         false,
         rng,
+        cancelled,
     )?
-    .query;
+    else {
+        return Ok(None);
+    };
+    let query = annealed.query;
     let information = Some(objective.information(&query, rng));
-    Ok(Selection {
+    Ok(Some(Selection {
         query,
         method,
         information,
-    })
+    }))
 }
 
 /// K distinct items uniformly at random, not asked before.

@@ -297,3 +297,96 @@ fn value_stability() {
     assert_eq!(one, two, "results depend on the thread count");
     insta::assert_debug_snapshot!("value_stability", (ll, &one.0, &one.1));
 }
+
+/// The cancellable steps return what the plain ones do when never cancelled (looking at the
+/// flag draws nothing), and give up, keeping the previous posterior, when cancelled.
+#[test]
+fn cancelled_steps_stop_and_uncancelled_ones_match() {
+    let features = Arc::new(gaussian_features(60, 3, 5));
+    let truth = Prior::default().sample(2, 3, &mut rng::seeded(6));
+    let config = EngineConfig {
+        query_size: 4,
+        ..EngineConfig::default()
+    };
+    let mut plain = Engine::new(features.clone(), config.clone()).unwrap();
+    let mut r = rng::seeded(7);
+    for _ in 0..3 {
+        let q = plain.next_query(Method::Random, &mut r).unwrap().query;
+        let ranking = truth.sample_ranking(&features, &q, &mut r);
+        plain.add_answer(Answer { query: q, ranking }).unwrap();
+    }
+    let mut cancellable = plain.clone();
+    let a = plain.update_posterior(&mut rng::seeded(8)).clone();
+    let b = cancellable
+        .update_posterior_until(&mut rng::seeded(8), &|| false)
+        .unwrap()
+        .clone();
+    assert_eq!(a, b);
+    let qa = plain
+        .next_query(Method::InfoGain, &mut rng::seeded(9))
+        .unwrap();
+    let qb = cancellable
+        .next_query_until(Method::InfoGain, &mut rng::seeded(9), &|| false)
+        .unwrap()
+        .unwrap();
+    assert_eq!(qa, qb);
+
+    assert!(cancellable
+        .update_posterior_until(&mut rng::seeded(10), &|| true)
+        .is_none());
+    assert_eq!(
+        cancellable.posterior(),
+        Some(&a),
+        "the previous posterior stays"
+    );
+    assert_eq!(
+        cancellable
+            .next_query_until(Method::InfoGain, &mut rng::seeded(11), &|| true)
+            .unwrap(),
+        None
+    );
+}
+
+/// Both log-likelihood definitions against brute force over a small posterior: the paper's is
+/// the log of the mean probability, the companion code's the mean of the logs (never larger);
+/// for a single sample they agree.
+#[test]
+fn both_log_likelihoods_match_brute_force() {
+    use mixrank::experiment::metrics::EvalSet;
+    use mixrank::inference::Posterior;
+    use mixrank::model::ln_sum_exp;
+    let features = gaussian_features(30, 3, 21);
+    let mut r = rng::seeded(22);
+    let truth = Prior::default().sample(2, 3, &mut r);
+    let answers: Vec<Answer> = (0..4)
+        .map(|i| {
+            let query: Vec<usize> = (0..5).map(|k| (i * 7 + k * 3) % 30).collect();
+            let ranking = truth.sample_ranking(&features, &query, &mut r);
+            Answer { query, ranking }
+        })
+        .collect();
+    let eval = EvalSet::from_answers(&answers).unwrap();
+    let samples: Vec<Params> = (0..3)
+        .map(|_| Prior::default().sample(2, 3, &mut r))
+        .collect();
+    let posterior = Posterior {
+        ln_posterior: vec![0.0; samples.len()],
+        samples: samples.clone(),
+        acceptance: 1.0,
+    };
+    let both = eval.ln_likelihoods(&features, &posterior);
+    let n = samples.len() as f64;
+    let (mut paper, mut logs) = (0.0, 0.0);
+    for a in &answers {
+        let per: Vec<f64> = samples.iter().map(|s| ln_mixture(s, &features, a)).collect();
+        paper += ln_sum_exp(&per) - n.ln();
+        logs += per.iter().sum::<f64>() / n;
+    }
+    let k = answers.len() as f64;
+    assert!((both.paper - paper / k).abs() < 1e-9, "{} vs {}", both.paper, paper / k);
+    assert!((both.mean_of_logs - logs / k).abs() < 1e-9);
+    assert!(both.mean_of_logs <= both.paper);
+    assert!((both.paper - eval.ln_likelihood(&features, &posterior)).abs() < 1e-12);
+    let point = eval.ln_likelihoods(&features, &Posterior::point(samples[0].clone()));
+    assert!((point.paper - point.mean_of_logs).abs() < 1e-9);
+}

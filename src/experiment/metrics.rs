@@ -209,6 +209,37 @@ impl EvalSet {
         }
         total / self.queries.len().max(1) as f64
     }
+
+    /// Both log-likelihoods of the posterior on the evaluation answers: the paper's
+    /// ([`EvalSet::ln_likelihood`], the log of the posterior-mean probability) and the companion
+    /// code's, E_Q E_x (1/N) Σ_j ln P(x | Q, θ_j) (the mean over samples of the log), in one pass.
+    pub fn ln_likelihoods(&self, features: &Features, posterior: &Posterior) -> LnLikelihoods {
+        let objective = Objective::new(features, posterior, ObjectiveKind::InfoGain);
+        let (mut paper, mut logs) = (Vec::new(), Vec::new());
+        let mut totals = (0.0, 0.0);
+        for (query, answers) in &self.queries {
+            let rankings: Vec<Vec<usize>> = answers.iter().map(|(r, _)| r.clone()).collect();
+            objective.ln_predictive_both(query, &rankings, &mut paper, &mut logs);
+            for (((_, w), a), b) in answers.iter().zip(&paper).zip(&logs) {
+                totals.0 += w * a;
+                totals.1 += w * b;
+            }
+        }
+        let n = self.queries.len().max(1) as f64;
+        LnLikelihoods {
+            paper: totals.0 / n,
+            mean_of_logs: totals.1 / n,
+        }
+    }
+}
+
+/// The two definitions of a posterior's log-likelihood on evaluation answers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LnLikelihoods {
+    /// ln of the posterior-mean probability (the paper's, App. H).
+    pub paper: f64,
+    /// The posterior mean of the log-probability (the companion code's); never above `paper`.
+    pub mean_of_logs: f64,
 }
 
 /// All orderings of `0..k` (lexicographic).

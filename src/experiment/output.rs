@@ -144,34 +144,38 @@ impl Output {
         let s = &mut self.summary;
         let c = &results.config;
         let _ = writeln!(s, "Set `{}`, {} runs, {} queries, K = {}, true M = {}, seed {}. Mean ± s.e. over runs; AUC is the trapezoidal area over queries 1..{}.\n", c.dataset, c.runs, c.queries, c.query_size, c.true_modes, c.seed, c.queries);
-        let _ = writeln!(s, "| arm | learner M | final MSE | final LL | AUC MSE | AUC LL |\n| --- | --- | --- | --- | --- | --- |");
+        let _ = writeln!(s, "LL is the paper's log-likelihood (ln of the posterior-mean probability of the evaluation answers); LL m.o.l. the companion code's (the posterior mean of the log-probability).\n");
+        let _ = writeln!(s, "| arm | learner M | final MSE | final LL | final LL m.o.l. | AUC MSE | AUC LL | AUC LL m.o.l. |\n| --- | --- | --- | --- | --- | --- | --- | --- |");
         let na = || "n/a".to_string();
         for (m, arm) in results.summaries().iter().zip(&c.arms) {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 m.method,
                 arm.modes(),
                 m.final_mse.map_or_else(na, |v| v.to_string()),
                 m.final_ll,
+                m.final_ll_mean_of_logs,
                 m.auc_mse.map_or_else(na, |v| v.to_string()),
-                m.auc_ll
+                m.auc_ll,
+                m.auc_ll_mean_of_logs
             );
         }
         let _ = writeln!(
             s,
-            "\n| paired t-test | AUC MSE p | AUC LL p | final LL p |\n| --- | --- | --- | --- |"
+            "\n| paired t-test | AUC MSE p | AUC LL p | AUC LL m.o.l. p | final LL p |\n| --- | --- | --- | --- | --- |"
         );
         let fmt =
             |t: Option<TTest>| t.map_or_else(na, |t| format!("{} (t = {:.2})", format_p(t.p), t.t));
         for cmp in results.comparisons() {
             let _ = writeln!(
                 s,
-                "| {} vs {} | {} | {} | {} |",
+                "| {} vs {} | {} | {} | {} | {} |",
                 cmp.reference,
                 cmp.against,
                 fmt(cmp.auc_mse),
                 fmt(cmp.auc_ll),
+                fmt(cmp.auc_ll_mean_of_logs),
                 fmt(cmp.final_ll)
             );
         }

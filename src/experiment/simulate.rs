@@ -150,14 +150,22 @@ impl SimConfig {
 pub struct MethodCurves {
     /// `mse[run][t]` after t + 1 queries (`null` where undefined: mode counts differ).
     pub mse: Vec<Vec<Option<f64>>>,
-    /// `ll[run][t]` after t + 1 queries.
+    /// `ll[run][t]` after t + 1 queries: the paper's log-likelihood, ln of the posterior-mean
+    /// probability of the evaluation answers.
     pub ll: Vec<Vec<f64>>,
+    /// The companion code's log-likelihood after t + 1 queries: the mean over posterior samples
+    /// of the log-probability (never above `ll`).
+    #[serde(default)]
+    pub ll_mean_of_logs: Vec<Vec<f64>>,
     /// Estimated information (nats) of each asked query, `info[run][t]` (`null` for the first).
     pub info: Vec<Vec<Option<f64>>>,
     /// Trapezoidal area under each run's MSE curve (`null` where MSE is undefined).
     pub auc_mse: Vec<Option<f64>>,
     /// Trapezoidal area under each run's log-likelihood curve.
     pub auc_ll: Vec<f64>,
+    /// The same for `ll_mean_of_logs`.
+    #[serde(default)]
+    pub auc_ll_mean_of_logs: Vec<f64>,
     /// The MAP estimate after each query, `map[run][t]`.
     pub map: Vec<Vec<Option<Params>>>,
     /// Every answered query, `answers[run][t]`.
@@ -182,6 +190,7 @@ pub struct SimResults {
 struct RunCurves {
     mse: Vec<Option<f64>>,
     ll: Vec<f64>,
+    ll_mean_of_logs: Vec<f64>,
     info: Vec<Option<f64>>,
     map: Vec<Option<Params>>,
     answers: Vec<Answer>,
@@ -238,6 +247,8 @@ pub fn simulate_shard(
         let runs: Vec<&RunCurves> = per_run.iter().map(|r| &r.1[mi]).collect();
         let mse: Vec<Vec<Option<f64>>> = runs.iter().map(|r| r.mse.clone()).collect();
         let ll: Vec<Vec<f64>> = runs.iter().map(|r| r.ll.clone()).collect();
+        let ll_mean_of_logs: Vec<Vec<f64>> =
+            runs.iter().map(|r| r.ll_mean_of_logs.clone()).collect();
         let auc_mse = mse
             .iter()
             .map(|c| {
@@ -248,14 +259,17 @@ pub fn simulate_shard(
             })
             .collect();
         let auc_ll = ll.iter().map(|c| auc(c)).collect();
+        let auc_ll_mean_of_logs = ll_mean_of_logs.iter().map(|c| auc(c)).collect();
         methods.insert(
             arm.name.clone(),
             MethodCurves {
                 mse,
                 ll,
+                ll_mean_of_logs,
                 info: runs.iter().map(|r| r.info.clone()).collect(),
                 auc_mse,
                 auc_ll,
+                auc_ll_mean_of_logs,
                 map: runs.iter().map(|r| r.map.clone()).collect(),
                 answers: runs.iter().map(|r| r.answers.clone()).collect(),
             },
@@ -286,6 +300,7 @@ fn simulate_run(
         let mut curves = RunCurves {
             mse: Vec::with_capacity(config.queries),
             ll: Vec::with_capacity(config.queries),
+            ll_mean_of_logs: Vec::with_capacity(config.queries),
             info: Vec::with_capacity(config.queries),
             map: Vec::with_capacity(config.queries),
             answers: Vec::with_capacity(config.queries),
@@ -300,7 +315,9 @@ fn simulate_run(
             engine.add_answer(answer.clone())?;
             engine.update_posterior(&mut rng);
             if let Some(posterior) = engine.posterior() {
-                curves.ll.push(eval.ln_likelihood(features, posterior));
+                let both = eval.ln_likelihoods(features, posterior);
+                curves.ll.push(both.paper);
+                curves.ll_mean_of_logs.push(both.mean_of_logs);
             }
             let map = engine.map().map(|(estimate, _)| estimate);
             curves
@@ -347,12 +364,16 @@ pub struct MethodSummary {
     pub method: String,
     /// MSE after the last query (None when undefined).
     pub final_mse: Option<MeanSe>,
-    /// Log-likelihood after the last query.
+    /// Log-likelihood after the last query (the paper's definition).
     pub final_ll: MeanSe,
+    /// The same with the companion code's definition (mean over samples of the log).
+    pub final_ll_mean_of_logs: MeanSe,
     /// Area under the MSE curve.
     pub auc_mse: Option<MeanSe>,
     /// Area under the log-likelihood curve.
     pub auc_ll: MeanSe,
+    /// Area under the mean-of-logs log-likelihood curve.
+    pub auc_ll_mean_of_logs: MeanSe,
 }
 
 /// A paired comparison of the reference arm (information gain if present) against another.
@@ -366,6 +387,8 @@ pub struct Comparison {
     pub auc_mse: Option<TTest>,
     /// The t-test on AUC of log-likelihood (reference − other; positive favours the reference).
     pub auc_ll: Option<TTest>,
+    /// The same on the mean-of-logs log-likelihood.
+    pub auc_ll_mean_of_logs: Option<TTest>,
     /// The t-test on the final log-likelihood.
     pub final_ll: Option<TTest>,
 }
@@ -419,9 +442,16 @@ impl MethodCurves {
         MethodCurves {
             mse: vec![self.mse[at].clone()],
             ll: vec![self.ll[at].clone()],
+            ll_mean_of_logs: self.ll_mean_of_logs.get(at).cloned().into_iter().collect(),
             info: vec![self.info[at].clone()],
             auc_mse: vec![self.auc_mse[at]],
             auc_ll: vec![self.auc_ll[at]],
+            auc_ll_mean_of_logs: self
+                .auc_ll_mean_of_logs
+                .get(at)
+                .copied()
+                .into_iter()
+                .collect(),
             map: vec![self.map[at].clone()],
             answers: vec![self.answers[at].clone()],
         }
@@ -430,9 +460,12 @@ impl MethodCurves {
     fn append(&mut self, mut other: MethodCurves) {
         self.mse.append(&mut other.mse);
         self.ll.append(&mut other.ll);
+        self.ll_mean_of_logs.append(&mut other.ll_mean_of_logs);
         self.info.append(&mut other.info);
         self.auc_mse.append(&mut other.auc_mse);
         self.auc_ll.append(&mut other.auc_ll);
+        self.auc_ll_mean_of_logs
+            .append(&mut other.auc_ll_mean_of_logs);
         self.map.append(&mut other.map);
         self.answers.append(&mut other.answers);
     }
@@ -524,9 +557,11 @@ impl SimResults {
                 let empty = MethodCurves {
                     mse: vec![],
                     ll: vec![],
+                    ll_mean_of_logs: vec![],
                     info: vec![],
                     auc_mse: vec![],
                     auc_ll: vec![],
+                    auc_ll_mean_of_logs: vec![],
                     map: vec![],
                     answers: vec![],
                 };
@@ -557,13 +592,17 @@ impl SimResults {
             .iter()
             .filter_map(|arm| {
                 let c = self.methods.get(&arm.name)?;
-                let finals_ll: Vec<f64> = c.ll.iter().filter_map(|r| r.last().copied()).collect();
+                let finals = |curves: &[Vec<f64>]| -> Vec<f64> {
+                    curves.iter().filter_map(|r| r.last().copied()).collect()
+                };
                 Some(MethodSummary {
                     method: arm.name.clone(),
                     final_mse: c.finals_mse().map(|v| MeanSe::of(&v)),
-                    final_ll: MeanSe::of(&finals_ll),
+                    final_ll: MeanSe::of(&finals(&c.ll)),
+                    final_ll_mean_of_logs: MeanSe::of(&finals(&c.ll_mean_of_logs)),
                     auc_mse: c.auc_mse_values().map(|v| MeanSe::of(&v)),
                     auc_ll: MeanSe::of(&c.auc_ll),
+                    auc_ll_mean_of_logs: MeanSe::of(&c.auc_ll_mean_of_logs),
                 })
             })
             .collect()
@@ -595,6 +634,10 @@ impl SimResults {
                     against: arm.name.clone(),
                     auc_mse,
                     auc_ll: paired_t_test(&ig.auc_ll, &other.auc_ll),
+                    auc_ll_mean_of_logs: paired_t_test(
+                        &ig.auc_ll_mean_of_logs,
+                        &other.auc_ll_mean_of_logs,
+                    ),
                     final_ll: paired_t_test(&finals(ig), &finals(other)),
                 })
             })
@@ -645,19 +688,20 @@ impl SimResults {
         );
         let _ = writeln!(
             s,
-            "{:<8} {:>18} {:>18} {:>20} {:>20}",
-            "method", "final MSE", "final LL", "AUC MSE", "AUC LL"
+            "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
+            "method", "final MSE", "final LL", "AUC MSE", "AUC LL", "AUC LL mean-of-logs"
         );
         let na = || "n/a".to_string();
         for m in self.summaries() {
             let _ = writeln!(
                 s,
-                "{:<8} {:>18} {:>18} {:>20} {:>20}",
+                "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
                 m.method,
                 m.final_mse.map_or_else(na, |v| v.to_string()),
                 m.final_ll.to_string(),
                 m.auc_mse.map_or_else(na, |v| v.to_string()),
-                m.auc_ll.to_string()
+                m.auc_ll.to_string(),
+                m.auc_ll_mean_of_logs.to_string()
             );
         }
         for cmp in self.comparisons() {
@@ -666,13 +710,18 @@ impl SimResults {
             };
             let _ = writeln!(
                 s,
-                "paired t-test {} vs {}: AUC MSE {} · AUC LL {}",
+                "paired t-test {} vs {}: AUC MSE {} · AUC LL {} · AUC LL mean-of-logs {}",
                 cmp.reference,
                 cmp.against,
                 fmt(cmp.auc_mse),
-                fmt(cmp.auc_ll)
+                fmt(cmp.auc_ll),
+                fmt(cmp.auc_ll_mean_of_logs)
             );
         }
+        s.push_str(
+            "LL: the paper's log-likelihood, ln of the posterior-mean probability of the evaluation \
+             answers; mean-of-logs: the companion code's, the posterior mean of the log-probability\n",
+        );
         s
     }
 

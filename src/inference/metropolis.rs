@@ -84,6 +84,13 @@ impl Posterior {
     }
 }
 
+/// How many steps a chain takes between looks at the cancel flag: a look costs a relaxed atomic
+/// load, a step about a microsecond, so cancelling takes effect within tens of microseconds.
+const CANCEL_CHECK_EVERY: usize = 16;
+
+/// A question that work in progress asks now and then: stop?
+pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);
+
 /// Runs the chains in parallel. Each chain has its own generator seeded from `rng`, so the result
 /// is the same whatever the number of threads. `previous` is used for warm starts only.
 pub fn sample_posterior<R: Rng + ?Sized>(
@@ -95,6 +102,27 @@ pub fn sample_posterior<R: Rng + ?Sized>(
     previous: Option<&Posterior>,
     rng: &mut R,
 ) -> Posterior {
+    sample_posterior_until(likelihood, prior, modes, d, params, previous, rng, &|| {
+        false
+    })
+    .expect("sampling that is never cancelled finishes")
+}
+
+/// [`sample_posterior`] that every chain abandons within [`CANCEL_CHECK_EVERY`] steps of
+/// `cancelled` turning true (then `None`). Looking does not draw from any generator, so an
+/// uncancelled run returns exactly what [`sample_posterior`] does.
+// The sampler's whole context, as in `sample_posterior`, plus the flag.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_posterior_until<R: Rng + ?Sized>(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    modes: usize,
+    d: usize,
+    params: &MhParams,
+    previous: Option<&Posterior>,
+    rng: &mut R,
+    cancelled: Cancelled<'_>,
+) -> Option<Posterior> {
     let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
     let starts: Vec<Option<&Params>> = (0..params.chains)
         .map(|c| match previous {
@@ -104,7 +132,7 @@ pub fn sample_posterior<R: Rng + ?Sized>(
             _ => None,
         })
         .collect();
-    let results: Vec<(Params, f64, usize)> = seeds
+    let results: Option<Vec<(Params, f64, usize)>> = seeds
         .par_iter()
         .zip(starts.par_iter())
         .map(|(&seed, start)| {
@@ -117,18 +145,21 @@ pub fn sample_posterior<R: Rng + ?Sized>(
                 params,
                 start.cloned(),
                 &mut chain_rng,
+                cancelled,
             )
         })
         .collect();
+    let results = results?;
     let accepted: usize = results.iter().map(|r| r.2).sum();
     let (samples, ln_posterior) = results.into_iter().map(|(p, l, _)| (p, l)).unzip();
-    Posterior {
+    Some(Posterior {
         samples,
         ln_posterior,
         acceptance: accepted as f64 / (params.chains * params.steps) as f64,
-    }
+    })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_chain<R: Rng>(
     likelihood: &LnLikelihood,
     prior: &Prior,
@@ -137,7 +168,8 @@ fn run_chain<R: Rng>(
     params: &MhParams,
     start: Option<Params>,
     rng: &mut R,
-) -> (Params, f64, usize) {
+    cancelled: Cancelled<'_>,
+) -> Option<(Params, f64, usize)> {
     let mut current = start.unwrap_or_else(|| prior.sample(modes, d, rng));
     let mut scratch = LikelihoodScratch::default();
     // The acceptance target leaves out ln P(α): it cancels against the independence proposal.
@@ -145,7 +177,10 @@ fn run_chain<R: Rng>(
         likelihood.ln_likelihood_with(&current, &mut scratch) + prior.ln_omega(&current.omega);
     let mut proposal = current.clone();
     let mut accepted = 0;
-    for _ in 0..params.steps {
+    for step in 0..params.steps {
+        if step % CANCEL_CHECK_EVERY == 0 && cancelled() {
+            return None;
+        }
         for (p, c) in proposal.omega.iter_mut().zip(&current.omega) {
             *p = c + params.step_size * rng.sample::<f64, _>(StandardNormal);
         }
@@ -162,5 +197,5 @@ fn run_chain<R: Rng>(
         }
     }
     let ln_post = current_target + prior.ln_alpha(&current.alpha);
-    (current, ln_post, accepted)
+    Some((current, ln_post, accepted))
 }

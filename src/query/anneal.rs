@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::objective::{Objective, Scratch};
 use super::{random_query, AskedQueries};
+use crate::inference::Cancelled;
 use crate::rng;
 use crate::{Error, Result};
 
@@ -84,6 +85,32 @@ pub fn anneal<R: Rng + ?Sized>(
     trace: bool,
     rng: &mut R,
 ) -> Result<Annealed> {
+    anneal_until(
+        objective,
+        n_items,
+        query_size,
+        asked,
+        params,
+        trace,
+        rng,
+        &|| false,
+    )?
+    .ok_or_else(|| Error::invariant("an annealing search that is never cancelled stopped"))
+}
+
+/// [`anneal`] that every chain abandons at its next step once `cancelled` turns true (then
+/// `Ok(None)`); looking draws nothing, so an uncancelled search returns what [`anneal`] does.
+#[allow(clippy::too_many_arguments)]
+pub fn anneal_until<R: Rng + ?Sized>(
+    objective: &Objective,
+    n_items: usize,
+    query_size: usize,
+    asked: &AskedQueries,
+    params: &AnnealParams,
+    trace: bool,
+    rng: &mut R,
+    cancelled: Cancelled<'_>,
+) -> Result<Option<Annealed>> {
     let shared_noise: Option<Vec<f64>> = params.common_random_numbers.then(|| {
         (0..objective.noise_len(query_size))
             .map(|_| rng.gen())
@@ -105,19 +132,23 @@ pub fn anneal<R: Rng + ?Sized>(
                 shared_noise.as_deref(),
                 trace,
                 &mut chain_rng,
+                cancelled,
             )
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .reduce(|mut a, mut b| {
-            // Ties keep the earlier chain, so the result does not depend on scheduling.
-            let mut scored = std::mem::take(&mut a.scored);
-            scored.append(&mut b.scored);
-            let mut winner = if b.loss < a.loss { b } else { a };
-            winner.scored = scored;
-            winner
-        });
-    best.ok_or_else(|| Error::param("annealing chains", "must be at least 1"))
+        .collect::<Option<Vec<_>>>();
+    let Some(chains) = best else {
+        return Ok(None);
+    };
+    let best = chains.into_iter().reduce(|mut a, mut b| {
+        // Ties keep the earlier chain, so the result does not depend on scheduling.
+        let mut scored = std::mem::take(&mut a.scored);
+        scored.append(&mut b.scored);
+        let mut winner = if b.loss < a.loss { b } else { a };
+        winner.scored = scored;
+        winner
+    });
+    best.map(Some)
+        .ok_or_else(|| Error::param("annealing chains", "must be at least 1"))
 }
 
 // The arguments are one chain's whole context; bundling them in a struct would only rename them.
@@ -131,7 +162,8 @@ fn run_chain<R: Rng>(
     shared_noise: Option<&[f64]>,
     trace: bool,
     rng: &mut R,
-) -> Annealed {
+    cancelled: Cancelled<'_>,
+) -> Option<Annealed> {
     let k = start.len();
     let mut scratch = Scratch::default();
     let mut fresh = vec![0.0; objective.noise_len(k)];
@@ -157,11 +189,15 @@ fn run_chain<R: Rng>(
         scored,
     };
     if n_items <= k {
-        return done(best, scored);
+        return Some(done(best, scored));
     }
     let mut temperature = params.start_temperature;
     let mut proposal = current.clone();
     for _ in 0..params.steps {
+        // One step scores one query (~60 µs at N = 100): look every step.
+        if cancelled() {
+            return None;
+        }
         proposal.copy_from_slice(&current);
         let pos = rng.gen_range(0..k);
         let item = loop {
@@ -188,5 +224,5 @@ fn run_chain<R: Rng>(
         }
         temperature *= params.cooling;
     }
-    done(best, scored)
+    Some(done(best, scored))
 }

@@ -200,6 +200,60 @@ impl<'a> Objective<'a> {
         }
     }
 
+    /// For each answer in `rankings` (full rankings of query positions), both log-likelihoods
+    /// of the posterior: into `paper` ln (1/N) Σ_j P(x | Q, θ_j) (the paper's, as
+    /// [`Objective::ln_predictive`]) and into `mean_of_logs` (1/N) Σ_j ln P(x | Q, θ_j) (the
+    /// companion code's). The second is never larger (Jensen).
+    pub fn ln_predictive_both(
+        &self,
+        query: &[usize],
+        rankings: &[Vec<usize>],
+        paper: &mut Vec<f64>,
+        mean_of_logs: &mut Vec<f64>,
+    ) {
+        paper.clear();
+        mean_of_logs.clear();
+        let mut scratch = Scratch::default();
+        let safe = self.prepare(query, &mut scratch);
+        let n = self.samples as f64;
+        for ranking in rankings {
+            // The fast path of each, where its probabilities are representable; the paper's
+            // value is computed exactly as `ln_predictive` does.
+            let (mut fast_paper, mut fast_logs) = (None, None);
+            if safe {
+                let sum = self.fast_sum(ranking, &mut scratch);
+                fast_paper = (sum > 1e-280 && sum.is_finite()).then(|| sum.ln() - n.ln());
+                // Per sample j: Σ_m α_jm P_jm(x), each lane's term being weight / product.
+                let mut logs = 0.0;
+                let mut ok = true;
+                for j in 0..self.samples {
+                    let p: f64 = (0..self.modes)
+                        .map(|m| {
+                            let l = j * self.modes + m;
+                            scratch.weights[l] / scratch.product[l]
+                        })
+                        .sum();
+                    ok &= p > 1e-280 && p.is_finite();
+                    logs += p.ln();
+                }
+                fast_logs = ok.then_some(logs / n);
+            }
+            let exact = || self.ln_per_sample(&scratch.rewards, ranking);
+            let (a, b) = match (fast_paper, fast_logs) {
+                (Some(a), Some(b)) => (a, b),
+                (a, b) => {
+                    let per_sample = exact();
+                    (
+                        a.unwrap_or_else(|| ln_sum_exp(&per_sample) - n.ln()),
+                        b.unwrap_or_else(|| per_sample.iter().sum::<f64>() / n),
+                    )
+                }
+            };
+            paper.push(a);
+            mean_of_logs.push(b);
+        }
+    }
+
     /// Σ_l α_l P_l(ranking) over all lanes by the fast path (after `prepare`).
     fn fast_sum(&self, ranking: &[usize], scratch: &mut Scratch) -> f64 {
         let n_lanes = self.samples * self.modes;
@@ -286,28 +340,30 @@ impl<'a> Objective<'a> {
 
     /// Exact log-space (ln Σ_j P(x | θ_j), ln P(x | θ_i)) for the answer `ranking` (positions).
     fn ln_probabilities(&self, rewards: &[f64], ranking: &[usize], own: usize) -> (f64, f64) {
+        let per_sample = self.ln_per_sample(rewards, ranking);
+        let own_value = per_sample.get(own).copied().unwrap_or(f64::NEG_INFINITY);
+        (ln_sum_exp(&per_sample), own_value)
+    }
+
+    /// Exact ln P(x | Q, θ_j) of every sample j for the answer `ranking` (positions).
+    fn ln_per_sample(&self, rewards: &[f64], ranking: &[usize]) -> Vec<f64> {
         let n_lanes = self.samples * self.modes;
         let k = ranking.len();
-        let mut per_sample = Vec::with_capacity(self.samples);
         let mut r = vec![0.0; k];
-        let mut own_value = f64::NEG_INFINITY;
-        for j in 0..self.samples {
-            let terms: Vec<f64> = (0..self.modes)
-                .map(|m| {
-                    let l = j * self.modes + m;
-                    for (rv, &pos) in r.iter_mut().zip(ranking) {
-                        *rv = rewards[pos * n_lanes + l];
-                    }
-                    self.alpha[l].ln() + crate::model::ln_plackett_luce(&r, k - 1)
-                })
-                .collect();
-            let v = ln_sum_exp(&terms);
-            if j == own {
-                own_value = v;
-            }
-            per_sample.push(v);
-        }
-        (ln_sum_exp(&per_sample), own_value)
+        (0..self.samples)
+            .map(|j| {
+                let terms: Vec<f64> = (0..self.modes)
+                    .map(|m| {
+                        let l = j * self.modes + m;
+                        for (rv, &pos) in r.iter_mut().zip(ranking) {
+                            *rv = rewards[pos * n_lanes + l];
+                        }
+                        self.alpha[l].ln() + crate::model::ln_plackett_luce(&r, k - 1)
+                    })
+                    .collect();
+                ln_sum_exp(&terms)
+            })
+            .collect()
     }
 }
 

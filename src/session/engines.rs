@@ -9,6 +9,7 @@ use rand::Rng as _;
 
 use crate::dataset::Dataset;
 use crate::engine::Engine;
+use crate::inference::Cancelled;
 use crate::model::{Answer, Features, Params};
 use crate::query::{random_query, AskedQueries, Method, Selection};
 use crate::{rng, Error, Result};
@@ -225,7 +226,7 @@ impl SessionEngines {
     /// `None` when `cancelled` turns true between stages, or when a study is complete.
     pub fn step(
         &mut self,
-        cancelled: &dyn Fn() -> bool,
+        cancelled: Cancelled<'_>,
         progress: &mut dyn FnMut(Stage),
     ) -> Result<Option<Step>> {
         let index = self.answers.len();
@@ -257,14 +258,18 @@ impl SessionEngines {
         let t0 = Instant::now();
         if !engine.answers().is_empty() {
             progress(Stage::Sampling);
-            engine.update_posterior(&mut rng);
+            if engine.update_posterior_until(&mut rng, cancelled).is_none() {
+                return Ok(None);
+            }
         }
         let t1 = Instant::now();
         if cancelled() {
             return Ok(None);
         }
         progress(Stage::Choosing);
-        let selection = engine.next_query(*method, &mut rng)?;
+        let Some(selection) = engine.next_query_until(*method, &mut rng, cancelled)? else {
+            return Ok(None);
+        };
         let t2 = Instant::now();
         if cancelled() {
             return Ok(None);
