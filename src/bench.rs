@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::diagnose::{diagnose, DiagnoseConfig, Diagnostics};
 use crate::engine::{Engine, EngineConfig};
 use crate::experiment::stats::quantile;
 use crate::model::{Answer, Features};
@@ -77,23 +78,47 @@ pub struct BenchReport {
     pub cancel_query_ms: Option<Timing>,
     /// Peak resident memory of the process (VmHWM), in MB.
     pub peak_rss_mb: Option<f64>,
+    /// The sampler, MAP and query checks of `mixrank diagnose` at the same state (after the
+    /// timings, so they do not disturb them); `None` without answers.
+    pub diagnostics: Option<Diagnostics>,
 }
 
-/// Runs the benchmark on `features`.
-pub fn run(dataset: &str, features: Arc<Features>, config: &BenchConfig) -> Result<BenchReport> {
-    let mut rng = rng::seeded(config.seed);
-    let truth = config
-        .engine
+/// A learner that has `history` random queries answered by a simulated expert drawn from the
+/// prior, and the generator that did it (seeded with `seed`).
+pub fn simulated_engine(
+    features: Arc<Features>,
+    engine_config: &EngineConfig,
+    history: usize,
+    seed: u64,
+) -> Result<(Engine, rng::Rng)> {
+    let mut rng = rng::seeded(seed);
+    let truth = engine_config
         .prior
-        .sample(config.engine.modes, features.d(), &mut rng);
-    let mut engine = Engine::new(features.clone(), config.engine.clone())?;
+        .sample(engine_config.modes, features.d(), &mut rng);
+    let mut engine = Engine::new(features.clone(), engine_config.clone())?;
     let mut asked = AskedQueries::default();
-    for _ in 0..config.history {
-        let query = random_query(features.n(), config.engine.query_size, &asked, &mut rng)?;
+    for _ in 0..history {
+        let query = random_query(features.n(), engine_config.query_size, &asked, &mut rng)?;
         asked.insert(&query);
         let ranking = truth.sample_ranking(&features, &query, &mut rng);
         engine.add_answer(Answer { query, ranking })?;
     }
+    Ok((engine, rng))
+}
+
+/// Runs the benchmark on `features` (named `feature_names` in the diagnostics).
+pub fn run(
+    dataset: &str,
+    features: Arc<Features>,
+    feature_names: &[String],
+    config: &BenchConfig,
+) -> Result<BenchReport> {
+    let (mut engine, mut rng) = simulated_engine(
+        features.clone(),
+        &config.engine,
+        config.history,
+        config.seed,
+    )?;
     // One untimed step warms caches and the thread pool.
     engine.update_posterior(&mut rng);
     engine.next_query(Method::InfoGain, &mut rng)?;
@@ -109,6 +134,17 @@ pub fn run(dataset: &str, features: Arc<Features>, config: &BenchConfig) -> Resu
         total.push((t2 - t0).as_secs_f64() * 1e3);
     }
     let (cancel_posterior, cancel_query) = cancel_latencies(&mut engine, config, &mut rng);
+    let peak_rss = peak_rss_mb();
+    let diagnostics = if engine.answers().is_empty() {
+        None
+    } else {
+        Some(diagnose(
+            &engine,
+            feature_names,
+            &DiagnoseConfig::default(),
+            &mut rng,
+        )?)
+    };
     Ok(BenchReport {
         dataset: dataset.to_string(),
         items: features.n(),
@@ -124,7 +160,8 @@ pub fn run(dataset: &str, features: Arc<Features>, config: &BenchConfig) -> Resu
         total_ms: Timing::of(&total),
         cancel_posterior_ms: (!cancel_posterior.is_empty()).then(|| Timing::of(&cancel_posterior)),
         cancel_query_ms: (!cancel_query.is_empty()).then(|| Timing::of(&cancel_query)),
-        peak_rss_mb: peak_rss_mb(),
+        peak_rss_mb: peak_rss,
+        diagnostics,
     })
 }
 

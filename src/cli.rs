@@ -112,9 +112,45 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// Write a Rerun recording of one trajectory, or of a query's trajectories on one timeline.
     Record(RecordArgs),
+    /// Check a learner: sampler convergence (split-R̂, effective sample size, acceptance), the
+    /// MAP against a long search, the chosen query against random ones.
+    Diagnose(DiagnoseArgs),
     /// Join the parts that `simulate` or `experiment` wrote with `--shard I/N` into what one
     /// machine would have written.
     Merge(MergeArgs),
+}
+
+/// `mixrank diagnose`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("state").required(true).args(["session", "dataset"])))]
+pub struct DiagnoseArgs {
+    /// A session file: its information-gain learner (else its first) at its answers.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// A set: a learner after --history random queries answered by a simulated expert.
+    #[arg(long)]
+    pub dataset: Option<String>,
+    /// Answered queries before the check (with --dataset).
+    #[arg(long, default_value_t = 15, value_parser = at_least_one)]
+    pub history: usize,
+    /// Posterior samples N (with --dataset).
+    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
+    pub samples: usize,
+    /// Mixture components (with --dataset).
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
+    pub modes: usize,
+    /// Items per query K (with --dataset).
+    #[arg(long, default_value_t = 6, value_parser = query_size)]
+    pub query_size: usize,
+    /// Random queries the chosen one is compared with.
+    #[arg(long, default_value_t = 500, value_parser = at_least_one)]
+    pub random_queries: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `mixrank merge`.

@@ -8,11 +8,12 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::{
-    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, ExperimentArgs, GenerateArgs, MergeArgs,
-    RecordArgs, SimulateArgs, SweepArgs,
+    BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, DiagnoseArgs, ExperimentArgs,
+    GenerateArgs, MergeArgs, RecordArgs, SimulateArgs, SweepArgs,
 };
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset::{self, Dataset};
+use mixrank::diagnose::{diagnose, DiagnoseConfig, Diagnostics};
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::paper::{self, ExperimentOptions, ExperimentPart, EXPERIMENTS};
 use mixrank::experiment::part::{read_part, Part};
@@ -32,6 +33,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Experiment(args) => experiment_command(args),
         Command::Record(args) => record_command(args),
         Command::Merge(args) => merge_command(args),
+        Command::Diagnose(args) => diagnose_command(args),
         Command::Annotate(args) => annotate::annotate_command(args),
         Command::Export(args) => annotate::export_command(args),
         Command::Report(args) => annotate::report_command(args),
@@ -237,7 +239,7 @@ fn bench_command(args: BenchArgs) -> Result<()> {
         seed: args.seed,
     };
     let features = Arc::new(set.features(&set.standardizer()));
-    let report = bench::run(&set.name, features, &config)?;
+    let report = bench::run(&set.name, features, &set.feature_names, &config)?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
@@ -279,8 +281,121 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             Some(mb) => println!("peak memory       {mb:.1} MB"),
             None => println!("peak memory       unknown (no /proc/self/status)"),
         }
+        if let Some(d) = &report.diagnostics {
+            print!("{}", diagnostics_text(d, false));
+        }
     }
     Ok(())
+}
+
+fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
+    let config = DiagnoseConfig {
+        random_queries: args.random_queries,
+        ..DiagnoseConfig::default()
+    };
+    let mut rng = mixrank::rng::seeded(args.seed);
+    let (set, engine) = match (&args.session, &args.dataset) {
+        (Some(path), _) => {
+            use mixrank::session::{load_dataset_for, SessionEngines, SessionStore};
+            let file = SessionStore::read(path)?;
+            let set = load_dataset_for(&file, None)?;
+            file.check_against(path, &set)?;
+            let set = Arc::new(set);
+            let engines = SessionEngines::from_file(set.clone(), &file)?;
+            let engine = engines
+                .engines()
+                .find(|(_, method, e)| *method == Method::InfoGain && !e.answers().is_empty())
+                .or_else(|| engines.engines().find(|(_, _, e)| !e.answers().is_empty()))
+                .map(|(_, _, e)| e.clone())
+                .with_context(|| format!("{}: no answered query to diagnose", path.display()))?;
+            (set, engine)
+        }
+        (None, Some(name)) => {
+            let set = Arc::new(dataset::load(name)?);
+            let mut engine_config = EngineConfig {
+                modes: args.modes,
+                query_size: args.query_size,
+                ..Default::default()
+            };
+            engine_config.mh.chains = args.samples;
+            for warning in engine_config.validate(set.len())? {
+                eprintln!("{warning}");
+            }
+            let features = Arc::new(set.features(&set.standardizer()));
+            let (engine, state) =
+                bench::simulated_engine(features, &engine_config, args.history, args.seed)?;
+            rng = state;
+            (set, engine)
+        }
+        (None, None) => bail!("name a --session or a --dataset"),
+    };
+    let d = diagnose(&engine, &set.feature_names, &config, &mut rng)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&d)?);
+    } else {
+        println!(
+            "{}: {} answers · N = {} chains × {} steps",
+            set.name, d.answers, d.chains, d.steps
+        );
+        print!("{}", diagnostics_text(&d, true));
+    }
+    Ok(())
+}
+
+/// The diagnostics as text; `every` lists every parameter, else the worst few.
+fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "sampler           split-R̂ worst {:.3} · ESS lowest {:.0} of {} draws · acceptance {:.3} (chains {:.3} to {:.3}, median {:.3})",
+        d.worst_split_rhat,
+        d.min_ess,
+        d.chains * (d.steps - d.steps / 2),
+        d.acceptance.overall,
+        d.acceptance.min,
+        d.acceptance.max,
+        d.acceptance.median
+    );
+    let mut worst: Vec<&mixrank::diagnose::ParameterCheck> = d.parameters.iter().collect();
+    worst.sort_by(|a, b| b.split_rhat.total_cmp(&a.split_rhat));
+    let shown = if every {
+        worst.len()
+    } else {
+        worst.len().min(3)
+    };
+    for p in &worst[..shown] {
+        let _ = writeln!(
+            s,
+            "  {:<40} split-R̂ {:>7.3}   ESS {:>7.0}",
+            p.name, p.split_rhat, p.ess
+        );
+    }
+    let norms = |v: &[f64]| {
+        v.iter()
+            .map(|n| format!("{n:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        s,
+        "MAP               ln posterior {:.3}; a 50 × 1000-step search {:.3} (short by {:.3}); ‖ω‖ {} vs {}",
+        d.map.ln_posterior,
+        d.map.long_ln_posterior,
+        d.map.shortfall,
+        norms(&d.map.omega_norms),
+        norms(&d.map.long_omega_norms)
+    );
+    let _ = writeln!(
+        s,
+        "query             information {:.3} nats; {} random queries: best {:.3}, mean {:.3}; {:.0}% below the chosen",
+        d.query.chosen,
+        d.query.random_queries,
+        d.query.random_best,
+        d.query.random_mean,
+        100.0 * d.query.share_below_chosen
+    );
+    s
 }
 
 fn datasets_command(args: DatasetsArgs) -> Result<()> {

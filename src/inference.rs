@@ -5,4 +5,6 @@ mod map;
 mod metropolis;
 
 pub use map::{map_estimate, MapParams};
-pub use metropolis::{sample_posterior, sample_posterior_until, Cancelled, MhParams, Posterior};
+pub use metropolis::{
+    sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior,
+};

@@ -9,6 +9,7 @@
 
 pub mod bench;
 pub mod dataset;
+pub mod diagnose;
 pub mod engine;
 pub mod error;
 pub mod experiment;

@@ -368,3 +368,45 @@ fn method_names_keep_their_aliases() {
         .success()
         .stdout(predicate::str::contains("volume"));
 }
+
+/// `diagnose` reports the sampler's convergence, the MAP against a long search and the query
+/// against random ones, as JSON; it needs a session or a set.
+#[test]
+fn diagnose_reports_sampler_map_and_query_checks() {
+    let out = Command::cargo_bin("mixrank")
+        .unwrap()
+        .args([
+            "diagnose",
+            "--dataset",
+            "synthetic",
+            "--history",
+            "4",
+            "--samples",
+            "20",
+            "--random-queries",
+            "50",
+            "--json",
+        ])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let d: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(d["answers"], 4);
+    let params = d["parameters"].as_array().unwrap();
+    assert_eq!(params.len(), 2 * 3 + 2, "ω of 2 modes × 3 features, and 2 α");
+    assert!(params.iter().all(|p| p["split_rhat"].as_f64().unwrap() > 0.9));
+    let acceptance = d["acceptance"]["overall"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&acceptance));
+    assert!(d["map"]["shortfall"].as_f64().unwrap() > -1e-6);
+    let share = d["query"]["share_below_chosen"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share));
+    assert_eq!(d["query"]["random_queries"], 50);
+    Command::cargo_bin("mixrank")
+        .unwrap()
+        .arg("diagnose")
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("--session"));
+}

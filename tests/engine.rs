@@ -378,12 +378,20 @@ fn both_log_likelihoods_match_brute_force() {
     let n = samples.len() as f64;
     let (mut paper, mut logs) = (0.0, 0.0);
     for a in &answers {
-        let per: Vec<f64> = samples.iter().map(|s| ln_mixture(s, &features, a)).collect();
+        let per: Vec<f64> = samples
+            .iter()
+            .map(|s| ln_mixture(s, &features, a))
+            .collect();
         paper += ln_sum_exp(&per) - n.ln();
         logs += per.iter().sum::<f64>() / n;
     }
     let k = answers.len() as f64;
-    assert!((both.paper - paper / k).abs() < 1e-9, "{} vs {}", both.paper, paper / k);
+    assert!(
+        (both.paper - paper / k).abs() < 1e-9,
+        "{} vs {}",
+        both.paper,
+        paper / k
+    );
     assert!((both.mean_of_logs - logs / k).abs() < 1e-9);
     assert!(both.mean_of_logs <= both.paper);
     assert!((both.paper - eval.ln_likelihood(&features, &posterior)).abs() < 1e-12);

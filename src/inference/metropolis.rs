@@ -146,6 +146,7 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
                 start.cloned(),
                 &mut chain_rng,
                 cancelled,
+                None,
             )
         })
         .collect();
@@ -169,6 +170,7 @@ fn run_chain<R: Rng>(
     start: Option<Params>,
     rng: &mut R,
     cancelled: Cancelled<'_>,
+    mut trace: Option<&mut Vec<Params>>,
 ) -> Option<(Params, f64, usize)> {
     let mut current = start.unwrap_or_else(|| prior.sample(modes, d, rng));
     let mut scratch = LikelihoodScratch::default();
@@ -195,7 +197,43 @@ fn run_chain<R: Rng>(
             current_target = target;
             accepted += 1;
         }
+        if let Some(trace) = trace.as_deref_mut() {
+            trace.push(current.clone());
+        }
     }
     let ln_post = current_target + prior.ln_alpha(&current.alpha);
     Some((current, ln_post, accepted))
+}
+
+/// Every chain's state after each of its steps, and its accepted proposals: the sampler exactly
+/// as [`sample_posterior`] runs it from the prior (same seeds from `rng`), for diagnostics.
+pub fn trace_chains<R: Rng + ?Sized>(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    modes: usize,
+    d: usize,
+    params: &MhParams,
+    rng: &mut R,
+) -> Vec<(Vec<Params>, usize)> {
+    let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut chain_rng = rng::Rng::seed_from_u64(seed);
+            let mut trace = Vec::with_capacity(params.steps);
+            let (_, _, accepted) = run_chain(
+                likelihood,
+                prior,
+                modes,
+                d,
+                params,
+                None,
+                &mut chain_rng,
+                &|| false,
+                Some(&mut trace),
+            )
+            .expect("a chain that is never cancelled finishes");
+            (trace, accepted)
+        })
+        .collect()
 }
