@@ -67,6 +67,21 @@ pub struct Dataset {
     pub motion_path: Option<std::path::PathBuf>,
     /// Where the set was read from (for messages).
     pub source: std::path::PathBuf,
+    /// Where each id sits, built on the first lookup.
+    pub ids: IdIndex,
+}
+
+/// The position of every id, built on first use: sessions and recordings look ids up often, and
+/// a set may hold a million items. Lookups check the position found against the trajectories
+/// (which are public and may change), so a stale index only costs a scan, never a wrong answer.
+#[derive(Debug, Clone, Default)]
+pub struct IdIndex(std::sync::OnceLock<std::collections::HashMap<String, usize>>);
+
+impl PartialEq for IdIndex {
+    /// A cache: two sets are equal whatever their indexes hold.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Dataset {
@@ -87,7 +102,17 @@ impl Dataset {
 
     /// The index of the trajectory with this id.
     pub fn index_of(&self, id: &str) -> Option<usize> {
-        self.trajectories.iter().position(|t| t.id == id)
+        let index = self.ids.0.get_or_init(|| {
+            self.trajectories
+                .iter()
+                .enumerate()
+                .map(|(i, t)| (t.id.clone(), i))
+                .collect()
+        });
+        match index.get(id) {
+            Some(&i) if self.trajectories.get(i).is_some_and(|t| t.id == id) => Some(i),
+            _ => self.trajectories.iter().position(|t| t.id == id),
+        }
     }
 
     /// The raw feature rows.
@@ -100,18 +125,18 @@ impl Dataset {
 
     /// The standardisation fitted to this set.
     pub fn standardizer(&self) -> Standardizer {
-        Standardizer::fit(&self.raw_rows())
+        Standardizer::fit_rows(self.trajectories.len(), |i| &self.trajectories[i].features)
     }
 
-    /// Features standardised by `standardizer`, as the model sees them.
+    /// Features standardised by `standardizer`, as the model sees them (written straight into
+    /// the matrix: no per-row copies, which matters for a million items).
     pub fn features(&self, standardizer: &Standardizer) -> Features {
-        Features::from_rows(
-            &self
-                .trajectories
-                .iter()
-                .map(|t| standardizer.apply(&t.features))
-                .collect::<Vec<_>>(),
-        )
+        let d = self.dim();
+        let mut data = Vec::with_capacity(self.trajectories.len() * d);
+        for t in &self.trajectories {
+            data.extend(standardizer.apply(&t.features));
+        }
+        Features::new(self.trajectories.len(), d, data)
     }
 
     /// A hash of ids and raw features, so a session can tell whether it sees the same set.

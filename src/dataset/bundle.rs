@@ -133,6 +133,7 @@ fn generate_lunar_lander(seed: u64) -> Generated {
             ),
             motion_path: None,
             source: "generated".into(),
+            ids: Default::default(),
         },
         motion: Some(MotionSet::LunarLander {
             trajectories: motions,
@@ -174,6 +175,7 @@ fn generate_fetch() -> Generated {
             generator: Some(json!({"generator": "fetch", "parameters": set.parameters})),
             motion_path: None,
             source: "generated".into(),
+            ids: Default::default(),
         },
         motion: Some(MotionSet::Fetch {
             trajectories: motions,

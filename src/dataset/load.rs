@@ -131,6 +131,7 @@ fn load_dir(dir: &Path) -> Result<Dataset> {
         generator: manifest.generator,
         motion_path,
         source: dir.to_path_buf(),
+        ids: Default::default(),
     };
     validate(&dataset, &manifest_path)?;
     Ok(dataset)
@@ -173,6 +174,7 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
             generator: None,
             motion_path: None,
             source: path.to_path_buf(),
+            ids: Default::default(),
         }
     };
     validate(&dataset, path)?;
@@ -219,7 +221,9 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         ));
     }
     let feature_names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
-    let mut trajectories = Vec::new();
+    // One row per line: reserving once keeps a million-row set from being copied as it grows.
+    let lines = text.bytes().filter(|&b| b == b'\n').count();
+    let mut trajectories = Vec::with_capacity(lines);
     for record in reader.records() {
         let record = record.map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
@@ -271,6 +275,7 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         generator: None,
         motion_path: None,
         source: path.to_path_buf(),
+        ids: Default::default(),
     })
 }
 

@@ -17,10 +17,16 @@ impl Standardizer {
     /// overflow (values beyond about 1e154) are fitted on values scaled by their largest
     /// magnitude, so every statistic of finite values is finite.
     pub fn fit(rows: &[Vec<f64>]) -> Self {
-        let d = rows.first().map_or(0, Vec::len);
+        Self::fit_rows(rows.len(), |i| &rows[i])
+    }
+
+    /// [`Standardizer::fit`] on `n` rows read through `row`, so a large set is fitted without a
+    /// copy of its rows.
+    pub fn fit_rows<'a>(n: usize, row: impl Fn(usize) -> &'a [f64]) -> Self {
+        let d = if n == 0 { 0 } else { row(0).len() };
         let (mut mean, mut std) = (Vec::with_capacity(d), Vec::with_capacity(d));
         for f in 0..d {
-            let column = || rows.iter().map(move |r| r[f]);
+            let column = || (0..n).map(|i| row(i)[f]);
             let (mut m, mut s) = moments(column(), 1.0);
             if !(m.is_finite() && s.is_finite()) {
                 let scale = column().fold(0.0f64, |a, x| a.max(x.abs()));

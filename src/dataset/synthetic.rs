@@ -44,5 +44,6 @@ pub fn generate(seed: u64) -> Dataset {
         generator: Some(json!({"generator": "synthetic", "seed": seed, "groups": GROUPS})),
         motion_path: None,
         source: "built-in synthetic".into(),
+        ids: Default::default(),
     }
 }
