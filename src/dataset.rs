@@ -11,6 +11,7 @@
 //! One loader serves every command and validates every set the same way.
 
 pub mod bundle;
+pub mod describe;
 pub mod fetch;
 mod load;
 pub mod lunar_lander;

@@ -395,8 +395,14 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     let d: serde_json::Value = serde_json::from_slice(&out).unwrap();
     assert_eq!(d["answers"], 4);
     let params = d["parameters"].as_array().unwrap();
-    assert_eq!(params.len(), 2 * 3 + 2, "ω of 2 modes × 3 features, and 2 α");
-    assert!(params.iter().all(|p| p["split_rhat"].as_f64().unwrap() > 0.9));
+    assert_eq!(
+        params.len(),
+        2 * 3 + 2,
+        "ω of 2 modes × 3 features, and 2 α"
+    );
+    assert!(params
+        .iter()
+        .all(|p| p["split_rhat"].as_f64().unwrap() > 0.9));
     let acceptance = d["acceptance"]["overall"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&acceptance));
     assert!(d["map"]["shortfall"].as_f64().unwrap() > -1e-6);

@@ -1,5 +1,6 @@
-//! Whole-screen snapshots of the main states at 100×30 and 80×24, driven through the real event
-//! loop by scripted keys and the seeded synchronous worker; and no panic at any size.
+//! Whole-screen snapshots of the main states at 80×24, 100×30, 120×36 and 200×60, driven through
+//! the real event loop by scripted keys and the seeded synchronous worker; and no panic at any
+//! size.
 
 mod common;
 
@@ -7,7 +8,7 @@ use common::{keys, new_session, run_script, stable_screen, Drive};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 
-const SIZES: [(u16, u16); 2] = [(100, 30), (80, 24)];
+const SIZES: [(u16, u16); 4] = [(100, 30), (80, 24), (120, 36), (200, 60)];
 
 fn snapshot(name: &str, script: &str, study: bool) {
     for (w, h) in SIZES {
@@ -39,6 +40,13 @@ fn after_three_answers() {
     snapshot("after_three_answers", "12345\n65432\n21\n2j", false);
 }
 
+/// `c`: the features as rows, the trajectories as columns, highest and lowest marked; a
+/// ranking made meanwhile shows in the column heads.
+#[test]
+fn comparison_view() {
+    snapshot("compare", "31c", false);
+}
+
 #[test]
 fn help_screen() {
     snapshot("help", "?", false);
@@ -58,10 +66,12 @@ fn no_panic_at_any_size() {
     help.help = true;
     let mut waiting = app.clone();
     waiting.query = None;
+    let mut compare = app.clone();
+    compare.compare = true;
     for w in (0..=130).step_by(3).chain([20, 39, 40, 99, 100]) {
         for h in (0..=40).step_by(2).chain([5, 11, 12]) {
             let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
-            for a in [&app, &help, &waiting] {
+            for a in [&app, &help, &waiting, &compare] {
                 t.draw(|f| f.render_widget(a, f.area())).expect("draw");
             }
         }

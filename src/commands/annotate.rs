@@ -142,6 +142,11 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let answers: Vec<(Role, _)> = learner.answers().to_vec();
     let mut app = App::for_session(&store, &learner);
     app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
+    // A line of what each trajectory did; a motion file that cannot be read only costs them
+    // (replay reports the problem when asked).
+    if let Ok(descriptions) = mixrank::dataset::describe::describe(&set_for_replay) {
+        app.set_descriptions(Arc::new(descriptions));
+    }
     let (tx, rx) = mpsc::channel();
     // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is
     // already saved, the terminal is restored, and the exit status is 128 + the signal.

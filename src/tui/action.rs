@@ -25,6 +25,8 @@ pub enum Action {
     OpenQuery,
     /// Toggle the help screen.
     Help,
+    /// Toggle the comparison view: features as rows, the query's trajectories as columns.
+    Compare,
     /// Close the help or cancel a pending `o`.
     Back,
     /// Save and quit.

@@ -56,6 +56,8 @@ pub struct Shown {
     pub z: Vec<Vec<f64>>,
     /// Link targets of each row's recording, when the replay backend knows one.
     pub links: Vec<Option<String>>,
+    /// What each row's trajectory did, in a few words, where the set tells.
+    pub did: Vec<Option<String>>,
     /// When it was shown.
     pub shown_at: Instant,
 }
@@ -116,6 +118,10 @@ pub struct App {
     pub unsaved: bool,
     /// `q` was pressed once with an unsaved ranking: a second `q` quits without it.
     quit_asked: bool,
+    /// The comparison view (`c`) replaces the rows and the panels below them.
+    pub compare: bool,
+    /// What each trajectory of the set did ([`crate::dataset::describe::describe`]), by index.
+    descriptions: Arc<Vec<Option<String>>>,
     dataset: Arc<Dataset>,
     features: Arc<Features>,
     submitted_at: Option<Instant>,
@@ -173,10 +179,22 @@ impl App {
             quit: false,
             unsaved: false,
             quit_asked: false,
+            compare: false,
+            descriptions: Arc::new(Vec::new()),
             dataset,
             features,
             submitted_at: None,
         }
+    }
+
+    /// Gives each row a line of what its trajectory did (`descriptions[i]` for item i).
+    pub fn set_descriptions(&mut self, descriptions: Arc<Vec<Option<String>>>) {
+        self.descriptions = descriptions;
+    }
+
+    /// Whether the rows have lines of what their trajectories did.
+    pub fn has_descriptions(&self) -> bool {
+        self.descriptions.iter().any(Option::is_some)
     }
 
     /// Rows in the current query (0 while none is shown).
@@ -225,7 +243,14 @@ impl App {
                 self.help = true;
                 Effect::None
             }
-            Action::Back => Effect::None,
+            Action::Compare => {
+                self.compare = !self.compare;
+                Effect::None
+            }
+            Action::Back => {
+                self.compare = false;
+                Effect::None
+            }
             Action::Pick(n) => {
                 self.pick(n);
                 Effect::None
@@ -413,8 +438,13 @@ impl App {
                 }
             })
             .collect();
+        let did = items
+            .iter()
+            .map(|&i| self.descriptions.get(i).cloned().flatten())
+            .collect();
         self.query = Some(Shown {
             links: vec![None; items.len()],
+            did,
             step,
             ids,
             raw,

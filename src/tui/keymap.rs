@@ -97,6 +97,12 @@ pub const KEYMAP: &[Binding] = &[
         hint: Some("sync"),
     },
     Binding {
+        keys: &[Keys::Char('c')],
+        does: Does::Fixed(Action::Compare),
+        help: "compare: every feature of the query's trajectories side by side",
+        hint: Some("compare"),
+    },
+    Binding {
         keys: &[Keys::Char('?')],
         does: Does::Fixed(Action::Help),
         help: "show or hide this help",
@@ -105,7 +111,7 @@ pub const KEYMAP: &[Binding] = &[
     Binding {
         keys: &[Keys::Code(KeyCode::Esc)],
         does: Does::Fixed(Action::Back),
-        help: "close the help, cancel a pending `o`",
+        help: "close the help or the comparison, cancel a pending `o`",
         hint: None,
     },
     Binding {

@@ -1,6 +1,7 @@
 //! Drawing: the screen's layout and one file per panel. Every panel draws into the area it is
 //! given and copes with any size, so the screen never panics however small the terminal is.
 
+mod compare;
 mod header;
 mod help;
 mod items;
@@ -119,9 +120,26 @@ impl App {
             status::render_footer(self, footer, buf);
             return None;
         }
+        if self.compare && self.query.is_some() {
+            // The comparison takes the whole middle of the screen.
+            let middle = Rect {
+                height: bottom.bottom().saturating_sub(rows.y),
+                ..rows
+            };
+            compare::render(self, middle, buf);
+            status::render(self, state, buf);
+            status::render_footer(self, footer, buf);
+            return None;
+        }
         let list = if wide {
+            // Rows that say what each trajectory did need the room more than the pane does.
+            let pane_w = if self.has_descriptions() && area.width < 140 {
+                34
+            } else {
+                44
+            };
             let [list, pane] =
-                Layout::horizontal([Constraint::Min(50), Constraint::Length(44)]).areas(rows);
+                Layout::horizontal([Constraint::Min(50), Constraint::Length(pane_w)]).areas(rows);
             items::render(self, list, buf);
             items::render_detail_pane(self, pane, buf);
             list
@@ -186,5 +204,20 @@ mod tests {
             text.contains('␛') && text.contains('␇') && text.contains('␍'),
             "{text}"
         );
+    }
+}
+
+/// A number in at most about 8 characters.
+pub(crate) fn compact(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.3}")
     }
 }

@@ -16,6 +16,13 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::Terminal;
 
 /// The bundled LunarLander set, loaded once.
+/// What each trajectory of the bundled LunarLander set did, as the annotate command shows it.
+pub fn descriptions() -> Arc<Vec<Option<String>>> {
+    static DID: OnceLock<Arc<Vec<Option<String>>>> = OnceLock::new();
+    DID.get_or_init(|| Arc::new(mixrank::dataset::describe::describe(&lunar()).expect("describes")))
+        .clone()
+}
+
 pub fn lunar() -> Arc<Dataset> {
     static SET: OnceLock<Arc<Dataset>> = OnceLock::new();
     SET.get_or_init(|| Arc::new(dataset::load("lunar_lander").expect("bundled set loads")))
@@ -71,6 +78,7 @@ pub fn run_script(
     let learner = SessionEngines::from_file(lunar(), store.file()).expect("learner");
     let answers = learner.answers().to_vec();
     let mut app = App::for_session(store, &learner);
+    app.set_descriptions(descriptions());
     let (tx, rx) = mpsc::channel();
     let notify = tx.clone();
     let replay = Arc::new(FakeReplay::default());

@@ -6,7 +6,7 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget, Wrap};
 
-use super::{bar, cut, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use super::{bar, compact, cut, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
 use crate::tui::app::{App, WorkerState};
 
 /// The text of a row's replay link.
@@ -24,19 +24,19 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         waiting(app, inner, buf);
         return;
     };
-    let initials: Vec<Span> = app
-        .feature_names
-        .iter()
-        .map(|n| Span::styled(format!("{} ", n.chars().next().unwrap_or('?')), DIM))
-        .collect();
-    let header = Row::new(vec![
+    let did = q.did.iter().any(Option::is_some);
+    let mut heads = vec![
         Cell::from("key"),
         Cell::from("#"),
         Cell::from("id"),
-        Cell::from(Line::from(initials)),
-        Cell::from("replay"),
-    ])
-    .style(DIM);
+        // One bar per feature, in the order of the feature list beside or below (c compares).
+        Cell::from("features"),
+    ];
+    if did {
+        heads.push(Cell::from("what it did"));
+    }
+    heads.push(Cell::from("replay"));
+    let header = Row::new(heads).style(DIM);
     let rows: Vec<Row> = q
         .ids
         .iter()
@@ -60,13 +60,18 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 "-"
             };
             let picked = app.picks.contains(&r);
-            let row = Row::new(vec![
+            let mut cells = vec![
                 Cell::from(Span::styled(format!("[{}]", r + 1), KEY)),
                 Cell::from(rank),
                 Cell::from(crate::text::escape_control(id).into_owned()),
                 Cell::from(Line::from(bars)),
-                Cell::from(link),
-            ]);
+            ];
+            if did {
+                let words = q.did.get(r).cloned().flatten().unwrap_or_default();
+                cells.push(Cell::from(crate::text::escape_control(&words).into_owned()));
+            }
+            cells.push(Cell::from(link));
+            let row = Row::new(cells);
             let row = if picked { row.style(DIM) } else { row };
             if r == app.highlight && !app.complete() {
                 row.style(HIGHLIGHT)
@@ -76,13 +81,26 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         })
         .collect();
     let d = app.feature_names.len() as u16;
-    let widths = [
+    // The id column as wide as the longest id (up to 20), the rest for what the trajectory did.
+    let id_w = q
+        .ids
+        .iter()
+        .map(|id| crate::text::escape_control(id).chars().count())
+        .max()
+        .unwrap_or(2)
+        .clamp(2, 20) as u16;
+    let mut widths = vec![
         Constraint::Length(3),
         Constraint::Length(2),
-        Constraint::Min(8),
-        Constraint::Length(2 * d),
-        Constraint::Length(LINK_TEXT.chars().count() as u16),
+        Constraint::Length(id_w),
+        Constraint::Length((2 * d).max(8)),
     ];
+    if did {
+        widths.push(Constraint::Min(8));
+    } else {
+        widths[2] = Constraint::Min(id_w);
+    }
+    widths.push(Constraint::Length(LINK_TEXT.chars().count() as u16));
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
 }
@@ -207,19 +225,4 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
     Paragraph::new(Line::from(spans))
         .wrap(Wrap { trim: true })
         .render(area, buf);
-}
-
-/// A number in at most about 8 characters.
-fn compact(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    let a = x.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{x:.2e}")
-    } else if a >= 100.0 {
-        format!("{x:.1}")
-    } else {
-        format!("{x:.3}")
-    }
 }

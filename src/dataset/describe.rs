@@ -1,0 +1,50 @@
+//! One line of what each trajectory did, for the annotator's rows: from the motion for
+//! LunarLander ("lands on pad, 5.2 s"), from the generator's record for Fetch ("top
+//! shelf, fast, middle grasp: dropped"); nothing for sets that carry neither.
+
+use serde_json::Value;
+
+use super::{Dataset, Motion, MotionSet};
+use crate::dataset::lunar_lander::Ending;
+use crate::Result;
+
+/// Per trajectory of `set` (in its order), a few words, or `None` when nothing is known.
+/// Reads the set's motion file when it has one.
+pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
+    let motion = set.motion()?;
+    Ok(set
+        .trajectories
+        .iter()
+        .map(|t| match motion.as_ref().and_then(|m| m.get(&t.id)) {
+            Some(Motion::LunarLander(m)) => m.ending().map(|(ending, at)| match ending {
+                Ending::LandedOnPad => format!("lands on pad, {at:.1} s"),
+                Ending::LandedOffPad => format!("lands off pad, {at:.1} s"),
+                Ending::Crashed => format!("crashes, {at:.1} s"),
+                Ending::LeftScreen => format!("leaves screen, {at:.1} s"),
+                Ending::TimeLimit => format!("hovers to {at:.0} s limit"),
+            }),
+            Some(Motion::Fetch(_)) => fetch_words(&t.metadata),
+            None => match motion {
+                Some(MotionSet::Fetch { .. }) => fetch_words(&t.metadata),
+                _ => None,
+            },
+        })
+        .collect())
+}
+
+/// "top shelf, fast, middle grasp: dropped" from a Fetch trajectory's record.
+fn fetch_words(meta: &serde_json::Map<String, Value>) -> Option<String> {
+    let shelf = meta.get("shelf")?.as_str()?;
+    let level = |key: &str, words: [&'static str; 3]| -> Option<&'static str> {
+        let v = meta.get(key)?.as_f64()?;
+        Some(words[((v * 2.0).round().clamp(0.0, 2.0)) as usize])
+    };
+    let speed = level("speed", ["slow", "medium", "fast"])?;
+    let grasp = level("grasp", ["end", "middle", "other end"])?;
+    let outcome = match meta.get("success").and_then(Value::as_bool) {
+        Some(true) => ": placed",
+        Some(false) => ": dropped",
+        None => "",
+    };
+    Some(format!("{shelf} shelf, {speed}, {grasp} grasp{outcome}"))
+}

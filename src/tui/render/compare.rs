@@ -1,0 +1,88 @@
+//! The comparison view (`c`): the query's trajectories as columns and every feature as a named
+//! row of raw values, the highest of each row marked ▲ and the lowest ▼, since ranking is
+//! comparing.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget};
+
+use super::{compact, cut, BAD, DIM, GOOD, KEY, TITLE};
+use crate::tui::app::App;
+
+/// Characters of one value column.
+const COLUMN: u16 = 10;
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let Some(q) = &app.query else { return };
+    let block = Block::bordered().title(Span::styled(
+        " Compare · ▲ highest ▼ lowest of each feature · c or Esc back ",
+        TITLE,
+    ));
+    let inner_w = area.width.saturating_sub(2);
+    let k = q.ids.len() as u16;
+    let name_w = inner_w.saturating_sub(k * (COLUMN + 1)).clamp(6, 28);
+    let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
+    let mut header = vec![Cell::from("")];
+    header.extend((0..q.ids.len()).map(|r| {
+        let rank = rank_of(r).map_or(String::new(), |p| format!(" #{}", p + 1));
+        Cell::from(Span::styled(format!("[{}]{rank}", r + 1), KEY))
+    }));
+    let mut rows = vec![Row::new(
+        std::iter::once(Cell::from(Span::styled("id", DIM))).chain(
+            q.ids
+                .iter()
+                .map(|id| Cell::from(cut(&crate::text::escape_control(id), COLUMN as usize))),
+        ),
+    )];
+    for (f, name) in app.feature_names.iter().enumerate() {
+        let values: Vec<f64> = (0..q.ids.len()).map(|r| q.raw_value(r, f)).collect();
+        let finite = values.iter().copied().filter(|v| v.is_finite());
+        let hi = finite.clone().fold(f64::NEG_INFINITY, f64::max);
+        let lo = finite.fold(f64::INFINITY, f64::min);
+        let mut cells = vec![Cell::from(cut(name, name_w as usize))];
+        cells.extend(values.iter().map(|&v| {
+            let text = compact(v);
+            let cell = if hi > lo && v == hi {
+                Span::styled(format!("{text}▲"), GOOD)
+            } else if hi > lo && v == lo {
+                Span::styled(format!("{text}▼"), BAD)
+            } else {
+                Span::raw(text)
+            };
+            Cell::from(Line::from(cell))
+        }));
+        rows.push(Row::new(cells));
+    }
+    let widths: Vec<Constraint> = std::iter::once(Constraint::Length(name_w))
+        .chain((0..k).map(|_| Constraint::Length(COLUMN)))
+        .collect();
+    let inner = block.inner(area);
+    block.render(area, buf);
+    // What each did, one line each below the table (too long for a column).
+    let did: Vec<Line> = q
+        .did
+        .iter()
+        .enumerate()
+        .filter_map(|(r, d)| {
+            let d = d.as_deref()?;
+            Some(Line::from(vec![
+                Span::styled(format!("[{}] ", r + 1), KEY),
+                Span::raw(crate::text::escape_control(d).into_owned()),
+            ]))
+        })
+        .collect();
+    let table_h = (rows.len() as u16 + 1).min(inner.height);
+    let [table_area, _, did_area] = Layout::vertical([
+        Constraint::Length(table_h),
+        Constraint::Length(1),
+        Constraint::Min(0),
+    ])
+    .areas(inner);
+    Widget::render(
+        Table::new(rows, widths).header(Row::new(header).style(DIM)),
+        table_area,
+        buf,
+    );
+    Paragraph::new(did).render(did_area, buf);
+}
