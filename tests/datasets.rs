@@ -355,7 +355,10 @@ fn trajectories_are_described_in_a_few_words() {
     let fetch = dataset::load("fetch").unwrap();
     let words = describe(&fetch).unwrap();
     let at = fetch.index_of("top_s0_g0_p00").unwrap();
-    assert_eq!(words[at].as_deref(), Some("top shelf, slow, end grasp: placed"));
+    assert_eq!(
+        words[at].as_deref(),
+        Some("top shelf, slow, end grasp: placed")
+    );
     assert!(words.iter().all(Option::is_some));
     let lunar = dataset::load("lunar_lander").unwrap();
     let words = describe(&lunar).unwrap();
@@ -365,7 +368,8 @@ fn trajectories_are_described_in_a_few_words() {
         .zip(&words)
         .filter(|(t, w)| {
             t.metadata["landed_on_pad"] == true
-                && w.as_deref().is_some_and(|w| w.starts_with("lands on pad, "))
+                && w.as_deref()
+                    .is_some_and(|w| w.starts_with("lands on pad, "))
         })
         .count();
     let landed = lunar
@@ -374,7 +378,10 @@ fn trajectories_are_described_in_a_few_words() {
         .filter(|t| t.metadata["landed_on_pad"] == true)
         .count();
     assert_eq!(on_pad, landed);
-    assert!(words.iter().flatten().all(|w| w.chars().count() <= 22), "short enough for a row");
+    assert!(
+        words.iter().flatten().all(|w| w.chars().count() <= 22),
+        "short enough for a row"
+    );
     let synthetic = dataset::load("synthetic").unwrap();
     assert!(describe(&synthetic).unwrap().iter().all(Option::is_none));
 }

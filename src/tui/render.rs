@@ -184,6 +184,21 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
     }
 }
 
+/// A number in at most about 8 characters.
+pub(crate) fn compact(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,20 +219,5 @@ mod tests {
             text.contains('␛') && text.contains('␇') && text.contains('␍'),
             "{text}"
         );
-    }
-}
-
-/// A number in at most about 8 characters.
-pub(crate) fn compact(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    let a = x.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{x:.2e}")
-    } else if a >= 100.0 {
-        format!("{x:.1}")
-    } else {
-        format!("{x:.3}")
     }
 }
