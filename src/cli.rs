@@ -258,6 +258,10 @@ pub struct SimulateArgs {
     /// Write every curve and the config as JSON here (needed with a shard: its part).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Simulated experts rank only their best K of each query, the rest unranked (top-k
+    /// answers), to measure what partial answers cost.
+    #[arg(long, value_parser = at_least_one, value_name = "K")]
+    pub top_k: Option<usize>,
     /// Score each annealing proposal against freshly simulated answers, as the paper does,
     /// instead of common random numbers.
     #[arg(long)]

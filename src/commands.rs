@@ -122,6 +122,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         dataset: set.name.clone(),
         query_size: engine.query_size,
         truth_prior: engine.prior,
+        top_k: args.top_k,
         arms: methods
             .into_iter()
             .map(|m| Arm::method(m, engine.clone()))

@@ -140,3 +140,48 @@ fn a_set_of_k_items_completes_after_its_only_query() {
     assert!(engines.is_complete());
     assert!(engines.step(&|| false, &mut |_| {}).unwrap().is_none());
 }
+
+/// Honest answers: `t` submits the picks so far as the best ones (top-k), `x` skips a query
+/// ("can't tell"); both are stored, survive a resume (the same next query), and export.
+#[test]
+fn top_k_and_skipped_answers_are_stored_resumed_and_exported() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 9);
+    let path = store.path().to_path_buf();
+    // Query 1: the best two, then t. Query 2: skipped. Query 3: a full ranking. Then quit.
+    let script = "|42t|x|12345\n|q";
+    let (app, _, _) = run_script(&mut store, 100, 30, keys(script), Drive::Thread);
+    assert!(app.quit);
+    let file = SessionStore::read(&path).expect("session reads back");
+    assert_eq!(file.queries.len(), 3);
+    let q0 = &file.queries[0];
+    assert_eq!(q0.ranking, vec![q0.items[3].clone(), q0.items[1].clone()]);
+    assert!(file.queries[1].ranking.is_empty(), "skipped");
+    assert_eq!(file.queries[2].ranking.len(), 6);
+    // The skipped query is never asked again.
+    let skipped = &file.queries[1].items;
+    assert!(file.queries[2].items != *skipped);
+    let shown_before_quit = app.query.as_ref().map(|q| q.ids.clone()).expect("query 4");
+
+    let mut resumed = SessionStore::open(&path, &lunar()).expect("resume");
+    let (app2, _, _) = run_script(&mut resumed, 80, 24, keys("|q"), Drive::Thread);
+    assert_eq!(
+        app2.query.as_ref().map(|q| q.ids.clone()),
+        Some(shown_before_quit)
+    );
+    assert_eq!(app2.answers, 3);
+
+    let out = dir.path().join("model.json");
+    assert_cmd::Command::cargo_bin("mixrank")
+        .unwrap()
+        .args(["export", "--session"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let text = model.to_string();
+    assert!(text.contains(&q0.ranking[0]), "{text:.200}");
+}

@@ -28,6 +28,7 @@ fn information_gain_beats_random_on_synthetic() {
         seed: 1,
         query_size: 6,
         truth_prior: EngineConfig::default().prior,
+        top_k: None,
     };
     let results = simulate(features, &config, &|| {}).unwrap();
     let cmp = &results.comparisons()[0];

@@ -46,6 +46,12 @@ fn transitions() {
     // (actions before, the action, picks after, effect)
     let table: Vec<(Vec<Action>, Action, Vec<usize>, Kind)> = vec![
         (vec![], Pick(2), vec![2], Kind::None),
+        // Top-k: the picks so far are submitted (and stay until the loop has stored them).
+        (vec![Pick(3), Pick(1)], SubmitTop, vec![3, 1], Kind::Submit),
+        // Nothing picked: top-k only says how it works.
+        (vec![], SubmitTop, vec![], Kind::None),
+        // Skip drops the picks and submits an empty ranking.
+        (vec![Pick(4)], Skip, vec![], Kind::Submit),
         (vec![Pick(2)], Pick(2), vec![2], Kind::None),
         (vec![], Pick(6), vec![], Kind::None),
         (

@@ -378,6 +378,7 @@ impl Setup<'_> {
             seed: self.options.seed,
             query_size: EngineConfig::default().query_size,
             truth_prior: EngineConfig::default().prior,
+            top_k: None,
         };
         Ok((Arc::new(set), features, config))
     }
@@ -692,10 +693,12 @@ fn study_sessions_baseline(paths: &[PathBuf], seed: u64) -> Result<Vec<(String, 
                 ranking: ranking.iter().map(index).collect::<Result<_>>()?,
             })
         };
+        // Skipped queries teach nothing; the evaluation scores whole rankings only.
         let of_role = |role: Role| -> Result<Vec<Answer>> {
             file.queries
                 .iter()
                 .filter(|q| q.role == role && !q.ranking.is_empty())
+                .filter(|q| role != Role::Eval || q.ranking.len() == q.items.len())
                 .map(|q| answer(&q.items, &q.ranking))
                 .collect()
         };

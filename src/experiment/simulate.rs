@@ -68,6 +68,10 @@ pub struct SimConfig {
     pub query_size: usize,
     /// The prior the simulated truth Θ* is drawn from.
     pub truth_prior: Prior,
+    /// Simulated experts who rank only their best k of each query, the rest unranked (top-k
+    /// answers); `None`: full rankings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_k: Option<usize>,
 }
 
 impl SimConfig {
@@ -92,6 +96,17 @@ impl SimConfig {
         }
         if self.eval_queries == 0 {
             return Err(Error::param("eval queries", "must be at least 1"));
+        }
+        if let Some(k) = self.top_k {
+            if k == 0 || k + 1 >= self.query_size {
+                return Err(Error::param(
+                    "top k",
+                    format!(
+                        "{k} must be from 1 to {} (K − 2: with K − 1 places the ranking is whole)",
+                        self.query_size.saturating_sub(2)
+                    ),
+                ));
+            }
         }
         let mut warnings = Vec::new();
         for arm in &self.arms {
@@ -307,7 +322,10 @@ fn simulate_run(
         };
         for _ in 0..config.queries {
             let selection = engine.next_query(arm.method, &mut rng)?;
-            let ranking = truth.sample_ranking(features, &selection.query, &mut rng);
+            let mut ranking = truth.sample_ranking(features, &selection.query, &mut rng);
+            if let Some(k) = config.top_k {
+                ranking.truncate(k);
+            }
             let answer = Answer {
                 query: selection.query,
                 ranking,

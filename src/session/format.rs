@@ -97,7 +97,8 @@ pub struct QueryRecord {
     pub instruction: Option<InstructionRecord>,
     /// The estimated information of the query in nats, when a posterior existed.
     pub information: Option<f64>,
-    /// Trajectory ids, best first: all K items.
+    /// Trajectory ids, best first: all K items; or the best k of them, the rest unranked
+    /// (top-k); or none, for a query the annotator skipped ("can't tell").
     pub ranking: Vec<String>,
     /// Seconds from showing the query to submitting the ranking.
     pub seconds: f64,
@@ -241,13 +242,20 @@ impl SessionFile {
                 return Err(at(format!("item `{bad}` is not in set `{}`", dataset.name)));
             }
             let mut a = q.items.clone();
-            let mut b = q.ranking.clone();
             a.sort();
-            b.sort();
             a.dedup();
-            if a.len() != k || a != b {
+            if a.len() != k {
+                return Err(at("the query lists an item twice".into()));
+            }
+            // All K items; or the best k, in order (top-k); or none (skipped).
+            let mut b = q.ranking.clone();
+            b.sort();
+            b.dedup();
+            if b.len() != q.ranking.len() || b.iter().any(|id| a.binary_search(id).is_err()) {
                 return Err(at(
-                    "the ranking must list each of the query's items exactly once".into(),
+                    "the ranking must list distinct items of its query (all of them, the best \
+                     few, or none for a skipped query)"
+                        .into(),
                 ));
             }
         }

@@ -19,9 +19,10 @@ pub fn evaluate(
     answers: &[(Role, Answer)],
     cancelled: &dyn Fn() -> bool,
 ) -> Result<Option<StudyResult>> {
+    // A skipped evaluation query has no ranking to score; a top-k one scores its k places.
     let eval: Vec<&Answer> = answers
         .iter()
-        .filter(|(r, _)| *r == Role::Eval)
+        .filter(|(r, a)| *r == Role::Eval && !a.ranking.is_empty())
         .map(|(_, a)| a)
         .collect();
     let mut curves = Vec::new();

@@ -11,6 +11,10 @@ pub enum Action {
     Pick(usize),
     /// Enter: submit a complete ranking, or pick the highlighted row.
     Confirm,
+    /// Submit the picks so far as the best k, in order, the rest unranked (top-k).
+    SubmitTop,
+    /// "Can't tell": store the query as skipped; it is never asked again and teaches nothing.
+    Skip,
     /// Take back the last pick within the query.
     Undo,
     /// Move the highlight up.

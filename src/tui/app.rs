@@ -120,6 +120,8 @@ pub struct App {
     quit_asked: bool,
     /// The comparison view (`c`) replaces the rows and the panels below them.
     pub compare: bool,
+    /// Rows of the query last submitted (to word the saved message).
+    rows_of_last: usize,
     /// What each trajectory of the set did ([`crate::dataset::describe::describe`]), by index.
     descriptions: Arc<Vec<Option<String>>>,
     dataset: Arc<Dataset>,
@@ -180,6 +182,7 @@ impl App {
             unsaved: false,
             quit_asked: false,
             compare: false,
+            rows_of_last: 0,
             descriptions: Arc::new(Vec::new()),
             dataset,
             features,
@@ -263,6 +266,23 @@ impl App {
                     Effect::None
                 }
             }
+            Action::SubmitTop => {
+                if self.query.is_none() {
+                    Effect::None
+                } else if self.picks.is_empty() {
+                    self.status = Some("top-k: pick the best first, then t (x skips)".into());
+                    Effect::None
+                } else {
+                    self.submit()
+                }
+            }
+            Action::Skip => {
+                if self.query.is_none() {
+                    return Effect::None;
+                }
+                self.picks.clear();
+                self.submit()
+            }
             Action::Undo => {
                 self.undo();
                 Effect::None
@@ -337,6 +357,7 @@ impl App {
         let Some(q) = &self.query else {
             return Effect::None;
         };
+        self.rows_of_last = q.ids.len();
         let items = &q.step.selection.query;
         let answer = Answer {
             query: items.clone(),
@@ -357,13 +378,18 @@ impl App {
                 .push(q.step.selection.information.unwrap_or(0.0).max(0.0));
         }
         self.answers += 1;
+        let (picked, rows) = (self.picks.len(), self.rows_of_last);
         self.picks.clear();
         self.highlight = 0;
         self.generation = generation;
         self.worker = WorkerState::Busy(Stage::Sampling);
         self.submitted_at = Some(now);
         self.unsaved = false;
-        self.status = Some(format!("saved ranking {}", self.answers));
+        self.status = Some(match picked {
+            0 => format!("saved query {} as skipped", self.answers),
+            k if k < rows => format!("saved ranking {} (top {k})", self.answers),
+            _ => format!("saved ranking {}", self.answers),
+        });
     }
 
     /// Applies a worker event; stale generations are dropped.

@@ -67,6 +67,18 @@ pub const KEYMAP: &[Binding] = &[
         hint: Some("submit"),
     },
     Binding {
+        keys: &[Keys::Char('t')],
+        does: Does::Fixed(Action::SubmitTop),
+        help: "submit the picks so far as the best ones, in order; the rest stay unranked",
+        hint: Some("top-k"),
+    },
+    Binding {
+        keys: &[Keys::Char('x')],
+        does: Does::Fixed(Action::Skip),
+        help: "can't tell: skip this query (stored as skipped, never asked again)",
+        hint: Some("skip"),
+    },
+    Binding {
         keys: &[Keys::Code(KeyCode::Up), Keys::Char('k')],
         does: Does::Fixed(Action::Up),
         help: "move the highlight up",
@@ -229,7 +241,9 @@ mod tests {
                 KeyEvent::new(KeyCode::Char('q'), KeyModifiers::CONTROL),
                 None,
             ),
-            (key(KeyCode::Char('x')), None),
+            (key(KeyCode::Char('x')), Some(Action::Skip)),
+            (key(KeyCode::Char('t')), Some(Action::SubmitTop)),
+            (key(KeyCode::Char('z')), None),
         ];
         for (k, expected) in table {
             assert_eq!(action_for(k), expected, "{k:?}");

@@ -77,9 +77,25 @@ fn status_line(app: &App) -> Line<'static> {
     Line::from(spans)
 }
 
+/// Footer hints dropped first when the line is too narrow; rank, submit, help and quit stay.
+const DROPPED_FIRST: [&str; 7] = ["move", "sync", "compare", "undo", "open", "top-k", "skip"];
+
 pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer) {
+    let mut hints = keymap::hints(app.info.query_size);
+    let width = |hints: &[(String, &str)]| -> usize {
+        1 + hints
+            .iter()
+            .map(|(key, word)| key.chars().count() + word.chars().count() + 3)
+            .sum::<usize>()
+    };
+    for word in DROPPED_FIRST {
+        if width(&hints) <= area.width as usize {
+            break;
+        }
+        hints.retain(|(_, w)| *w != word);
+    }
     let mut spans = vec![Span::raw(" ")];
-    for (key, word) in keymap::hints(app.info.query_size) {
+    for (key, word) in hints {
         spans.push(Span::styled(key, KEY));
         spans.push(Span::styled(format!(" {word}  "), DIM));
     }
