@@ -262,6 +262,11 @@ pub struct SimulateArgs {
     /// answers), to measure what partial answers cost.
     #[arg(long, value_parser = at_least_one, value_name = "K")]
     pub top_k: Option<usize>,
+    /// Stopping rule: each run stops asking once the next query's estimated information falls
+    /// below this many nats (its curves keep their last values); the table says how many
+    /// queries were asked.
+    #[arg(long, value_name = "NATS", allow_negative_numbers = true)]
+    pub stop_below: Option<f64>,
     /// Score each annealing proposal against freshly simulated answers, as the paper does,
     /// instead of common random numbers.
     #[arg(long)]

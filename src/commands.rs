@@ -123,6 +123,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         query_size: engine.query_size,
         truth_prior: engine.prior,
         top_k: args.top_k,
+        stop_below: args.stop_below,
         arms: methods
             .into_iter()
             .map(|m| Arm::method(m, engine.clone()))

@@ -416,3 +416,49 @@ fn diagnose_reports_sampler_map_and_query_checks() {
         .failure()
         .stderr(predicates::str::contains("--session"));
 }
+
+/// The stopping rule: a threshold no query reaches stops every run after its first query (the
+/// curves keep their last values); one every query passes asks the whole budget.
+#[test]
+fn simulate_stops_below_a_threshold() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threshold: &str, out: &Path| {
+        Command::cargo_bin("mixrank")
+            .unwrap()
+            .args([
+                "simulate",
+                "--dataset",
+                "synthetic",
+                "--methods",
+                "ig",
+                "--runs",
+                "3",
+                "--queries",
+                "4",
+                "--seed",
+                "2",
+                "--stop-below",
+                threshold,
+                "--out",
+            ])
+            .arg(out)
+            .assert()
+            .success()
+            .stdout(predicates::str::contains("queries asked"));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        json["methods"]["ig"].clone()
+    };
+    let stopped = run("1000", &dir.path().join("a.json"));
+    assert_eq!(stopped["queries_asked"], serde_json::json!([1, 1, 1]));
+    for curve in stopped["ll"].as_array().unwrap() {
+        let c = curve.as_array().unwrap();
+        assert_eq!(c.len(), 4);
+        assert!(
+            c.iter().all(|v| v == &c[0]),
+            "stays at its last value: {c:?}"
+        );
+    }
+    let full = run("-1000", &dir.path().join("b.json"));
+    assert_eq!(full["queries_asked"], serde_json::json!([4, 4, 4]));
+}

@@ -29,6 +29,7 @@ fn information_gain_beats_random_on_synthetic() {
         query_size: 6,
         truth_prior: EngineConfig::default().prior,
         top_k: None,
+        stop_below: None,
     };
     let results = simulate(features, &config, &|| {}).unwrap();
     let cmp = &results.comparisons()[0];

@@ -379,6 +379,7 @@ impl Setup<'_> {
             query_size: EngineConfig::default().query_size,
             truth_prior: EngineConfig::default().prior,
             top_k: None,
+            stop_below: None,
         };
         Ok((Arc::new(set), features, config))
     }

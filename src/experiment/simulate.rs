@@ -72,6 +72,11 @@ pub struct SimConfig {
     /// answers); `None`: full rankings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub top_k: Option<usize>,
+    /// The stopping rule: a run's arm stops asking once the query it would ask next carries
+    /// less estimated information than this many nats; its curves then stay at their last
+    /// values (the learner no longer changes). `None`: every run asks `queries`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_below: Option<f64>,
 }
 
 impl SimConfig {
@@ -96,6 +101,12 @@ impl SimConfig {
         }
         if self.eval_queries == 0 {
             return Err(Error::param("eval queries", "must be at least 1"));
+        }
+        if self.stop_below.is_some_and(|t| !t.is_finite()) {
+            return Err(Error::param(
+                "stop below",
+                "must be a finite number of nats",
+            ));
         }
         if let Some(k) = self.top_k {
             if k == 0 || k + 1 >= self.query_size {
@@ -185,6 +196,9 @@ pub struct MethodCurves {
     pub map: Vec<Vec<Option<Params>>>,
     /// Every answered query, `answers[run][t]`.
     pub answers: Vec<Vec<Answer>>,
+    /// Queries each run asked before the stopping rule ended it (`queries` without one).
+    #[serde(default)]
+    pub queries_asked: Vec<usize>,
 }
 
 /// Everything a simulation produced.
@@ -203,6 +217,7 @@ pub struct SimResults {
 }
 
 struct RunCurves {
+    queries_asked: usize,
     mse: Vec<Option<f64>>,
     ll: Vec<f64>,
     ll_mean_of_logs: Vec<f64>,
@@ -287,6 +302,7 @@ pub fn simulate_shard(
                 auc_ll_mean_of_logs,
                 map: runs.iter().map(|r| r.map.clone()).collect(),
                 answers: runs.iter().map(|r| r.answers.clone()).collect(),
+                queries_asked: runs.iter().map(|r| r.queries_asked).collect(),
             },
         );
     }
@@ -313,6 +329,7 @@ fn simulate_run(
         let mut rng = rng::derive(arm_seed, 0);
         let mut engine = Engine::new(features.clone(), arm.engine.clone())?;
         let mut curves = RunCurves {
+            queries_asked: config.queries,
             mse: Vec::with_capacity(config.queries),
             ll: Vec::with_capacity(config.queries),
             ll_mean_of_logs: Vec::with_capacity(config.queries),
@@ -320,8 +337,21 @@ fn simulate_run(
             map: Vec::with_capacity(config.queries),
             answers: Vec::with_capacity(config.queries),
         };
-        for _ in 0..config.queries {
+        for t in 0..config.queries {
             let selection = engine.next_query(arm.method, &mut rng)?;
+            let below = |threshold: f64| selection.information.is_some_and(|i| i < threshold);
+            if t > 0 && config.stop_below.is_some_and(below) {
+                // Stopped: the learner keeps what it has for the rest of the budget.
+                curves.queries_asked = t;
+                for _ in t..config.queries {
+                    curves.ll.push(curves.ll[t - 1]);
+                    curves.ll_mean_of_logs.push(curves.ll_mean_of_logs[t - 1]);
+                    curves.mse.push(curves.mse[t - 1]);
+                    curves.map.push(curves.map[t - 1].clone());
+                    curves.info.push(None);
+                }
+                break;
+            }
             let mut ranking = truth.sample_ranking(features, &selection.query, &mut rng);
             if let Some(k) = config.top_k {
                 ranking.truncate(k);
@@ -472,6 +502,7 @@ impl MethodCurves {
                 .collect(),
             map: vec![self.map[at].clone()],
             answers: vec![self.answers[at].clone()],
+            queries_asked: self.queries_asked.get(at).copied().into_iter().collect(),
         }
     }
 
@@ -486,6 +517,7 @@ impl MethodCurves {
             .append(&mut other.auc_ll_mean_of_logs);
         self.map.append(&mut other.map);
         self.answers.append(&mut other.answers);
+        self.queries_asked.append(&mut other.queries_asked);
     }
 
     fn runs(&self) -> usize {
@@ -582,6 +614,7 @@ impl SimResults {
                     auc_ll_mean_of_logs: vec![],
                     map: vec![],
                     answers: vec![],
+                    queries_asked: vec![],
                 };
                 (a.name.clone(), empty)
             })
@@ -735,6 +768,20 @@ impl SimResults {
                 fmt(cmp.auc_ll),
                 fmt(cmp.auc_ll_mean_of_logs)
             );
+        }
+        if let Some(threshold) = c.stop_below {
+            let _ = write!(
+                s,
+                "stopping below {threshold} nats: queries asked (mean of {})",
+                c.queries
+            );
+            for arm in &c.arms {
+                if let Some(m) = self.methods.get(&arm.name) {
+                    let asked: Vec<f64> = m.queries_asked.iter().map(|&q| q as f64).collect();
+                    let _ = write!(s, " · {} {:.2}", arm.name, mean(&asked));
+                }
+            }
+            s.push('\n');
         }
         s.push_str(
             "LL: the paper's log-likelihood, ln of the posterior-mean probability of the evaluation \
