@@ -179,3 +179,34 @@ fn quitting_with_an_unsaved_ranking_asks_first() {
     assert_eq!(kind(&app, &second), Kind::Quit);
     assert!(app.quit);
 }
+
+/// `annotate --stop-below`: a next query whose estimated information is below the threshold
+/// ends the session instead of being shown; above it, the query is shown as usual.
+#[test]
+fn stopping_rule_ends_the_session_on_an_uninformative_query() {
+    use mixrank::worker::WorkerEvent;
+    let base = ready_app();
+    let mut step = base.query.as_ref().expect("a query").step.clone();
+    step.selection.information = Some(0.3);
+    let event = |step: &mixrank::session::Step, generation| WorkerEvent::Ready {
+        generation,
+        step: Box::new(step.clone()),
+    };
+    let now = std::time::Instant::now();
+
+    let mut stops = base.clone();
+    stops.stop_below = Some(0.5);
+    stops.apply(event(&step, stops.generation), now);
+    assert!(stops.query.is_none());
+    assert_eq!(stops.worker, mixrank::tui::WorkerState::Done);
+    assert!(stops
+        .status
+        .as_deref()
+        .unwrap_or("")
+        .contains("below --stop-below 0.5"));
+
+    let mut goes_on = base.clone();
+    goes_on.stop_below = Some(0.2);
+    goes_on.apply(event(&step, goes_on.generation), now);
+    assert!(goes_on.query.is_some());
+}

@@ -142,6 +142,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let answers: Vec<(Role, _)> = learner.answers().to_vec();
     let mut app = App::for_session(&store, &learner);
     app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
+    app.stop_below = args.stop_below;
     // A line of what each trajectory did; a motion file that cannot be read only costs them
     // (replay reports the problem when asked).
     if let Ok(descriptions) = mixrank::dataset::describe::describe(&set_for_replay) {

@@ -122,6 +122,9 @@ pub struct App {
     pub compare: bool,
     /// Rows of the query last submitted (to word the saved message).
     rows_of_last: usize,
+    /// The stopping rule (`annotate --stop-below`): end once the next query's estimated
+    /// information falls below this many nats.
+    pub stop_below: Option<f64>,
     /// What each trajectory of the set did ([`crate::dataset::describe::describe`]), by index.
     descriptions: Arc<Vec<Option<String>>>,
     dataset: Arc<Dataset>,
@@ -183,6 +186,7 @@ impl App {
             quit_asked: false,
             compare: false,
             rows_of_last: 0,
+            stop_below: None,
             descriptions: Arc::new(Vec::new()),
             dataset,
             features,
@@ -408,6 +412,17 @@ impl App {
                     .submitted_at
                     .take()
                     .map(|t| now.saturating_duration_since(t).as_secs_f64() * 1e3);
+                let low = step.selection.information.zip(self.stop_below);
+                if let Some((information, threshold)) = low.filter(|(i, t)| i < t) {
+                    // The stopping rule: more queries would pay too little.
+                    self.query = None;
+                    self.worker = WorkerState::Done;
+                    self.status = Some(format!(
+                        "the next query carries {information:.2} nats, below --stop-below \
+                         {threshold}: done. q quits; resume with a lower threshold to go on"
+                    ));
+                    return Effect::None;
+                }
                 self.show(*step, now);
                 self.worker = WorkerState::Ready;
                 Effect::None

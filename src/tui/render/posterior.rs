@@ -1,5 +1,6 @@
-//! The learner's view: per mode the MAP α̂ and its most strongly weighted features with sign,
-//! and a sparkline of the estimated information of each query asked so far.
+//! The learner's view: per mode the MAP α̂ and its weights (every feature as a signed bar when the
+//! panel is tall, else the three strongest with their sign), and a sparkline of the estimated
+//! information of each query asked so far against the first queries'.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -16,45 +17,28 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let block = Block::bordered().title(Span::styled(" Posterior (MAP) ", TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
-    let modes = app.map.as_ref().map_or(1, |m| m.modes()) as u16;
-    let [text, label, spark] = Layout::vertical([
-        Constraint::Length(modes),
+    let lines = match &app.map {
+        None => vec![Line::styled("prior only: no answers yet", DIM)],
+        Some(map) => {
+            let d = map.omega(0).len();
+            // A tall panel shows every weight as a signed bar; a short one the strongest three.
+            if inner.height as usize >= map.modes() * (d + 1) + 4 {
+                full_weights(app, map, inner.width as usize)
+            } else {
+                strongest(app, map, inner.width as usize)
+            }
+        }
+    };
+    // The sparkline is read by its shape: a few lines are enough.
+    let [text, label, spark, _] = Layout::vertical([
+        Constraint::Length(lines.len() as u16),
         Constraint::Length(1),
-        Constraint::Min(1),
+        Constraint::Max(6),
+        Constraint::Min(0),
     ])
     .areas(inner);
-    let lines: Vec<Line> = match &app.map {
-        None => vec![Line::styled("prior only: no answers yet", DIM)],
-        Some(map) => (0..map.modes())
-            .map(|m| {
-                let w = map.omega(m);
-                let mut order: Vec<usize> = (0..w.len()).collect();
-                order.sort_by(|&a, &b| w[b].abs().total_cmp(&w[a].abs()));
-                let name_w = ((inner.width as usize).saturating_sub(12) / TOP).clamp(4, 18) - 2;
-                let mut spans = vec![Span::raw(format!("α̂{} {:.2} ", m + 1, map.alpha[m]))];
-                for &f in order.iter().take(TOP) {
-                    let (sign, style) = if w[f] >= 0.0 {
-                        ("+", GOOD)
-                    } else {
-                        ("−", BAD)
-                    };
-                    let name = app.feature_names.get(f).map_or("?", String::as_str);
-                    spans.push(Span::styled(format!("{sign}{} ", cut(name, name_w)), style));
-                }
-                Line::from(spans)
-            })
-            .collect(),
-    };
     Paragraph::new(lines).render(text, buf);
-    let last = app
-        .information
-        .last()
-        .map_or("-".to_string(), |v| format!("{v:.2}"));
-    Paragraph::new(Line::styled(
-        format!("information per query (nats), last {last}"),
-        DIM,
-    ))
-    .render(label, buf);
+    Paragraph::new(Line::styled(information_label(&app.information), DIM)).render(label, buf);
     // Sparkline data are integers: millinats. Show the newest that fit.
     let data: Vec<u64> = app
         .information
@@ -66,4 +50,90 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .data(&data[skip..])
         .style(GOOD)
         .render(spark, buf);
+}
+
+/// The latest query's information against the first queries' (the mean of the first three
+/// that were estimated): when it has fallen far, more queries pay less.
+fn information_label(information: &[f64]) -> String {
+    let estimated: Vec<f64> = information.iter().copied().filter(|&v| v > 0.0).collect();
+    let Some(&last) = estimated.last() else {
+        return "information per query (nats), last -".into();
+    };
+    let first: Vec<f64> = estimated.iter().copied().take(3).collect();
+    let first_mean = first.iter().sum::<f64>() / first.len() as f64;
+    let peak = estimated.iter().copied().fold(0.0, f64::max);
+    if estimated.len() <= 3 {
+        return format!("information per query (nats), last {last:.2}, max {peak:.2}");
+    }
+    format!(
+        "information per query (nats), last {last:.2} = {:.0}% of the first queries' {first_mean:.2}, max {peak:.2}",
+        100.0 * last / first_mean
+    )
+}
+
+/// Per mode: α̂ and the three most strongly weighted features with their sign.
+fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'static>> {
+    (0..map.modes())
+        .map(|m| {
+            let w = map.omega(m);
+            let mut order: Vec<usize> = (0..w.len()).collect();
+            order.sort_by(|&a, &b| w[b].abs().total_cmp(&w[a].abs()));
+            let name_w = (width.saturating_sub(12) / TOP).clamp(4, 18) - 2;
+            let mut spans = vec![Span::raw(format!("α̂{} {:.2} ", m + 1, map.alpha[m]))];
+            for &f in order.iter().take(TOP) {
+                let (sign, style) = if w[f] >= 0.0 {
+                    ("+", GOOD)
+                } else {
+                    ("−", BAD)
+                };
+                let name = app.feature_names.get(f).map_or("?", String::as_str);
+                spans.push(Span::styled(format!("{sign}{} ", cut(name, name_w)), style));
+            }
+            Line::from(spans)
+        })
+        .collect()
+}
+
+/// Per mode: α̂ as a bar, then every feature's weight as a bar growing right (+) or left (−)
+/// from the centre, scaled to the largest |ω| of the MAP.
+fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'static>> {
+    let scale = (0..map.modes())
+        .flat_map(|m| map.omega(m).iter().map(|w| w.abs()).collect::<Vec<_>>())
+        .fold(0.0f64, f64::max)
+        .max(1e-12);
+    let name_w = (width / 3).clamp(6, 24);
+    let half = (width.saturating_sub(name_w + 10) / 2).min(24);
+    let mut lines = Vec::new();
+    for m in 0..map.modes() {
+        let alpha_bar = "█".repeat((map.alpha[m] * 20.0).round() as usize);
+        lines.push(Line::from(vec![
+            Span::styled(format!("mode {}  α̂ {:.2} ", m + 1, map.alpha[m]), TITLE),
+            Span::styled(alpha_bar, DIM),
+        ]));
+        for (f, &w) in map.omega(m).iter().enumerate() {
+            let name = app.feature_names.get(f).map_or("?", String::as_str);
+            let len = ((w.abs() / scale) * half as f64).round() as usize;
+            let (left, right, style) = if w >= 0.0 {
+                (" ".repeat(half), "█".repeat(len), GOOD)
+            } else {
+                (
+                    format!(
+                        "{}{}",
+                        " ".repeat(half - len.min(half)),
+                        "█".repeat(len.min(half))
+                    ),
+                    String::new(),
+                    BAD,
+                )
+            };
+            lines.push(Line::from(vec![
+                Span::raw(format!(" {:<name_w$} ", cut(name, name_w))),
+                Span::styled(left, style),
+                Span::styled("│", DIM),
+                Span::styled(format!("{right:<half$}"), style),
+                Span::raw(format!(" {w:+.2}")),
+            ]));
+        }
+    }
+    lines
 }
