@@ -174,6 +174,9 @@ pub fn log(
         (BANANA_SIZE[2] / 2.0) as f32,
     ];
     let mut banana_rotation = Quaternion::from_xyzw([0.0, 0.0, 0.0, 1.0]);
+    // The path in a paler shade of the arm's colour, so the two do not merge.
+    let pale = |c: u8| c + (255 - c) / 2;
+    let path_color = [pale(color[0]), pale(color[1]), pale(color[2]), 200];
     let mut path: Vec<[f32; 3]> = Vec::with_capacity(m.joints.len());
     let mut last_tip: Option<[f64; 3]> = None;
     for k in 0..m.joints.len() {
@@ -234,7 +237,7 @@ pub fn log(
         rec.log(
             format!("{prefix}/gripper_path"),
             &LineStrips3D::new([path.clone()])
-                .with_colors([[color[0], color[1], color[2], 160]])
+                .with_colors([path_color])
                 .with_radii([0.008]),
         )?;
         if m.banana_held[k] {
