@@ -118,6 +118,60 @@ pub enum Command {
     /// Join the parts that `simulate` or `experiment` wrote with `--shard I/N` into what one
     /// machine would have written.
     Merge(MergeArgs),
+    /// Turn a LeRobot or Minari dataset into a trajectory set with generic motion (replay in
+    /// Rerun, features from a spec).
+    Import(ImportArgs),
+    /// Recompute a set's feature table from its generic motion with a feature spec.
+    Features(FeaturesArgs),
+}
+
+/// `mixrank import`.
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// The dataset's format.
+    pub format: ImportFormat,
+    /// The dataset: a LeRobot dataset folder (with meta/info.json); a Minari dataset folder,
+    /// its data/ folder or its main_data.hdf5.
+    pub path: PathBuf,
+    /// The set folder to write (its name is the set's name), e.g. trajectories/NAME.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A feature spec (TOML or JSON); default: duration, the final value and mean absolute
+    /// change of every dimension of every vector series, and the return where rewards exist.
+    #[arg(long)]
+    pub spec: Option<PathBuf>,
+    /// Which episodes: `7`, `0..50` (end excluded), `0..=49`, or a comma-separated list.
+    #[arg(long)]
+    pub episodes: Option<mixrank::import::EpisodeRange>,
+    /// Minari only: steps per second, for the time axis (Minari records no rate; default 1).
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The formats `mixrank import` reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ImportFormat {
+    /// LeRobot v3.0 or v2.1 (v2.0) datasets.
+    Lerobot,
+    /// Minari datasets in HDF5 storage.
+    Minari,
+}
+
+/// `mixrank features`.
+#[derive(Debug, Args)]
+pub struct FeaturesArgs {
+    /// A set folder with generic motion.
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// The feature spec (default: the set's own features.toml).
+    #[arg(long)]
+    pub spec: Option<PathBuf>,
+    /// Write the table here (`.json` or `.csv`) instead of updating the set in place.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `mixrank diagnose`.

@@ -9,7 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::{
     BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, DiagnoseArgs, ExperimentArgs,
-    GenerateArgs, MergeArgs, RecordArgs, SimulateArgs, SweepArgs,
+    FeaturesArgs, GenerateArgs, ImportArgs, ImportFormat, MergeArgs, RecordArgs, SimulateArgs,
+    SweepArgs,
 };
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset::{self, Dataset};
@@ -34,6 +35,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Record(args) => record_command(args),
         Command::Merge(args) => merge_command(args),
         Command::Diagnose(args) => diagnose_command(args),
+        Command::Import(args) => import_command(args),
+        Command::Features(args) => features_command(args),
         Command::Annotate(args) => annotate::annotate_command(args),
         Command::Export(args) => annotate::export_command(args),
         Command::Report(args) => annotate::report_command(args),
@@ -550,6 +553,86 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
         set.len(),
         started.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn import_command(args: ImportArgs) -> Result<()> {
+    use mixrank::import;
+    let started = std::time::Instant::now();
+    let imported = match args.format {
+        ImportFormat::Lerobot => {
+            if args.fps.is_some() {
+                bail!("--fps is for Minari; a LeRobot dataset has its own rate in meta/info.json");
+            }
+            import::lerobot::read(&args.path, args.episodes.as_ref())?
+        }
+        ImportFormat::Minari => import::minari::read(&args.path, args.episodes.as_ref(), args.fps)?,
+    };
+    let read_s = started.elapsed().as_secs_f64();
+    let summary = import::write_set(imported, args.spec.as_deref(), &args.out, args.force)?;
+    for (series, episodes) in &summary.dropped_series {
+        eprintln!(
+            "note: series `{series}` holds values that are not numbers in {episodes} episode(s): \
+             left out of the replay"
+        );
+    }
+    eprintln!(
+        "wrote {} ({} trajectories, {} features) in {:.2} s (reading {:.2} s)\n\
+         features from {}: edit it and run `mixrank features --dataset {}` to recompute\n\
+         next: mixrank annotate --dataset {}",
+        summary.out.display(),
+        summary.trajectories,
+        summary.feature_names.len(),
+        started.elapsed().as_secs_f64(),
+        read_s,
+        summary.spec.display(),
+        summary.out.display(),
+        summary.out.display(),
+    );
+    Ok(())
+}
+
+fn features_command(args: FeaturesArgs) -> Result<()> {
+    let spec_path = args
+        .spec
+        .clone()
+        .unwrap_or_else(|| args.dataset.join(dataset::feature_spec::SPEC_FILE));
+    if !spec_path.is_file() {
+        bail!(
+            "{}: no feature spec (pass --spec FILE; the README's \"Your own data\" documents the format)",
+            spec_path.display()
+        );
+    }
+    let table = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    match &args.out {
+        Some(out) => {
+            let bytes = if out.extension().is_some_and(|e| e == "csv") {
+                table.to_csv().into_bytes()
+            } else {
+                let mut v = serde_json::to_vec_pretty(&table.to_json())?;
+                v.push(b'\n');
+                v
+            };
+            check_writable_file(out)?;
+            write_atomic(out, &bytes)?;
+            eprintln!(
+                "wrote {} ({} trajectories, {} features)",
+                out.display(),
+                table.len(),
+                table.dim()
+            );
+        }
+        None => {
+            dataset::bundle::write_table(&args.dataset, &table)?;
+            eprintln!(
+                "updated {} ({} trajectories, {} features from {})",
+                args.dataset.display(),
+                table.len(),
+                table.dim(),
+                spec_path.display()
+            );
+        }
+    }
     Ok(())
 }
 

@@ -12,10 +12,13 @@
 
 pub mod bundle;
 pub mod describe;
+pub mod feature_spec;
 pub mod fetch;
+pub mod generic;
 mod load;
 pub mod lunar_lander;
 pub mod motion;
+pub mod reach;
 mod standardize;
 pub mod synthetic;
 
@@ -156,6 +159,19 @@ impl Dataset {
             }
         }
         format!("{:x}", h.finalize())
+    }
+
+    /// The feature table as CSV (`id,<feature>,...`), the CSV import format.
+    pub fn to_csv(&self) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let header = std::iter::once("id").chain(self.feature_names.iter().map(String::as_str));
+        // Writing into memory cannot fail.
+        let _ = w.write_record(header);
+        for t in &self.trajectories {
+            let row = std::iter::once(t.id.clone()).chain(t.features.iter().map(f64::to_string));
+            let _ = w.write_record(row);
+        }
+        String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
     }
 
     /// The set in the single-file JSON import format (each trajectory keeps its metadata).

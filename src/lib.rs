@@ -14,6 +14,7 @@ pub mod engine;
 pub mod error;
 pub mod experiment;
 pub mod fsutil;
+pub mod import;
 pub mod inference;
 pub mod model;
 pub mod num;

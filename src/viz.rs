@@ -11,6 +11,9 @@
 //! - Fetch ([`fetch`]): table, shelves and objects as static 3D boxes; the arm's links moving
 //!   (forward kinematics of the stored joints); the gripper path; the banana riding in the
 //!   gripper and falling when dropped, and a knocked-off fruit falling.
+//! - Generic motion, a user's own robot data ([`generic`]): tracks with a moving marker, poses
+//!   with axes and trails, the static scene, every series as time series with named
+//!   dimensions, linked videos in sync; a trajectory's own linked `.rrd` opens as it is.
 //! - A set without motion ([`points`]): the item as a big point among the whole set (first three
 //!   standardised features), coloured by group.
 //!
@@ -24,6 +27,7 @@
 //! served a stale file. This is the only module that imports `rerun`.
 
 pub mod fetch;
+pub mod generic;
 pub mod lunar;
 pub mod points;
 mod viewer;
@@ -280,13 +284,59 @@ impl Recorder {
         Ok(())
     }
 
-    fn note(&self) -> Option<String> {
-        (!self.has_motion()).then(|| {
-            format!(
+    fn note(&self, sel: Subject<'_>) -> Option<String> {
+        if !self.has_motion() {
+            return Some(format!(
                 "set `{}` has no motion: showing the item as a point among the whole set",
                 self.dataset.name
+            ));
+        }
+        let set_dir = self.set_dir();
+        let large: Vec<String> = sel
+            .ids()
+            .iter()
+            .filter_map(|id| match self.motion.as_ref().and_then(|m| m.get(id)) {
+                Some(Motion::Generic(m)) => Some(m),
+                _ => None,
+            })
+            .flat_map(|m| &m.videos)
+            .filter(|v| {
+                std::fs::metadata(crate::dataset::generic::media_path(&set_dir, &v.path))
+                    .is_ok_and(|f| f.len() > generic::MAX_VIDEO_BYTES)
+            })
+            .map(|v| v.path.clone())
+            .collect();
+        (!large.is_empty()).then(|| {
+            format!(
+                "video(s) larger than {} MB not embedded: {}",
+                generic::MAX_VIDEO_BYTES / (1024 * 1024),
+                large.join(", ")
             )
         })
+    }
+
+    /// The folder media paths of a generic set are relative to: the motion file's.
+    fn set_dir(&self) -> PathBuf {
+        self.dataset
+            .motion_path
+            .as_deref()
+            .and_then(Path::parent)
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| self.dataset.source.clone())
+    }
+
+    /// A trajectory's own Rerun recording, when its generic motion links one.
+    fn linked_rrd(&self, sel: Subject<'_>) -> Option<PathBuf> {
+        let Subject::Trajectory(id) = sel else {
+            return None;
+        };
+        match self.motion.as_ref().and_then(|m| m.get(id)) {
+            Some(Motion::Generic(m)) => m
+                .rrd
+                .as_ref()
+                .map(|r| crate::dataset::generic::media_path(&self.set_dir(), r)),
+            _ => None,
+        }
     }
 
     fn cache_path(&self, sel: Subject<'_>) -> PathBuf {
@@ -322,8 +372,14 @@ impl Recorder {
 
     fn record(&self, sel: Subject<'_>) -> Result<Recording> {
         self.check(sel)?;
+        if let Some(path) = self.linked_rrd(sel) {
+            return Ok(Recording {
+                path,
+                note: Some("the trajectory's own Rerun recording, opened as it is".into()),
+            });
+        }
         let path = self.cache_path(sel);
-        let note = self.note();
+        let note = self.note(sel);
         if path.is_file() {
             return Ok(Recording { path, note });
         }
@@ -348,7 +404,7 @@ impl Recorder {
         let (rec, storage) = self.memory_stream(sel)?;
         self.log_all(&rec, sel)?;
         let mut summary = RecordingSummary {
-            note: self.note(),
+            note: self.note(sel),
             ..Default::default()
         };
         for msg in storage.take() {
@@ -450,7 +506,31 @@ impl Recorder {
             Some(Motion::Fetch(m)) => Some(*m),
             _ => None,
         }));
-        let (blueprint, properties) = self.blueprint(&ids, &prefixes, lunar_bounds, fetch_bounds);
+        let generic_motions: Vec<&crate::dataset::generic::GenericMotion> = motions
+            .iter()
+            .filter_map(|m| match m {
+                Some(Motion::Generic(m)) => Some(*m),
+                _ => None,
+            })
+            .collect();
+        let (dimension_names, scene) = match &self.motion {
+            Some(MotionSet::Generic {
+                dimension_names,
+                scene,
+                ..
+            }) => (dimension_names.clone(), scene.clone()),
+            _ => Default::default(),
+        };
+        let generic_bounds = generic::bounds(generic_motions.iter().copied(), &scene);
+        let box_size = (0..3)
+            .map(|i| generic_bounds[1][i] - generic_bounds[0][i])
+            .fold(0.0f32, f32::max);
+        let (blueprint, properties) = if self.motion_is_generic() {
+            self.generic_blueprint(&ids, &prefixes, &generic_motions, &scene, generic_bounds)
+        } else {
+            self.blueprint(&ids, &prefixes, lunar_bounds, fetch_bounds)
+        };
+        let set_dir = self.set_dir();
         send_blueprint(rec, blueprint, &properties).map_err(err)?;
         if self.motion.is_none() {
             points::log_set(rec, &self.dataset).map_err(err)?;
@@ -473,6 +553,18 @@ impl Recorder {
                     lunar::log(rec, prefix, m, color, &label, lunar_bounds)
                 }
                 Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label, fetch_bounds),
+                Some(Motion::Generic(m)) => generic::log(
+                    rec,
+                    prefix,
+                    m,
+                    &dimension_names,
+                    &scene,
+                    &set_dir,
+                    color,
+                    &label,
+                    box_size,
+                )
+                .map(|_| ()),
                 None => points::log_item(rec, prefix, &self.dataset, id, color, &label),
             }
             .map_err(err)?;
@@ -656,6 +748,142 @@ impl Recorder {
         (blueprint, properties)
     }
 
+    fn motion_is_generic(&self) -> bool {
+        matches!(self.motion, Some(MotionSet::Generic { .. }))
+    }
+
+    /// The layout of generic motion: per trajectory a spatial view (3D or 2D, one scale for
+    /// the whole query) or, without spatial data, its first video; a single trajectory also
+    /// gets its other videos. Below: one time-series view per series (up to
+    /// [`MAX_SERIES_VIEWS`], the rest stay in the recording), then the features.
+    fn generic_blueprint(
+        &self,
+        ids: &[&str],
+        prefixes: &[String],
+        motions: &[&crate::dataset::generic::GenericMotion],
+        scene: &crate::dataset::generic::Scene,
+        bounds: [[f32; 3]; 2],
+    ) -> (Blueprint, Vec<ViewProperty>) {
+        let mut properties: Vec<ViewProperty> = Vec::new();
+        let title = |i: usize| {
+            if ids.len() == 1 {
+                "trajectory".to_string()
+            } else {
+                format!("{}", i + 1)
+            }
+        };
+        let space = generic::space(motions.iter().copied(), scene);
+        let mut scenes: Vec<ContainerLike> = Vec::new();
+        for (i, prefix) in prefixes.iter().enumerate() {
+            let origin = format!("/{prefix}");
+            let spatial_contents = [
+                format!("+ {origin}/**"),
+                format!("- {origin}/video/**"),
+                format!("- {origin}/series/**"),
+            ];
+            let videos: Vec<String> = motions
+                .get(i)
+                .map(|m| m.videos.iter().map(|v| generic::part(&v.name)).collect())
+                .unwrap_or_default();
+            match space {
+                generic::Space::ThreeD => {
+                    let view: ContainerLike = Spatial3DView::new(title(i))
+                        .with_origin(origin.clone())
+                        .with_contents(spatial_contents)
+                        .into();
+                    if let ContainerLike::View(v) = &view {
+                        properties.push((
+                            format!("{}/EyeControls3D", v.blueprint_path()),
+                            Box::new(generic_eye(bounds)),
+                        ));
+                    }
+                    scenes.push(view);
+                }
+                generic::Space::TwoD => {
+                    let [lo, hi] = bounds;
+                    let view: ContainerLike = Spatial2DView::new(title(i))
+                        .with_origin(origin.clone())
+                        .with_contents(spatial_contents)
+                        .into();
+                    if let ContainerLike::View(v) = &view {
+                        properties.push((
+                            format!("{}/VisualBounds2D", v.blueprint_path()),
+                            Box::new(VisualBounds2D::new(Range2D {
+                                x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
+                                y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
+                            })),
+                        ));
+                    }
+                    scenes.push(view);
+                }
+                generic::Space::None => {}
+            }
+            let shown = if space == generic::Space::None { 1 } else { 0 };
+            let take = if ids.len() == 1 { videos.len() } else { shown };
+            for (k, v) in videos.iter().take(take).enumerate() {
+                let name = if ids.len() == 1 {
+                    v.clone()
+                } else if k == 0 {
+                    title(i)
+                } else {
+                    format!("{} {v}", title(i))
+                };
+                scenes.push(
+                    Spatial2DView::new(name)
+                        .with_origin(format!("{origin}/video/{v}"))
+                        .into(),
+                );
+            }
+        }
+        let mut rows: Vec<ContainerLike> = Vec::new();
+        if !scenes.is_empty() {
+            rows.push(if scenes.len() <= 3 {
+                Horizontal::new(scenes).into()
+            } else {
+                Grid::new(scenes).with_grid_columns(3).into()
+            });
+        }
+        let series = generic::series_names(motions.iter().copied());
+        if !series.is_empty() {
+            let views: Vec<ContainerLike> = series
+                .iter()
+                .take(MAX_SERIES_VIEWS)
+                .map(|name| {
+                    let contents: Vec<String> = prefixes
+                        .iter()
+                        .map(|p| format!("+ /{p}/series/{}/**", generic::part(name)))
+                        .collect();
+                    TimeSeriesView::new(name.as_str())
+                        .with_origin("/")
+                        .with_contents(contents)
+                        .into()
+                })
+                .collect();
+            rows.push(Horizontal::new(views).into());
+        }
+        rows.push(if ids.len() == 1 {
+            TextDocumentView::new("features")
+                .with_origin(format!("/{}/features", prefixes[0]))
+                .into()
+        } else {
+            TextDocumentView::new("features compared")
+                .with_origin(format!("/{COMPARISON}"))
+                .into()
+        });
+        let shares: Vec<f32> = match rows.len() {
+            3 => vec![3.0, 1.6, 1.4],
+            2 => vec![3.0, 1.4],
+            _ => vec![1.0],
+        };
+        let time_panel = TimePanel::new()
+            .with_timeline(TIMELINE)
+            .with_play_state(rerun::blueprint::components::PlayState::Playing)
+            .with_loop_mode(rerun::blueprint::components::LoopMode::All);
+        let blueprint =
+            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel);
+        (blueprint, properties)
+    }
+
     /// The features (and scalar metadata) of one trajectory as Markdown.
     fn features_markdown(&self, id: &str, label: &str) -> String {
         use std::fmt::Write as _;
@@ -694,6 +922,28 @@ impl Recorder {
         }
         s
     }
+}
+
+/// At most this many time-series views in a generic layout (the rest stay in the recording,
+/// one click away in the viewer).
+const MAX_SERIES_VIEWS: usize = 4;
+
+/// A fixed camera on the box of a generic query: from the front left and above, Z up.
+fn generic_eye(
+    bounds: [[f32; 3]; 2],
+) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
+    let [lo, hi] = bounds;
+    let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
+    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
+    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
+        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
+        .with_position([
+            centre[0] + 1.1 * size,
+            centre[1] - 1.1 * size,
+            centre[2] + 0.8 * size,
+        ])
+        .with_look_target(centre)
+        .with_eye_up([0.0, 0.0, 1.0])
 }
 
 /// A view setting the layout API does not offer: its blueprint entity and its archetype.

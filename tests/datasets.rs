@@ -17,6 +17,7 @@ fn bundled_sets_load_with_motion() {
         ("lunar_lander", 1000, 8, true),
         ("fetch", 351, 13, true),
         ("synthetic", 1110, 3, false),
+        ("reach", 24, 9, true),
     ] {
         let set = dataset::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!((set.len(), set.dim()), (items, features), "{name}");
@@ -147,16 +148,21 @@ fn lunar_lander_trajectories_regenerate() {
     }
 }
 
-/// The Fetch and synthetic generators reproduce the shipped files byte for byte.
+/// The Fetch, synthetic and reach generators reproduce the shipped files byte for byte.
 #[test]
-fn fetch_and_synthetic_regenerate_exactly() {
+fn fetch_synthetic_and_reach_regenerate_exactly() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["fetch", "synthetic"] {
+    for name in ["fetch", "synthetic", "reach"] {
         let out = dir.path().join(name);
         let generated = dataset::bundle::generate(name, 0).unwrap();
         dataset::bundle::write(&out, &generated).unwrap();
         let shipped = dataset::bundled_dir().join(name);
-        for file in ["manifest.json", "trajectories.json", "motion.json.gz"] {
+        for file in [
+            "manifest.json",
+            "trajectories.json",
+            "motion.json.gz",
+            "features.toml",
+        ] {
             let a = std::fs::read(shipped.join(file)).ok();
             let b = std::fs::read(out.join(file)).ok();
             assert!(a == b, "{name}/{file} differs from the shipped one");
@@ -276,7 +282,9 @@ fn broken_sets_get_clear_errors() {
     if let dataset::MotionSet::Fetch { trajectories } = &mut motion {
         let m = trajectories.values_mut().next().unwrap();
         m.torso.pop();
-        let err = Motion::Fetch(m).check().unwrap_err();
+        let err = Motion::Fetch(m)
+            .check(std::path::Path::new("."))
+            .unwrap_err();
         assert!(err.contains("torso"), "{err}");
     }
 

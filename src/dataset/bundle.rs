@@ -9,14 +9,15 @@ use std::path::Path;
 
 use serde_json::{json, Map, Value};
 
+use super::feature_spec::{FeatureSpec, SPEC_FILE};
 use super::load::FORMAT_VERSION;
 use super::motion::MotionSet;
-use super::{fetch, lunar_lander, synthetic, Dataset, Instruction, Trajectory};
+use super::{fetch, lunar_lander, reach, synthetic, Dataset, Instruction, Trajectory};
 use crate::fsutil::write_atomic;
 use crate::{Error, Result};
 
 /// The sets mixrank can generate.
-pub const GENERATORS: [&str; 3] = ["lunar_lander", "fetch", "synthetic"];
+pub const GENERATORS: [&str; 4] = ["lunar_lander", "fetch", "synthetic", "reach"];
 
 /// The LunarLander instructions of the paper's user study (Sec. 6).
 pub fn lunar_lander_instructions() -> Vec<Instruction> {
@@ -51,6 +52,8 @@ pub struct Generated {
     pub dataset: Dataset,
     /// Its motion, if any.
     pub motion: Option<MotionSet>,
+    /// The feature spec its features came from, written beside it as `features.toml`.
+    pub spec: Option<FeatureSpec>,
 }
 
 /// Generates a named set with `seed` (ignored by the deterministic Fetch grid).
@@ -61,7 +64,20 @@ pub fn generate(name: &str, seed: u64) -> Result<Generated> {
         "synthetic" => Ok(Generated {
             dataset: synthetic::generate(seed),
             motion: None,
+            spec: None,
         }),
+        "reach" => {
+            let (dataset, dimension_names, scene, trajectories) = reach::generate(seed);
+            Ok(Generated {
+                dataset,
+                motion: Some(MotionSet::Generic {
+                    dimension_names,
+                    scene,
+                    trajectories,
+                }),
+                spec: Some(reach::spec()),
+            })
+        }
         other => Err(Error::UnknownName {
             kind: "generator",
             name: other.to_string(),
@@ -138,6 +154,7 @@ fn generate_lunar_lander(seed: u64) -> Generated {
         motion: Some(MotionSet::LunarLander {
             trajectories: motions,
         }),
+        spec: None,
     }
 }
 
@@ -180,6 +197,7 @@ fn generate_fetch() -> Generated {
         motion: Some(MotionSet::Fetch {
             trajectories: motions,
         }),
+        spec: None,
     }
 }
 
@@ -200,6 +218,9 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
         manifest["motion"] = json!("motion.json.gz");
         write_atomic(&dir.join("motion.json.gz"), &motion.to_gzip()?)?;
     }
+    if let Some(spec) = &generated.spec {
+        write_atomic(&dir.join(SPEC_FILE), spec.to_toml()?.as_bytes())?;
+    }
     let table = json!({
         "name": set.name,
         "feature_names": set.feature_names,
@@ -209,6 +230,36 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
     let mut text = serde_json::to_vec_pretty(&manifest).map_err(Error::encode("the manifest"))?;
     text.push(b'\n');
     write_atomic(&dir.join("manifest.json"), &text)
+}
+
+/// Rewrites the feature table of the set folder `dir` (`trajectories.json`, then the manifest's
+/// feature names), each file atomically; the motion and everything else stay.
+pub fn write_table(dir: &Path, set: &Dataset) -> Result<()> {
+    let manifest_path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&manifest_path)
+        .map_err(|e| Error::io(&manifest_path, "cannot read", e))?;
+    let mut manifest: Value = serde_json::from_str(&text)
+        .map_err(|e| Error::data(&manifest_path, format!("invalid manifest: {e}")))?;
+    let table_name = manifest["features"]
+        .as_str()
+        .unwrap_or("trajectories.json")
+        .to_string();
+    if !table_name.ends_with(".json") {
+        return Err(Error::data(
+            &manifest_path,
+            format!("the feature table {table_name} is not JSON: write it with --out instead"),
+        ));
+    }
+    let table = json!({
+        "name": set.name,
+        "feature_names": set.feature_names,
+        "trajectories": set.trajectories,
+    });
+    write_atomic(&dir.join(&table_name), &to_json_lines(&table)?)?;
+    manifest["feature_names"] = json!(set.feature_names);
+    let mut text = serde_json::to_vec_pretty(&manifest).map_err(Error::encode("the manifest"))?;
+    text.push(b'\n');
+    write_atomic(&manifest_path, &text)
 }
 
 /// JSON with one trajectory per line, so diffs of a regenerated set stay readable.

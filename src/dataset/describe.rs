@@ -1,6 +1,7 @@
 //! One line of what each trajectory did, for the annotator's rows: from the motion for
 //! LunarLander ("lands on pad, 5.2 s"), from the generator's record for Fetch ("top
-//! shelf, fast, middle grasp: dropped"); nothing for sets that carry neither.
+//! shelf, fast, middle grasp: dropped"); for generic motion, the duration and the spec's
+//! headline columns ("4.2 s, return 12.5"); nothing for sets that carry none of these.
 
 use serde_json::Value;
 
@@ -12,6 +13,19 @@ use crate::Result;
 /// Reads the set's motion file when it has one.
 pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
     let motion = set.motion()?;
+    let headline: Vec<usize> = match &motion {
+        Some(MotionSet::Generic { .. }) => {
+            let spec = super::feature_spec::FeatureSpec::read(
+                &set.source.join(super::feature_spec::SPEC_FILE),
+            );
+            spec.map(|s| s.headline)
+                .unwrap_or_default()
+                .iter()
+                .filter_map(|h| set.feature_names.iter().position(|n| n == h))
+                .collect()
+        }
+        _ => Vec::new(),
+    };
     Ok(set
         .trajectories
         .iter()
@@ -24,12 +38,35 @@ pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
                 Ending::TimeLimit => format!("hovers to {at:.0} s limit"),
             }),
             Some(Motion::Fetch(_)) => fetch_words(&t.metadata),
+            Some(Motion::Generic(m)) => {
+                let mut words = format!("{:.1} s", m.duration());
+                for &f in &headline {
+                    words.push_str(&format!(
+                        ", {} {}",
+                        set.feature_names[f],
+                        short(t.features[f])
+                    ));
+                }
+                Some(words)
+            }
             None => match motion {
                 Some(MotionSet::Fetch { .. }) => fetch_words(&t.metadata),
                 _ => None,
             },
         })
         .collect())
+}
+
+/// A number in a few characters: 3 significant digits.
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e4 || x.abs() < 1e-2 {
+        format!("{x:.2e}")
+    } else {
+        let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 3) as usize;
+        format!("{x:.digits$}")
+    }
 }
 
 /// "top shelf, fast, middle grasp: dropped" from a Fetch trajectory's record.

@@ -1,7 +1,10 @@
 //! Motion data: the time series of each trajectory's state, enough to redraw it (for replay).
 //!
-//! A bundled set stores it as one gzip-compressed JSON file,
-//! `{"format_version": 1, "kind": "lunar_lander" | "fetch", "trajectories": {id: motion}}`.
+//! A set stores it as one JSON file, gzip-compressed when its name ends in `.gz`:
+//! `{"format_version": 1, "kind": "lunar_lander" | "fetch", "trajectories": {id: motion}}` for
+//! the bundled simulators, and version 2 adds the `generic` kind that any robot's trajectory fits
+//! (`{"format_version": 2, "kind": "generic", "dimension_names": {...}, "scene": {...},
+//! "trajectories": {id: motion}}`, see [`super::generic`]).
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -10,12 +13,13 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::fetch::FetchMotion;
+use super::generic::{self, GenericMotion, Scene};
 use super::lunar_lander::LunarMotion;
 use super::Dataset;
 use crate::{Error, Result};
 
-/// The motion version this build reads and writes.
-pub const MOTION_FORMAT_VERSION: u64 = 1;
+/// The newest motion version this build reads; version 2 added the `generic` kind.
+pub const MOTION_FORMAT_VERSION: u64 = 2;
 
 /// The motions of a whole set, by trajectory id.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,6 +35,17 @@ pub enum MotionSet {
         /// Motion per id.
         trajectories: BTreeMap<String, FetchMotion>,
     },
+    /// Any robot's motion: series, tracks, poses, media (a user's own set).
+    Generic {
+        /// Names of the dimensions of vector series, by series name (optional per series).
+        #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+        dimension_names: BTreeMap<String, Vec<String>>,
+        /// Static items shared by every trajectory.
+        #[serde(default, skip_serializing_if = "Scene::is_empty")]
+        scene: Scene,
+        /// Motion per id.
+        trajectories: BTreeMap<String, GenericMotion>,
+    },
 }
 
 /// One trajectory's motion.
@@ -40,6 +55,8 @@ pub enum Motion<'a> {
     LunarLander(&'a LunarMotion),
     /// A Fetch arm motion.
     Fetch(&'a FetchMotion),
+    /// A generic motion.
+    Generic(&'a GenericMotion),
 }
 
 #[derive(Serialize, Deserialize)]
@@ -57,6 +74,16 @@ impl MotionSet {
                 trajectories.get(id).map(Motion::LunarLander)
             }
             MotionSet::Fetch { trajectories } => trajectories.get(id).map(Motion::Fetch),
+            MotionSet::Generic { trajectories, .. } => trajectories.get(id).map(Motion::Generic),
+        }
+    }
+
+    /// The version a file of this kind is written as: the bundled kinds keep version 1, so
+    /// regenerated files stay byte-identical to the shipped ones.
+    fn format_version(&self) -> u64 {
+        match self {
+            MotionSet::Generic { .. } => 2,
+            _ => 1,
         }
     }
 
@@ -65,6 +92,7 @@ impl MotionSet {
         match self {
             MotionSet::LunarLander { trajectories } => trajectories.len(),
             MotionSet::Fetch { trajectories } => trajectories.len(),
+            MotionSet::Generic { trajectories, .. } => trajectories.len(),
         }
     }
 
@@ -74,13 +102,20 @@ impl MotionSet {
     }
 
     /// Reads and checks a motion file against its set: a motion for every id, every value finite,
-    /// every series of one motion equally long.
+    /// every series of one motion equally long, media files present (relative to the file's
+    /// folder).
     pub fn read(path: &Path, dataset: &Dataset) -> Result<Self> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
         let mut text = String::new();
-        flate2::read::GzDecoder::new(file)
-            .read_to_string(&mut text)
-            .map_err(|e| Error::data(path, format!("not a gzip-compressed JSON file: {e}")))?;
+        if path.extension().is_some_and(|e| e == "gz") {
+            flate2::read::GzDecoder::new(file)
+                .read_to_string(&mut text)
+                .map_err(|e| Error::data(path, format!("not a gzip-compressed JSON file: {e}")))?;
+        } else {
+            std::io::BufReader::new(file)
+                .read_to_string(&mut text)
+                .map_err(|e| Error::io(path, "cannot read", e))?;
+        }
         let parsed: MotionFile = serde_json::from_str(&text)
             .map_err(|e| Error::data(path, format!("invalid motion JSON: {e}")))?;
         if parsed.format_version > MOTION_FORMAT_VERSION {
@@ -93,6 +128,16 @@ impl MotionSet {
             ));
         }
         let set = parsed.set;
+        if let MotionSet::Generic {
+            dimension_names,
+            scene,
+            trajectories,
+        } = &set
+        {
+            generic::check_set(dimension_names, scene, trajectories)
+                .map_err(|m| Error::data(path, m))?;
+        }
+        let set_dir = path.parent().unwrap_or(Path::new("."));
         for t in &dataset.trajectories {
             let Some(motion) = set.get(&t.id) else {
                 return Err(Error::data(
@@ -101,7 +146,7 @@ impl MotionSet {
                 ));
             };
             motion
-                .check()
+                .check(set_dir)
                 .map_err(|m| Error::data(path, format!("trajectory `{}`: {m}", t.id)))?;
         }
         Ok(set)
@@ -110,7 +155,7 @@ impl MotionSet {
     /// Writes the set as gzip-compressed JSON (deterministic bytes: no timestamp in the header).
     pub fn to_gzip(&self) -> Result<Vec<u8>> {
         let file = MotionFile {
-            format_version: MOTION_FORMAT_VERSION,
+            format_version: self.format_version(),
             set: self.clone(),
         };
         let json = serde_json::to_vec(&file).map_err(Error::encode("the motion file"))?;
@@ -129,12 +174,14 @@ impl Motion<'_> {
         let (frames, rate) = match self {
             Motion::LunarLander(m) => (m.x.len(), m.rate_hz),
             Motion::Fetch(m) => (m.joints.len(), m.rate_hz),
+            Motion::Generic(m) => return m.duration(),
         };
         frames.saturating_sub(1) as f64 / rate
     }
 
-    /// Checks lengths and finiteness; the message says what is wrong.
-    pub fn check(&self) -> std::result::Result<(), String> {
+    /// Checks lengths and finiteness (and, for generic motion, that media files exist under
+    /// `set_dir`); the message says what is wrong.
+    pub fn check(&self, set_dir: &Path) -> std::result::Result<(), String> {
         fn finite(
             name: &str,
             xs: &mut dyn Iterator<Item = f64>,
@@ -226,6 +273,7 @@ impl Motion<'_> {
                 }
                 rate(m.rate_hz)
             }
+            Motion::Generic(m) => m.check(set_dir),
         }
     }
 }

@@ -1,0 +1,355 @@
+//! Importers of the formats robot data lives in: LeRobot ([`lerobot`]) and Minari ([`minari`]).
+//!
+//! Each reader turns a dataset into episodes of [`GenericMotion`] with their metadata; this
+//! module turns those into a set folder: features from a spec (given, or the default one written
+//! beside the set as `features.toml`), `manifest.json`, `trajectories.json` and
+//! `motion.json.gz`. Everything is written into a temporary folder beside `--out`, loaded back
+//! and checked there, and only then renamed into place, so a failed import leaves nothing
+//! half-written.
+
+pub mod lerobot;
+pub mod minari;
+
+use std::collections::BTreeMap;
+use std::ops::RangeInclusive;
+use std::path::{Component, Path, PathBuf};
+
+use serde_json::{Map, Value};
+
+use crate::dataset::bundle::{self, Generated};
+use crate::dataset::feature_spec::{self, FeatureSpec, SPEC_FILE};
+use crate::dataset::generic::{GenericMotion, Scene, Series};
+use crate::dataset::{Dataset, Instruction, MotionSet, Trajectory};
+use crate::{Error, Result};
+
+/// One episode read from a dataset. Its series may still hold values that are not finite;
+/// [`write_set`] refuses those the spec reads and drops the others from the replay.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    /// The trajectory id: the episode index as the dataset writes it.
+    pub id: String,
+    /// Its motion, media paths absolute.
+    pub motion: GenericMotion,
+    /// Metadata kept with the trajectory (task text, length, seed, ...).
+    pub metadata: Map<String, Value>,
+}
+
+/// A dataset read into memory.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// Where it was read from (for messages).
+    pub source: PathBuf,
+    /// What it is (written into the manifest's description).
+    pub description: String,
+    /// Names of vector series' dimensions.
+    pub dimension_names: BTreeMap<String, Vec<String>>,
+    /// The episodes, in order.
+    pub episodes: Vec<Episode>,
+    /// Task texts offered as annotation instructions.
+    pub instructions: Vec<Instruction>,
+    /// How it was imported (importer, format version, source), for the manifest.
+    pub generator: Value,
+    /// Series holding rewards, whose sums the default spec adds as `return`.
+    pub rewards: Vec<String>,
+    /// Prefixes of series where values that are not numbers are normal (Minari's `infos` at
+    /// the reset): the default spec leaves such series out instead of failing on them.
+    pub lenient: Vec<String>,
+}
+
+/// Which episodes to import: `7`, `0..50` (end excluded), `0..=49`, or a comma-separated list
+/// of those.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EpisodeRange(Vec<RangeInclusive<u64>>);
+
+impl std::str::FromStr for EpisodeRange {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = |part: &str| format!("`{part}` is not an episode, `A..B` or `A..=B`");
+        let mut ranges = Vec::new();
+        for part in s.split(',').map(str::trim) {
+            let num = |x: &str| x.trim().parse::<u64>().map_err(|_| bad(part));
+            let range = if let Some((a, b)) = part.split_once("..=") {
+                num(a)?..=num(b)?
+            } else if let Some((a, b)) = part.split_once("..") {
+                let (a, b) = (num(a)?, num(b)?);
+                if b == 0 || b <= a {
+                    return Err(format!("`{part}` names no episode"));
+                }
+                a..=b - 1
+            } else {
+                let a = num(part)?;
+                a..=a
+            };
+            if range.is_empty() {
+                return Err(format!("`{part}` names no episode"));
+            }
+            ranges.push(range);
+        }
+        Ok(EpisodeRange(ranges))
+    }
+}
+
+impl EpisodeRange {
+    /// Whether episode `index` is selected.
+    pub fn contains(&self, index: u64) -> bool {
+        self.0.iter().any(|r| r.contains(&index))
+    }
+}
+
+/// Whether `index` is selected by an optional range (everything when none is given).
+pub(crate) fn selected(range: Option<&EpisodeRange>, index: u64) -> bool {
+    range.is_none_or(|r| r.contains(index))
+}
+
+/// What [`write_set`] did.
+#[derive(Debug, Clone)]
+pub struct ImportSummary {
+    /// The set folder written.
+    pub out: PathBuf,
+    /// Trajectories in it.
+    pub trajectories: usize,
+    /// Its feature names.
+    pub feature_names: Vec<String>,
+    /// The spec the features came from (in the set folder).
+    pub spec: PathBuf,
+    /// Series left out of the replay because they hold values that are not finite, with the
+    /// number of episodes where that happened.
+    pub dropped_series: BTreeMap<String, usize>,
+}
+
+/// Writes `imported` as the set folder `out` (its name is the folder's name). The features come
+/// from `spec` when given, else from the default spec; the spec used is written beside the set.
+/// `force` replaces an existing `out`; without it an existing non-empty `out` is refused.
+pub fn write_set(
+    imported: Imported,
+    spec: Option<&Path>,
+    out: &Path,
+    force: bool,
+) -> Result<ImportSummary> {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| !n.is_empty())
+        .ok_or_else(|| Error::data(out, "--out must name a folder"))?;
+    if out.exists() && !force && !is_empty_dir(out) {
+        return Err(Error::data(
+            out,
+            "already exists: choose another --out, or pass --force to replace it",
+        ));
+    }
+    if imported.episodes.len() < 2 {
+        return Err(Error::data(
+            &imported.source,
+            format!(
+                "{} episode(s) selected: a set needs at least 2",
+                imported.episodes.len()
+            ),
+        ));
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, "cannot create", e))?;
+    let out_abs = std::fs::canonicalize(&parent)
+        .map_err(|e| Error::io(&parent, "cannot resolve", e))?
+        .join(&name);
+
+    let (spec, spec_dir) = match spec {
+        Some(p) => (
+            FeatureSpec::read(p)?,
+            p.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        ),
+        None => {
+            let motions: Vec<&GenericMotion> =
+                imported.episodes.iter().map(|e| &e.motion).collect();
+            let rewards: Vec<&str> = imported.rewards.iter().map(String::as_str).collect();
+            let exclude = lenient_non_finite(&imported);
+            (
+                feature_spec::default_spec(&motions, &imported.dimension_names, &rewards, &exclude),
+                PathBuf::from("."),
+            )
+        }
+    };
+    let extra = spec.extra(&spec_dir)?;
+    let feature_names = spec.names(extra.as_ref());
+
+    let mut trajectories = Vec::with_capacity(imported.episodes.len());
+    let mut motions = BTreeMap::new();
+    let mut dropped_series: BTreeMap<String, usize> = BTreeMap::new();
+    for mut episode in imported.episodes {
+        let features = spec
+            .row(
+                &episode.id,
+                &episode.motion,
+                &imported.dimension_names,
+                extra.as_ref(),
+            )
+            .map_err(|m| Error::data(&imported.source, format!("episode `{}`: {m}", episode.id)))?;
+        // The replay file holds finite numbers only (JSON has no NaN).
+        episode.motion.series.retain(|series, s| {
+            let finite = match s {
+                Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
+                Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
+            };
+            if !finite {
+                *dropped_series.entry(series.clone()).or_default() += 1;
+            }
+            finite
+        });
+        for video in &mut episode.motion.videos {
+            video.path = relative_path(Path::new(&video.path), &out_abs);
+        }
+        trajectories.push(Trajectory {
+            id: episode.id.clone(),
+            features,
+            metadata: episode.metadata,
+        });
+        motions.insert(episode.id, episode.motion);
+    }
+    let dimension_names: BTreeMap<String, Vec<String>> = imported
+        .dimension_names
+        .into_iter()
+        .filter(|(series, _)| {
+            motions
+                .values()
+                .next()
+                .is_some_and(|m| m.series.contains_key(series))
+        })
+        .collect();
+    let generated = Generated {
+        dataset: Dataset {
+            name: name.clone(),
+            description: imported.description,
+            feature_names: feature_names.clone(),
+            trajectories,
+            instructions: imported.instructions,
+            generator: Some(imported.generator),
+            motion_path: None,
+            source: out.to_path_buf(),
+            ids: Default::default(),
+        },
+        motion: Some(MotionSet::Generic {
+            dimension_names,
+            scene: Scene::default(),
+            trajectories: motions,
+        }),
+        spec: Some(spec.clone()),
+    };
+
+    // Write beside `out`, check by loading it back, then rename into place.
+    let tmp = parent.join(format!(".{name}.import-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let result = (|| {
+        bundle::write(&tmp, &generated)?;
+        let back = crate::dataset::load(&tmp.to_string_lossy())?;
+        back.motion()?;
+        if out.exists() {
+            let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
+            std::fs::rename(out, &old).map_err(|e| Error::io(out, "cannot move aside", e))?;
+            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result?;
+    Ok(ImportSummary {
+        out: out.to_path_buf(),
+        trajectories: generated.dataset.trajectories.len(),
+        feature_names,
+        spec: out.join(SPEC_FILE),
+        dropped_series,
+    })
+}
+
+/// The lenient series that hold a value that is not a number in some episode.
+fn lenient_non_finite(imported: &Imported) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for e in &imported.episodes {
+        for (name, s) in &e.motion.series {
+            let lenient = imported
+                .lenient
+                .iter()
+                .any(|p| name == p || name.starts_with(&format!("{p}/")));
+            let finite = match s {
+                Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
+                Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
+            };
+            if lenient && !finite && !out.contains(name) {
+                out.push(name.clone());
+            }
+        }
+    }
+    out
+}
+
+fn is_empty_dir(p: &Path) -> bool {
+    std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none())
+}
+
+/// `target` relative to the folder `base` (both absolute; `target` is resolved when it exists),
+/// so a set folder and its media can move together. Absolute when they share no root.
+fn relative_path(target: &Path, base: &Path) -> String {
+    let target = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
+    let t: Vec<Component> = target.components().collect();
+    let b: Vec<Component> = base.components().collect();
+    let common = t.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return target.to_string_lossy().into_owned();
+    }
+    let mut rel = PathBuf::new();
+    for _ in common..b.len() {
+        rel.push("..");
+    }
+    for c in &t[common..] {
+        rel.push(c.as_os_str());
+    }
+    rel.to_string_lossy().into_owned()
+}
+
+/// Reads a JSON file, naming it in errors.
+pub(crate) fn read_json(path: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    serde_json::from_str(&text).map_err(|e| Error::data(path, format!("invalid JSON: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_ranges_parse_as_written() {
+        let r: EpisodeRange = "0..3, 7, 10..=11".parse().unwrap();
+        let picked: Vec<u64> = (0..15).filter(|i| r.contains(*i)).collect();
+        assert_eq!(picked, [0, 1, 2, 7, 10, 11]);
+        assert!("3..3".parse::<EpisodeRange>().is_err());
+        assert!("a..b"
+            .parse::<EpisodeRange>()
+            .unwrap_err()
+            .contains("`a..b`"));
+    }
+
+    #[test]
+    fn relative_paths_climb_out_of_the_set_folder() {
+        assert_eq!(
+            relative_path(
+                Path::new("/data/ds/videos/a.mp4"),
+                Path::new("/work/trajectories/x")
+            ),
+            "../../../data/ds/videos/a.mp4"
+        );
+        assert_eq!(
+            relative_path(
+                Path::new("/work/trajectories/x/v.mp4"),
+                Path::new("/work/trajectories/x")
+            ),
+            "v.mp4"
+        );
+    }
+}

@@ -1,0 +1,359 @@
+//! Generic motion in Rerun: a user's own robot data ([`crate::dataset::generic`]).
+//!
+//! Under each trajectory's prefix: the static scene (`scene/`), each point track as its whole
+//! path in a pale shade with a marker at the current time (`tracks/<name>/`), each pose as a
+//! moving transform with axes and its trail (`poses/<name>`, `trails/<name>`), each series as
+//! one time series per dimension (`series/<name>/<dimension>`), and each linked video as a video
+//! asset with a frame reference per frame, so it plays in sync with `t` (`video/<name>`). 3D
+//! data is shown Z-up, as ROS and most robot stacks write it.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rerun::{
+    Boxes3D, Color, LineStrips2D, LineStrips3D, Points2D, Points3D, RecordingStream,
+    RecordingStreamResult, Scalars, SeriesLines, Transform3D, TransformAxes3D, ViewCoordinates,
+};
+
+use super::TIMELINE;
+use crate::dataset::generic::{media_path, GenericMotion, Scene};
+
+/// Videos larger than this are not embedded in a recording (a note says so instead).
+pub const MAX_VIDEO_BYTES: u64 = 512 * 1024 * 1024;
+
+/// Which spatial view a set's motion needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Space {
+    /// Nothing to place in space (series and videos only).
+    None,
+    /// 2D tracks and scene only.
+    TwoD,
+    /// Some 3D track, pose or scene item.
+    ThreeD,
+}
+
+/// The space the motions and the scene need.
+pub fn space<'a>(motions: impl IntoIterator<Item = &'a GenericMotion>, scene: &Scene) -> Space {
+    let mut space = Space::None;
+    let mut see = |dims: usize| {
+        space = match (space, dims) {
+            (_, 3) | (Space::ThreeD, _) => Space::ThreeD,
+            _ => Space::TwoD,
+        }
+    };
+    for m in motions {
+        for t in m.tracks.values() {
+            see(t.first().map_or(3, Vec::len));
+        }
+        if !m.poses.is_empty() {
+            see(3);
+        }
+    }
+    if !scene.boxes.is_empty() {
+        see(3);
+    }
+    for p in &scene.points {
+        see(p.positions.first().map_or(3, Vec::len));
+    }
+    for g in &scene.goals {
+        see(g.position.len());
+    }
+    space
+}
+
+/// The box around every track, pose and scene item (for a shared scale across a query).
+pub fn bounds<'a>(
+    motions: impl IntoIterator<Item = &'a GenericMotion>,
+    scene: &Scene,
+) -> [[f32; 3]; 2] {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    let mut add = |p: &[f64]| {
+        for (i, x) in p.iter().take(3).enumerate() {
+            lo[i] = lo[i].min(*x as f32);
+            hi[i] = hi[i].max(*x as f32);
+        }
+        if p.len() == 2 {
+            lo[2] = lo[2].min(0.0);
+            hi[2] = hi[2].max(0.0);
+        }
+    };
+    for m in motions {
+        m.tracks.values().flatten().for_each(|p| add(p));
+        m.poses
+            .values()
+            .flat_map(|p| &p.position)
+            .for_each(|p| add(p));
+    }
+    for b in &scene.boxes {
+        add(&[0, 1, 2].map(|i| b.center[i] - b.half_size[i]));
+        add(&[0, 1, 2].map(|i| b.center[i] + b.half_size[i]));
+    }
+    scene
+        .points
+        .iter()
+        .flat_map(|p| &p.positions)
+        .for_each(|p| add(p));
+    scene.goals.iter().for_each(|g| add(&g.position));
+    if lo[0] > hi[0] {
+        return [[-1.0; 3], [1.0; 3]];
+    }
+    // A margin, and never a flat box.
+    let size = (0..3)
+        .map(|i| hi[i] - lo[i])
+        .fold(0.0f32, f32::max)
+        .max(1e-3);
+    for i in 0..3 {
+        lo[i] -= 0.05 * size;
+        hi[i] += 0.05 * size;
+    }
+    [lo, hi]
+}
+
+/// The series shown as views, in order: every series of the motions (names sorted).
+pub fn series_names<'a>(motions: impl IntoIterator<Item = &'a GenericMotion>) -> Vec<String> {
+    let mut names: Vec<String> = motions
+        .into_iter()
+        .flat_map(|m| m.series.keys().cloned())
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// The name of dimension `d` of a series: from the set's names, else its index.
+fn dimension(names: Option<&Vec<String>>, d: usize, dims: usize) -> String {
+    match names.and_then(|n| n.get(d)) {
+        Some(n) => n.clone(),
+        None if dims == 1 => "value".into(),
+        None => d.to_string(),
+    }
+}
+
+/// A colour's paler shade, for a whole path behind its moving marker.
+fn pale(c: [u8; 4]) -> [u8; 4] {
+    let mix = |x: u8| ((u16::from(x) + 2 * 255) / 3) as u8;
+    [mix(c[0]), mix(c[1]), mix(c[2]), 200]
+}
+
+/// Entity-path-safe name (Rerun splits paths at `/`).
+pub fn part(name: &str) -> String {
+    name.replace('/', ".")
+}
+
+/// What one trajectory's recording could not show, for the note.
+#[derive(Debug, Default)]
+pub struct Skipped {
+    /// Videos not embedded (too large or unreadable), with why.
+    pub videos: Vec<String>,
+}
+
+/// Logs one generic motion under `prefix`. `set_dir` resolves media paths; `dimension_names`
+/// names the dimensions of vector series; `scene` is drawn under the prefix too, so each view
+/// of a query has its own copy.
+#[allow(clippy::too_many_arguments)]
+pub fn log(
+    rec: &RecordingStream,
+    prefix: &str,
+    m: &GenericMotion,
+    dimension_names: &BTreeMap<String, Vec<String>>,
+    scene: &Scene,
+    set_dir: &Path,
+    color: [u8; 4],
+    label: &str,
+    box_size: f32,
+) -> RecordingStreamResult<Skipped> {
+    let mut skipped = Skipped::default();
+    rec.log_static(prefix.to_string(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    let grey = Color::from_unmultiplied_rgba(150, 150, 150, 255);
+    for b in &scene.boxes {
+        rec.log_static(
+            format!("{prefix}/scene/{}", part(&b.name)),
+            &Boxes3D::from_centers_and_half_sizes(
+                [b.center.map(|x| x as f32)],
+                [b.half_size.map(|x| x as f32)],
+            )
+            .with_colors([grey])
+            .with_labels([b.name.clone()]),
+        )?;
+    }
+    for p in &scene.points {
+        let entity = format!("{prefix}/scene/{}", part(&p.name));
+        if p.positions.first().is_some_and(|x| x.len() == 2) {
+            let pts = p.positions.iter().map(|x| [x[0] as f32, x[1] as f32]);
+            rec.log_static(entity, &Points2D::new(pts).with_colors([grey]))?;
+        } else {
+            let pts = p
+                .positions
+                .iter()
+                .map(|x| [x[0] as f32, x[1] as f32, x[2] as f32]);
+            rec.log_static(entity, &Points3D::new(pts).with_colors([grey]))?;
+        }
+    }
+    let gold = Color::from_unmultiplied_rgba(255, 193, 7, 255);
+    for g in &scene.goals {
+        let entity = format!("{prefix}/scene/{}", part(&g.name));
+        let radius = 0.02 * box_size;
+        if g.position.len() == 2 {
+            let p = [g.position[0] as f32, g.position[1] as f32];
+            rec.log_static(
+                entity,
+                &Points2D::new([p])
+                    .with_colors([gold])
+                    .with_radii([radius])
+                    .with_labels([g.name.clone()]),
+            )?;
+        } else {
+            let p = [0, 1, 2].map(|i| g.position[i] as f32);
+            rec.log_static(
+                entity,
+                &Points3D::new([p])
+                    .with_colors([gold])
+                    .with_radii([radius])
+                    .with_labels([g.name.clone()]),
+            )?;
+        }
+    }
+    let c = Color::from_unmultiplied_rgba(color[0], color[1], color[2], color[3]);
+    let p = pale(color);
+    let pale = Color::from_unmultiplied_rgba(p[0], p[1], p[2], p[3]);
+    for (name, track) in &m.tracks {
+        let entity = format!("{prefix}/tracks/{}/path", part(name));
+        if track.first().is_some_and(|x| x.len() == 2) {
+            let strip: Vec<[f32; 2]> = track.iter().map(|x| [x[0] as f32, x[1] as f32]).collect();
+            rec.log_static(entity, &LineStrips2D::new([strip]).with_colors([pale]))?;
+        } else {
+            let strip: Vec<[f32; 3]> = track
+                .iter()
+                .map(|x| [x[0] as f32, x[1] as f32, x[2] as f32])
+                .collect();
+            rec.log_static(entity, &LineStrips3D::new([strip]).with_colors([pale]))?;
+        }
+    }
+    for (name, pose) in &m.poses {
+        let strip: Vec<[f32; 3]> = pose.position.iter().map(|x| x.map(|v| v as f32)).collect();
+        rec.log_static(
+            format!("{prefix}/trails/{}", part(name)),
+            &LineStrips3D::new([strip]).with_colors([pale]),
+        )?;
+        rec.log_static(
+            format!("{prefix}/poses/{}", part(name)),
+            &TransformAxes3D::new(0.08 * box_size),
+        )?;
+    }
+    for (name, s) in &m.series {
+        let names = dimension_names.get(name);
+        let dims = s.dims();
+        for d in 0..dims {
+            let dim = dimension(names, d, dims);
+            rec.log_static(
+                format!("{prefix}/series/{}/{}", part(name), part(&dim)),
+                &SeriesLines::new()
+                    .with_colors([series_color(color, d, dims)])
+                    .with_names([format!("{label} {dim}")]),
+            )?;
+        }
+    }
+    let mut videos = Vec::new();
+    for v in &m.videos {
+        let path = media_path(set_dir, &v.path);
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        if size > MAX_VIDEO_BYTES {
+            skipped.videos.push(format!(
+                "{}: {} is {} MB, more than a recording embeds ({} MB)",
+                v.name,
+                path.display(),
+                size / (1024 * 1024),
+                MAX_VIDEO_BYTES / (1024 * 1024)
+            ));
+            continue;
+        }
+        match rerun::AssetVideo::from_file_path(&path) {
+            Ok(asset) => {
+                let entity = format!("{prefix}/video/{}", part(&v.name));
+                rec.log_static(entity.clone(), &asset)?;
+                videos.push((entity, v.start_s));
+            }
+            Err(e) => {
+                skipped
+                    .videos
+                    .push(format!("{}: cannot read {}: {e}", v.name, path.display()))
+            }
+        }
+    }
+
+    let t0 = m.t.first().copied().unwrap_or(0.0);
+    let marker = 0.015 * box_size;
+    for (k, &t) in m.t.iter().enumerate() {
+        rec.set_duration_secs(TIMELINE, t - t0);
+        for (name, track) in &m.tracks {
+            let entity = format!("{prefix}/tracks/{}/now", part(name));
+            let x = &track[k];
+            if x.len() == 2 {
+                rec.log(
+                    entity,
+                    &Points2D::new([[x[0] as f32, x[1] as f32]])
+                        .with_colors([c])
+                        .with_radii([marker]),
+                )?;
+            } else {
+                rec.log(
+                    entity,
+                    &Points3D::new([[x[0] as f32, x[1] as f32, x[2] as f32]])
+                        .with_colors([c])
+                        .with_radii([marker]),
+                )?;
+            }
+        }
+        for (name, pose) in &m.poses {
+            let q = pose
+                .rotation
+                .get(k)
+                .copied()
+                .unwrap_or([0.0, 0.0, 0.0, 1.0]);
+            rec.log(
+                format!("{prefix}/poses/{}", part(name)),
+                &Transform3D::from_translation_rotation(
+                    pose.position[k].map(|v| v as f32),
+                    rerun::Quaternion::from_xyzw(q.map(|v| v as f32)),
+                ),
+            )?;
+        }
+        for (name, s) in &m.series {
+            let names = dimension_names.get(name);
+            let dims = s.dims();
+            for d in 0..dims {
+                rec.log(
+                    format!(
+                        "{prefix}/series/{}/{}",
+                        part(name),
+                        part(&dimension(names, d, dims))
+                    ),
+                    &Scalars::single(s.at(k, d)),
+                )?;
+            }
+        }
+        for (entity, start) in &videos {
+            rec.log(
+                entity.clone(),
+                &rerun::VideoFrameReference::new(rerun::components::VideoTimestamp::from_secs(
+                    start + (t - t0),
+                )),
+            )?;
+        }
+    }
+    Ok(skipped)
+}
+
+/// The colour of dimension `d` of `dims`: the trajectory's colour for a scalar, else shades
+/// from dark to light so the dimensions of one plot tell apart.
+fn series_color(color: [u8; 4], d: usize, dims: usize) -> Color {
+    if dims <= 1 {
+        return Color::from_unmultiplied_rgba(color[0], color[1], color[2], 255);
+    }
+    let f = 0.45 + 0.55 * d as f32 / (dims - 1) as f32;
+    let shade = |x: u8| {
+        (f32::from(x) * f + 255.0 * (1.0 - f) * (d as f32 / dims as f32) * 0.6).min(255.0) as u8
+    };
+    Color::from_unmultiplied_rgba(shade(color[0]), shade(color[1]), shade(color[2]), 255)
+}

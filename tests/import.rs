@@ -1,0 +1,922 @@
+//! Importing robot data: LeRobot (v3.0 and v2.1) and Minari (HDF5) datasets written here in the
+//! layouts those libraries write (no download), the set folder they become, features from a
+//! spec, the Rerun recording of imported motion, and bad input named with its file and episode.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::builder::{Float32Builder, ListBuilder, StringBuilder};
+use arrow_array::{
+    Array, ArrayRef, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch,
+    StringArray,
+};
+use arrow_schema::{DataType, Field, Schema};
+use assert_cmd::Command;
+use hdf5_pure::MaxExtent::{Fixed, Unlimited};
+use hdf5_pure::{AttrValue, FileBuilder};
+use mixrank::dataset::{self, generic::Series, MotionSet};
+use mixrank::viz::Recorder;
+use serde_json::json;
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("the binary is built")
+}
+
+fn write_parquet(path: &Path, batch: &RecordBatch) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    let file = std::fs::File::create(path).unwrap();
+    let props = parquet::file::properties::WriterProperties::builder()
+        .set_compression(parquet::basic::Compression::SNAPPY)
+        .build();
+    let mut w = parquet::arrow::ArrowWriter::try_new(file, batch.schema(), Some(props)).unwrap();
+    w.write(batch).unwrap();
+    w.close().unwrap();
+}
+
+/// How a test dataset is spoiled.
+#[derive(Default, Clone, Copy)]
+struct Spoil {
+    drop_action: bool,
+    ragged_action: bool,
+    nan_reward: bool,
+    wrong_length: bool,
+}
+
+const FPS: f64 = 10.0;
+const STATE_NAMES: [&str; 3] = ["x", "y", "gripper"];
+
+/// The frames of one episode: timestamps, state (3), action (2), reward.
+fn episode_frames(e: usize, n: usize) -> (Vec<f32>, Vec<[f32; 3]>, Vec<Vec<f32>>, Vec<f32>) {
+    let t: Vec<f32> = (0..n).map(|k| (k as f64 / FPS) as f32).collect();
+    let state = (0..n)
+        .map(|k| {
+            let s = k as f32 / n as f32;
+            [e as f32 + s, (s * 3.0).sin(), s]
+        })
+        .collect();
+    let action = (0..n).map(|k| vec![0.1 * k as f32, -(e as f32)]).collect();
+    let reward = (0..n)
+        .map(|k| if k + 1 == n { e as f32 } else { 0.0 })
+        .collect();
+    (t, state, action, reward)
+}
+
+/// A LeRobot data batch of `episodes` (index, length), `first_index` the global index of its
+/// first row. State is a fixed-size list (as the recorder writes), action a variable list (as
+/// converted datasets store it).
+fn data_batch(episodes: &[(usize, usize)], first_index: i64, spoil: Spoil) -> RecordBatch {
+    let (mut ts, mut fi, mut ei, mut idx, mut ti, mut state, mut rew) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut action = ListBuilder::new(Float32Builder::new());
+    let mut index = first_index;
+    for &(e, n) in episodes {
+        let (t, s, a, r) = episode_frames(e, n);
+        for k in 0..n {
+            ts.push(t[k]);
+            fi.push(k as i64);
+            ei.push(e as i64);
+            idx.push(index);
+            index += 1;
+            ti.push((e % 2) as i64);
+            state.extend(s[k]);
+            let mut r = r[k];
+            if spoil.nan_reward && e == 1 && k == 2 {
+                r = f32::NAN;
+            }
+            rew.push(r);
+            let mut a = a[k].clone();
+            if spoil.ragged_action && e == 1 && k == 3 {
+                a.push(9.0);
+            }
+            for v in a {
+                action.values().append_value(v);
+            }
+            action.append(true);
+        }
+    }
+    let state_field = Arc::new(Field::new("item", DataType::Float32, true));
+    let state = FixedSizeListArray::try_new(
+        state_field.clone(),
+        3,
+        Arc::new(Float32Array::from(state)),
+        None,
+    )
+    .unwrap();
+    let mut fields = vec![
+        Field::new("observation.state", state.data_type().clone(), true),
+        Field::new("next.reward", DataType::Float32, true),
+        Field::new("timestamp", DataType::Float32, true),
+        Field::new("frame_index", DataType::Int64, true),
+        Field::new("episode_index", DataType::Int64, true),
+        Field::new("index", DataType::Int64, true),
+        Field::new("task_index", DataType::Int64, true),
+    ];
+    let mut columns: Vec<ArrayRef> = vec![
+        Arc::new(state),
+        Arc::new(Float32Array::from(rew)),
+        Arc::new(Float32Array::from(ts)),
+        Arc::new(Int64Array::from(fi)),
+        Arc::new(Int64Array::from(ei)),
+        Arc::new(Int64Array::from(idx)),
+        Arc::new(Int64Array::from(ti)),
+    ];
+    if !spoil.drop_action {
+        let action = action.finish();
+        fields.insert(1, Field::new("action", action.data_type().clone(), true));
+        columns.insert(1, Arc::new(action));
+    }
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).unwrap()
+}
+
+fn info(version: &str, video: bool) -> serde_json::Value {
+    let (data_path, video_path) = if version == "v3.0" {
+        (
+            "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+            "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
+        )
+    } else {
+        (
+            "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet",
+            "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4",
+        )
+    };
+    let mut features = json!({
+        "observation.state": {"dtype": "float32", "shape": [3], "names": {"motors": STATE_NAMES}},
+        "action": {"dtype": "float32", "shape": [2], "names": ["vx", "vy"]},
+        "next.reward": {"dtype": "float32", "shape": [1], "names": null},
+        "timestamp": {"dtype": "float32", "shape": [1], "names": null},
+        "frame_index": {"dtype": "int64", "shape": [1], "names": null},
+        "episode_index": {"dtype": "int64", "shape": [1], "names": null},
+        "index": {"dtype": "int64", "shape": [1], "names": null},
+        "task_index": {"dtype": "int64", "shape": [1], "names": null},
+    });
+    if video {
+        features["observation.images.top"] = json!({
+            "dtype": "video", "shape": [48, 64, 3], "names": ["height", "width", "channels"],
+            "info": {"video.codec": "av1", "video.fps": 10}
+        });
+    }
+    json!({
+        "codebase_version": version,
+        "robot_type": "so100",
+        "fps": FPS,
+        "total_episodes": 5,
+        "chunks_size": 1000,
+        "data_path": data_path,
+        "video_path": if video { json!(video_path) } else { json!(null) },
+        "features": features,
+    })
+}
+
+const TASKS: [&str; 2] = ["pick the cube", "push the cube"];
+/// Episode lengths (0..5).
+const LENGTHS: [usize; 5] = [6, 8, 5, 7, 9];
+
+/// A v3.0 dataset: episodes 0–2 in data file 0, 3–4 in file 1; one video file for all,
+/// episodes at cumulative offsets (with the float noise real files carry).
+fn lerobot_v3(dir: &Path, spoil: Spoil) {
+    std::fs::create_dir_all(dir.join("meta")).unwrap();
+    std::fs::write(
+        dir.join("meta/info.json"),
+        serde_json::to_vec_pretty(&info("v3.0", true)).unwrap(),
+    )
+    .unwrap();
+    let eps: Vec<(usize, usize)> = LENGTHS.iter().copied().enumerate().collect();
+    write_parquet(
+        &dir.join("data/chunk-000/file-000.parquet"),
+        &data_batch(&eps[..3], 0, spoil),
+    );
+    let first: i64 = LENGTHS[..3].iter().sum::<usize>() as i64;
+    write_parquet(
+        &dir.join("data/chunk-000/file-001.parquet"),
+        &data_batch(&eps[3..], first, spoil),
+    );
+    let video = dir.join("videos/observation.images.top/chunk-000/file-000.mp4");
+    std::fs::create_dir_all(video.parent().unwrap()).unwrap();
+    std::fs::write(&video, b"\0\0\0\x1cftypisom not a real video").unwrap();
+    // Tasks: pandas writes the index (the task) after the data column.
+    let tasks = RecordBatch::try_from_iter([
+        (
+            "task_index",
+            Arc::new(Int64Array::from(vec![0, 1])) as ArrayRef,
+        ),
+        (
+            "task",
+            Arc::new(StringArray::from(TASKS.to_vec())) as ArrayRef,
+        ),
+    ])
+    .unwrap();
+    write_parquet(&dir.join("meta/tasks.parquet"), &tasks);
+    let mut task_lists = ListBuilder::new(StringBuilder::new());
+    let (mut from, mut starts, mut ends) = (0i64, vec![], vec![]);
+    let mut offset = 0.0f64;
+    let (mut v_from, mut v_to) = (vec![], vec![]);
+    for (e, &n) in LENGTHS.iter().enumerate() {
+        task_lists.values().append_value(TASKS[e % 2]);
+        task_lists.append(true);
+        starts.push(from);
+        from += n as i64;
+        ends.push(from);
+        v_from.push(offset);
+        offset += n as f64 * 0.104; // durations that do not add up exactly
+        v_to.push(offset);
+    }
+    let length = if spoil.wrong_length {
+        vec![6, 9, 5, 7, 9]
+    } else {
+        LENGTHS.iter().map(|&n| n as i64).collect()
+    };
+    let meta = RecordBatch::try_from_iter([
+        (
+            "episode_index",
+            Arc::new(Int64Array::from(vec![0, 1, 2, 3, 4])) as ArrayRef,
+        ),
+        ("tasks", Arc::new(task_lists.finish()) as ArrayRef),
+        ("length", Arc::new(Int64Array::from(length)) as ArrayRef),
+        (
+            "data/chunk_index",
+            Arc::new(Int64Array::from(vec![0; 5])) as ArrayRef,
+        ),
+        (
+            "data/file_index",
+            Arc::new(Int64Array::from(vec![0, 0, 0, 1, 1])) as ArrayRef,
+        ),
+        (
+            "dataset_from_index",
+            Arc::new(Int64Array::from(starts)) as ArrayRef,
+        ),
+        (
+            "dataset_to_index",
+            Arc::new(Int64Array::from(ends)) as ArrayRef,
+        ),
+        (
+            "videos/observation.images.top/chunk_index",
+            Arc::new(Int64Array::from(vec![0; 5])) as ArrayRef,
+        ),
+        (
+            "videos/observation.images.top/file_index",
+            Arc::new(Int64Array::from(vec![0; 5])) as ArrayRef,
+        ),
+        (
+            "videos/observation.images.top/from_timestamp",
+            Arc::new(Float64Array::from(v_from)) as ArrayRef,
+        ),
+        (
+            "videos/observation.images.top/to_timestamp",
+            Arc::new(Float64Array::from(v_to)) as ArrayRef,
+        ),
+    ])
+    .unwrap();
+    write_parquet(&dir.join("meta/episodes/chunk-000/file-000.parquet"), &meta);
+}
+
+/// A v2.1 dataset: one parquet per episode, `episodes.jsonl`, `tasks.jsonl`, no videos.
+fn lerobot_v21(dir: &Path) {
+    std::fs::create_dir_all(dir.join("meta")).unwrap();
+    std::fs::write(
+        dir.join("meta/info.json"),
+        serde_json::to_vec_pretty(&info("v2.1", false)).unwrap(),
+    )
+    .unwrap();
+    let mut episodes = String::new();
+    let mut index = 0;
+    for (e, &n) in LENGTHS.iter().enumerate() {
+        write_parquet(
+            &dir.join(format!("data/chunk-000/episode_{e:06}.parquet")),
+            &data_batch(&[(e, n)], index, Spoil::default()),
+        );
+        index += n as i64;
+        episodes.push_str(&format!(
+            "{}\n",
+            json!({"episode_index": e, "tasks": [TASKS[e % 2]], "length": n})
+        ));
+    }
+    std::fs::write(dir.join("meta/episodes.jsonl"), episodes).unwrap();
+    std::fs::write(
+        dir.join("meta/tasks.jsonl"),
+        format!(
+            "{}\n{}\n",
+            json!({"task_index": 0, "task": TASKS[0]}),
+            json!({"task_index": 1, "task": TASKS[1]})
+        ),
+    )
+    .unwrap();
+}
+
+fn import(format: &str, src: &Path, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    mixrank()
+        .args(["import", format])
+        .arg(src)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .assert()
+}
+
+fn generic(set: &dataset::Dataset) -> MotionSet {
+    let motion = set.motion().unwrap().expect("an imported set has motion");
+    assert!(matches!(motion, MotionSet::Generic { .. }));
+    motion
+}
+
+#[test]
+fn lerobot_v3_becomes_a_set_with_named_series_tasks_and_videos() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("so100_pick");
+    lerobot_v3(&src, Spoil::default());
+    let out = dir.path().join("sets").join("pick");
+    import("lerobot", &src, &out, &[]).success();
+
+    let set = dataset::load(&out.to_string_lossy()).unwrap();
+    assert_eq!(set.name, "pick");
+    let ids: Vec<&str> = set.trajectories.iter().map(|t| t.id.as_str()).collect();
+    assert_eq!(ids, ["0", "1", "2", "3", "4"]);
+    // Duration; final value and mean absolute change of 3 state and 2 action dimensions; return.
+    assert_eq!(set.dim(), 1 + 2 * 3 + 2 * 2 + 1, "{:?}", set.feature_names);
+    for name in [
+        "duration",
+        "observation.state.gripper.final",
+        "action.vy.change",
+        "return",
+    ] {
+        assert!(set.feature_names.iter().any(|n| n == name), "{name}");
+    }
+    let col = |name: &str| set.feature_names.iter().position(|n| n == name).unwrap();
+    for (e, t) in set.trajectories.iter().enumerate() {
+        assert_eq!(t.features[col("return")], e as f64);
+        let duration = (LENGTHS[e] - 1) as f64 / FPS;
+        assert!((t.features[col("duration")] - duration).abs() < 1e-6);
+        assert_eq!(t.features[col("action.vy.final")], -(e as f64));
+        assert_eq!(t.metadata["task"], TASKS[e % 2]);
+    }
+    let texts: Vec<&str> = set.instructions.iter().map(|i| i.text.as_str()).collect();
+    assert_eq!(texts, TASKS);
+
+    let MotionSet::Generic {
+        dimension_names,
+        trajectories,
+        ..
+    } = generic(&set)
+    else {
+        unreachable!()
+    };
+    assert_eq!(dimension_names["observation.state"], STATE_NAMES);
+    assert_eq!(dimension_names["action"], ["vx", "vy"]);
+    let m = &trajectories["3"];
+    assert_eq!(m.t.len(), LENGTHS[3]);
+    assert!(matches!(&m.series["observation.state"], Series::Vector(v) if v[0].len() == 3));
+    assert!(matches!(&m.series["next.reward"], Series::Scalar(_)));
+    // The video of episode 3 starts where episodes 0–2 end in the shared file.
+    let video = &m.videos[0];
+    assert_eq!(video.name, "observation.images.top");
+    let expected: f64 = LENGTHS[..3].iter().map(|&n| n as f64 * 0.104).sum();
+    assert!((video.start_s - expected).abs() < 1e-9, "{}", video.start_s);
+    assert!(!Path::new(&video.path).is_absolute(), "{}", video.path);
+
+    // The spec it used is beside the set, ready to edit.
+    assert!(out.join("features.toml").is_file());
+
+    // Only some episodes.
+    let some = dir.path().join("sets").join("some");
+    import("lerobot", &src, &some, &["--episodes", "1..3"]).success();
+    let set = dataset::load(&some.to_string_lossy()).unwrap();
+    let ids: Vec<&str> = set.trajectories.iter().map(|t| t.id.as_str()).collect();
+    assert_eq!(ids, ["1", "2"]);
+}
+
+#[test]
+fn lerobot_v21_imports_the_same_as_v3() {
+    let dir = tempfile::tempdir().unwrap();
+    let (v2, v3) = (dir.path().join("v2"), dir.path().join("v3"));
+    lerobot_v21(&v2);
+    lerobot_v3(&v3, Spoil::default());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    import("lerobot", &v2, &a, &[]).success();
+    import("lerobot", &v3, &b, &[]).success();
+    let a = dataset::load(&a.to_string_lossy()).unwrap();
+    let b = dataset::load(&b.to_string_lossy()).unwrap();
+    assert_eq!(a.feature_names, b.feature_names);
+    for (x, y) in a.trajectories.iter().zip(&b.trajectories) {
+        assert_eq!(x.features, y.features, "{}", x.id);
+    }
+}
+
+/// Runs an import that must fail; returns its message and checks nothing was written.
+fn import_fails(format: &str, src: &Path, dir: &Path, extra: &[&str]) -> String {
+    let out = dir.join("out");
+    let output = import(format, src, &out, extra)
+        .failure()
+        .get_output()
+        .clone();
+    assert!(!out.exists(), "a failed import left {}", out.display());
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".import-"))
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "temporary folders left: {leftovers:?}"
+    );
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let case = |name: &str, spoil: Spoil| -> PathBuf {
+        let p = d.join(name);
+        lerobot_v3(&p, spoil);
+        p
+    };
+
+    let empty = d.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = import_fails("lerobot", &empty, d, &[]);
+    assert!(
+        e.contains("empty") && e.contains("not a LeRobot dataset"),
+        "{e}"
+    );
+
+    let old = case("old", Spoil::default());
+    let mut i = info("v1.6", true);
+    i["codebase_version"] = json!("v1.6");
+    std::fs::write(old.join("meta/info.json"), i.to_string()).unwrap();
+    let e = import_fails("lerobot", &old, d, &[]);
+    assert!(
+        e.contains("info.json") && e.contains("`v1.6` is not supported"),
+        "{e}"
+    );
+
+    let p = case(
+        "no_action",
+        Spoil {
+            drop_action: true,
+            ..Default::default()
+        },
+    );
+    let e = import_fails("lerobot", &p, d, &[]);
+    assert!(
+        e.contains("file-000.parquet") && e.contains("missing column `action`"),
+        "{e}"
+    );
+
+    let p = case(
+        "ragged",
+        Spoil {
+            ragged_action: true,
+            ..Default::default()
+        },
+    );
+    let e = import_fails("lerobot", &p, d, &[]);
+    assert!(
+        e.contains("file-000.parquet") && e.contains("ragged"),
+        "{e}"
+    );
+
+    let p = case(
+        "nan",
+        Spoil {
+            nan_reward: true,
+            ..Default::default()
+        },
+    );
+    let e = import_fails("lerobot", &p, d, &[]);
+    assert!(
+        e.contains("episode `1`") && e.contains("next.reward") && e.contains("frame 2"),
+        "{e}"
+    );
+    // A spec that does not read the spoiled series imports, and leaves the series out of the
+    // replay with a note.
+    let spec = d.join("spec.toml");
+    std::fs::write(
+        &spec,
+        "[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n\n\
+         [[feature]]\nname = \"travel\"\nreducer = \"path_length\"\nof = \"observation.state\"\n\
+         dims = [\"x\", \"y\"]\n",
+    )
+    .unwrap();
+    let out = d.join("nan_ok");
+    import("lerobot", &p, &out, &["--spec", spec.to_str().unwrap()])
+        .success()
+        .stderr(predicates::str::contains("series `next.reward`"));
+
+    let p = case(
+        "length",
+        Spoil {
+            wrong_length: true,
+            ..Default::default()
+        },
+    );
+    let e = import_fails("lerobot", &p, d, &[]);
+    assert!(
+        e.contains("episode 1") && e.contains("says 9 frames"),
+        "{e}"
+    );
+
+    // An existing --out is never overwritten without --force.
+    let good = case("good", Spoil::default());
+    let out = d.join("taken");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "mine").unwrap();
+    import("lerobot", &good, &out, &[])
+        .failure()
+        .stderr(predicates::str::contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "mine"
+    );
+    import("lerobot", &good, &out, &["--force"]).success();
+    assert!(!out.join("keep.txt").exists());
+}
+
+/// A Minari dataset as its HDF5 storage writes it: `episode_N` groups (12 of them, so name
+/// order differs from number order), N + 1 observations, chunked resizable datasets, booleans
+/// as bytes, an `infos` group whose reset row holds NaN, and `metadata.json` beside it.
+fn minari(dir: &Path, dict_obs: bool, ragged: bool) -> PathBuf {
+    let data = dir.join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    let mut b = FileBuilder::new();
+    for e in 0..12u64 {
+        let n = 4 + e as usize; // steps
+        let mut g = b.create_group(&format!("episode_{e}"));
+        g.set_attr("id", AttrValue::I64(e as i64));
+        g.set_attr("total_steps", AttrValue::I64(n as i64));
+        g.set_attr("seed", AttrValue::I64(100 + e as i64));
+        let obs: Vec<f64> = (0..=n)
+            .flat_map(|k| [k as f64, e as f64, (k * k) as f64, 1.0])
+            .collect();
+        if dict_obs {
+            let mut o = g.create_group("observations");
+            o.create_dataset("achieved_goal")
+                .with_f64_data(&obs[..(n + 1) * 2])
+                .with_shape(&[(n + 1) as u64, 2])
+                .with_chunks(&[4, 2])
+                .with_maxshape(&[Unlimited, Fixed(2)]);
+            o.create_dataset("observation")
+                .with_f64_data(&obs)
+                .with_shape(&[(n + 1) as u64, 4])
+                .with_chunks(&[4, 4])
+                .with_maxshape(&[Unlimited, Fixed(4)]);
+            g.add_group(o.finish());
+        } else {
+            g.create_dataset("observations")
+                .with_f64_data(&obs)
+                .with_shape(&[(n + 1) as u64, 4])
+                .with_chunks(&[4, 4])
+                .with_maxshape(&[Unlimited, Fixed(4)]);
+        }
+        let steps = if ragged && e == 3 { n - 1 } else { n };
+        let actions: Vec<f32> = (0..steps).flat_map(|k| [k as f32, -1.0]).collect();
+        g.create_dataset("actions")
+            .with_f32_data(&actions)
+            .with_shape(&[steps as u64, 2])
+            .with_chunks(&[4, 2])
+            .with_maxshape(&[Unlimited, Fixed(2)]);
+        let rewards: Vec<f64> = (0..n)
+            .map(|k| if k + 1 == n { 1.0 + e as f64 } else { 0.5 })
+            .collect();
+        g.create_dataset("rewards")
+            .with_f64_data(&rewards)
+            .with_chunks(&[4])
+            .with_maxshape(&[Unlimited]);
+        let done: Vec<u8> = (0..n).map(|k| u8::from(k + 1 == n)).collect();
+        g.create_dataset("terminations")
+            .with_u8_data(&done)
+            .with_chunks(&[4])
+            .with_maxshape(&[Unlimited]);
+        g.create_dataset("truncations")
+            .with_u8_data(&vec![0; n])
+            .with_chunks(&[4])
+            .with_maxshape(&[Unlimited]);
+        let mut infos = g.create_group("infos");
+        let dist: Vec<f64> = (0..=n)
+            .flat_map(|k| {
+                if k == 0 {
+                    [f64::NAN, f64::NAN]
+                } else {
+                    [k as f64, 0.0]
+                }
+            })
+            .collect();
+        infos
+            .create_dataset("distance")
+            .with_f64_data(&dist)
+            .with_shape(&[(n + 1) as u64, 2])
+            .with_chunks(&[4, 2])
+            .with_maxshape(&[Unlimited, Fixed(2)]);
+        g.add_group(infos.finish());
+        b.add_group(g.finish());
+    }
+    let hdf5 = data.join("main_data.hdf5");
+    b.write(&hdf5).unwrap();
+    std::fs::write(
+        data.join("metadata.json"),
+        json!({
+            "dataset_id": "mixrank/pointmaze-test-v0",
+            "total_episodes": 12,
+            "data_format": "hdf5",
+            "minari_version": "0.5.3",
+            "observation_space": "{\"type\": \"Box\"}",
+        })
+        .to_string(),
+    )
+    .unwrap();
+    hdf5
+}
+
+#[test]
+fn minari_becomes_a_set_in_episode_order_with_returns() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("pointmaze-test-v0");
+    minari(&src, false, false);
+    let out = dir.path().join("maze");
+    import("minari", &src, &out, &["--fps", "50"])
+        .success()
+        .stderr(predicates::str::contains("infos/distance"));
+    let set = dataset::load(&out.to_string_lossy()).unwrap();
+    let ids: Vec<String> = set.trajectories.iter().map(|t| t.id.clone()).collect();
+    let expected: Vec<String> = (0..12).map(|e| e.to_string()).collect();
+    assert_eq!(ids, expected, "episodes sorted by number, not name");
+    let col = |name: &str| set.feature_names.iter().position(|n| n == name).unwrap();
+    for (e, t) in set.trajectories.iter().enumerate() {
+        let n = 4 + e;
+        let ret = 0.5 * (n - 1) as f64 + 1.0 + e as f64;
+        assert!((t.features[col("return")] - ret).abs() < 1e-9, "{e}");
+        assert!((t.features[col("duration")] - n as f64 / 50.0).abs() < 1e-9);
+        assert_eq!(t.metadata["terminated"], true);
+        assert_eq!(t.metadata["seed"], 100 + e as u64);
+    }
+    // infos hold NaN at the reset, which is normal: not a feature, and not in the replay.
+    assert!(!set.feature_names.iter().any(|n| n.starts_with("infos")));
+    let MotionSet::Generic { trajectories, .. } = generic(&set) else {
+        unreachable!()
+    };
+    let m = &trajectories["11"];
+    assert_eq!(m.t.len(), 4 + 11 + 1, "one frame per observation");
+    let Series::Scalar(r) = &m.series["rewards"] else {
+        panic!("rewards are scalars")
+    };
+    assert_eq!(r[0], 0.0, "no reward at the reset");
+    assert!(!m.series.contains_key("infos/distance"));
+
+    // Dict observations become one series per key; --episodes picks by number.
+    let dict = dir.path().join("dict");
+    let hdf5 = minari(&dict, true, false);
+    let out = dir.path().join("dict_set");
+    import("minari", &hdf5, &out, &["--episodes", "2,10..12"]).success();
+    let set = dataset::load(&out.to_string_lossy()).unwrap();
+    let ids: Vec<&str> = set.trajectories.iter().map(|t| t.id.as_str()).collect();
+    assert_eq!(ids, ["2", "10", "11"]);
+    assert!(set
+        .feature_names
+        .iter()
+        .any(|n| n == "observations/achieved_goal.1.final"));
+}
+
+#[test]
+fn bad_minari_datasets_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ragged = d.join("ragged");
+    minari(&ragged, false, true);
+    let e = import_fails("minari", &ragged, d, &[]);
+    assert!(
+        e.contains("main_data.hdf5") && e.contains("episode_3") && e.contains("actions"),
+        "{e}"
+    );
+
+    let broken = d.join("broken").join("data");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::write(broken.join("main_data.hdf5"), b"this is not HDF5").unwrap();
+    let e = import_fails("minari", &broken, d, &[]);
+    assert!(
+        e.contains("main_data.hdf5") && e.contains("not a readable HDF5 file"),
+        "{e}"
+    );
+
+    let arrow = d.join("arrow").join("data");
+    std::fs::create_dir_all(&arrow).unwrap();
+    std::fs::write(arrow.join("metadata.json"), r#"{"data_format": "arrow"}"#).unwrap();
+    let e = import_fails("minari", &d.join("arrow"), d, &[]);
+    assert!(
+        e.contains("metadata.json") && e.contains("hdf5 storage only"),
+        "{e}"
+    );
+
+    let e = import_fails("minari", &d.join("nowhere"), d, &[]);
+    assert!(e.contains("not a Minari dataset"), "{e}");
+}
+
+#[test]
+fn features_are_recomputed_from_an_edited_spec() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    lerobot_v3(&src, Spoil::default());
+    let set_dir = dir.path().join("pick");
+    import("lerobot", &src, &set_dir, &[]).success();
+    std::fs::write(
+        set_dir.join("features.toml"),
+        "headline = [\"reach\"]\n\n\
+         [[feature]]\nname = \"reach\"\nreducer = \"max\"\nof = \"observation.state\"\ndim = \"x\"\n\n\
+         [[feature]]\nname = \"time to grip\"\nreducer = \"time_until\"\nof = \"observation.state\"\n\
+         dim = \"gripper\"\nabove = 0.5\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .assert()
+        .success();
+    let set = dataset::load(&set_dir.to_string_lossy()).unwrap();
+    assert_eq!(set.feature_names, ["reach", "time to grip"]);
+    let t = &set.trajectories[2];
+    let n = LENGTHS[2];
+    assert!((t.features[0] - (2.0 + (n - 1) as f64 / n as f64)).abs() < 1e-6);
+    // The gripper value k / n first exceeds 0.5 at frame floor(n / 2) + 1.
+    let k = n / 2 + 1;
+    assert!(
+        (t.features[1] - k as f64 / FPS).abs() < 1e-6,
+        "{}",
+        t.features[1]
+    );
+    assert_eq!(t.metadata["task"], TASKS[0], "metadata kept");
+    // The headline column is what the annotator reads in each row.
+    let words = dataset::describe::describe(&set).unwrap();
+    assert!(
+        words[2].as_deref().unwrap().contains("reach 2.8"),
+        "{:?}",
+        words[2]
+    );
+
+    let csv = dir.path().join("table.csv");
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--out")
+        .arg(&csv)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("id,reach,time to grip\n0,"), "{text}");
+
+    // A spec naming a dimension the data lacks is refused with the trajectory named.
+    std::fs::write(
+        set_dir.join("bad.toml"),
+        "[[feature]]\nname = \"z\"\nreducer = \"final\"\nof = \"observation.state\"\ndim = \"z\"\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(set_dir.join("bad.toml"))
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("trajectory `0`"))
+        .stderr(predicates::str::contains("no dimension `z`"));
+}
+
+#[test]
+fn imported_motion_records_for_rerun_and_ci_verifies_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    lerobot_v3(&src, Spoil::default());
+    let set_dir = dir.path().join("pick");
+    import("lerobot", &src, &set_dir, &[]).success();
+    let set = Arc::new(dataset::load(&set_dir.to_string_lossy()).unwrap());
+    let rec = Recorder::new(set, Some(dir.path().join("cache"))).unwrap();
+    let one = rec.summarize_trajectory("1").unwrap();
+    for path in [
+        "trajectory/series/observation.state/gripper",
+        "trajectory/series/action/vx",
+        "trajectory/series/next.reward/value",
+        "trajectory/video/observation.images.top",
+    ] {
+        assert!(
+            one.entity_paths.contains(path),
+            "{path}: {:?}",
+            one.entity_paths
+        );
+    }
+    assert_eq!(one.application_id, "mixrank_pick_trajectory");
+    let ids: Vec<String> = ["0", "2", "4"].map(String::from).to_vec();
+    let query = rec.summarize_query(&ids).unwrap();
+    assert!(query.entity_paths.contains("query/3/series/action/vy"));
+    assert!(query.has_blueprint);
+
+    // Minari (no video: a real file the viewer can verify) into target/recordings for CI.
+    let maze = dir.path().join("maze_src");
+    minari(&maze, true, false);
+    let maze_set = dir.path().join("imported_maze");
+    import("minari", &maze, &maze_set, &[]).success();
+    let set = Arc::new(dataset::load(&maze_set.to_string_lossy()).unwrap());
+    let rec = Recorder::new(set, Some(dir.path().join("cache2"))).unwrap();
+    let out = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("recordings");
+    std::fs::create_dir_all(&out).unwrap();
+    let one = rec.record_trajectory("5").unwrap();
+    std::fs::copy(&one.path, out.join("imported_minari_trajectory.rrd")).unwrap();
+    let ids: Vec<String> = (0..6).map(|i| i.to_string()).collect();
+    let q = rec.record_query(&ids).unwrap();
+    std::fs::copy(&q.path, out.join("imported_minari_query.rrd")).unwrap();
+}
+
+/// Writes a LeRobot v3.0 dataset of 50 episodes × 500 frames × 14-dimensional state and action
+/// to `target/lerobot-50x500` for the import timing in the README:
+/// `cargo test --release --test import -- --ignored` then
+/// `time target/release/mixrank import lerobot target/lerobot-50x500 --out /tmp/big --force`.
+#[test]
+#[ignore]
+fn writes_a_large_lerobot_dataset_for_timing() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("lerobot-50x500");
+    let _ = std::fs::remove_dir_all(&dir);
+    let (episodes, frames, dims) = (50usize, 500usize, 14usize);
+    let mut i = info("v3.0", false);
+    let names: Vec<String> = (0..dims).map(|d| format!("joint_{d}")).collect();
+    i["features"]["observation.state"] =
+        json!({"dtype": "float32", "shape": [dims], "names": names});
+    i["features"]["action"] = json!({"dtype": "float32", "shape": [dims], "names": names});
+    std::fs::create_dir_all(dir.join("meta")).unwrap();
+    std::fs::write(dir.join("meta/info.json"), i.to_string()).unwrap();
+    let field = Arc::new(Field::new("item", DataType::Float32, true));
+    let vectors = |seed: f32| {
+        let values: Vec<f32> = (0..episodes * frames * dims)
+            .map(|j| ((j as f32) * 0.001 + seed).sin())
+            .collect();
+        FixedSizeListArray::try_new(
+            field.clone(),
+            dims as i32,
+            Arc::new(Float32Array::from(values)),
+            None,
+        )
+        .unwrap()
+    };
+    let n = episodes * frames;
+    let batch = RecordBatch::try_from_iter([
+        ("observation.state", Arc::new(vectors(0.0)) as ArrayRef),
+        ("action", Arc::new(vectors(1.0)) as ArrayRef),
+        (
+            "next.reward",
+            Arc::new(Float32Array::from(vec![0.1f32; n])) as ArrayRef,
+        ),
+        (
+            "timestamp",
+            Arc::new(Float32Array::from_iter_values(
+                (0..n).map(|r| ((r % frames) as f64 / FPS) as f32),
+            )) as ArrayRef,
+        ),
+        (
+            "frame_index",
+            Arc::new(Int64Array::from_iter_values(
+                (0..n).map(|r| (r % frames) as i64),
+            )) as ArrayRef,
+        ),
+        (
+            "episode_index",
+            Arc::new(Int64Array::from_iter_values(
+                (0..n).map(|r| (r / frames) as i64),
+            )) as ArrayRef,
+        ),
+        (
+            "index",
+            Arc::new(Int64Array::from_iter_values(0..n as i64)) as ArrayRef,
+        ),
+        (
+            "task_index",
+            Arc::new(Int64Array::from(vec![0i64; n])) as ArrayRef,
+        ),
+    ])
+    .unwrap();
+    write_parquet(&dir.join("data/chunk-000/file-000.parquet"), &batch);
+    let mut tasks = ListBuilder::new(StringBuilder::new());
+    for _ in 0..episodes {
+        tasks.values().append_value("move");
+        tasks.append(true);
+    }
+    let meta = RecordBatch::try_from_iter([
+        (
+            "episode_index",
+            Arc::new(Int64Array::from_iter_values(0..episodes as i64)) as ArrayRef,
+        ),
+        ("tasks", Arc::new(tasks.finish()) as ArrayRef),
+        (
+            "length",
+            Arc::new(Int64Array::from(vec![frames as i64; episodes])) as ArrayRef,
+        ),
+        (
+            "data/chunk_index",
+            Arc::new(Int64Array::from(vec![0i64; episodes])) as ArrayRef,
+        ),
+        (
+            "data/file_index",
+            Arc::new(Int64Array::from(vec![0i64; episodes])) as ArrayRef,
+        ),
+    ])
+    .unwrap();
+    write_parquet(&dir.join("meta/episodes/chunk-000/file-000.parquet"), &meta);
+}
