@@ -21,6 +21,7 @@ pub mod action;
 pub mod app;
 pub mod event;
 pub mod keymap;
+pub mod preview;
 pub mod render;
 pub mod replay;
 pub mod terminal;
@@ -86,7 +87,11 @@ pub fn run<B: Backend>(
         if app.quit {
             return Ok(());
         }
-        let timeout = if app.busy() { TICK } else { IDLE };
+        let timeout = if app.busy() || app.animating() {
+            TICK
+        } else {
+            IDLE
+        };
         let effect = match events.next(timeout) {
             None => {
                 app.tick();

@@ -45,8 +45,11 @@ struct Spoil {
 const FPS: f64 = 10.0;
 const STATE_NAMES: [&str; 3] = ["x", "y", "gripper"];
 
-/// The frames of one episode: timestamps, state (3), action (2), reward.
-fn episode_frames(e: usize, n: usize) -> (Vec<f32>, Vec<[f32; 3]>, Vec<Vec<f32>>, Vec<f32>) {
+/// One episode's frames: timestamps, state (3), action (2), reward.
+type Frames = (Vec<f32>, Vec<[f32; 3]>, Vec<Vec<f32>>, Vec<f32>);
+
+/// The frames of episode `e` of `n` frames.
+fn episode_frames(e: usize, n: usize) -> Frames {
     let t: Vec<f32> = (0..n).map(|k| (k as f64 / FPS) as f32).collect();
     let state = (0..n)
         .map(|k| {

@@ -210,3 +210,21 @@ fn stopping_rule_ends_the_session_on_an_uninformative_query() {
     goes_on.apply(event(&step, goes_on.generation), now);
     assert!(goes_on.query.is_some());
 }
+
+/// `p` plays the highlighted row's motion in the preview (the loop then redraws by itself) and
+/// stops it; the preview follows the highlight.
+#[test]
+fn play_starts_and_stops_the_motion_preview() {
+    let mut app = ready_app();
+    assert!(!app.animating());
+    let first = app.preview().expect("the LunarLander set has motion");
+    assert_eq!(app.update(Action::Play), Effect::None);
+    assert!(app.animating());
+    let t = app.playback_secs(first.duration()).expect("playing");
+    assert!(t >= 0.0 && t <= first.duration() + 1.0);
+    app.update(Action::Down);
+    let second = app.preview().expect("every row has motion");
+    assert_ne!(first, second, "the preview follows the highlight");
+    app.update(Action::Play);
+    assert!(!app.animating());
+}

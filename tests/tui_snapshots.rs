@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{keys, new_session, run_script, stable_screen, Drive};
+use common::{keys, new_session, run_script, run_script_on, stable_screen, Bundled, Drive};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 
@@ -45,6 +45,24 @@ fn after_three_answers() {
 #[test]
 fn comparison_view() {
     snapshot("compare", "31c", false);
+}
+
+/// The other bundled kinds: Fetch (its gripper path from the side and from above) and the
+/// generic `reach` set (what imported data looks like: headline features, the track's
+/// projections with the scene), and the synthetic set (no motion: no preview panel).
+#[test]
+fn other_kinds() {
+    for name in ["fetch", "reach", "synthetic"] {
+        let set = Bundled::load(name);
+        for (w, h) in SIZES {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let mut store = set.new_session(dir.path(), "s.json", 7);
+            let (mut app, mut terminal, _) =
+                run_script_on(&set, &mut store, w, h, keys("2"), Drive::Sync);
+            let screen = stable_screen(&mut app, &mut terminal);
+            insta::assert_snapshot!(format!("{name}_first_query_{w}x{h}"), screen);
+        }
+    }
 }
 
 #[test]

@@ -143,10 +143,13 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     let mut app = App::for_session(&store, &learner);
     app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
     app.stop_below = args.stop_below;
-    // A line of what each trajectory did; a motion file that cannot be read only costs them
-    // (replay reports the problem when asked).
-    if let Ok(descriptions) = mixrank::dataset::describe::describe(&set_for_replay) {
+    // A line of what each trajectory did and the motion preview; a motion file that cannot be
+    // read only costs them (replay reports the problem when asked).
+    if let Ok(motion) = set_for_replay.motion() {
+        let descriptions =
+            mixrank::dataset::describe::describe_with(&set_for_replay, motion.as_ref());
         app.set_descriptions(Arc::new(descriptions));
+        app.set_motion(Arc::new(motion));
     }
     let (tx, rx) = mpsc::channel();
     // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is

@@ -13,7 +13,12 @@ use crate::Result;
 /// Reads the set's motion file when it has one.
 pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
     let motion = set.motion()?;
-    let headline: Vec<usize> = match &motion {
+    Ok(describe_with(set, motion.as_ref()))
+}
+
+/// [`describe`] with the set's motion already read.
+pub fn describe_with(set: &Dataset, motion: Option<&MotionSet>) -> Vec<Option<String>> {
+    let headline: Vec<usize> = match motion {
         Some(MotionSet::Generic { .. }) => {
             let spec = super::feature_spec::FeatureSpec::read(
                 &set.source.join(super::feature_spec::SPEC_FILE),
@@ -26,10 +31,9 @@ pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
         }
         _ => Vec::new(),
     };
-    Ok(set
-        .trajectories
+    set.trajectories
         .iter()
-        .map(|t| match motion.as_ref().and_then(|m| m.get(&t.id)) {
+        .map(|t| match motion.and_then(|m| m.get(&t.id)) {
             Some(Motion::LunarLander(m)) => m.ending().map(|(ending, at)| match ending {
                 Ending::LandedOnPad => format!("lands on pad, {at:.1} s"),
                 Ending::LandedOffPad => format!("lands off pad, {at:.1} s"),
@@ -54,7 +58,7 @@ pub fn describe(set: &Dataset) -> Result<Vec<Option<String>>> {
                 _ => None,
             },
         })
-        .collect())
+        .collect()
 }
 
 /// A number in a few characters: 3 significant digits.

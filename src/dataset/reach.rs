@@ -200,7 +200,7 @@ pub fn generate(
                 3,
             ),
         };
-        let motion = reach.motion(rng.gen_range(0.0..6.28));
+        let motion = reach.motion(rng.gen_range(0.0..std::f64::consts::TAU));
         let id = format!("r{i:02}");
         let features = spec
             .row(&id, &motion, &names, None)

@@ -579,13 +579,14 @@ fn episodes_v3(dir: &Path, video_keys: &[String]) -> Result<Vec<EpisodeMeta>> {
             let chunk = int_column("data/chunk_index")?;
             let file = int_column("data/file_index")?;
             let tasks = column(&batch, "tasks").map(|c| string_lists(c.as_ref()));
-            let mut videos: Vec<(String, Vec<f64>, Vec<f64>, Vec<f64>)> = Vec::new();
+            // Per video key: its chunk, file and start time per row.
+            let mut videos: Vec<(String, [Vec<f64>; 3])> = Vec::new();
             for key in video_keys {
                 let col = |what: &str| int_column(&format!("videos/{key}/{what}"));
                 if let (Ok(c), Ok(f), Ok(from)) =
                     (col("chunk_index"), col("file_index"), col("from_timestamp"))
                 {
-                    videos.push((key.clone(), c, f, from));
+                    videos.push((key.clone(), [c, f, from]));
                 }
             }
             for row in 0..batch.num_rows() {
@@ -599,7 +600,7 @@ fn episodes_v3(dir: &Path, video_keys: &[String]) -> Result<Vec<EpisodeMeta>> {
                     data_file: Some((chunk[row] as u64, file[row] as u64)),
                     videos: videos
                         .iter()
-                        .map(|(k, c, f, from)| {
+                        .map(|(k, [c, f, from])| {
                             (k.clone(), (c[row] as u64, f[row] as u64, from[row]))
                         })
                         .collect(),

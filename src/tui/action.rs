@@ -31,6 +31,8 @@ pub enum Action {
     Help,
     /// Toggle the comparison view: features as rows, the query's trajectories as columns.
     Compare,
+    /// Play the highlighted row's motion in the preview panel at real speed, or stop it.
+    Play,
     /// Close the help or cancel a pending `o`.
     Back,
     /// Save and quit.

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, MotionSet};
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
 use crate::session::{SessionEngines, SessionStore, Stage, Step, StudyResult};
@@ -127,6 +127,10 @@ pub struct App {
     pub stop_below: Option<f64>,
     /// What each trajectory of the set did ([`crate::dataset::describe::describe`]), by index.
     descriptions: Arc<Vec<Option<String>>>,
+    /// The set's motion, for the preview panel (none: no panel).
+    motion: Arc<Option<MotionSet>>,
+    /// When the preview's playback started (`p`); none: the whole path is shown.
+    playing: Option<Instant>,
     dataset: Arc<Dataset>,
     features: Arc<Features>,
     submitted_at: Option<Instant>,
@@ -188,10 +192,42 @@ impl App {
             rows_of_last: 0,
             stop_below: None,
             descriptions: Arc::new(Vec::new()),
+            motion: Arc::new(None),
+            playing: None,
             dataset,
             features,
             submitted_at: None,
         }
+    }
+
+    /// Gives the preview panel the set's motion.
+    pub fn set_motion(&mut self, motion: Arc<Option<MotionSet>>) {
+        self.motion = motion;
+    }
+
+    /// The highlighted row's motion preview, where the set has motion.
+    pub fn preview(&self) -> Option<crate::tui::preview::Preview> {
+        let set = self.motion.as_ref().as_ref()?;
+        let q = self.query.as_ref()?;
+        let id = q.ids.get(self.highlight)?;
+        Some(crate::tui::preview::preview(set.get(id)?, set))
+    }
+
+    /// Whether the set has motion to preview.
+    pub fn has_motion(&self) -> bool {
+        self.motion.is_some()
+    }
+
+    /// Seconds into the playback, where one runs (it loops with a one-second pause).
+    pub fn playback_secs(&self, duration: f64) -> Option<f64> {
+        let started = self.playing?;
+        let cycle = duration + 1.0;
+        Some(started.elapsed().as_secs_f64() % cycle)
+    }
+
+    /// Whether the screen changes by itself (a playback runs).
+    pub fn animating(&self) -> bool {
+        self.playing.is_some()
     }
 
     /// Gives each row a line of what its trajectory did (`descriptions[i]` for item i).
@@ -252,6 +288,17 @@ impl App {
             }
             Action::Compare => {
                 self.compare = !self.compare;
+                Effect::None
+            }
+            Action::Play => {
+                self.playing = match (self.playing, self.has_motion()) {
+                    (None, true) => Some(Instant::now()),
+                    (None, false) => {
+                        self.status = Some("this set has no motion to play".into());
+                        None
+                    }
+                    (Some(_), _) => None,
+                };
                 Effect::None
             }
             Action::Back => {

@@ -115,6 +115,12 @@ pub const KEYMAP: &[Binding] = &[
         hint: Some("compare"),
     },
     Binding {
+        keys: &[Keys::Char('p')],
+        does: Does::Fixed(Action::Play),
+        help: "play the highlighted trajectory's motion in the preview, or stop it",
+        hint: Some("play"),
+    },
+    Binding {
         keys: &[Keys::Char('?')],
         does: Does::Fixed(Action::Help),
         help: "show or hide this help",

@@ -6,6 +6,7 @@ mod header;
 mod help;
 mod items;
 mod posterior;
+mod preview;
 mod ranking;
 mod status;
 
@@ -24,6 +25,11 @@ pub const MIN_WIDTH: u16 = 40;
 pub const MIN_HEIGHT: u16 = 12;
 /// From this width on, the highlighted row's features get their own pane beside the rows.
 pub const WIDE: u16 = 100;
+/// From this width and this height of the bottom row on, a set with motion gets the preview
+/// panel between the ranking and the posterior (narrower, the posterior needs the room).
+pub const PREVIEW_WIDTH: u16 = 120;
+/// See [`PREVIEW_WIDTH`].
+pub const PREVIEW_HEIGHT: u16 = 8;
 
 pub(crate) const TITLE: Style = Style::new().fg(Color::Cyan).add_modifier(Modifier::BOLD);
 pub(crate) const DIM: Style = Style::new().fg(Color::DarkGray);
@@ -117,7 +123,7 @@ impl App {
             };
             items::render_study(result, middle, buf);
             status::render(self, state, buf);
-            status::render_footer(self, footer, buf);
+            status::render_footer(self, footer, buf, false);
             return None;
         }
         if self.compare && self.query.is_some() {
@@ -128,7 +134,7 @@ impl App {
             };
             compare::render(self, middle, buf);
             status::render(self, state, buf);
-            status::render_footer(self, footer, buf);
+            status::render_footer(self, footer, buf, false);
             return None;
         }
         let list = if wide {
@@ -148,13 +154,28 @@ impl App {
             items::render_detail_lines(self, detail, buf);
             rows
         };
-        let [rank, post] =
-            Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)])
-                .areas(bottom);
-        ranking::render(self, rank, buf);
-        posterior::render(self, post, buf);
+        let preview_shown =
+            self.has_motion() && area.width >= PREVIEW_WIDTH && bottom.height >= PREVIEW_HEIGHT;
+        if preview_shown {
+            // Room for the motion: ranking, the highlighted row's preview, the posterior.
+            let [rank, motion, post] = Layout::horizontal([
+                Constraint::Percentage(28),
+                Constraint::Percentage(36),
+                Constraint::Percentage(36),
+            ])
+            .areas(bottom);
+            ranking::render(self, rank, buf);
+            preview::render(self, motion, buf);
+            posterior::render(self, post, buf);
+        } else {
+            let [rank, post] =
+                Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)])
+                    .areas(bottom);
+            ranking::render(self, rank, buf);
+            posterior::render(self, post, buf);
+        }
         status::render(self, state, buf);
-        status::render_footer(self, footer, buf);
+        status::render_footer(self, footer, buf, preview_shown);
         Some(list)
     }
 }

@@ -23,6 +23,14 @@ pub fn descriptions() -> Arc<Vec<Option<String>>> {
         .clone()
 }
 
+/// The bundled LunarLander set's motion, read once (the preview panel draws it).
+pub fn lunar_motion() -> Arc<Option<dataset::MotionSet>> {
+    static MOTION: OnceLock<Arc<Option<dataset::MotionSet>>> = OnceLock::new();
+    MOTION
+        .get_or_init(|| Arc::new(lunar().motion().expect("bundled motion reads")))
+        .clone()
+}
+
 pub fn lunar() -> Arc<Dataset> {
     static SET: OnceLock<Arc<Dataset>> = OnceLock::new();
     SET.get_or_init(|| Arc::new(dataset::load("lunar_lander").expect("bundled set loads")))
@@ -67,7 +75,7 @@ pub enum Drive {
     Thread,
 }
 
-/// Runs the real event loop on a `w`×`h` test terminal with scripted keys.
+/// Runs the real event loop on a `w`×`h` test terminal with scripted keys (the LunarLander set).
 pub fn run_script(
     store: &mut SessionStore,
     w: u16,
@@ -75,10 +83,60 @@ pub fn run_script(
     script: Vec<Scripted>,
     drive: Drive,
 ) -> (App, Terminal<TestBackend>, Arc<FakeReplay>) {
-    let learner = SessionEngines::from_file(lunar(), store.file()).expect("learner");
+    let set = Bundled {
+        set: lunar(),
+        motion: lunar_motion(),
+        descriptions: descriptions(),
+    };
+    run_script_on(&set, store, w, h, script, drive)
+}
+
+/// A bundled set as the annotate command prepares it: the set, its motion, what each did.
+pub struct Bundled {
+    pub set: Arc<Dataset>,
+    pub motion: Arc<Option<dataset::MotionSet>>,
+    pub descriptions: Arc<Vec<Option<String>>>,
+}
+
+impl Bundled {
+    /// Loads bundled set `name`.
+    pub fn load(name: &str) -> Bundled {
+        let set = Arc::new(dataset::load(name).expect("bundled set loads"));
+        let motion = set.motion().expect("motion reads");
+        let descriptions = dataset::describe::describe_with(&set, motion.as_ref());
+        Bundled {
+            set,
+            motion: Arc::new(motion),
+            descriptions: Arc::new(descriptions),
+        }
+    }
+
+    /// A new session on it in `dir`.
+    pub fn new_session(&self, dir: &Path, name: &str, seed: u64) -> SessionStore {
+        let config = SessionConfig {
+            method: Method::InfoGain,
+            study: false,
+            seed,
+            engine: EngineConfig::default(),
+        };
+        SessionStore::create(&dir.join(name), &self.set, &self.set.name, config).expect("create")
+    }
+}
+
+/// [`run_script`] on any prepared set.
+pub fn run_script_on(
+    set: &Bundled,
+    store: &mut SessionStore,
+    w: u16,
+    h: u16,
+    script: Vec<Scripted>,
+    drive: Drive,
+) -> (App, Terminal<TestBackend>, Arc<FakeReplay>) {
+    let learner = SessionEngines::from_file(set.set.clone(), store.file()).expect("learner");
     let answers = learner.answers().to_vec();
     let mut app = App::for_session(store, &learner);
-    app.set_descriptions(descriptions());
+    app.set_descriptions(set.descriptions.clone());
+    app.set_motion(set.motion.clone());
     let (tx, rx) = mpsc::channel();
     let notify = tx.clone();
     let replay = Arc::new(FakeReplay::default());

@@ -78,10 +78,16 @@ fn status_line(app: &App) -> Line<'static> {
 }
 
 /// Footer hints dropped first when the line is too narrow; rank, submit, help and quit stay.
-const DROPPED_FIRST: [&str; 7] = ["move", "sync", "compare", "undo", "open", "top-k", "skip"];
+const DROPPED_FIRST: [&str; 8] = [
+    "play", "move", "sync", "compare", "undo", "open", "top-k", "skip",
+];
 
-pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer) {
+/// The footer; `preview` says whether the motion preview is on screen (else `p` is not hinted).
+pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer, preview: bool) {
     let mut hints = keymap::hints(app.info.query_size);
+    if !preview {
+        hints.retain(|(_, w)| *w != "play");
+    }
     let width = |hints: &[(String, &str)]| -> usize {
         1 + hints
             .iter()

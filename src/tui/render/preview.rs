@@ -1,0 +1,102 @@
+//! The highlighted row's motion in braille ([`crate::tui::preview`]): each projection of its
+//! scene in grey, its path in the row's colour, and a marker where it ends, or, while `p`
+//! plays it, where it is at that moment (real speed, looping).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::Color;
+use ratatui::symbols::Marker;
+use ratatui::text::Span;
+use ratatui::widgets::canvas::{Canvas, Line as CanvasLine, Points};
+use ratatui::widgets::{Block, Paragraph, Widget};
+
+use super::{cut, DIM, TITLE};
+use crate::tui::app::App;
+use crate::tui::preview::Projection;
+
+/// Narrower than this, a projection is not drawn (the panel says so).
+const MIN_VIEW_WIDTH: u16 = 12;
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let row = app.highlight + 1;
+    let Some(preview) = app.preview() else {
+        let block = Block::bordered().title(Span::styled(" Motion ", TITLE));
+        let inner = block.inner(area);
+        block.render(area, buf);
+        Paragraph::new(Span::styled("no motion for this row", DIM)).render(inner, buf);
+        return;
+    };
+    let duration = preview.duration();
+    let now = app.playback_secs(duration);
+    let frame = preview.frame_at(now.unwrap_or(duration));
+    let clock = match now {
+        Some(t) => format!("{:.1}/{duration:.1} s, p stops", t.min(duration)),
+        None => format!("{duration:.1} s, p plays"),
+    };
+    let title = format!(" Motion of {row} · {clock} ");
+    let block = Block::bordered().title(Span::styled(cut(&title, area.width as usize - 2), TITLE));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    let n = preview.projections.len().max(1) as u16;
+    let fitting = (inner.width / MIN_VIEW_WIDTH).clamp(1, n);
+    let areas = Layout::horizontal(vec![
+        Constraint::Ratio(1, u32::from(fitting));
+        fitting as usize
+    ])
+    .split(inner);
+    for (p, &view) in preview.projections.iter().zip(areas.iter()) {
+        draw(p, frame, view, buf);
+    }
+}
+
+/// One projection: its title on the first line, the drawing below.
+fn draw(p: &Projection, frame: usize, area: Rect, buf: &mut Buffer) {
+    if area.height < 3 {
+        return;
+    }
+    let [title, body] = Layout::vertical([Constraint::Length(1), Constraint::Min(1)]).areas(area);
+    Paragraph::new(Span::styled(cut(&p.title, title.width as usize), DIM)).render(title, buf);
+    let shown = &p.path[..(frame + 1).min(p.path.len())];
+    Canvas::default()
+        .marker(Marker::Braille)
+        .x_bounds(p.x)
+        .y_bounds(p.y)
+        .paint(|ctx| {
+            for line in &p.scenery {
+                for w in line.windows(2) {
+                    ctx.draw(&CanvasLine::new(
+                        w[0].0,
+                        w[0].1,
+                        w[1].0,
+                        w[1].1,
+                        Color::DarkGray,
+                    ));
+                }
+            }
+            ctx.layer();
+            for w in shown.windows(2) {
+                ctx.draw(&CanvasLine::new(
+                    w[0].0,
+                    w[0].1,
+                    w[1].0,
+                    w[1].1,
+                    Color::Cyan,
+                ));
+            }
+            ctx.layer();
+            if let Some(&(x, y)) = shown.last() {
+                ctx.print(
+                    x,
+                    y,
+                    Span::styled("●", ratatui::style::Style::new().fg(Color::Yellow)),
+                );
+            }
+            if shown.len() == 1 {
+                ctx.draw(&Points {
+                    coords: shown,
+                    color: Color::Cyan,
+                });
+            }
+        })
+        .render(body, buf);
+}
