@@ -563,6 +563,7 @@ impl Recorder {
                     color,
                     &label,
                     box_size,
+                    ids.len() == 1,
                 )
                 .map(|_| ()),
                 None => points::log_item(rec, prefix, &self.dataset, id, color, &label),
@@ -853,10 +854,33 @@ impl Recorder {
                         .iter()
                         .map(|p| format!("+ /{p}/series/{}/**", generic::part(name)))
                         .collect();
-                    TimeSeriesView::new(name.as_str())
+                    let view: ContainerLike = TimeSeriesView::new(name.as_str())
                         .with_origin("/")
                         .with_contents(contents)
-                        .into()
+                        .into();
+                    // A query's curves are told apart by their view's colour: no legend over
+                    // them. A single trajectory's few dimensions get their names, top right.
+                    let dims = motions
+                        .iter()
+                        .filter_map(|m| m.series.get(name))
+                        .map(|s| s.dims())
+                        .max()
+                        .unwrap_or(1);
+                    // Beyond a handful of names the legend only covers the curves (hovering a
+                    // curve names it).
+                    let legend = if ids.len() > 1 || dims > MAX_LEGEND_ENTRIES {
+                        PlotLegend::new().with_visible(false)
+                    } else {
+                        PlotLegend::new()
+                            .with_corner(rerun::blueprint::components::Corner2D::RightTop)
+                    };
+                    if let ContainerLike::View(v) = &view {
+                        properties.push((
+                            format!("{}/PlotLegend", v.blueprint_path()),
+                            Box::new(legend),
+                        ));
+                    }
+                    view
                 })
                 .collect();
             rows.push(Horizontal::new(views).into());
@@ -928,6 +952,9 @@ impl Recorder {
 /// one click away in the viewer).
 const MAX_SERIES_VIEWS: usize = 4;
 
+/// A single trajectory's plot shows a legend up to this many dimensions.
+const MAX_LEGEND_ENTRIES: usize = 6;
+
 /// A fixed camera on the box of a generic query: from the front left and above, Z up.
 fn generic_eye(
     bounds: [[f32; 3]; 2],
@@ -938,9 +965,9 @@ fn generic_eye(
     rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
         .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
         .with_position([
-            centre[0] + 1.1 * size,
-            centre[1] - 1.1 * size,
-            centre[2] + 0.8 * size,
+            centre[0] + 0.7 * size,
+            centre[1] - 0.7 * size,
+            centre[2] + 0.5 * size,
         ])
         .with_look_target(centre)
         .with_eye_up([0.0, 0.0, 1.0])

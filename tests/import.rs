@@ -847,9 +847,15 @@ fn writes_a_large_lerobot_dataset_for_timing() {
     std::fs::create_dir_all(dir.join("meta")).unwrap();
     std::fs::write(dir.join("meta/info.json"), i.to_string()).unwrap();
     let field = Arc::new(Field::new("item", DataType::Float32, true));
+    // Each joint a slow wave of its own frequency and phase, different per episode.
     let vectors = |seed: f32| {
         let values: Vec<f32> = (0..episodes * frames * dims)
-            .map(|j| ((j as f32) * 0.001 + seed).sin())
+            .map(|j| {
+                let (e, k, d) = (j / (frames * dims), (j / dims) % frames, j % dims);
+                let t = k as f32 / FPS as f32;
+                let w = 0.1 + 0.03 * d as f32 + 0.01 * e as f32;
+                (0.3 + 0.05 * d as f32) * (w * t + seed + d as f32 + 0.3 * e as f32).sin()
+            })
             .collect();
         FixedSizeListArray::try_new(
             field.clone(),

@@ -162,6 +162,7 @@ pub fn log(
     color: [u8; 4],
     label: &str,
     box_size: f32,
+    alone: bool,
 ) -> RecordingStreamResult<Skipped> {
     let mut skipped = Skipped::default();
     rec.log_static(prefix.to_string(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
@@ -191,7 +192,16 @@ pub fn log(
         }
     }
     let gold = Color::from_unmultiplied_rgba(255, 193, 7, 255);
+    // A goal on a labelled box (a cup's rim) needs no label of its own over the box's.
+    let on_a_box = |p: &[f64]| {
+        scene.boxes.iter().any(|b| {
+            (0..3).all(|i| {
+                (p.get(i).copied().unwrap_or(0.0) - b.center[i]).abs() <= b.half_size[i] * 1.5
+            })
+        })
+    };
     for g in &scene.goals {
+        let labels = (!on_a_box(&g.position)).then(|| g.name.clone());
         let entity = format!("{prefix}/scene/{}", part(&g.name));
         let radius = 0.02 * box_size;
         if g.position.len() == 2 {
@@ -201,7 +211,7 @@ pub fn log(
                 &Points2D::new([p])
                     .with_colors([gold])
                     .with_radii([radius])
-                    .with_labels([g.name.clone()]),
+                    .with_labels(labels),
             )?;
         } else {
             let p = [0, 1, 2].map(|i| g.position[i] as f32);
@@ -210,7 +220,7 @@ pub fn log(
                 &Points3D::new([p])
                     .with_colors([gold])
                     .with_radii([radius])
-                    .with_labels([g.name.clone()]),
+                    .with_labels(labels),
             )?;
         }
     }
@@ -249,7 +259,7 @@ pub fn log(
             rec.log_static(
                 format!("{prefix}/series/{}/{}", part(name), part(&dim)),
                 &SeriesLines::new()
-                    .with_colors([series_color(color, d, dims)])
+                    .with_colors([series_color(color, d, dims, alone)])
                     .with_names([format!("{label} {dim}")]),
             )?;
         }
@@ -345,15 +355,18 @@ pub fn log(
     Ok(skipped)
 }
 
-/// The colour of dimension `d` of `dims`: the trajectory's colour for a scalar, else shades
-/// from dark to light so the dimensions of one plot tell apart.
-fn series_color(color: [u8; 4], d: usize, dims: usize) -> Color {
+/// The colour of dimension `d` of `dims`: alone in its recording, a trajectory's dimensions
+/// get the palette's distinct colours (the legend names them); in a query, the trajectory's
+/// colour in shades from dark to light, so the colour still says which trajectory it is.
+fn series_color(color: [u8; 4], d: usize, dims: usize, alone: bool) -> Color {
+    if alone && dims > 1 {
+        let c = super::PALETTE[d % super::PALETTE.len()];
+        return Color::from_unmultiplied_rgba(c[0], c[1], c[2], 255);
+    }
     if dims <= 1 {
         return Color::from_unmultiplied_rgba(color[0], color[1], color[2], 255);
     }
     let f = 0.45 + 0.55 * d as f32 / (dims - 1) as f32;
-    let shade = |x: u8| {
-        (f32::from(x) * f + 255.0 * (1.0 - f) * (d as f32 / dims as f32) * 0.6).min(255.0) as u8
-    };
+    let shade = |x: u8| (f32::from(x) * f + 255.0 * (1.0 - f) * 0.4).min(255.0) as u8;
     Color::from_unmultiplied_rgba(shade(color[0]), shade(color[1]), shade(color[2]), 255)
 }
