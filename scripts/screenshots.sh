@@ -5,7 +5,8 @@
 #   scripts/screenshots.sh [--install] [--time SECS] [--size WxH] [--views-only] OUT_DIR [FILE.rrd...]
 #
 # With no .rrd files it records its own defaults with $MIXRANK (default target/release/mixrank):
-# a LunarLander query of 6 trajectories, one Fetch trajectory and one synthetic item.
+# a LunarLander query of 6 trajectories, one Fetch trajectory, one synthetic item and one
+# trajectory of the generic reach set.
 #
 # How: `rerun --headless` drives the viewer in an offscreen egui harness (no X server needed),
 # rendering with Mesa's lavapipe software Vulkan; `--screenshot-to` saves a PNG and quits.
@@ -64,7 +65,9 @@ if [[ $# -eq 0 ]]; then
   rec lunar_lander_query6 --dataset lunar_lander --query p0_r000,p2_r001,p4_r002,p6_r003,p8_r004,p9_r005
   rec fetch_top_s0_g0_p00 --dataset fetch --id top_s0_g0_p00
   rec synthetic_g0_0000 --dataset synthetic --id g0_0000
-  set -- "$out/lunar_lander_query6.rrd" "$out/fetch_top_s0_g0_p00.rrd" "$out/synthetic_g0_0000.rrd"
+  rec reach_r04 --dataset reach --id r04
+  set -- "$out/lunar_lander_query6.rrd" "$out/fetch_top_s0_g0_p00.rrd" "$out/synthetic_g0_0000.rrd" \
+    "$out/reach_r04.rrd"
 fi
 
 # The viewer keeps state/analytics under XDG dirs: isolate them so runs are reproducible.
