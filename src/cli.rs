@@ -123,6 +123,42 @@ pub enum Command {
     Import(ImportArgs),
     /// Recompute a set's feature table from its generic motion with a feature spec.
     Features(FeaturesArgs),
+    /// Learn one mixture from the sessions of several annotators on one set, and say which mode
+    /// each annotator belongs to.
+    Fit(FitArgs),
+}
+
+/// `mixrank fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// Session files of one set (one per annotator).
+    #[arg(long, num_args = 1.., required = true)]
+    pub sessions: Vec<PathBuf>,
+    /// Mixture components M.
+    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
+    pub modes: usize,
+    /// `annotator`: all of one annotator's rankings come from one mode (each person has their
+    /// own preference); `ranking`: each ranking draws its mode (the paper's model).
+    #[arg(long, value_enum, default_value_t = FitModel::Annotator)]
+    pub model: FitModel,
+    /// Random starts of the fit.
+    #[arg(long, default_value_t = 10, value_parser = at_least_one)]
+    pub restarts: usize,
+    /// Seed of the starts.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Also write the model and the responsibilities as JSON.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The mixtures `mixrank fit` learns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FitModel {
+    /// All of one annotator's rankings come from one mode.
+    Annotator,
+    /// Each ranking draws its mode.
+    Ranking,
 }
 
 /// `mixrank import`.

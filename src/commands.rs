@@ -9,8 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::{
     BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, DiagnoseArgs, ExperimentArgs,
-    FeaturesArgs, GenerateArgs, ImportArgs, ImportFormat, MergeArgs, RecordArgs, SimulateArgs,
-    SweepArgs,
+    FeaturesArgs, FitArgs, FitModel, GenerateArgs, ImportArgs, ImportFormat, MergeArgs, RecordArgs,
+    SimulateArgs, SweepArgs,
 };
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset::{self, Dataset};
@@ -37,6 +37,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Diagnose(args) => diagnose_command(args),
         Command::Import(args) => import_command(args),
         Command::Features(args) => features_command(args),
+        Command::Fit(args) => fit_command(args),
         Command::Annotate(args) => annotate::annotate_command(args),
         Command::Export(args) => annotate::export_command(args),
         Command::Report(args) => annotate::report_command(args),
@@ -589,6 +590,141 @@ fn import_command(args: ImportArgs) -> Result<()> {
         summary.out.display(),
         summary.out.display(),
     );
+    Ok(())
+}
+
+fn fit_command(args: FitArgs) -> Result<()> {
+    use mixrank::fit::{fit, FitConfig, PoolModel};
+    use mixrank::session::{SessionEngines, SessionStore};
+    let files = args
+        .sessions
+        .iter()
+        .map(|p| SessionStore::read(p).map(|f| (p.clone(), f)))
+        .collect::<mixrank::Result<Vec<_>>>()?;
+    let (first_path, first) = &files[0];
+    for (path, file) in &files[1..] {
+        if file.dataset.name != first.dataset.name
+            || file.dataset.content_hash != first.dataset.content_hash
+        {
+            bail!(
+                "{} is a session of set `{}` and {} of set `{}`{}: fit pools sessions of one set",
+                first_path.display(),
+                first.dataset.name,
+                path.display(),
+                file.dataset.name,
+                if file.dataset.name == first.dataset.name {
+                    " (another version of it)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    let set = Arc::new(mixrank::session::load_dataset_for(first, None)?);
+    let mut annotators = Vec::with_capacity(files.len());
+    for (path, file) in &files {
+        file.check_against(path, &set)?;
+        let learner = SessionEngines::new(set.clone(), file.config.clone())?;
+        let answers = file
+            .queries
+            .iter()
+            .map(|q| learner.answer_of(q))
+            .collect::<mixrank::Result<Vec<_>>>()
+            .with_context(|| format!("reading the answers of {}", path.display()))?;
+        annotators.push(answers);
+    }
+    let features = set.features(&first.standardizer);
+    let config = FitConfig {
+        modes: args.modes,
+        model: match args.model {
+            FitModel::Annotator => PoolModel::PerAnnotator,
+            FitModel::Ranking => PoolModel::PerRanking,
+        },
+        restarts: args.restarts,
+        seed: args.seed,
+        ..FitConfig::default()
+    };
+    let started = std::time::Instant::now();
+    let result = fit(&features, &annotators, &config)?;
+    println!(
+        "{} sessions of `{}`, {} rankings, M = {}, {}: fitted in {:.2} s",
+        files.len(),
+        set.name,
+        result.rankings.iter().sum::<usize>(),
+        args.modes,
+        match config.model {
+            PoolModel::PerAnnotator => "one mode per annotator",
+            PoolModel::PerRanking => "each ranking its own mode",
+        },
+        started.elapsed().as_secs_f64()
+    );
+    let names = &set.feature_names;
+    for m in 0..result.params.modes() {
+        let omega = result.params.omega(m);
+        let mut order: Vec<usize> = (0..omega.len()).collect();
+        order.sort_by(|&a, &b| omega[b].abs().total_cmp(&omega[a].abs()));
+        let strongest: Vec<String> = order
+            .iter()
+            .take(3)
+            .map(|&f| format!("{:+.2} {}", omega[f], names[f]))
+            .collect();
+        println!(
+            "mode {}: α = {:.2}; strongest weights {}",
+            m + 1,
+            result.params.alpha[m],
+            strongest.join(", ")
+        );
+    }
+    for ((path, _), (r, n)) in files
+        .iter()
+        .zip(result.responsibilities.iter().zip(&result.rankings))
+    {
+        let (m, p) = r
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(m, p)| (m, *p))
+            .unwrap_or((0, 0.0));
+        println!(
+            "{}: mode {} with p = {p:.2} ({n} rankings)",
+            path.display(),
+            m + 1
+        );
+    }
+    if let Some(out) = &args.out {
+        check_writable_file(out)?;
+        let modes: Vec<serde_json::Value> = (0..result.params.modes())
+            .map(|m| {
+                let w: serde_json::Map<String, serde_json::Value> = names
+                    .iter()
+                    .zip(result.params.omega(m))
+                    .map(|(k, v)| (k.clone(), serde_json::json!(v)))
+                    .collect();
+                serde_json::json!({"alpha": result.params.alpha[m], "omega": w})
+            })
+            .collect();
+        let sessions: Vec<serde_json::Value> = files
+            .iter()
+            .zip(result.responsibilities.iter().zip(&result.rankings))
+            .map(|((path, _), (r, n))| {
+                serde_json::json!({"session": path.display().to_string(), "rankings": n, "responsibilities": r})
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "format": "mixrank-pooled-model",
+            "version": 1,
+            "dataset": first.dataset,
+            "feature_names": names,
+            "model": config.model,
+            "ln_posterior": result.ln_posterior,
+            "modes": modes,
+            "sessions": sessions,
+        });
+        let mut bytes = serde_json::to_vec_pretty(&doc)?;
+        bytes.push(b'\n');
+        write_atomic(out, &bytes)?;
+        eprintln!("wrote {}", out.display());
+    }
     Ok(())
 }
 

@@ -13,6 +13,7 @@ pub mod diagnose;
 pub mod engine;
 pub mod error;
 pub mod experiment;
+pub mod fit;
 pub mod fsutil;
 pub mod import;
 pub mod inference;

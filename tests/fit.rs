@@ -1,0 +1,202 @@
+//! `mixrank fit`: many annotators' sessions pooled into one mixture, each annotator assigned to a
+//! mode; simulated annotators with known modes say whether the assignment is right.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use mixrank::dataset;
+use mixrank::engine::EngineConfig;
+use mixrank::fit::{assignment_accuracy, fit, random_truth, simulated_annotators, FitConfig};
+use mixrank::model::Answer;
+use mixrank::query::Method;
+use mixrank::session::{QueryRecord, Role, SessionConfig, SessionStore};
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("the binary is built")
+}
+
+/// Writes one session file per simulated annotator, as `annotate` stores its answers.
+fn write_sessions(dir: &Path, set_name: &str, annotators: &[Vec<Answer>]) -> Vec<PathBuf> {
+    let set = dataset::load(set_name).unwrap();
+    annotators
+        .iter()
+        .enumerate()
+        .map(|(a, answers)| {
+            let path = dir.join(format!("annotator_{a:02}.json"));
+            let config = SessionConfig {
+                method: Method::Random,
+                study: false,
+                seed: a as u64,
+                engine: EngineConfig::default(),
+            };
+            let mut store = SessionStore::create(&path, &set, set_name, config).unwrap();
+            let id = |i: &usize| set.trajectories[*i].id.clone();
+            for (index, answer) in answers.iter().enumerate() {
+                store
+                    .record(QueryRecord {
+                        index,
+                        role: Role::Learn,
+                        method: Method::Random,
+                        items: answer.query.iter().map(id).collect(),
+                        instruction: None,
+                        information: None,
+                        ranking: answer.ranking.iter().map(id).collect(),
+                        seconds: 3.0,
+                        timestamp: "2026-12-18T00:00:00+00:00".into(),
+                    })
+                    .unwrap();
+            }
+            path
+        })
+        .collect()
+}
+
+/// 12 annotators from 2 modes, 15 rankings each, on the bundled LunarLander set.
+fn twelve_annotators(seed: u64) -> (mixrank::model::Features, Vec<Vec<Answer>>, Vec<usize>) {
+    let set = dataset::load("lunar_lander").unwrap();
+    let features = set.features(&set.standardizer());
+    let mut rng = mixrank::rng::seeded(seed);
+    let truth = random_truth(2, features.d(), &mut rng);
+    let (answers, modes) = simulated_annotators(&features, &truth, 12, 15, 6, &mut rng);
+    (features, answers, modes)
+}
+
+#[test]
+fn fit_assigns_session_files_to_their_modes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, answers, modes) = twelve_annotators(1);
+    let paths = write_sessions(dir.path(), "lunar_lander", &answers);
+    let out = dir.path().join("pooled.json");
+    let assert = mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .args(&paths)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(
+        stdout
+            .contains("12 sessions of `lunar_lander`, 180 rankings, M = 2, one mode per annotator"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("annotator_00.json: mode "), "{stdout}");
+    assert!(stdout.contains("mode 2: α = "), "{stdout}");
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let assigned: Vec<usize> = doc["sessions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let r: Vec<f64> = serde_json::from_value(s["responsibilities"].clone()).unwrap();
+            if r[0] >= r[1] {
+                0
+            } else {
+                1
+            }
+        })
+        .collect();
+    assert!(
+        assignment_accuracy(&assigned, &modes, 2) >= 11.0 / 12.0,
+        "{assigned:?} vs {modes:?}"
+    );
+    assert_eq!(doc["modes"].as_array().unwrap().len(), 2);
+
+    // The per-ranking model runs on the same files.
+    mixrank()
+        .arg("fit")
+        .arg("--model")
+        .arg("ranking")
+        .arg("--sessions")
+        .args(&paths[..4])
+        .assert()
+        .success();
+}
+
+#[test]
+fn sessions_of_different_sets_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, answers, _) = twelve_annotators(2);
+    let lunar = write_sessions(dir.path(), "lunar_lander", &answers[..1]);
+    let other_dir = dir.path().join("fetch");
+    std::fs::create_dir_all(&other_dir).unwrap();
+    let fetch_set = dataset::load("fetch").unwrap();
+    let fetch_answer = vec![vec![Answer {
+        query: vec![0, 1, 2, 3, 4, 5],
+        ranking: vec![5, 4, 3, 2, 1, 0],
+    }]];
+    assert!(fetch_set.len() > 6);
+    let fetch = write_sessions(&other_dir, "fetch", &fetch_answer);
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&lunar[0])
+        .arg(&fetch[0])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("annotator_00.json"))
+        .stderr(predicates::str::contains("set `fetch`"))
+        .stderr(predicates::str::contains("one set"));
+}
+
+/// A few seeds in the fast suite; the 50 of the target run with `--ignored`.
+fn mean_accuracy(seeds: std::ops::Range<u64>) -> f64 {
+    let n = seeds.end - seeds.start;
+    seeds
+        .map(|seed| {
+            let (features, answers, modes) = twelve_annotators(100 + seed);
+            let result = fit(
+                &features,
+                &answers,
+                &FitConfig {
+                    seed,
+                    ..FitConfig::default()
+                },
+            )
+            .expect("fits");
+            assignment_accuracy(&result.assignments(), &modes, 2)
+        })
+        .sum::<f64>()
+        / n as f64
+}
+
+#[test]
+fn twelve_annotators_of_two_modes_are_assigned_right() {
+    let accuracy = mean_accuracy(0..5);
+    assert!(
+        accuracy >= 0.9,
+        "mean assignment accuracy {accuracy:.3} over 5 seeds"
+    );
+}
+
+/// The target: 12 simulated annotators from 2 true modes, 15 rankings each, the
+/// annotator-to-mode assignment right for ≥ 90% of annotators averaged over 50 seeds.
+/// `cargo test --release --test fit -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn twelve_annotators_over_fifty_seeds() {
+    let started = std::time::Instant::now();
+    let accuracy = mean_accuracy(0..50);
+    println!(
+        "mean assignment accuracy over 50 seeds: {accuracy:.4} ({:.1} s)",
+        started.elapsed().as_secs_f64()
+    );
+    assert!(accuracy >= 0.9, "{accuracy}");
+}
+
+/// Writes the 12 simulated annotators' session files to `target/annotators/` for the README's
+/// example: `cargo test --release --test fit -- --ignored writes` then
+/// `target/release/mixrank fit --sessions target/annotators/*.json`.
+#[test]
+#[ignore]
+fn writes_twelve_simulated_sessions() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("annotators");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, answers, modes) = twelve_annotators(1);
+    write_sessions(&dir, "lunar_lander", &answers);
+    println!("true modes: {modes:?}");
+}
