@@ -24,7 +24,11 @@ fn setup() -> (Features, LnLikelihood, Posterior) {
         .map(|_| {
             let query = rand::seq::index::sample(&mut r, n, 6).into_vec();
             let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer { query, ranking }
+            Answer {
+                query,
+                ranking,
+                ties: Vec::new(),
+            }
         })
         .collect();
     let lik = LnLikelihood::new(&features, &answers);

@@ -101,7 +101,11 @@ pub fn simulated_engine(
         let query = random_query(features.n(), engine_config.query_size, &asked, &mut rng)?;
         asked.insert(&query);
         let ranking = truth.sample_ranking(&features, &query, &mut rng);
-        engine.add_answer(Answer { query, ranking })?;
+        engine.add_answer(Answer {
+            query,
+            ranking,
+            ties: Vec::new(),
+        })?;
     }
     Ok((engine, rng))
 }

@@ -357,6 +357,10 @@ pub struct SimulateArgs {
     /// queries were asked.
     #[arg(long, value_name = "NATS", allow_negative_numbers = true)]
     pub stop_below: Option<f64>,
+    /// Simulated experts tie neighbours of their ranking whose rewards differ by less than
+    /// DELTA (standardised features), to measure what tied answers cost.
+    #[arg(long, value_name = "DELTA")]
+    pub tie_below: Option<f64>,
     /// Score each annealing proposal against freshly simulated answers, as the paper does,
     /// instead of common random numbers.
     #[arg(long)]

@@ -128,6 +128,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         truth_prior: engine.prior,
         top_k: args.top_k,
         stop_below: args.stop_below,
+        tie_below: args.tie_below,
         arms: methods
             .into_iter()
             .map(|m| Arm::method(m, engine.clone()))

@@ -121,7 +121,7 @@ pub fn identifiability_warning(modes: usize, query_size: usize) -> Option<String
 /// assert_eq!(first.query.len(), 3);
 /// let mut ranking = first.query.clone();
 /// ranking.sort();
-/// engine.add_answer(Answer { query: first.query, ranking }).unwrap();
+/// engine.add_answer(Answer { query: first.query, ranking, ties: Vec::new() }).unwrap();
 /// engine.update_posterior(&mut rng);
 ///
 /// // Now information gain chooses, and reports what it expects to learn.
@@ -213,6 +213,7 @@ impl Engine {
                 "the ranking must list distinct items of its query",
             ));
         }
+        answer.check_ties().map_err(Error::answer)?;
         self.asked.insert(&answer.query);
         self.likelihood.push(&self.features, &answer);
         self.answers.push(answer);

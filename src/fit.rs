@@ -364,7 +364,11 @@ pub fn simulated_annotators<R: Rng + ?Sized>(
                     .collect();
                 let order = crate::model::sample_plackett_luce(&rewards, rng);
                 let ranking = order.iter().map(|&p| query[p]).collect();
-                Answer { query, ranking }
+                Answer {
+                    query,
+                    ranking,
+                    ties: Vec::new(),
+                }
             })
             .collect();
         modes.push(mode);
@@ -469,6 +473,7 @@ mod tests {
         let skipped = vec![vec![Answer {
             query: vec![0, 1, 2],
             ranking: vec![],
+            ties: Vec::new(),
         }]];
         assert!(fit(&f, &skipped, &FitConfig::default()).is_err());
     }

@@ -192,6 +192,7 @@ fn submit(submission: Submission, app: &mut App, ctx: &mut Context<'_>) {
         }),
         information: q.step.selection.information,
         ranking: submission.answer.ranking.iter().map(id).collect(),
+        ties: submission.answer.ties.clone(),
         seconds: submission.seconds,
         timestamp: chrono::Local::now().to_rfc3339(),
     };

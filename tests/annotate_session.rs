@@ -85,6 +85,7 @@ fn resume_reproduces_the_next_query_for_every_prefix() {
                 mixrank::model::Answer {
                     query: step.selection.query,
                     ranking,
+                    ties: Vec::new(),
                 },
             )
             .expect("add");
@@ -134,6 +135,7 @@ fn a_set_of_k_items_completes_after_its_only_query() {
             Answer {
                 ranking: query.clone(),
                 query,
+                ties: Vec::new(),
             },
         )
         .unwrap();
@@ -184,4 +186,49 @@ fn top_k_and_skipped_answers_are_stored_resumed_and_exported() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let text = model.to_string();
     assert!(text.contains(&q0.ranking[0]), "{text:.200}");
+}
+
+/// Ties: `=` joins the next pick to the previous one's tier; the tie is stored in the session,
+/// survives a resume (the same next query: the learner saw the same tied answer) and export,
+/// and `u` takes a tied pick back with its tie.
+#[test]
+fn tied_answers_are_stored_resumed_and_exported() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 13);
+    let path = store.path().to_path_buf();
+    // Query 1: 3 = 1, then 5, 2, 4 (6 implied). Query 2: 2 = 6 picked, taken back with u,
+    // then 2, 6 strict and the rest. Then quit.
+    let script = "|3=1524\n|2=6u6134\n|q";
+    let (app, _, _) = run_script(&mut store, 100, 30, keys(script), Drive::Thread);
+    assert!(app.quit);
+    let file = SessionStore::read(&path).expect("session reads back");
+    assert_eq!(file.queries.len(), 2);
+    let q0 = &file.queries[0];
+    assert_eq!(q0.ranking[..2], [q0.items[2].clone(), q0.items[0].clone()]);
+    assert_eq!(q0.ties, vec![1], "place 2 ties with place 1");
+    assert!(
+        file.queries[1].ties.is_empty(),
+        "the tie went with its undone pick"
+    );
+    let shown_before_quit = app.query.as_ref().map(|q| q.ids.clone()).expect("query 3");
+
+    let mut resumed = SessionStore::open(&path, &lunar()).expect("resume");
+    let (app2, _, _) = run_script(&mut resumed, 80, 24, keys("|q"), Drive::Thread);
+    assert_eq!(
+        app2.query.as_ref().map(|q| q.ids.clone()),
+        Some(shown_before_quit)
+    );
+
+    let out = dir.path().join("model.json");
+    assert_cmd::Command::cargo_bin("mixrank")
+        .unwrap()
+        .args(["export", "--session"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(model["queries"][0]["ties"], serde_json::json!([1]));
 }

@@ -46,7 +46,7 @@ proptest! {
         let query: Vec<usize> = (0..k).collect();
         let total: f64 = permutations(k)
             .into_iter()
-            .map(|ranking| ln_mixture(&params, &features, &Answer { query: query.clone(), ranking }).exp())
+            .map(|ranking| ln_mixture(&params, &features, &Answer { query: query.clone(), ranking, ties: Vec::new() }).exp())
             .sum();
         prop_assert!((total - 1.0).abs() < 1e-9, "sum {total}");
     }
@@ -158,6 +158,7 @@ fn asked_queries_are_not_asked_again() {
             .add_answer(Answer {
                 query: q.query,
                 ranking,
+                ties: Vec::new(),
             })
             .unwrap();
         engine.update_posterior(&mut r);
@@ -198,6 +199,7 @@ fn recovers_a_unimodal_expert() {
             .add_answer(Answer {
                 query: q.query,
                 ranking,
+                ties: Vec::new(),
             })
             .unwrap();
         engine.update_posterior(&mut r);
@@ -227,7 +229,11 @@ fn sampler_finds_a_likelihood_peak() {
         .map(|_| {
             let query: Vec<usize> = rand::seq::index::sample(&mut r, 100, 6).into_vec();
             let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer { query, ranking }
+            Answer {
+                query,
+                ranking,
+                ties: Vec::new(),
+            }
         })
         .collect();
     let lik = LnLikelihood::new(&features, &answers);
@@ -258,6 +264,7 @@ fn value_stability() {
     let answer = Answer {
         query: vec![0, 1, 2, 3, 4, 5],
         ranking: vec![3, 1, 4, 0, 5, 2],
+        ties: Vec::new(),
     };
     let ll = ln_mixture(&params, &features, &answer);
     let lik = LnLikelihood::new(&features, std::slice::from_ref(&answer));
@@ -275,6 +282,7 @@ fn value_stability() {
                 .add_answer(Answer {
                     query: q.query,
                     ranking,
+                    ties: Vec::new(),
                 })
                 .unwrap();
             engine.update_posterior(&mut r);
@@ -313,7 +321,13 @@ fn cancelled_steps_stop_and_uncancelled_ones_match() {
     for _ in 0..3 {
         let q = plain.next_query(Method::Random, &mut r).unwrap().query;
         let ranking = truth.sample_ranking(&features, &q, &mut r);
-        plain.add_answer(Answer { query: q, ranking }).unwrap();
+        plain
+            .add_answer(Answer {
+                query: q,
+                ranking,
+                ties: Vec::new(),
+            })
+            .unwrap();
     }
     let mut cancellable = plain.clone();
     let a = plain.update_posterior(&mut rng::seeded(8)).clone();
@@ -362,7 +376,11 @@ fn both_log_likelihoods_match_brute_force() {
         .map(|i| {
             let query: Vec<usize> = (0..5).map(|k| (i * 7 + k * 3) % 30).collect();
             let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer { query, ranking }
+            Answer {
+                query,
+                ranking,
+                ties: Vec::new(),
+            }
         })
         .collect();
     let eval = EvalSet::from_answers(&answers).unwrap();

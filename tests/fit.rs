@@ -41,6 +41,7 @@ fn write_sessions(dir: &Path, set_name: &str, annotators: &[Vec<Answer>]) -> Vec
                         instruction: None,
                         information: None,
                         ranking: answer.ranking.iter().map(id).collect(),
+                        ties: Vec::new(),
                         seconds: 3.0,
                         timestamp: "2026-12-18T00:00:00+00:00".into(),
                     })
@@ -125,6 +126,7 @@ fn sessions_of_different_sets_are_refused_by_name() {
     let fetch_answer = vec![vec![Answer {
         query: vec![0, 1, 2, 3, 4, 5],
         ranking: vec![5, 4, 3, 2, 1, 0],
+        ties: Vec::new(),
     }]];
     assert!(fetch_set.len() > 6);
     let fetch = write_sessions(&other_dir, "fetch", &fetch_answer);

@@ -39,12 +39,20 @@ fn answer(store: &mut SessionStore, n: usize) {
                 instruction: step.instruction.clone(),
                 information: step.selection.information,
                 ranking: ranking.iter().map(id).collect(),
+                ties: Vec::new(),
                 seconds: 1.0,
                 timestamp: "2025-01-01T00:00:00+00:00".into(),
             })
             .expect("record");
         learner
-            .add(step.role, Answer { query, ranking })
+            .add(
+                step.role,
+                Answer {
+                    query,
+                    ranking,
+                    ties: Vec::new(),
+                },
+            )
             .expect("add");
     }
 }

@@ -30,6 +30,7 @@ fn information_gain_beats_random_on_synthetic() {
         truth_prior: EngineConfig::default().prior,
         top_k: None,
         stop_below: None,
+        tie_below: None,
     };
     let results = simulate(features, &config, &|| {}).unwrap();
     let cmp = &results.comparisons()[0];

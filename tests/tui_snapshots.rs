@@ -30,6 +30,13 @@ fn partial_ranking() {
     snapshot("partial_ranking", "31^", false);
 }
 
+/// `=`: the second pick ties with the first (shown as `=` in place of its number), and a
+/// pending tie says so.
+#[test]
+fn tied_ranking() {
+    snapshot("tied_ranking", "3=15=", false);
+}
+
 #[test]
 fn complete_ranking() {
     snapshot("complete_ranking", "31524", false);

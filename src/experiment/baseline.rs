@@ -43,10 +43,12 @@ mod tests {
             Answer {
                 query: vec![0, 1],
                 ranking: vec![1, 0],
+                ties: Vec::new(),
             },
             Answer {
                 query: vec![0, 2],
                 ranking: vec![0, 2],
+                ties: Vec::new(),
             },
         ];
         let p = top_choice_estimate(&features, &answers);

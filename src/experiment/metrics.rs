@@ -143,6 +143,7 @@ impl EvalSet {
                         let answer = Answer {
                             query: query.clone(),
                             ranking: perm.iter().map(|&p| query[p]).collect(),
+                            ties: Vec::new(),
                         };
                         let p = ln_mixture(truth, features, &answer).exp();
                         (perm, p)

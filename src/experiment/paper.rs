@@ -380,6 +380,7 @@ impl Setup<'_> {
             truth_prior: EngineConfig::default().prior,
             top_k: None,
             stop_below: None,
+            tie_below: None,
         };
         Ok((Arc::new(set), features, config))
     }
@@ -692,6 +693,7 @@ fn study_sessions_baseline(paths: &[PathBuf], seed: u64) -> Result<Vec<(String, 
             Ok(Answer {
                 query: items.iter().map(index).collect::<Result<_>>()?,
                 ranking: ranking.iter().map(index).collect::<Result<_>>()?,
+                ties: Vec::new(),
             })
         };
         // Skipped queries teach nothing; the evaluation scores whole rankings only.

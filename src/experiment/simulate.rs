@@ -77,6 +77,11 @@ pub struct SimConfig {
     /// values (the learner no longer changes). `None`: every run asks `queries`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_below: Option<f64>,
+    /// Simulated experts who tie neighbours of their ranking whose rewards (under the mode
+    /// they answer from, on standardised features) differ by less than this (tied answers);
+    /// `None`: strict rankings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tie_below: Option<f64>,
 }
 
 impl SimConfig {
@@ -106,6 +111,12 @@ impl SimConfig {
             return Err(Error::param(
                 "stop below",
                 "must be a finite number of nats",
+            ));
+        }
+        if self.tie_below.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
+            return Err(Error::param(
+                "tie below",
+                "must be a positive reward difference",
             ));
         }
         if let Some(k) = self.top_k {
@@ -352,13 +363,18 @@ fn simulate_run(
                 }
                 break;
             }
-            let mut ranking = truth.sample_ranking(features, &selection.query, &mut rng);
+            let (mode, mut ranking) = truth.sample_answer(features, &selection.query, &mut rng);
             if let Some(k) = config.top_k {
                 ranking.truncate(k);
             }
+            let ties = match config.tie_below {
+                Some(delta) => tie_close_neighbours(features, truth.omega(mode), &ranking, delta),
+                None => Vec::new(),
+            };
             let answer = Answer {
                 query: selection.query,
                 ranking,
+                ties,
             };
             engine.add_answer(answer.clone())?;
             engine.update_posterior(&mut rng);
@@ -804,4 +820,31 @@ impl SimResults {
         }
         json
     }
+}
+
+/// The ties of a simulated expert: each neighbour of `ranking` whose reward under `omega` is
+/// within `delta` of the one before joins its tier, while the answer stays within
+/// [`crate::model::MAX_TIED_ORDERS`] orders.
+pub fn tie_close_neighbours(
+    features: &Features,
+    omega: &[f64],
+    ranking: &[usize],
+    delta: f64,
+) -> Vec<usize> {
+    let rewards: Vec<f64> = ranking.iter().map(|&i| features.reward(i, omega)).collect();
+    let mut ties = Vec::new();
+    for p in 1..ranking.len() {
+        if (rewards[p] - rewards[p - 1]).abs() < delta {
+            ties.push(p);
+            let probe = Answer {
+                query: ranking.to_vec(),
+                ranking: ranking.to_vec(),
+                ties: ties.clone(),
+            };
+            if probe.check_ties().is_err() {
+                ties.pop();
+            }
+        }
+    }
+    ties
 }

@@ -57,16 +57,34 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// A query and its answer: `ranking` lists items of `query` best first. A full answer ranks all
-/// K items (or K − 1, the last being implied); a top-k answer ranks only the first k.
+/// K items (or K − 1, the last being implied); a top-k answer ranks only the first k. `ties`
+/// marks ranked items as equally good as the one before them: position p in `ties` means
+/// `ranking[p]` shares the tier of `ranking[p − 1]`. The likelihood of a tied answer is the sum
+/// over every order within its tiers.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Answer {
     /// Item indices shown together.
     pub query: Vec<usize>,
     /// Item indices, best first; a prefix of a full ranking of `query`.
     pub ranking: Vec<usize>,
+    /// Positions in `ranking` tied with the position before (empty: a strict ranking).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ties: Vec<usize>,
 }
 
+/// Orders within the tiers of one answer are enumerated up to this many (a tier of 6 has 720).
+pub const MAX_TIED_ORDERS: usize = 720;
+
 impl Answer {
+    /// A strict answer (no ties).
+    pub fn strict(query: Vec<usize>, ranking: Vec<usize>) -> Answer {
+        Answer {
+            query,
+            ranking,
+            ties: Vec::new(),
+        }
+    }
+
     /// The items in the order the likelihood consumes them: ranked items best first, then the
     /// unranked rest in query order.
     pub fn ordered_items(&self) -> Vec<usize> {
@@ -79,4 +97,79 @@ impl Answer {
     pub fn factors(&self) -> usize {
         self.ranking.len().min(self.query.len().saturating_sub(1))
     }
+
+    /// The tiers of the ranking as (start, length) runs of positions.
+    pub fn tiers(&self) -> Vec<(usize, usize)> {
+        let mut tiers: Vec<(usize, usize)> = Vec::new();
+        for p in 0..self.ranking.len() {
+            match tiers.last_mut() {
+                Some((_, len)) if p > 0 && self.ties.contains(&p) => *len += 1,
+                _ => tiers.push((p, 1)),
+            }
+        }
+        tiers
+    }
+
+    /// Every strict order of the items this answer stands for, as [`Self::ordered_items`] lists:
+    /// one for a strict answer, the product of the tiers' factorials for a tied one.
+    pub fn orders(&self) -> Vec<Vec<usize>> {
+        let base = self.ordered_items();
+        let mut orders = vec![base];
+        for (start, len) in self.tiers().into_iter().filter(|t| t.1 > 1) {
+            let mut next = Vec::new();
+            for order in &orders {
+                for perm in permutations(&order[start..start + len]) {
+                    let mut o = order.clone();
+                    o[start..start + len].copy_from_slice(&perm);
+                    next.push(o);
+                }
+            }
+            orders = next;
+        }
+        orders
+    }
+
+    /// Checks `ties`: positions within the ranking, after the first, each once, and few enough
+    /// orders to enumerate.
+    pub fn check_ties(&self) -> std::result::Result<(), String> {
+        for (i, &p) in self.ties.iter().enumerate() {
+            if p == 0 || p >= self.ranking.len() {
+                return Err(format!(
+                    "tie position {p} is not a ranked place after the first (1..{})",
+                    self.ranking.len()
+                ));
+            }
+            if self.ties[..i].contains(&p) {
+                return Err(format!("tie position {p} is listed twice"));
+            }
+        }
+        let orders: usize = self
+            .tiers()
+            .iter()
+            .map(|&(_, len)| (1..=len).product::<usize>())
+            .product();
+        if orders > MAX_TIED_ORDERS {
+            return Err(format!(
+                "ties stand for {orders} orders, more than {MAX_TIED_ORDERS}"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Every permutation of `items` (Heap's algorithm order is not needed: any order will do).
+fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
+    if items.len() <= 1 {
+        return vec![items.to_vec()];
+    }
+    let mut out = Vec::new();
+    for i in 0..items.len() {
+        let mut rest = items.to_vec();
+        let first = rest.remove(i);
+        for mut p in permutations(&rest) {
+            p.insert(0, first);
+            out.push(p);
+        }
+    }
+    out
 }

@@ -82,16 +82,18 @@ fn ln_add_exp(a: f64, b: f64) -> f64 {
 }
 
 /// ln P(answer | Θ) under the mixture (paper Eq. 2), for one answer.
+/// A tied answer sums over every order within its tiers.
 pub fn ln_mixture(params: &Params, features: &Features, answer: &Answer) -> f64 {
-    let items = answer.ordered_items();
     let factors = answer.factors();
     let mut terms = Vec::with_capacity(params.modes());
-    let mut rewards = vec![0.0; items.len()];
-    for m in 0..params.modes() {
-        for (r, &i) in rewards.iter_mut().zip(&items) {
-            *r = features.reward(i, params.omega(m));
+    for items in answer.orders() {
+        let mut rewards = vec![0.0; items.len()];
+        for m in 0..params.modes() {
+            for (r, &i) in rewards.iter_mut().zip(&items) {
+                *r = features.reward(i, params.omega(m));
+            }
+            terms.push(params.alpha[m].ln() + ln_plackett_luce(&rewards, factors));
         }
-        terms.push(params.alpha[m].ln() + ln_plackett_luce(&rewards, factors));
     }
     ln_sum_exp(&terms)
 }
@@ -120,15 +122,26 @@ impl Params {
         query: &[usize],
         rng: &mut R,
     ) -> Vec<usize> {
+        self.sample_answer(features, query, rng).1
+    }
+
+    /// [`Self::sample_ranking`] with the mode it answered from (the same draws).
+    pub fn sample_answer<R: Rng + ?Sized>(
+        &self,
+        features: &Features,
+        query: &[usize],
+        rng: &mut R,
+    ) -> (usize, Vec<usize>) {
         let mode = sample_index(&self.alpha, rng);
         let rewards: Vec<f64> = query
             .iter()
             .map(|&i| features.reward(i, self.omega(mode)))
             .collect();
-        sample_plackett_luce(&rewards, rng)
+        let ranking = sample_plackett_luce(&rewards, rng)
             .into_iter()
             .map(|p| query[p])
-            .collect()
+            .collect();
+        (mode, ranking)
     }
 }
 
@@ -147,14 +160,17 @@ pub(crate) fn sample_index<R: Rng + ?Sized>(weights: &[f64], rng: &mut R) -> usi
 
 /// Answers compiled for fast repeated likelihood evaluation (the Metropolis–Hastings hot loop):
 /// the feature rows of every answer, in likelihood order, stored feature-major so rewards are
-/// computed for all rows at once.
+/// computed for all rows at once. A tied answer is stored as one span per order within its
+/// tiers, its probability the sum over them.
 #[derive(Debug, Clone, Default)]
 pub struct LnLikelihood {
     d: usize,
     /// `columns[f][row]`: feature f of every stored row.
     columns: Vec<Vec<f64>>,
-    /// (first row, number of items, number of factors) per answer.
+    /// (first row, number of items, number of factors) per stored order.
     spans: Vec<(usize, usize, usize)>,
+    /// (first span, number of spans) per answer.
+    answers: Vec<(usize, usize)>,
 }
 
 /// Buffers for [`LnLikelihood::ln_likelihood_with`], reused across calls.
@@ -172,6 +188,7 @@ impl LnLikelihood {
             d: features.d(),
             columns: vec![Vec::new(); features.d()],
             spans: Vec::new(),
+            answers: Vec::new(),
         };
         for answer in answers {
             compiled.push(features, answer);
@@ -181,14 +198,18 @@ impl LnLikelihood {
 
     /// Adds one answer.
     pub fn push(&mut self, features: &Features, answer: &Answer) {
-        let items = answer.ordered_items();
-        let first = self.rows();
-        for &i in &items {
-            for (column, &x) in self.columns.iter_mut().zip(features.row(i)) {
-                column.push(x);
+        let first_span = self.spans.len();
+        let orders = answer.orders();
+        for items in &orders {
+            let first = self.rows();
+            for &i in items {
+                for (column, &x) in self.columns.iter_mut().zip(features.row(i)) {
+                    column.push(x);
+                }
             }
+            self.spans.push((first, items.len(), answer.factors()));
         }
-        self.spans.push((first, items.len(), answer.factors()));
+        self.answers.push((first_span, orders.len()));
     }
 
     fn rows(&self) -> usize {
@@ -202,12 +223,12 @@ impl LnLikelihood {
 
     /// Number of answers.
     pub fn len(&self) -> usize {
-        self.spans.len()
+        self.answers.len()
     }
 
     /// Whether there are no answers.
     pub fn is_empty(&self) -> bool {
-        self.spans.is_empty()
+        self.answers.is_empty()
     }
 
     /// Σ_t ln P(x_t | Q_t, Θ).
@@ -266,16 +287,23 @@ impl LnLikelihood {
         }
         let mut total = 0.0;
         let mut product = 1.0;
-        for t in 0..n_spans {
-            let p: f64 = params
-                .alpha
-                .iter()
-                .zip(&scratch.per_mode[t * modes..(t + 1) * modes])
-                .map(|(a, p)| a * p)
+        for (a, &(first, count)) in self.answers.iter().enumerate() {
+            let spans = first..first + count;
+            let p: f64 = spans
+                .clone()
+                .map(|t| {
+                    params
+                        .alpha
+                        .iter()
+                        .zip(&scratch.per_mode[t * modes..(t + 1) * modes])
+                        .map(|(a, p)| a * p)
+                        .sum::<f64>()
+                })
                 .sum();
             // A NaN or underflowing probability takes the exact path too.
-            if scratch.exact[t] || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
-                total += self.ln_answer_exact(params, t);
+            let exact = spans.clone().any(|t| scratch.exact[t]);
+            if exact || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
+                total += self.ln_answer_exact(params, a);
                 continue;
             }
             product *= p;
@@ -287,16 +315,17 @@ impl LnLikelihood {
         total + product.ln()
     }
 
-    /// ln P(x_t | Q_t, Θ) of answer `t` in log space, exact for any finite rewards.
-    fn ln_answer_exact(&self, params: &Params, t: usize) -> f64 {
-        let (first, k, factors) = self.spans[t];
-        let rows: Vec<Vec<f64>> = (first..first + k).map(|r| self.row(r)).collect();
-        let terms: Vec<f64> = (0..params.modes())
-            .map(|m| {
+    /// ln P(x_a | Q_a, Θ) of answer `a` in log space, exact for any finite rewards.
+    fn ln_answer_exact(&self, params: &Params, a: usize) -> f64 {
+        let (first_span, count) = self.answers[a];
+        let mut terms = Vec::with_capacity(count * params.modes());
+        for &(first, k, factors) in &self.spans[first_span..first_span + count] {
+            let rows: Vec<Vec<f64>> = (first..first + k).map(|r| self.row(r)).collect();
+            for m in 0..params.modes() {
                 let r: Vec<f64> = rows.iter().map(|row| dot(row, params.omega(m))).collect();
-                params.alpha[m].ln() + ln_plackett_luce(&r, factors)
-            })
-            .collect();
+                terms.push(params.alpha[m].ln() + ln_plackett_luce(&r, factors));
+            }
+        }
         ln_sum_exp(&terms)
     }
 
@@ -312,53 +341,68 @@ impl LnLikelihood {
         let d = self.d;
         grad_omega.fill(0.0);
         grad_logit.fill(0.0);
-        let mut ln_terms = vec![0.0; modes];
-        let mut grads = vec![0.0; modes * d];
+        // Per (order, mode) of one answer: ln α_m + ln PL and the gradient of ln PL in ω_m.
+        let mut ln_terms: Vec<f64> = Vec::new();
+        let mut grads: Vec<f64> = Vec::new();
         let mut rewards = Vec::new();
         let mut lse = Vec::new();
         let mut total = 0.0;
-        for &(first, k, factors) in &self.spans {
-            let block: Vec<f64> = (first..first + k).flat_map(|r| self.row(r)).collect();
-            let block = block.as_slice();
-            for m in 0..modes {
-                rewards.clear();
-                rewards.extend(block.chunks_exact(d).map(|row| dot(row, params.omega(m))));
-                // lse[i] = ln Σ_{j≥i} exp r_j, by a running log-sum-exp from the end.
-                lse.clear();
-                lse.resize(k, 0.0);
-                let mut acc = f64::NEG_INFINITY;
-                for i in (0..k).rev() {
-                    acc = ln_add_exp(acc, rewards[i]);
-                    lse[i] = acc;
-                }
-                let g = &mut grads[m * d..(m + 1) * d];
-                g.fill(0.0);
-                let mut ln_pl = 0.0;
-                for i in 0..factors.min(k.saturating_sub(1)) {
-                    ln_pl += rewards[i] - lse[i];
-                    for (gf, xf) in g.iter_mut().zip(&block[i * d..(i + 1) * d]) {
-                        *gf += xf;
+        for &(first_span, count) in &self.answers {
+            ln_terms.clear();
+            ln_terms.resize(count * modes, 0.0);
+            grads.clear();
+            grads.resize(count * modes * d, 0.0);
+            for (s, &(first, k, factors)) in self.spans[first_span..first_span + count]
+                .iter()
+                .enumerate()
+            {
+                let block: Vec<f64> = (first..first + k).flat_map(|r| self.row(r)).collect();
+                let block = block.as_slice();
+                for m in 0..modes {
+                    rewards.clear();
+                    rewards.extend(block.chunks_exact(d).map(|row| dot(row, params.omega(m))));
+                    // lse[i] = ln Σ_{j≥i} exp r_j, by a running log-sum-exp from the end.
+                    lse.clear();
+                    lse.resize(k, 0.0);
+                    let mut acc = f64::NEG_INFINITY;
+                    for i in (0..k).rev() {
+                        acc = ln_add_exp(acc, rewards[i]);
+                        lse[i] = acc;
                     }
-                    for (j, row) in block.chunks_exact(d).enumerate().skip(i) {
-                        let w = (rewards[j] - lse[i]).exp();
-                        for (gf, xf) in g.iter_mut().zip(row) {
-                            *gf -= w * xf;
+                    let cell = s * modes + m;
+                    let g = &mut grads[cell * d..(cell + 1) * d];
+                    let mut ln_pl = 0.0;
+                    for i in 0..factors.min(k.saturating_sub(1)) {
+                        ln_pl += rewards[i] - lse[i];
+                        for (gf, xf) in g.iter_mut().zip(&block[i * d..(i + 1) * d]) {
+                            *gf += xf;
+                        }
+                        for (j, row) in block.chunks_exact(d).enumerate().skip(i) {
+                            let w = (rewards[j] - lse[i]).exp();
+                            for (gf, xf) in g.iter_mut().zip(row) {
+                                *gf -= w * xf;
+                            }
                         }
                     }
+                    ln_terms[cell] = params.alpha[m].ln() + ln_pl;
                 }
-                ln_terms[m] = params.alpha[m].ln() + ln_pl;
             }
             let ln_p = ln_sum_exp(&ln_terms);
             total += ln_p;
-            for m in 0..modes {
-                let resp = (ln_terms[m] - ln_p).exp();
+            // Each (order, mode) contributes its gradient by its share of the probability.
+            for (cell, &term) in ln_terms.iter().enumerate() {
+                let m = cell % modes;
+                let resp = (term - ln_p).exp();
                 for (go, g) in grad_omega[m * d..(m + 1) * d]
                     .iter_mut()
-                    .zip(&grads[m * d..(m + 1) * d])
+                    .zip(&grads[cell * d..(cell + 1) * d])
                 {
                     *go += resp * g;
                 }
-                grad_logit[m] += resp - params.alpha[m];
+                grad_logit[m] += resp;
+            }
+            for m in 0..modes {
+                grad_logit[m] -= params.alpha[m];
             }
         }
         total
@@ -398,6 +442,7 @@ mod tests {
         let answer = Answer {
             query: vec![0, 1, 2],
             ranking: vec![0, 1, 2],
+            ties: Vec::new(),
         };
         let e = std::f64::consts::E;
         let p_up = (e / (e + 1.0 + 1.0 / e)) * (1.0 / (1.0 + 1.0 / e));
@@ -407,6 +452,115 @@ mod tests {
         assert!((got - expected).abs() < 1e-14);
         let compiled = LnLikelihood::new(&features, &[answer]);
         assert!((compiled.ln_likelihood(&params).exp() - expected).abs() < 1e-14);
+    }
+
+    /// Every permutation of `items`.
+    fn all_orders(items: &[usize]) -> Vec<Vec<usize>> {
+        if items.len() <= 1 {
+            return vec![items.to_vec()];
+        }
+        let mut out = Vec::new();
+        for i in 0..items.len() {
+            let mut rest = items.to_vec();
+            let first = rest.remove(i);
+            for mut p in all_orders(&rest) {
+                p.insert(0, first);
+                out.push(p);
+            }
+        }
+        out
+    }
+
+    /// A tied answer's probability is the sum of the Plackett–Luce probabilities of every full
+    /// ordering of the K items (all K! of them, by brute force) that keeps its tiers in order:
+    /// the compiled likelihood, its exact path and `ln_mixture` all agree with it.
+    #[test]
+    fn ties_sum_over_the_orders_within_their_tiers_brute_force() {
+        let mut rng = crate::rng::seeded(9);
+        let (n, d) = (6, 3);
+        let data: Vec<f64> = (0..n * d).map(|_| rng.gen_range(-1.5..1.5)).collect();
+        let features = Features::new(n, d, data);
+        let params = Params {
+            alpha: vec![0.4, 0.6],
+            omega: vec![1.0, -0.5, 0.3, -0.8, 0.9, 0.2],
+            d,
+        };
+        let query: Vec<usize> = (0..6).collect();
+        for (ranking, ties) in [
+            (vec![3, 1, 4, 0, 5, 2], vec![1]),       // 3 = 1, then strict
+            (vec![3, 1, 4, 0, 5, 2], vec![1, 2, 4]), // 3 = 1 = 4, 0 = 5, 2
+            (vec![5, 0, 1], vec![1, 2]),             // top-3, all tied, the rest unranked
+            (vec![2, 4, 1, 3, 0], vec![4]),          // the last explicit place tied
+        ] {
+            let answer = Answer {
+                query: query.clone(),
+                ranking: ranking.clone(),
+                ties: ties.clone(),
+            };
+            answer.check_ties().unwrap();
+            // Tier of each ranked item; unranked items come after every tier.
+            let tier_of = |item: usize| -> usize {
+                let pos = ranking.iter().position(|&r| r == item);
+                match pos {
+                    Some(p) => (0..=p).filter(|q| !ties.contains(q)).count() - 1,
+                    None => usize::MAX,
+                }
+            };
+            let ranked = ranking.len().min(query.len() - 1);
+            let mut expected = 0.0;
+            for order in all_orders(&query) {
+                // Consistent: the first `ranking.len()` places hold the ranked items in
+                // non-decreasing tier order; the unranked rest may come in any order (a top-k
+                // answer says nothing of them), so only the ranked prefix is scored.
+                let prefix = &order[..ranking.len()];
+                if prefix.iter().any(|&i| tier_of(i) == usize::MAX) {
+                    continue;
+                }
+                if prefix.windows(2).any(|w| tier_of(w[0]) > tier_of(w[1])) {
+                    continue;
+                }
+                // Count each ranked prefix once: the rest in one fixed (query) order.
+                let rest: Vec<usize> = order[ranking.len()..].to_vec();
+                let mut sorted_rest = rest.clone();
+                sorted_rest.sort_unstable();
+                if rest != sorted_rest {
+                    continue;
+                }
+                let p: f64 = (0..2)
+                    .map(|m| {
+                        let r: Vec<f64> = order
+                            .iter()
+                            .map(|&i| features.reward(i, params.omega(m)))
+                            .collect();
+                        params.alpha[m] * ln_plackett_luce(&r, ranked).exp()
+                    })
+                    .sum();
+                expected += p;
+            }
+            let got = ln_mixture(&params, &features, &answer).exp();
+            assert!(
+                (got - expected).abs() < 1e-12,
+                "{ranking:?} {ties:?}: {got} vs {expected}"
+            );
+            let compiled = LnLikelihood::new(&features, std::slice::from_ref(&answer));
+            let fast = compiled.ln_likelihood(&params).exp();
+            assert!(
+                (fast - expected).abs() < 1e-12,
+                "fast path {fast} vs {expected}"
+            );
+            let exact = compiled.ln_answer_exact(&params, 0).exp();
+            assert!(
+                (exact - expected).abs() < 1e-12,
+                "exact path {exact} vs {expected}"
+            );
+        }
+        // Bad tie positions are refused.
+        let bad = Answer {
+            query: query.clone(),
+            ranking: vec![1, 2],
+            ties: vec![2],
+        };
+        assert!(bad.check_ties().unwrap_err().contains("not a ranked place"));
     }
 
     #[test]
@@ -436,10 +590,18 @@ mod tests {
             Answer {
                 query: vec![0, 1, 2, 3],
                 ranking: vec![2, 0, 3, 1],
+                ties: Vec::new(),
             },
             Answer {
                 query: vec![1, 2, 3, 4],
                 ranking: vec![4, 1],
+                ties: Vec::new(),
+            },
+            // Tied: 2 and 0 equally good (a tier of two), then 3.
+            Answer {
+                query: vec![0, 1, 2, 3, 4],
+                ranking: vec![1, 2, 0, 3],
+                ties: vec![2],
             },
         ];
         let lik = LnLikelihood::new(&features, &answers);

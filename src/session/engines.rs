@@ -110,6 +110,7 @@ impl SessionEngines {
         Ok(Answer {
             query: record.items.iter().map(index).collect::<Result<_>>()?,
             ranking: record.ranking.iter().map(index).collect::<Result<_>>()?,
+            ties: record.ties.clone(),
         })
     }
 

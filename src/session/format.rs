@@ -7,7 +7,7 @@
 //!   "config": { "method": "ig", "study": false, "seed": 0, "engine": { … } },
 //!   "queries": [ { "index": 0, "role": "learn", "method": "random", "items": ["p3_r17", …],
 //!                  "instruction": { "text": "…", "probability": 0.6 }, "information": null,
-//!                  "ranking": ["p3_r17", …], "seconds": 12.5, "timestamp": "…" } ],
+//!                  "ranking": ["p3_r17", …], "ties": [2], "seconds": 12.5, "timestamp": "…" } ],
 //!   "study_result": null }
 //! ```
 
@@ -100,6 +100,9 @@ pub struct QueryRecord {
     /// Trajectory ids, best first: all K items; or the best k of them, the rest unranked
     /// (top-k); or none, for a query the annotator skipped ("can't tell").
     pub ranking: Vec<String>,
+    /// Positions in `ranking` tied with the one before (empty: a strict ranking).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ties: Vec<usize>,
     /// Seconds from showing the query to submitting the ranking.
     pub seconds: f64,
     /// When the ranking was submitted (RFC 3339).
@@ -258,6 +261,12 @@ impl SessionFile {
                         .into(),
                 ));
             }
+            let tied = crate::model::Answer {
+                query: Vec::new(),
+                ranking: vec![0; q.ranking.len()],
+                ties: q.ties.clone(),
+            };
+            tied.check_ties().map_err(|m| at(format!("ties: {m}")))?;
         }
         Ok(())
     }

@@ -17,6 +17,8 @@ pub enum Action {
     Skip,
     /// Take back the last pick within the query.
     Undo,
+    /// `=`: the next pick ties with the previous one (joins its tier).
+    Tie,
     /// Move the highlight up.
     Up,
     /// Move the highlight down.

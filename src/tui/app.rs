@@ -84,6 +84,10 @@ pub struct App {
     pub query: Option<Shown>,
     /// Rows picked so far, best first (positions in the query).
     pub picks: Vec<usize>,
+    /// Places in `picks` tied with the place before (`=`).
+    pub ties: Vec<usize>,
+    /// `=` was pressed: the next pick ties with the previous one.
+    pub tie_next: bool,
     /// The highlighted row.
     pub highlight: usize,
     /// `o` was pressed; a digit opens a row.
@@ -171,6 +175,8 @@ impl App {
                 .collect(),
             query: None,
             picks: Vec::new(),
+            ties: Vec::new(),
+            tie_next: false,
             highlight: 0,
             pending_open: false,
             help: false,
@@ -332,10 +338,29 @@ impl App {
                     return Effect::None;
                 }
                 self.picks.clear();
+                self.ties.clear();
+                self.tie_next = false;
                 self.submit()
             }
             Action::Undo => {
                 self.undo();
+                Effect::None
+            }
+            Action::Tie => {
+                if self.query.is_none() {
+                    return Effect::None;
+                }
+                if self.picks.is_empty() || self.complete() {
+                    self.status =
+                        Some("= ties the next pick with the previous one: pick one first".into());
+                } else {
+                    self.tie_next = !self.tie_next;
+                    self.status = Some(if self.tie_next {
+                        format!("the next pick ties with place {}", self.picks.len())
+                    } else {
+                        "no tie".into()
+                    });
+                }
                 Effect::None
             }
             Action::Up => {
@@ -381,6 +406,9 @@ impl App {
         if n >= k || self.picks.contains(&n) || self.complete() {
             return;
         }
+        if std::mem::take(&mut self.tie_next) && !self.picks.is_empty() {
+            self.ties.push(self.picks.len());
+        }
         self.picks.push(n);
         // The last place is implied once K − 1 are ranked.
         if self.picks.len() + 1 == k {
@@ -402,6 +430,9 @@ impl App {
         if let Some(row) = self.picks.pop() {
             self.highlight = row;
         }
+        let n = self.picks.len();
+        self.ties.retain(|&p| p < n);
+        self.tie_next = false;
     }
 
     fn submit(&mut self) -> Effect {
@@ -413,6 +444,7 @@ impl App {
         let answer = Answer {
             query: items.clone(),
             ranking: self.picks.iter().map(|&p| items[p]).collect(),
+            ties: self.ties.clone(),
         };
         Effect::Submit(Submission {
             index: q.step.index,
@@ -431,6 +463,8 @@ impl App {
         self.answers += 1;
         let (picked, rows) = (self.picks.len(), self.rows_of_last);
         self.picks.clear();
+        self.ties.clear();
+        self.tie_next = false;
         self.highlight = 0;
         self.generation = generation;
         self.worker = WorkerState::Busy(Stage::Sampling);
@@ -540,6 +574,8 @@ impl App {
             shown_at: now,
         });
         self.picks.clear();
+        self.ties.clear();
+        self.tie_next = false;
         self.highlight = 0;
     }
 

@@ -67,6 +67,12 @@ pub const KEYMAP: &[Binding] = &[
         hint: Some("submit"),
     },
     Binding {
+        keys: &[Keys::Char('=')],
+        does: Does::Fixed(Action::Tie),
+        help: "the next pick is as good as the previous one (a tie: joins its tier)",
+        hint: Some("tie"),
+    },
+    Binding {
         keys: &[Keys::Char('t')],
         does: Does::Fixed(Action::SubmitTop),
         help: "submit the picks so far as the best ones, in order; the rest stay unranked",

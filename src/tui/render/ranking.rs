@@ -18,8 +18,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|place| match app.picks.get(place) {
             Some(&row) => {
                 let implied = app.complete() && place + 1 == k;
+                // A tied place shows `=` where its number would be: as good as the one above.
+                let number = if app.ties.contains(&place) {
+                    "=  ".to_string()
+                } else {
+                    format!("{}. ", place + 1)
+                };
                 Line::from(vec![
-                    Span::raw(format!("{}. ", place + 1)),
+                    Span::raw(number),
                     Span::styled(format!("[{}] ", row + 1), KEY),
                     Span::raw(crate::text::escape_control(&q.ids[row]).into_owned()),
                     Span::styled(if implied { " (implied)" } else { "" }, DIM),
@@ -30,6 +36,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .collect();
     if app.complete() {
         lines.push(Line::styled("Enter submits · u undoes", GOOD));
+    } else if app.tie_next {
+        lines.push(Line::styled(
+            format!("= next pick ties with place {}", app.picks.len()),
+            GOOD,
+        ));
     }
     // Keep the newest pick visible when the panel is short.
     let h = inner.height as usize;

@@ -78,8 +78,8 @@ fn status_line(app: &App) -> Line<'static> {
 }
 
 /// Footer hints dropped first when the line is too narrow; rank, submit, help and quit stay.
-const DROPPED_FIRST: [&str; 8] = [
-    "play", "move", "sync", "compare", "undo", "open", "top-k", "skip",
+const DROPPED_FIRST: [&str; 9] = [
+    "play", "tie", "move", "sync", "compare", "undo", "open", "top-k", "skip",
 ];
 
 /// The footer; `preview` says whether the motion preview is on screen (else `p` is not hinted).
