@@ -244,8 +244,8 @@ fn em(groups: &[Group], start: Params, prior: &Prior, iterations: usize) -> (Par
             .collect();
         let denominator = groups.len() as f64 + modes as f64 * (c - 1.0);
         let mut next = params.clone();
-        for m in 0..modes {
-            next.alpha[m] = ((totals[m] + c - 1.0) / denominator).max(1e-6);
+        for (a, total) in next.alpha.iter_mut().zip(&totals) {
+            *a = ((total + c - 1.0) / denominator).max(1e-6);
         }
         let norm: f64 = next.alpha.iter().sum();
         next.alpha.iter_mut().for_each(|a| *a /= norm);

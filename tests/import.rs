@@ -929,3 +929,119 @@ fn writes_a_large_lerobot_dataset_for_timing() {
     .unwrap();
     write_parquet(&dir.join("meta/episodes/chunk-000/file-000.parquet"), &meta);
 }
+
+/// A user's own columns (a CSV keyed by id) join the features from motion; a missing id is named.
+#[test]
+fn extra_columns_join_by_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    lerobot_v3(&src, Spoil::default());
+    let set_dir = dir.path().join("pick");
+    import("lerobot", &src, &set_dir, &[]).success();
+    std::fs::write(
+        dir.path().join("labels.csv"),
+        "id,success,smoothness rating\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n",
+    )
+    .unwrap();
+    let spec = dir.path().join("spec.toml");
+    std::fs::write(
+        &spec,
+        "extra_columns = \"labels.csv\"\n\n[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(&spec)
+        .assert()
+        .success();
+    let set = dataset::load(&set_dir.to_string_lossy()).unwrap();
+    assert_eq!(
+        set.feature_names,
+        ["duration", "success", "smoothness rating"]
+    );
+    assert_eq!(set.trajectories[2].features[1..], [1.0, 5.0]);
+    // An id without a row is refused, naming the CSV and the trajectory.
+    std::fs::write(
+        dir.path().join("labels.csv"),
+        "id,success,smoothness rating\n0,1,4\n1,0,2\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(&spec)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("trajectory `2`"))
+        .stderr(predicates::str::contains("labels.csv"));
+}
+
+/// `simulate` and `experiment` need nothing special for an imported set; a trajectory whose
+/// motion links its own Rerun recording opens that file as it is.
+#[test]
+fn imported_sets_simulate_and_linked_recordings_open_as_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("maze_src");
+    minari(&src, false, false);
+    let set_dir = dir.path().join("maze");
+    import("minari", &src, &set_dir, &[]).success();
+    mixrank()
+        .args(["simulate", "--dataset"])
+        .arg(&set_dir)
+        .args([
+            "--runs",
+            "2",
+            "--queries",
+            "3",
+            "--eval-queries",
+            "3",
+            "--methods",
+            "ig,random",
+        ])
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("paired t-test"));
+
+    // Link an existing recording to trajectory 4 in the motion file (plain JSON, as a user
+    // might write it by hand).
+    let motion_path = set_dir.join("motion.json.gz");
+    let text = {
+        use std::io::Read;
+        let mut s = String::new();
+        flate2::read::GzDecoder::new(std::fs::File::open(&motion_path).unwrap())
+            .read_to_string(&mut s)
+            .unwrap();
+        s
+    };
+    let mut motion: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let own = set_dir.join("own.rrd");
+    std::fs::write(&own, b"a recording made elsewhere").unwrap();
+    motion["trajectories"]["4"]["rrd"] = json!("own.rrd");
+    std::fs::write(set_dir.join("motion.json"), motion.to_string()).unwrap();
+    std::fs::remove_file(&motion_path).unwrap();
+    let manifest_path = set_dir.join("manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest_path).unwrap()).unwrap();
+    manifest["motion"] = json!("motion.json");
+    std::fs::write(&manifest_path, manifest.to_string()).unwrap();
+    let set = Arc::new(dataset::load(&set_dir.to_string_lossy()).unwrap());
+    let rec = Recorder::new(set, Some(dir.path().join("cache"))).unwrap();
+    let linked = rec.record_trajectory("4").unwrap();
+    assert_eq!(linked.path, own);
+    assert!(linked.note.unwrap().contains("opened as it is"));
+    // The others are made from their motion; a missing linked file is named on load.
+    assert_ne!(rec.record_trajectory("3").unwrap().path, own);
+    std::fs::remove_file(&own).unwrap();
+    let err = dataset::load(&set_dir.to_string_lossy())
+        .unwrap()
+        .motion()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("motion.json") && err.contains("`4`") && err.contains("own.rrd"),
+        "{err}"
+    );
+}

@@ -401,8 +401,8 @@ impl LnLikelihood {
                 }
                 grad_logit[m] += resp;
             }
-            for m in 0..modes {
-                grad_logit[m] -= params.alpha[m];
+            for (g, a) in grad_logit.iter_mut().zip(&params.alpha) {
+                *g -= a;
             }
         }
         total
