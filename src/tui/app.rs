@@ -213,9 +213,14 @@ impl App {
 
     /// The highlighted row's motion preview, where the set has motion.
     pub fn preview(&self) -> Option<crate::tui::preview::Preview> {
+        self.preview_of(self.highlight)
+    }
+
+    /// Row `row`'s motion preview, where the set has motion.
+    pub fn preview_of(&self, row: usize) -> Option<crate::tui::preview::Preview> {
         let set = self.motion.as_ref().as_ref()?;
         let q = self.query.as_ref()?;
-        let id = q.ids.get(self.highlight)?;
+        let id = q.ids.get(row)?;
         Some(crate::tui::preview::preview(set.get(id)?, set))
     }
 

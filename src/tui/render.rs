@@ -30,6 +30,10 @@ pub const WIDE: u16 = 100;
 pub const PREVIEW_WIDTH: u16 = 120;
 /// See [`PREVIEW_WIDTH`].
 pub const PREVIEW_HEIGHT: u16 = 8;
+/// From this size on, every row's motion is drawn small in a strip above the bottom panels.
+pub const STRIP_SIZE: (u16, u16) = (180, 50);
+/// The strip's height.
+const STRIP_HEIGHT: u16 = 12;
 
 pub(crate) const TITLE: Style = Style::new().fg(Color::Cyan).add_modifier(Modifier::BOLD);
 pub(crate) const DIM: Style = Style::new().fg(Color::DarkGray);
@@ -153,6 +157,19 @@ impl App {
             items::render(self, rows, buf);
             items::render_detail_lines(self, detail, buf);
             rows
+        };
+        let bottom = if self.has_motion()
+            && area.width >= STRIP_SIZE.0
+            && area.height >= STRIP_SIZE.1
+            && bottom.height >= STRIP_HEIGHT + PREVIEW_HEIGHT
+        {
+            let [strip, rest] =
+                Layout::vertical([Constraint::Length(STRIP_HEIGHT), Constraint::Min(0)])
+                    .areas(bottom);
+            preview::render_strip(self, strip, buf);
+            rest
+        } else {
+            bottom
         };
         let preview_shown =
             self.has_motion() && area.width >= PREVIEW_WIDTH && bottom.height >= PREVIEW_HEIGHT;

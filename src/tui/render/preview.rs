@@ -49,6 +49,36 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
 }
 
+/// Every row's motion, small, side by side (large screens): each row's first projection with
+/// its number and id, the highlighted one's title in colour.
+pub(super) fn render_strip(app: &App, area: Rect, buf: &mut Buffer) {
+    let Some(q) = &app.query else { return };
+    let k = q.ids.len().max(1) as u32;
+    let cells = Layout::horizontal(vec![Constraint::Ratio(1, k); k as usize]).split(area);
+    for (row, cell) in cells.iter().enumerate().take(q.ids.len()) {
+        let style = if row == app.highlight {
+            super::HIGHLIGHT
+        } else {
+            TITLE
+        };
+        let title = format!(
+            " [{}] {} ",
+            row + 1,
+            crate::text::escape_control(&q.ids[row])
+        );
+        let block =
+            Block::bordered().title(Span::styled(cut(&title, cell.width as usize - 2), style));
+        let inner = block.inner(*cell);
+        block.render(*cell, buf);
+        if let Some(p) = app.preview_of(row) {
+            if let Some(first) = p.projections.first() {
+                let frame = p.frame_at(p.duration());
+                draw(first, frame, inner, buf);
+            }
+        }
+    }
+}
+
 /// One projection: its title on the first line, the drawing below.
 fn draw(p: &Projection, frame: usize, area: Rect, buf: &mut Buffer) {
     if area.height < 3 {
