@@ -534,9 +534,18 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
     assert!(!out.join("keep.txt").exists());
 }
 
+/// h5py's boolean type: an enum over int8.
+fn h5py_bool() -> hdf5_pure::Datatype {
+    hdf5_pure::EnumTypeBuilder::with_base(hdf5_pure::make_i8_type())
+        .value("FALSE", 0)
+        .value("TRUE", 1)
+        .build()
+        .unwrap()
+}
+
 /// A Minari dataset as its HDF5 storage writes it: `episode_N` groups (12 of them, so name
 /// order differs from number order), N + 1 observations, chunked resizable datasets, booleans
-/// as bytes, an `infos` group whose reset row holds NaN, and `metadata.json` beside it.
+/// as h5py's int8 enum, an `infos` group whose reset row holds NaN, and `metadata.json` beside it.
 fn minari(dir: &Path, dict_obs: bool, ragged: bool) -> PathBuf {
     let data = dir.join("data");
     std::fs::create_dir_all(&data).unwrap();
@@ -584,13 +593,14 @@ fn minari(dir: &Path, dict_obs: bool, ragged: bool) -> PathBuf {
             .with_f64_data(&rewards)
             .with_chunks(&[4])
             .with_maxshape(&[Unlimited]);
+        // Booleans as h5py writes numpy bools: an enum over int8, FALSE = 0, TRUE = 1.
         let done: Vec<u8> = (0..n).map(|k| u8::from(k + 1 == n)).collect();
         g.create_dataset("terminations")
-            .with_u8_data(&done)
+            .with_enum_u8_data(h5py_bool(), &done)
             .with_chunks(&[4])
             .with_maxshape(&[Unlimited]);
         g.create_dataset("truncations")
-            .with_u8_data(&vec![0; n])
+            .with_enum_u8_data(h5py_bool(), &vec![0; n])
             .with_chunks(&[4])
             .with_maxshape(&[Unlimited]);
         let mut infos = g.create_group("infos");
