@@ -761,6 +761,15 @@ fn features_command(args: FeaturesArgs) -> Result<()> {
         }
         None => {
             dataset::bundle::write_table(&args.dataset, &table)?;
+            // The set's own spec is the one its table came from.
+            let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
+            let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
+            if !same {
+                let spec = dataset::feature_spec::FeatureSpec::read(&spec_path)?;
+                let spec_dir = spec_path.parent().unwrap_or(std::path::Path::new("."));
+                let settled = spec.settle_into(spec_dir, &args.dataset)?;
+                write_atomic(&own, settled.to_toml()?.as_bytes())?;
+            }
             eprintln!(
                 "updated {} ({} trajectories, {} features from {})",
                 args.dataset.display(),

@@ -235,13 +235,16 @@ pub fn write_set(
             scene: Scene::default(),
             trajectories: motions,
         }),
-        spec: Some(spec.clone()),
+        spec: None,
     };
 
     // Write beside `out`, check by loading it back, then rename into place.
     let tmp = parent.join(format!(".{name}.import-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let result = (|| {
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
+        let settled = spec.settle_into(&spec_dir, &tmp)?;
+        crate::fsutil::write_atomic(&tmp.join(SPEC_FILE), settled.to_toml()?.as_bytes())?;
         bundle::write(&tmp, &generated)?;
         let back = crate::dataset::load(&tmp.to_string_lossy())?;
         back.motion()?;

@@ -972,6 +972,18 @@ fn extra_columns_join_by_id() {
         ["duration", "success", "smoothness rating"]
     );
     assert_eq!(set.trajectories[2].features[1..], [1.0, 5.0]);
+    // The set keeps the spec its table came from, with its CSV beside it: its own spec
+    // recomputes the same table.
+    assert!(set_dir.join("labels.csv").is_file());
+    let own = std::fs::read_to_string(set_dir.join("features.toml")).unwrap();
+    assert!(own.contains("extra_columns = \"labels.csv\""), "{own}");
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .assert()
+        .success();
+    let again = dataset::load(&set_dir.to_string_lossy()).unwrap();
+    assert_eq!(again.trajectories, set.trajectories);
     // An id without a row is refused, naming the CSV and the trajectory.
     std::fs::write(
         dir.path().join("labels.csv"),

@@ -277,6 +277,27 @@ impl FeatureSpec {
         Ok(row)
     }
 
+    /// This spec as it is kept in the set folder `set_dir`: its extra-columns CSV (relative to
+    /// `spec_dir`) copied beside it, so the set's own `features.toml` recomputes the same table.
+    pub fn settle_into(&self, spec_dir: &Path, set_dir: &Path) -> Result<FeatureSpec> {
+        let mut settled = self.clone();
+        if let Some(extra) = &self.extra_columns {
+            let from = super::generic::media_path(spec_dir, extra);
+            let name = from
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .ok_or_else(|| Error::data(&from, "extra_columns must name a file"))?;
+            let to = set_dir.join(&name);
+            let same = std::fs::canonicalize(&from).ok() == std::fs::canonicalize(&to).ok();
+            if !same {
+                let bytes = std::fs::read(&from).map_err(|e| Error::io(&from, "cannot read", e))?;
+                crate::fsutil::write_atomic(&to, &bytes)?;
+            }
+            settled.extra_columns = Some(name);
+        }
+        Ok(settled)
+    }
+
     /// The series a spec reads, so an importer can refuse NaN only where it matters.
     pub fn sources(&self) -> Vec<&str> {
         self.features
