@@ -207,6 +207,23 @@ impl Recorder {
             // The content hash covers ids and features only; the motion file matters too.
             let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
             h.update(Sha256::digest(&bytes));
+            // Linked videos are embedded: a changed file (size or time) makes new recordings.
+            if let Some(MotionSet::Generic { trajectories, .. }) = &motion {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                for v in trajectories.values().flat_map(|m| &m.videos) {
+                    let file = crate::dataset::generic::media_path(dir, &v.path);
+                    if let Ok(meta) = std::fs::metadata(&file) {
+                        h.update(file.to_string_lossy().as_bytes());
+                        h.update(meta.len().to_le_bytes());
+                        let modified = meta
+                            .modified()
+                            .ok()
+                            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                            .map_or(0, |d| d.as_nanos());
+                        h.update(modified.to_le_bytes());
+                    }
+                }
+            }
         }
         let key = format!("{:x}", h.finalize());
         Ok(Recorder {
