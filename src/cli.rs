@@ -199,7 +199,7 @@ pub enum ImportFormat {
 /// `mixrank features`.
 #[derive(Debug, Args)]
 pub struct FeaturesArgs {
-    /// A set folder with generic motion.
+    /// A set folder with generic motion (or a bundled set's name).
     #[arg(long)]
     pub dataset: PathBuf,
     /// The feature spec (default: the set's own features.toml).

@@ -729,7 +729,12 @@ fn fit_command(args: FitArgs) -> Result<()> {
     Ok(())
 }
 
-fn features_command(args: FeaturesArgs) -> Result<()> {
+fn features_command(mut args: FeaturesArgs) -> Result<()> {
+    // A bundled set may be named like everywhere else (`--dataset reach`).
+    let bundled = dataset::bundled_dir().join(&args.dataset);
+    if !args.dataset.exists() && args.dataset.components().count() == 1 && bundled.is_dir() {
+        args.dataset = bundled;
+    }
     let spec_path = args
         .spec
         .clone()

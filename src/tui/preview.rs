@@ -20,6 +20,9 @@ pub struct Projection {
     pub scenery: Vec<Vec<(f64, f64)>>,
     /// The moving point, one position per frame.
     pub path: Vec<(f64, f64)>,
+    /// The body's outline per frame, where the kind has one (the lander's hull): drawn at the
+    /// frame shown instead of a marker, so the final pose shows.
+    pub body: Vec<Vec<(f64, f64)>>,
 }
 
 /// A trajectory's preview: its views and the time of each frame, from 0.
@@ -104,6 +107,16 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
                 ]);
             }
             let [lo, hi] = crate::viz::lunar::bounds();
+            // The hull comes in screen space (y down): flipped back to the world's y up.
+            let h = crate::sim::lunar_lander::env::H;
+            let body = (0..m.x.len())
+                .map(|k| {
+                    crate::viz::lunar::hull(m.x[k], m.y[k], m.angle[k])
+                        .into_iter()
+                        .map(|p| (f64::from(p[0]), h - f64::from(p[1])))
+                        .collect()
+                })
+                .collect();
             Preview {
                 projections: vec![Projection {
                     title: "screen".into(),
@@ -111,6 +124,7 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
                     y: [f64::from(lo[1]), f64::from(hi[1])],
                     scenery,
                     path: m.x.iter().copied().zip(m.y.iter().copied()).collect(),
+                    body,
                 }],
                 times: (0..m.x.len()).map(|k| k as f64 / m.rate_hz).collect(),
             }
@@ -138,6 +152,7 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
                     y,
                     scenery,
                     path,
+                    body: Vec::new(),
                 }
             };
             Preview {
@@ -194,6 +209,7 @@ fn generic(m: &GenericMotion, scene: &Scene) -> Preview {
                 y,
                 scenery: Vec::new(),
                 path,
+                body: Vec::new(),
             }],
             times,
         };
@@ -226,6 +242,7 @@ fn generic(m: &GenericMotion, scene: &Scene) -> Preview {
                 y,
                 scenery,
                 path,
+                body: Vec::new(),
             }
         })
         .collect();

@@ -1,6 +1,6 @@
 //! The highlighted row's motion in braille ([`crate::tui::preview`]): each projection of its
-//! scene in grey, its path in the row's colour, and a marker where it ends, or, while `p`
-//! plays it, where it is at that moment (real speed, looping).
+//! scene in grey, its path in cyan, and the body (the lander's hull) or a marker where it ends,
+//! or, while `p` plays it, where it is at that moment (real speed, looping).
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -114,12 +114,26 @@ fn draw(p: &Projection, frame: usize, area: Rect, buf: &mut Buffer) {
                 ));
             }
             ctx.layer();
-            if let Some(&(x, y)) = shown.last() {
-                ctx.print(
-                    x,
-                    y,
-                    Span::styled("●", ratatui::style::Style::new().fg(Color::Yellow)),
-                );
+            match p.body.get(frame) {
+                // The body at the frame shown: the final pose when nothing plays.
+                Some(outline) => {
+                    for w in outline.windows(2) {
+                        ctx.draw(&CanvasLine::new(
+                            w[0].0,
+                            w[0].1,
+                            w[1].0,
+                            w[1].1,
+                            Color::Yellow,
+                        ));
+                    }
+                }
+                None => {
+                    if let Some(&(x, y)) = shown.last() {
+                        let marker =
+                            Span::styled("●", ratatui::style::Style::new().fg(Color::Yellow));
+                        ctx.print(x, y, marker);
+                    }
+                }
             }
             if shown.len() == 1 {
                 ctx.draw(&Points {
