@@ -17,6 +17,16 @@ fn mixrank() -> Command {
 
 /// Writes one session file per simulated annotator, as `annotate` stores its answers.
 fn write_sessions(dir: &Path, set_name: &str, annotators: &[Vec<Answer>]) -> Vec<PathBuf> {
+    write_sessions_as(dir, set_name, annotators, false)
+}
+
+/// [`write_sessions`], as study sessions when `study` (their queries in the study's roles).
+fn write_sessions_as(
+    dir: &Path,
+    set_name: &str,
+    annotators: &[Vec<Answer>],
+    study: bool,
+) -> Vec<PathBuf> {
     let set = dataset::load(set_name).unwrap();
     annotators
         .iter()
@@ -25,7 +35,7 @@ fn write_sessions(dir: &Path, set_name: &str, annotators: &[Vec<Answer>]) -> Vec
             let path = dir.join(format!("annotator_{a:02}.json"));
             let config = SessionConfig {
                 method: Method::Random,
-                study: false,
+                study,
                 seed: a as u64,
                 engine: EngineConfig::default(),
             };
@@ -35,7 +45,12 @@ fn write_sessions(dir: &Path, set_name: &str, annotators: &[Vec<Answer>]) -> Vec
                 store
                     .record(QueryRecord {
                         index,
-                        role: Role::Learn,
+                        // A study session's roles follow the protocol's seeded schedule.
+                        role: if study {
+                            mixrank::session::protocol::schedule(a as u64)[index]
+                        } else {
+                            Role::Learn
+                        },
                         method: Method::Random,
                         items: answer.query.iter().map(id).collect(),
                         instruction: None,
@@ -113,6 +128,33 @@ fn fit_assigns_session_files_to_their_modes() {
         .args(&paths[..4])
         .assert()
         .success();
+}
+
+/// Study sessions (`annotate --study`) pool the same way: every ranking they hold, whatever its
+/// role, is the annotator's.
+#[test]
+fn study_sessions_are_pooled_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, answers, modes) = twelve_annotators(3);
+    let paths = write_sessions_as(dir.path(), "lunar_lander", &answers, true);
+    let out = dir.path().join("pooled.json");
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .args(&paths)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("180 rankings"));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let assigned: Vec<usize> = doc["sessions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| usize::from(s["responsibilities"][1].as_f64() > s["responsibilities"][0].as_f64()))
+        .collect();
+    assert!(assignment_accuracy(&assigned, &modes, 2) >= 11.0 / 12.0);
 }
 
 #[test]
