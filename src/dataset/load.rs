@@ -177,6 +177,9 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
             ids: Default::default(),
         }
     };
+    // The text is parsed: free it before validating, whose id set would otherwise sit on top of
+    // both (a million-row CSV is 76 MB of text).
+    drop(text);
     validate(&dataset, path)?;
     Ok(dataset)
 }
