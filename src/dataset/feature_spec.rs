@@ -229,7 +229,7 @@ impl FeatureSpec {
         Ok(())
     }
 
-    /// The column names: the features', then the extra columns' (read from `spec_dir`).
+    /// The column names: the features', then the extra columns' (as [`Self::extra`] read them).
     pub fn names(&self, extra: Option<&ExtraColumns>) -> Vec<String> {
         let mut names: Vec<String> = self.features.iter().map(|f| f.name.clone()).collect();
         if let Some(x) = extra {
