@@ -19,6 +19,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
 
+use crate::model::features::permutations;
 use crate::model::{ln_sum_exp, Answer, Features, LnLikelihood, Params, Prior};
 use crate::{Error, Result};
 
@@ -384,7 +385,7 @@ pub fn assignment_accuracy(assigned: &[usize], truth: &[usize], modes: usize) ->
         return 1.0;
     }
     let mut best = 0;
-    for perm in permutations(modes) {
+    for perm in permutations(&(0..modes).collect::<Vec<_>>()) {
         let right = assigned
             .iter()
             .zip(truth)
@@ -393,21 +394,6 @@ pub fn assignment_accuracy(assigned: &[usize], truth: &[usize], modes: usize) ->
         best = best.max(right);
     }
     best as f64 / truth.len() as f64
-}
-
-fn permutations(n: usize) -> Vec<Vec<usize>> {
-    if n == 0 {
-        return vec![Vec::new()];
-    }
-    let mut out = Vec::new();
-    for p in permutations(n - 1) {
-        for i in 0..=p.len() {
-            let mut q = p.clone();
-            q.insert(i, n - 1);
-            out.push(q);
-        }
-    }
-    out
 }
 
 /// Draws a random truth for [`simulated_annotators`]: `modes` reward vectors from the prior,
@@ -432,7 +418,7 @@ mod tests {
 
     #[test]
     fn permutations_cover_every_order_once() {
-        let p = permutations(3);
+        let p = permutations(&[0, 1, 2]);
         assert_eq!(p.len(), 6);
         let mut sorted = p.clone();
         sorted.sort();

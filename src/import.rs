@@ -18,7 +18,7 @@ use serde_json::{Map, Value};
 
 use crate::dataset::bundle::{self, Generated};
 use crate::dataset::feature_spec::{self, FeatureSpec, SPEC_FILE};
-use crate::dataset::generic::{GenericMotion, Scene, Series};
+use crate::dataset::generic::{GenericMotion, Scene};
 use crate::dataset::{Dataset, Instruction, MotionSet, Trajectory};
 use crate::{Error, Result};
 
@@ -189,10 +189,7 @@ pub fn write_set(
             .map_err(|m| Error::data(&imported.source, format!("episode `{}`: {m}", episode.id)))?;
         // The replay file holds finite numbers only (JSON has no NaN).
         episode.motion.series.retain(|series, s| {
-            let finite = match s {
-                Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
-                Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
-            };
+            let finite = s.all_finite();
             if !finite {
                 *dropped_series.entry(series.clone()).or_default() += 1;
             }
@@ -280,11 +277,7 @@ fn lenient_non_finite(imported: &Imported) -> Vec<String> {
                 .lenient
                 .iter()
                 .any(|p| name == p || name.starts_with(&format!("{p}/")));
-            let finite = match s {
-                Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
-                Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
-            };
-            if lenient && !finite && !out.contains(name) {
+            if lenient && !s.all_finite() && !out.contains(name) {
                 out.push(name.clone());
             }
         }

@@ -6,7 +6,7 @@
 //! log space with log-sum-exp, so it stays finite for any finite input.
 
 mod fast_exp;
-mod features;
+pub(crate) mod features;
 mod params;
 mod plackett_luce;
 

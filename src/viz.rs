@@ -654,13 +654,6 @@ impl Recorder {
         fetch_bounds: [[f32; 3]; 2],
     ) -> (Blueprint, Vec<ViewProperty>) {
         let mut properties: Vec<ViewProperty> = Vec::new();
-        let mut with_property =
-            |view: ContainerLike, name: &str, property: Box<dyn rerun::AsComponents>| {
-                if let ContainerLike::View(v) = &view {
-                    properties.push((format!("{}/{name}", v.blueprint_path()), property));
-                }
-                view
-            };
         let is_lunar = matches!(self.motion, Some(MotionSet::LunarLander { .. }));
         let is_fetch = matches!(self.motion, Some(MotionSet::Fetch { .. }));
         // Recordings of one set and kind share an application id and so one layout in the
@@ -684,10 +677,20 @@ impl Recorder {
                             y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
                         });
                         let view = Spatial2DView::new(title(i)).with_origin(origin).into();
-                        with_property(view, "VisualBounds2D", Box::new(bounds))
+                        with_view_property(
+                            &mut properties,
+                            view,
+                            "VisualBounds2D",
+                            Box::new(bounds),
+                        )
                     } else {
                         let view = Spatial3DView::new(title(i)).with_origin(origin).into();
-                        with_property(view, "EyeControls3D", Box::new(fetch::eye(fetch_bounds)))
+                        with_view_property(
+                            &mut properties,
+                            view,
+                            "EyeControls3D",
+                            Box::new(fetch::eye(fetch_bounds)),
+                        )
                     }
                 })
                 .collect()
@@ -724,7 +727,7 @@ impl Recorder {
                         .with_contents(contents)
                         .into();
                     let hidden = PlotLegend::new().with_visible(false);
-                    with_property(view, "PlotLegend", Box::new(hidden))
+                    with_view_property(&mut properties, view, "PlotLegend", Box::new(hidden))
                 })
                 .collect();
             rows.push(Horizontal::new(views).into());
@@ -805,34 +808,34 @@ impl Recorder {
                 .unwrap_or_default();
             match space {
                 generic::Space::ThreeD => {
-                    let view: ContainerLike = Spatial3DView::new(title(i))
+                    let view = Spatial3DView::new(title(i))
                         .with_origin(origin.clone())
                         .with_contents(spatial_contents)
                         .into();
-                    if let ContainerLike::View(v) = &view {
-                        properties.push((
-                            format!("{}/EyeControls3D", v.blueprint_path()),
-                            Box::new(generic_eye(bounds)),
-                        ));
-                    }
-                    scenes.push(view);
+                    let eye = Box::new(generic_eye(bounds));
+                    scenes.push(with_view_property(
+                        &mut properties,
+                        view,
+                        "EyeControls3D",
+                        eye,
+                    ));
                 }
                 generic::Space::TwoD => {
                     let [lo, hi] = bounds;
-                    let view: ContainerLike = Spatial2DView::new(title(i))
+                    let view = Spatial2DView::new(title(i))
                         .with_origin(origin.clone())
                         .with_contents(spatial_contents)
                         .into();
-                    if let ContainerLike::View(v) = &view {
-                        properties.push((
-                            format!("{}/VisualBounds2D", v.blueprint_path()),
-                            Box::new(VisualBounds2D::new(Range2D {
-                                x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
-                                y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
-                            })),
-                        ));
-                    }
-                    scenes.push(view);
+                    let bounds = Box::new(VisualBounds2D::new(Range2D {
+                        x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
+                        y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
+                    }));
+                    scenes.push(with_view_property(
+                        &mut properties,
+                        view,
+                        "VisualBounds2D",
+                        bounds,
+                    ));
                 }
                 generic::Space::None => {}
             }
@@ -891,13 +894,7 @@ impl Recorder {
                         PlotLegend::new()
                             .with_corner(rerun::blueprint::components::Corner2D::RightTop)
                     };
-                    if let ContainerLike::View(v) = &view {
-                        properties.push((
-                            format!("{}/PlotLegend", v.blueprint_path()),
-                            Box::new(legend),
-                        ));
-                    }
-                    view
+                    with_view_property(&mut properties, view, "PlotLegend", Box::new(legend))
                 })
                 .collect();
             rows.push(Horizontal::new(views).into());
@@ -992,6 +989,19 @@ fn generic_eye(
 
 /// A view setting the layout API does not offer: its blueprint entity and its archetype.
 type ViewProperty = (String, Box<dyn rerun::AsComponents>);
+
+/// Records `property` (archetype `name`) for `view`, if it is a view, and hands the view back.
+fn with_view_property(
+    properties: &mut Vec<ViewProperty>,
+    view: ContainerLike,
+    name: &str,
+    property: Box<dyn rerun::AsComponents>,
+) -> ContainerLike {
+    if let ContainerLike::View(v) = &view {
+        properties.push((format!("{}/{name}", v.blueprint_path()), property));
+    }
+    view
+}
 
 /// Sends `blueprint` with `properties` logged into the same blueprint, then activates it. The
 /// SDK's `Blueprint::send` builds and activates in one go, so it writes into a stream of our own

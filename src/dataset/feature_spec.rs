@@ -122,6 +122,23 @@ pub struct FeatureDef {
     pub within: Option<f64>,
 }
 
+impl FeatureDef {
+    /// A column by `reducer` of `of` (none for `duration`), every option unset.
+    pub fn new(name: impl Into<String>, reducer: Reducer, of: Option<&str>) -> FeatureDef {
+        FeatureDef {
+            name: name.into(),
+            reducer,
+            of: of.map(str::to_string),
+            dim: None,
+            dims: None,
+            point: None,
+            below: None,
+            above: None,
+            within: None,
+        }
+    }
+}
+
 /// A feature spec: the columns, and optional extra columns from a CSV keyed by id.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -640,27 +657,10 @@ pub fn default_spec(
     rewards: &[&str],
     exclude: &[String],
 ) -> FeatureSpec {
-    let mut features = vec![FeatureDef {
-        name: "duration".into(),
-        reducer: Reducer::Duration,
-        of: None,
-        dim: None,
-        dims: None,
-        point: None,
-        below: None,
-        above: None,
-        within: None,
-    }];
+    let mut features = vec![FeatureDef::new("duration", Reducer::Duration, None)];
     let base = |name: String, reducer: Reducer, of: &str, dim: Option<Dim>| FeatureDef {
-        name,
-        reducer,
-        of: Some(of.to_string()),
         dim,
-        dims: None,
-        point: None,
-        below: None,
-        above: None,
-        within: None,
+        ..FeatureDef::new(name, reducer, Some(of))
     };
     if let Some(first) = motions.first() {
         for (series, s) in &first.series {

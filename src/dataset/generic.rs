@@ -42,6 +42,14 @@ impl Series {
         }
     }
 
+    /// Whether every value is a finite number.
+    pub fn all_finite(&self) -> bool {
+        match self {
+            Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
+            Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
+        }
+    }
+
     /// Value of dimension `d` at frame `i`.
     pub fn at(&self, i: usize, d: usize) -> f64 {
         match self {

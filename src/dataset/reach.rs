@@ -54,17 +54,7 @@ pub fn scene() -> Scene {
 }
 
 fn def(name: &str, reducer: Reducer, of: &str) -> FeatureDef {
-    FeatureDef {
-        name: name.into(),
-        reducer,
-        of: (!of.is_empty()).then(|| of.to_string()),
-        dim: None,
-        dims: None,
-        point: None,
-        below: None,
-        above: None,
-        within: None,
-    }
+    FeatureDef::new(name, reducer, (!of.is_empty()).then_some(of))
 }
 
 /// The set's feature spec: how close it came to each cup, where it stopped, how long, how far,

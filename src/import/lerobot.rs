@@ -11,6 +11,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
+use arrow_array::cast::AsArray;
 use arrow_array::{Array, ArrayRef, RecordBatch};
 use arrow_schema::DataType;
 use serde_json::{json, Map, Value};
@@ -132,7 +133,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         let mut frames = read_frames(path, &features)?;
         for &i in wanted {
             let m = &metas[i];
-            let rows = frames.take(m.index).ok_or_else(|| {
+            let rows = frames.remove(&m.index).ok_or_else(|| {
                 Error::data(
                     path,
                     format!("episode {}: no rows in this data file", m.index),
@@ -402,10 +403,7 @@ fn series(array: &dyn Array, path: &Path, name: &str) -> Result<Option<Series>> 
     match array.data_type() {
         t if is_numeric(t) => Ok(numbers(array).map(Series::Scalar)),
         DataType::FixedSizeList(_, n) => {
-            let list = array
-                .as_any()
-                .downcast_ref::<arrow_array::FixedSizeListArray>()
-                .ok_or_else(|| Error::invariant("a fixed-size list column that is not one"))?;
+            let list = array.as_fixed_size_list();
             let n = *n as usize;
             let start = list.offset() * n;
             let offsets = (0..list.len())
@@ -414,47 +412,33 @@ fn series(array: &dyn Array, path: &Path, name: &str) -> Result<Option<Series>> 
             vectors(list.values().as_ref(), offsets)
         }
         DataType::List(_) => {
-            let list = array
-                .as_any()
-                .downcast_ref::<arrow_array::ListArray>()
-                .ok_or_else(|| Error::invariant("a list column that is not one"))?;
-            let o = list.value_offsets();
-            let offsets = o
-                .windows(2)
-                .map(|w| (w[0] as usize, w[1] as usize))
-                .collect();
-            vectors(list.values().as_ref(), offsets)
+            let list = array.as_list::<i32>();
+            vectors(list.values().as_ref(), list_offsets(list))
         }
         DataType::LargeList(_) => {
-            let list = array
-                .as_any()
-                .downcast_ref::<arrow_array::LargeListArray>()
-                .ok_or_else(|| Error::invariant("a large list column that is not one"))?;
-            let o = list.value_offsets();
-            let offsets = o
-                .windows(2)
-                .map(|w| (w[0] as usize, w[1] as usize))
-                .collect();
-            vectors(list.values().as_ref(), offsets)
+            let list = array.as_list::<i64>();
+            vectors(list.values().as_ref(), list_offsets(list))
         }
         _ => Ok(None),
     }
 }
 
-/// A data file's frames, by episode.
-struct Frames {
-    by_episode: HashMap<u64, GenericMotion>,
-}
-
-impl Frames {
-    fn take(&mut self, episode: u64) -> Option<GenericMotion> {
-        self.by_episode.remove(&episode)
-    }
+/// Each row's (start, end) in a list array's values.
+fn list_offsets<O: arrow_array::OffsetSizeTrait>(
+    list: &arrow_array::GenericListArray<O>,
+) -> Vec<(usize, usize)> {
+    list.value_offsets()
+        .windows(2)
+        .map(|w| (w[0].as_usize(), w[1].as_usize()))
+        .collect()
 }
 
 /// Reads a data file and splits its rows by `episode_index`, keeping the numeric features of
 /// `info.json` (a feature `info.json` declares numeric but the file lacks is an error).
-fn read_frames(path: &Path, features: &BTreeMap<String, FeatureInfo>) -> Result<Frames> {
+fn read_frames(
+    path: &Path,
+    features: &BTreeMap<String, FeatureInfo>,
+) -> Result<HashMap<u64, GenericMotion>> {
     if !path.is_file() {
         return Err(Error::data(path, "data file is missing"));
     }
@@ -543,7 +527,7 @@ fn read_frames(path: &Path, features: &BTreeMap<String, FeatureInfo>) -> Result<
             }
         }
     }
-    Ok(Frames { by_episode })
+    Ok(by_episode)
 }
 
 /// v3.0: the episode table, from every `meta/episodes/chunk-*/file-*.parquet`.

@@ -157,8 +157,8 @@ impl Answer {
     }
 }
 
-/// Every permutation of `items` (Heap's algorithm order is not needed: any order will do).
-fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
+/// Every permutation of `items`, in no particular order.
+pub(crate) fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
     if items.len() <= 1 {
         return vec![items.to_vec()];
     }
