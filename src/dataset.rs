@@ -2,7 +2,7 @@
 //! (paper App. G; SPEC §5).
 //!
 //! A set is loaded from one of:
-//! - a bundled name (`trajectories/<name>/manifest.json`, see the README for the format);
+//! - a bundled name (`trajectories/<name>/manifest.json`, see docs/own-data.md for the format);
 //! - a directory holding such a manifest;
 //! - a single JSON file `{"name", "feature_names", "trajectories": [{"id", "features", ...}]}`
 //!   (extra fields are kept as metadata);

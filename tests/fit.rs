@@ -229,8 +229,8 @@ fn twelve_annotators_over_fifty_seeds() {
     assert!(accuracy >= 0.9, "{accuracy}");
 }
 
-/// Writes the 12 simulated annotators' session files to `target/annotators/` for the README's
-/// example: `cargo test --release --test fit -- --ignored writes` then
+/// Writes the 12 simulated annotators' session files to `target/annotators/` for the example in
+/// docs/annotating.md: `cargo test --release --test fit -- --ignored writes` then
 /// `target/release/mixrank fit --sessions target/annotators/*.json`.
 #[test]
 #[ignore]

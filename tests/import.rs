@@ -838,7 +838,7 @@ fn imported_motion_records_for_rerun_and_ci_verifies_it() {
 }
 
 /// Writes a LeRobot v3.0 dataset of 50 episodes × 500 frames × 14-dimensional state and action
-/// to `target/lerobot-50x500` for the import timing in the README:
+/// to `target/lerobot-50x500` for the import timing in docs/own-data.md:
 /// `cargo test --release --test import -- --ignored` then
 /// `time target/release/mixrank import lerobot target/lerobot-50x500 --out /tmp/big --force`.
 #[test]

@@ -1,5 +1,5 @@
-//! Features from motion: a small spec file (TOML or JSON, documented in the README) turns each
-//! trajectory's generic motion into its feature vector, so a user need not write code.
+//! Features from motion: a small spec file (TOML or JSON, documented in docs/own-data.md) turns
+//! each trajectory's generic motion into its feature vector, so a user need not write code.
 //!
 //! ```toml
 //! extra_columns = "labels.csv"   # optional: a CSV keyed by id whose columns join in

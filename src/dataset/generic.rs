@@ -1,5 +1,5 @@
 //! Generic motion: what any robot's trajectory fits, for sets a user brings (the `generic` kind
-//! of the motion file, version 2; documented with an example in the README).
+//! of the motion file, version 2; documented with an example in docs/own-data.md).
 //!
 //! Per trajectory: a time axis `t` in seconds, named series (a scalar per frame, or a vector per
 //! frame), point tracks (2D or 3D), poses of named bodies, linked videos and an existing Rerun

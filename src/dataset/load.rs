@@ -64,7 +64,7 @@ pub fn load(spec: &str) -> Result<Dataset> {
     Err(Error::UnknownDataset(spec.to_string()))
 }
 
-/// The manifest of a bundled set (documented in the README).
+/// The manifest of a bundled set (documented in docs/own-data.md).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Manifest {
