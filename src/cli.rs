@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand};
 
+use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
+use mixrank::inference::DEFAULT_MAX_MODES;
 use mixrank::query::Method;
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -31,6 +33,46 @@ fn count_in(s: &str, lo: usize, hi: usize, why: &str) -> Result<usize, String> {
 /// A count of at least 1.
 fn at_least_one(s: &str) -> Result<usize, String> {
     count_in(s, 1, usize::MAX, "")
+}
+
+/// Mixture components: a number, or `auto` (learned from the answers, up to `--max-modes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Modes {
+    /// Exactly this many components (the paper's).
+    Fixed(usize),
+    /// The number in use learned from the answers (a sparse mixture of `--max-modes`).
+    Auto,
+}
+
+impl Modes {
+    /// The paper's engine defaults with these components (`max_modes` for `auto`).
+    pub fn engine_config(self, max_modes: usize) -> EngineConfig {
+        match self {
+            Modes::Fixed(m) => EngineConfig::with_modes(m),
+            Modes::Auto => EngineConfig::auto_modes(max_modes),
+        }
+    }
+}
+
+impl std::fmt::Display for Modes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Modes::Fixed(m) => write!(f, "{m}"),
+            Modes::Auto => f.write_str("auto"),
+        }
+    }
+}
+
+fn modes(s: &str) -> Result<Modes, String> {
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(Modes::Auto);
+    }
+    count_in(s, 1, usize::MAX, " (or auto)").map(Modes::Fixed)
+}
+
+/// M_max of `--modes auto`: 2 to 9.
+fn max_modes(s: &str) -> Result<usize, String> {
+    count_in(s, 2, 9, "")
 }
 
 /// Items per query K: 2 to [`MAX_QUERY_SIZE`].
@@ -134,9 +176,13 @@ pub struct FitArgs {
     /// Session files of one set (one per annotator).
     #[arg(long, num_args = 1.., required = true)]
     pub sessions: Vec<PathBuf>,
-    /// Mixture components M.
-    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
-    pub modes: usize,
+    /// Mixture components M, or `auto`: the number learned from the sessions (up to
+    /// --max-modes), its posterior reported.
+    #[arg(long, default_value = "2", value_parser = modes)]
+    pub modes: Modes,
+    /// The most components `--modes auto` may use.
+    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
+    pub max_modes: usize,
     /// `annotator`: all of one annotator's rankings come from one mode (each person has their
     /// own preference); `ranking`: each ranking draws its mode (the paper's model).
     #[arg(long, value_enum, default_value_t = FitModel::Annotator)]
@@ -333,9 +379,14 @@ pub struct SimulateArgs {
     pub methods: Vec<Method>,
     #[command(flatten)]
     pub sweep: SweepArgs,
-    /// Mixture components the learner fits.
-    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
-    pub modes: usize,
+    /// Mixture components the learner fits, or `auto` (learned from the answers, up to
+    /// --max-modes). Several, comma-separated, compare learners: each method then runs once
+    /// per value, named like `ig-auto` and `ig-m2`.
+    #[arg(long, value_delimiter = ',', default_value = "2", value_parser = modes)]
+    pub modes: Vec<Modes>,
+    /// The most components `--modes auto` may use.
+    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
+    pub max_modes: usize,
     /// Mixture components of the simulated truth.
     #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub true_modes: usize,
@@ -438,9 +489,13 @@ pub struct AnnotateArgs {
     /// The paper's user-study protocol: 15 ig + 15 random queries shuffled, then 10 evaluation.
     #[arg(long)]
     pub study: bool,
-    /// Mixture components M the learner fits (default: 2).
-    #[arg(long, value_parser = at_least_one)]
-    pub modes: Option<usize>,
+    /// Mixture components M the learner fits, or `auto`: the number in use learned from the
+    /// answers, up to --max-modes (default: 2).
+    #[arg(long, value_parser = modes)]
+    pub modes: Option<Modes>,
+    /// The most components `--modes auto` may use.
+    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
+    pub max_modes: usize,
     /// Items per query K (default: 6, at most 9: one digit key per item).
     #[arg(long, value_parser = query_size)]
     pub query_size: Option<usize>,

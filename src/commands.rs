@@ -9,8 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::{
     BenchArgs, Cli, Command, DatasetsAction, DatasetsArgs, DiagnoseArgs, ExperimentArgs,
-    FeaturesArgs, FitArgs, FitModel, GenerateArgs, ImportArgs, ImportFormat, MergeArgs, RecordArgs,
-    SimulateArgs, SweepArgs,
+    FeaturesArgs, FitArgs, FitModel, GenerateArgs, ImportArgs, ImportFormat, MergeArgs, Modes,
+    RecordArgs, SimulateArgs, SweepArgs,
 };
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset::{self, Dataset};
@@ -22,6 +22,7 @@ use mixrank::experiment::shard::ShardSource;
 use mixrank::experiment::stats::{mean, quantile, std_dev};
 use mixrank::experiment::{simulate_shard, Arm, Shard, SimConfig, SimResults};
 use mixrank::fsutil::{check_writable_file, check_writable_folder, write_atomic};
+use mixrank::model::Prior;
 use mixrank::query::Method;
 
 /// Runs one parsed command line.
@@ -116,23 +117,38 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     }
     let set = dataset::load(&args.set.dataset)?;
     let methods = distinct_methods(&args.methods)?;
-    let mut engine = EngineConfig {
-        modes: args.modes,
-        query_size: args.query_size,
-        ..Default::default()
-    };
-    engine.anneal.common_random_numbers = !args.fresh_answers;
+    let learners = &args.modes;
+    let mut named: Vec<String> = learners.iter().map(Modes::to_string).collect();
+    named.sort();
+    if named.windows(2).any(|w| w[0] == w[1]) {
+        bail!("--modes names a value twice");
+    }
+    let mut arms = Vec::new();
+    for &modes in learners {
+        let mut engine = EngineConfig {
+            query_size: args.query_size,
+            ..modes.engine_config(args.max_modes)
+        };
+        engine.anneal.common_random_numbers = !args.fresh_answers;
+        for &method in &methods {
+            let mut arm = Arm::method(method, engine.clone());
+            if learners.len() > 1 {
+                arm.name = match modes {
+                    Modes::Auto => format!("{}-auto", method.name()),
+                    Modes::Fixed(m) => format!("{}-m{m}", method.name()),
+                };
+            }
+            arms.push(arm);
+        }
+    }
     let config = SimConfig {
         dataset: set.name.clone(),
-        query_size: engine.query_size,
-        truth_prior: engine.prior,
+        query_size: args.query_size,
+        truth_prior: Prior::default(),
         top_k: args.top_k,
         stop_below: args.stop_below,
         tie_below: args.tie_below,
-        arms: methods
-            .into_iter()
-            .map(|m| Arm::method(m, engine.clone()))
-            .collect(),
+        arms,
         runs: args.sweep.runs.unwrap_or(75),
         queries: args.sweep.queries.unwrap_or(15),
         true_modes: args.true_modes,
@@ -595,7 +611,7 @@ fn import_command(args: ImportArgs) -> Result<()> {
 }
 
 fn fit_command(args: FitArgs) -> Result<()> {
-    use mixrank::fit::{fit, FitConfig, PoolModel};
+    use mixrank::fit::{fit, modes_posterior, AutoModesConfig, FitConfig, PoolModel};
     use mixrank::session::{SessionEngines, SessionStore};
     let files = args
         .sessions
@@ -635,24 +651,54 @@ fn fit_command(args: FitArgs) -> Result<()> {
         annotators.push(answers);
     }
     let features = set.features(&first.standardizer);
+    let model = match args.model {
+        FitModel::Annotator => PoolModel::PerAnnotator,
+        FitModel::Ranking => PoolModel::PerRanking,
+    };
+    let started = std::time::Instant::now();
+    let (modes, modes_in_use) = match args.modes {
+        Modes::Fixed(m) => (m, None),
+        Modes::Auto => {
+            let auto = AutoModesConfig {
+                max_modes: args.max_modes,
+                ..AutoModesConfig::default()
+            };
+            let posterior = modes_posterior(
+                &features,
+                &annotators,
+                model,
+                &FitConfig::default().prior,
+                &auto,
+                args.seed,
+            )?;
+            let m = mixrank::inference::most_probable_modes(&posterior);
+            let shares: Vec<String> = posterior
+                .iter()
+                .enumerate()
+                .map(|(m, p)| format!("{}: {p:.2}", m + 1))
+                .collect();
+            println!(
+                "modes in use (posterior, up to {}): {} → fitting M = {m}",
+                args.max_modes,
+                shares.join(", ")
+            );
+            (m, Some(posterior))
+        }
+    };
     let config = FitConfig {
-        modes: args.modes,
-        model: match args.model {
-            FitModel::Annotator => PoolModel::PerAnnotator,
-            FitModel::Ranking => PoolModel::PerRanking,
-        },
+        modes,
+        model,
         restarts: args.restarts,
         seed: args.seed,
         ..FitConfig::default()
     };
-    let started = std::time::Instant::now();
     let result = fit(&features, &annotators, &config)?;
     println!(
         "{} sessions of `{}`, {} rankings, M = {}, {}: fitted in {:.2} s",
         files.len(),
         set.name,
         result.rankings.iter().sum::<usize>(),
-        args.modes,
+        modes,
         match config.model {
             PoolModel::PerAnnotator => "one mode per annotator",
             PoolModel::PerRanking => "each ranking its own mode",
@@ -694,7 +740,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
     }
     if let Some(out) = &args.out {
         check_writable_file(out)?;
-        let modes: Vec<serde_json::Value> = (0..result.params.modes())
+        let mode_docs: Vec<serde_json::Value> = (0..result.params.modes())
             .map(|m| {
                 let w: serde_json::Map<String, serde_json::Value> = names
                     .iter()
@@ -711,16 +757,19 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 serde_json::json!({"session": path.display().to_string(), "rankings": n, "responsibilities": r})
             })
             .collect();
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "format": "mixrank-pooled-model",
             "version": 1,
             "dataset": first.dataset,
             "feature_names": names,
             "model": config.model,
             "ln_posterior": result.ln_posterior,
-            "modes": modes,
+            "modes": mode_docs,
             "sessions": sessions,
         });
+        if let Some(posterior) = &modes_in_use {
+            doc["modes_posterior"] = serde_json::json!(posterior);
+        }
         let mut bytes = serde_json::to_vec_pretty(&doc)?;
         bytes.push(b'\n');
         write_atomic(out, &bytes)?;

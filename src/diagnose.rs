@@ -131,6 +131,14 @@ pub fn diagnose<R: Rng + ?Sized>(
             "diagnostics need at least one answer",
         ));
     }
+    if engine.config().auto_modes.is_some() {
+        // R̂ and effective sample sizes per parameter assume fixed labels, which a mixture
+        // that empties components does not have.
+        return Err(Error::param(
+            "modes",
+            "diagnostics cover a fixed number of modes, not --modes auto",
+        ));
+    }
     let mut engine = engine.clone();
     let c = engine.config().clone();
     let d = engine.features().d();

@@ -8,8 +8,8 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::inference::{
-    map_estimate, sample_posterior, sample_posterior_until, Cancelled, MapParams, MhParams,
-    Posterior,
+    map_estimate, map_estimate_sparse, most_probable_modes, sample_posterior_until,
+    sample_sparse_until, Cancelled, MapParams, MhParams, Posterior, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
@@ -19,8 +19,12 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct EngineConfig {
-    /// Number of mixture components M the learner fits.
+    /// Number of mixture components M the learner fits (M_max with `auto_modes`).
     pub modes: usize,
+    /// Learn the number of components in use from the answers (`--modes auto`): `modes`
+    /// components under a sparse Dirichlet prior on α. `None`: exactly `modes`, the paper's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto_modes: Option<SparseModes>,
     /// Items per query K.
     pub query_size: usize,
     /// The prior over Θ.
@@ -37,6 +41,7 @@ impl Default for EngineConfig {
     fn default() -> Self {
         EngineConfig {
             modes: 2,
+            auto_modes: None,
             query_size: 6,
             prior: Prior::default(),
             mh: MhParams::default(),
@@ -55,11 +60,37 @@ impl EngineConfig {
         }
     }
 
+    /// The paper's defaults, learning the number of components in use up to `max_modes`.
+    pub fn auto_modes(max_modes: usize) -> Self {
+        EngineConfig {
+            modes: max_modes,
+            auto_modes: Some(SparseModes::default()),
+            ..Default::default()
+        }
+    }
+
+    /// "2", or "auto (up to 5)": the components as a person reads them.
+    pub fn modes_label(&self) -> String {
+        match self.auto_modes {
+            Some(_) => format!("auto (up to {})", self.modes),
+            None => self.modes.to_string(),
+        }
+    }
+
     /// Checks the configuration against a set of `n_items`; returns warnings that do not stop a
     /// run (a mixture beyond the identifiability bound).
     pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
         if self.modes == 0 {
             return Err(Error::param("modes", "must be at least 1"));
+        }
+        if let Some(sparse) = &self.auto_modes {
+            if self.modes < 2 {
+                return Err(Error::param(
+                    "max modes",
+                    "learning the number of modes needs at least 2 components",
+                ));
+            }
+            sparse.validate()?;
         }
         if self.query_size < 2 {
             return Err(Error::param(
@@ -83,10 +114,24 @@ impl EngineConfig {
         self.mh.validate()?;
         self.anneal.validate()?;
         self.map.validate()?;
-        Ok(identifiability_warning(self.modes, self.query_size)
-            .into_iter()
-            .collect())
+        let warning = match self.auto_modes {
+            Some(_) => auto_identifiability_warning(self.modes, self.query_size),
+            None => identifiability_warning(self.modes, self.query_size),
+        };
+        Ok(warning.into_iter().collect())
     }
+}
+
+/// With `--modes auto`: the warning that counts above the bound may not be identifiable.
+fn auto_identifiability_warning(max_modes: usize, query_size: usize) -> Option<String> {
+    let bound = identifiable_modes(query_size);
+    (max_modes > bound).then(|| {
+        format!(
+            "warning: --modes auto may use up to {max_modes} modes, but with queries of \
+             {query_size} items a mixture is identifiable only up to M <= floor((K-2)/2)! = \
+             {bound}; a count above {bound} may not be identifiable"
+        )
+    })
 }
 
 /// The warning for a mixture beyond M ≤ ⌊(K−2)/2⌋! (paper Sec. 4.4), if any.
@@ -222,16 +267,8 @@ impl Engine {
 
     /// Resamples the posterior from all answers.
     pub fn update_posterior<R: Rng + ?Sized>(&mut self, rng: &mut R) -> &Posterior {
-        let posterior = sample_posterior(
-            &self.likelihood,
-            &self.config.prior,
-            self.config.modes,
-            self.features.d(),
-            &self.config.mh,
-            self.posterior.as_ref(),
-            rng,
-        );
-        self.posterior.insert(posterior)
+        self.update_posterior_until(rng, &|| false)
+            .expect("sampling that is never cancelled finishes")
     }
 
     /// [`Engine::update_posterior`] that stops soon after `cancelled` turns true, returning
@@ -241,17 +278,45 @@ impl Engine {
         rng: &mut R,
         cancelled: Cancelled<'_>,
     ) -> Option<&Posterior> {
-        let posterior = sample_posterior_until(
-            &self.likelihood,
-            &self.config.prior,
-            self.config.modes,
-            self.features.d(),
-            &self.config.mh,
-            self.posterior.as_ref(),
-            rng,
-            cancelled,
-        )?;
+        let c = &self.config;
+        let posterior = match &c.auto_modes {
+            Some(sparse) => sample_sparse_until(
+                &self.likelihood,
+                &c.prior,
+                sparse,
+                c.modes,
+                self.features.d(),
+                &c.mh,
+                None,
+                rng,
+                cancelled,
+            ),
+            None => sample_posterior_until(
+                &self.likelihood,
+                &c.prior,
+                c.modes,
+                self.features.d(),
+                &c.mh,
+                self.posterior.as_ref(),
+                rng,
+                cancelled,
+            ),
+        }?;
         Some(self.posterior.insert(posterior))
+    }
+
+    /// With `--modes auto`, the posterior over the number of components in use: entry m is
+    /// the probability that m + 1 are in use. `None` without auto modes or a posterior.
+    pub fn modes_posterior(&self) -> Option<Vec<f64>> {
+        let sparse = self.config.auto_modes.as_ref()?;
+        Some(sparse.modes_posterior(self.posterior.as_ref()?, self.config.modes))
+    }
+
+    /// With `--modes auto`, the most probable number of components in use and its probability.
+    pub fn modes_in_use(&self) -> Option<(usize, f64)> {
+        let posterior = self.modes_posterior()?;
+        let m = most_probable_modes(&posterior);
+        Some((m, posterior[m - 1]))
     }
 
     /// Chooses the next query with `method` from the current posterior (random while there is
@@ -286,13 +351,24 @@ impl Engine {
     }
 
     /// The MAP estimate from the current posterior (modes sorted by decreasing α).
+    /// With `--modes auto`, the estimate has the most probable number of components in use
+    /// ([`map_estimate_sparse`]).
     pub fn map(&self) -> Option<(Params, f64)> {
         let posterior = self.posterior.as_ref()?;
-        map_estimate(
-            &self.likelihood,
-            &self.config.prior,
-            posterior,
-            &self.config.map,
-        )
+        match &self.config.auto_modes {
+            Some(sparse) => map_estimate_sparse(
+                &self.likelihood,
+                &self.config.prior,
+                sparse,
+                posterior,
+                &self.config.map,
+            ),
+            None => map_estimate(
+                &self.likelihood,
+                &self.config.prior,
+                posterior,
+                &self.config.map,
+            ),
+        }
     }
 }

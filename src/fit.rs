@@ -19,6 +19,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
 
+use crate::inference::{sample_sparse_until, MhParams, SparseModes};
 use crate::model::features::permutations;
 use crate::model::{ln_sum_exp, Answer, Features, LnLikelihood, Params, Prior};
 use crate::{Error, Result};
@@ -181,6 +182,86 @@ pub fn fit(features: &Features, annotators: &[Vec<Answer>], config: &FitConfig) 
         responsibilities,
         rankings,
     })
+}
+
+/// Settings of [`modes_posterior`]: the posterior over how many modes the sessions use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoModesConfig {
+    /// The most components considered, M_max.
+    pub max_modes: usize,
+    /// The sparse prior on α and the threshold of a component in use.
+    pub sparse: SparseModes,
+    /// The sampler: chains (one sample each), sweeps per chain, random-walk step on ω.
+    pub mh: MhParams,
+}
+
+impl Default for AutoModesConfig {
+    fn default() -> Self {
+        AutoModesConfig {
+            max_modes: crate::inference::DEFAULT_MAX_MODES,
+            sparse: SparseModes::default(),
+            // Offline: longer chains than the annotation loop's.
+            mh: MhParams {
+                steps: 600,
+                ..MhParams::default()
+            },
+        }
+    }
+}
+
+/// The posterior over the number of modes the annotators' answers use, entry m the probability
+/// that m + 1 components are in use: an over-sized mixture of `max_modes` under a sparse
+/// Dirichlet prior ([`crate::inference::sample_sparse_until`]) whose units are the annotators
+/// (per-annotator model) or the rankings (per-ranking model). `mixrank fit --modes auto`
+/// then fits the most probable number with [`fit`].
+pub fn modes_posterior(
+    features: &Features,
+    annotators: &[Vec<Answer>],
+    model: PoolModel,
+    prior: &Prior,
+    config: &AutoModesConfig,
+    seed: u64,
+) -> Result<Vec<f64>> {
+    prior.validate()?;
+    config.sparse.validate()?;
+    config.mh.validate()?;
+    if config.max_modes < 2 {
+        return Err(Error::param("max modes", "must be at least 2"));
+    }
+    let answers: Vec<Answer> = annotators
+        .iter()
+        .flat_map(|a| a.iter().filter(|x| x.factors() > 0).cloned())
+        .collect();
+    if answers.is_empty() {
+        return Err(Error::param("sessions", "hold no ranking to learn from"));
+    }
+    let mut units = Vec::new();
+    let mut first = 0;
+    for a in annotators {
+        let n = a.iter().filter(|x| x.factors() > 0).count();
+        if n > 0 {
+            units.push(first..first + n);
+        }
+        first += n;
+    }
+    let likelihood = LnLikelihood::new(features, &answers);
+    let units = match model {
+        PoolModel::PerAnnotator => Some(units.as_slice()),
+        PoolModel::PerRanking => None,
+    };
+    let posterior = sample_sparse_until(
+        &likelihood,
+        prior,
+        &config.sparse,
+        config.max_modes,
+        features.d(),
+        &config.mh,
+        units,
+        &mut crate::rng::seeded(seed),
+        &|| false,
+    )
+    .ok_or_else(|| Error::invariant("a sampler that is never cancelled stopped"))?;
+    Ok(config.sparse.modes_posterior(&posterior, config.max_modes))
 }
 
 /// ln P(D_g | ω_m) per mode.

@@ -3,8 +3,10 @@
 
 mod map;
 mod metropolis;
+mod sparse;
 
-pub use map::{map_estimate, MapParams};
+pub use map::{map_estimate, map_estimate_sparse, MapParams};
 pub use metropolis::{
     sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior,
 };
+pub use sparse::{most_probable_modes, sample_sparse_until, SparseModes, DEFAULT_MAX_MODES};

@@ -13,6 +13,7 @@ mod plackett_luce;
 pub use fast_exp::{exp_nonpositive, exp_nonpositive_in_place};
 pub use features::{Answer, Features};
 pub use params::{identifiable_modes, Params, Prior};
+pub(crate) use plackett_luce::sample_index;
 pub use plackett_luce::{
     ln_mixture, ln_plackett_luce, ln_sum_exp, sample_plackett_luce, LikelihoodScratch, LnLikelihood,
 };

@@ -25,6 +25,8 @@ pub enum WorkerEvent {
     Map {
         generation: u64,
         map: crate::model::Params,
+        /// With `--modes auto`: the most probable number of modes in use and its probability.
+        modes_in_use: Option<(usize, f64)>,
     },
     /// No query is left: a study is complete (with its evaluation).
     Complete {
@@ -175,7 +177,12 @@ fn run_jobs(
                 });
                 if let Some(map) = learner.map_for(role) {
                     if !stale() {
-                        notify(WorkerEvent::Map { generation, map });
+                        let modes_in_use = learner.modes_in_use_for(role);
+                        notify(WorkerEvent::Map {
+                            generation,
+                            map,
+                            modes_in_use,
+                        });
                     }
                 }
             }

@@ -12,7 +12,7 @@ use anyhow::{bail, Context as _, Result};
 use ratatui::backend::CrosstermBackend;
 use ratatui::Terminal;
 
-use crate::cli::{AnnotateArgs, ExportArgs, ReportArgs};
+use crate::cli::{AnnotateArgs, ExportArgs, Modes, ReportArgs};
 use mixrank::dataset::{self, Dataset};
 use mixrank::engine::EngineConfig;
 use mixrank::fsutil::{check_writable_file, write_atomic};
@@ -48,9 +48,11 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         .unwrap_or_else(|| "lunar_lander".into());
     let set = dataset::load(&spec)?;
     let engine = EngineConfig {
-        modes: args.modes.unwrap_or(2),
         query_size: args.query_size.unwrap_or(6),
-        ..Default::default()
+        ..args
+            .modes
+            .unwrap_or(Modes::Fixed(2))
+            .engine_config(args.max_modes)
     };
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
@@ -97,8 +99,17 @@ fn check_flags(
     if args.study && !c.study {
         conflicts.push("--study (the session is not a study session)".to_string());
     }
-    if let Some(m) = args.modes.filter(|m| *m != c.engine.modes) {
-        conflicts.push(format!("--modes {m} (the session uses {})", c.engine.modes));
+    if let Some(m) = args.modes {
+        let wanted = EngineConfig {
+            query_size: c.engine.query_size,
+            ..m.engine_config(args.max_modes)
+        };
+        if (wanted.modes, wanted.auto_modes) != (c.engine.modes, c.engine.auto_modes) {
+            conflicts.push(format!(
+                "--modes {m} (the session uses {})",
+                c.engine.modes_label()
+            ));
+        }
     }
     if let Some(k) = args.query_size.filter(|k| *k != c.engine.query_size) {
         conflicts.push(format!(

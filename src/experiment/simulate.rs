@@ -210,6 +210,11 @@ pub struct MethodCurves {
     /// Queries each run asked before the stopping rule ended it (`queries` without one).
     #[serde(default)]
     pub queries_asked: Vec<usize>,
+    /// With `--modes auto`, the posterior over the number of components in use after each
+    /// query, `modes_posterior[run][t][m]`: the probability that m + 1 are in use. Empty for a
+    /// learner with a fixed number of modes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub modes_posterior: Vec<Vec<Vec<f64>>>,
 }
 
 /// Everything a simulation produced.
@@ -229,6 +234,7 @@ pub struct SimResults {
 
 struct RunCurves {
     queries_asked: usize,
+    modes_posterior: Vec<Vec<f64>>,
     mse: Vec<Option<f64>>,
     ll: Vec<f64>,
     ll_mean_of_logs: Vec<f64>,
@@ -314,6 +320,11 @@ pub fn simulate_shard(
                 map: runs.iter().map(|r| r.map.clone()).collect(),
                 answers: runs.iter().map(|r| r.answers.clone()).collect(),
                 queries_asked: runs.iter().map(|r| r.queries_asked).collect(),
+                modes_posterior: if arm.engine.auto_modes.is_some() {
+                    runs.iter().map(|r| r.modes_posterior.clone()).collect()
+                } else {
+                    Vec::new()
+                },
             },
         );
     }
@@ -341,6 +352,7 @@ fn simulate_run(
         let mut engine = Engine::new(features.clone(), arm.engine.clone())?;
         let mut curves = RunCurves {
             queries_asked: config.queries,
+            modes_posterior: Vec::with_capacity(config.queries),
             mse: Vec::with_capacity(config.queries),
             ll: Vec::with_capacity(config.queries),
             ll_mean_of_logs: Vec::with_capacity(config.queries),
@@ -360,6 +372,9 @@ fn simulate_run(
                     curves.mse.push(curves.mse[t - 1]);
                     curves.map.push(curves.map[t - 1].clone());
                     curves.info.push(None);
+                    if let Some(last) = curves.modes_posterior.last().cloned() {
+                        curves.modes_posterior.push(last);
+                    }
                 }
                 break;
             }
@@ -382,6 +397,9 @@ fn simulate_run(
                 let both = eval.ln_likelihoods(features, posterior);
                 curves.ll.push(both.paper);
                 curves.ll_mean_of_logs.push(both.mean_of_logs);
+            }
+            if let Some(modes) = engine.modes_posterior() {
+                curves.modes_posterior.push(modes);
             }
             let map = engine.map().map(|(estimate, _)| estimate);
             curves
@@ -519,6 +537,7 @@ impl MethodCurves {
             map: vec![self.map[at].clone()],
             answers: vec![self.answers[at].clone()],
             queries_asked: self.queries_asked.get(at).copied().into_iter().collect(),
+            modes_posterior: self.modes_posterior.get(at).cloned().into_iter().collect(),
         }
     }
 
@@ -534,6 +553,29 @@ impl MethodCurves {
         self.map.append(&mut other.map);
         self.answers.append(&mut other.answers);
         self.queries_asked.append(&mut other.queries_asked);
+        self.modes_posterior.append(&mut other.modes_posterior);
+    }
+
+    /// With `--modes auto`: the mean posterior over the number of components in use after the
+    /// last query, and the share of runs whose most probable number equals `truth`.
+    pub fn final_modes(&self, truth: usize) -> Option<(Vec<f64>, f64)> {
+        let finals: Vec<&Vec<f64>> = self
+            .modes_posterior
+            .iter()
+            .filter_map(|r| r.last())
+            .collect();
+        let first = finals.first()?;
+        let mut mean_posterior = vec![0.0; first.len()];
+        for f in &finals {
+            for (m, p) in mean_posterior.iter_mut().zip(f.iter()) {
+                *m += p / finals.len() as f64;
+            }
+        }
+        let right = finals
+            .iter()
+            .filter(|f| crate::inference::most_probable_modes(f) == truth)
+            .count();
+        Some((mean_posterior, right as f64 / finals.len() as f64))
     }
 
     fn runs(&self) -> usize {
@@ -631,6 +673,7 @@ impl SimResults {
                     map: vec![],
                     answers: vec![],
                     queries_asked: vec![],
+                    modes_posterior: vec![],
                 };
                 (a.name.clone(), empty)
             })
@@ -742,13 +785,10 @@ impl SimResults {
             c.queries,
             c.query_size,
             {
-                let mut modes: Vec<usize> = c.arms.iter().map(Arm::modes).collect();
+                let mut modes: Vec<String> =
+                    c.arms.iter().map(|a| a.engine.modes_label()).collect();
                 modes.dedup();
-                modes
-                    .iter()
-                    .map(|m| m.to_string())
-                    .collect::<Vec<_>>()
-                    .join("/")
+                modes.join("/")
             },
             c.true_modes,
             c.seed
@@ -783,6 +823,29 @@ impl SimResults {
                 fmt(cmp.auc_mse),
                 fmt(cmp.auc_ll),
                 fmt(cmp.auc_ll_mean_of_logs)
+            );
+        }
+        for arm in &c.arms {
+            let Some((posterior, right)) = self
+                .methods
+                .get(&arm.name)
+                .and_then(|m| m.final_modes(c.true_modes))
+            else {
+                continue;
+            };
+            let shares: Vec<String> = posterior
+                .iter()
+                .enumerate()
+                .map(|(m, p)| format!("{}: {p:.2}", m + 1))
+                .collect();
+            let _ = writeln!(
+                s,
+                "{} modes in use after query {} (mean posterior) {} · most probable = true M {} in {:.0}% of runs",
+                arm.name,
+                c.queries,
+                shares.join(", "),
+                c.true_modes,
+                100.0 * right
             );
         }
         if let Some(threshold) = c.stop_below {

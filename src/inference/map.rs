@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Posterior;
+use super::{most_probable_modes, Posterior, SparseModes};
 use crate::model::{LnLikelihood, Params, Prior};
 use crate::{Error, Result};
 
@@ -55,6 +55,40 @@ pub fn map_estimate(
         .map(|i| ascend(likelihood, prior, &posterior.samples[i], params.iterations))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(p, v)| (p.sorted_by_weight(), v))
+}
+
+/// The MAP of a sparse mixture (`--modes auto`): the sparse Dirichlet's density has no finite
+/// maximum (it grows without bound as a weight goes to 0), so the estimate is the MAP of the
+/// most probable number of components in use, M̂, under a uniform Dirichlet on their weights,
+/// started from the samples with M̂ components in use (reduced to those).
+pub fn map_estimate_sparse(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    sparse: &SparseModes,
+    posterior: &Posterior,
+    params: &MapParams,
+) -> Option<(Params, f64)> {
+    let modes = most_probable_modes(&sparse.modes_posterior(posterior, posterior.modes()));
+    let flat = Prior {
+        concentration: 1.0,
+        ..*prior
+    };
+    let samples: Vec<Params> = posterior
+        .samples
+        .iter()
+        .filter(|s| sparse.modes_in_use(s) == modes)
+        .map(|s| sparse.in_use(s))
+        .collect();
+    let ln_posterior = samples
+        .iter()
+        .map(|s| likelihood.ln_likelihood(s) + flat.ln_prior(s))
+        .collect();
+    let reduced = Posterior {
+        samples,
+        ln_posterior,
+        acceptance: posterior.acceptance,
+    };
+    map_estimate(likelihood, &flat, &reduced, params)
 }
 
 /// The log posterior and its gradient in (ω, logits of α).

@@ -86,7 +86,7 @@ impl Posterior {
 
 /// How many steps a chain takes between looks at the cancel flag: a look costs a relaxed atomic
 /// load, a step about a microsecond, so cancelling takes effect within tens of microseconds.
-const CANCEL_CHECK_EVERY: usize = 16;
+pub(crate) const CANCEL_CHECK_EVERY: usize = 16;
 
 /// A question that work in progress asks now and then: stop?
 pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);

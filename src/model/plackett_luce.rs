@@ -251,39 +251,13 @@ impl LnLikelihood {
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
         for m in 0..modes {
-            let omega = params.omega(m);
-            let w = &mut scratch.weights[..n_rows];
-            w.fill(0.0);
-            for (column, &wf) in self.columns.iter().zip(omega) {
-                for (r, &x) in w.iter_mut().zip(column) {
-                    *r += x * wf;
-                }
-            }
-            for (t, &(first, k, _)) in self.spans.iter().enumerate() {
-                let block = &mut w[first..first + k];
-                let mx = block.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let mut lowest = 0.0f64;
-                for r in block.iter_mut() {
-                    *r -= mx;
-                    lowest = lowest.min(*r);
-                }
-                // Written so that NaN also takes the exact path.
-                if lowest.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
-                    scratch.exact[t] = true;
-                }
-            }
-            exp_nonpositive_in_place(w);
-            for (t, &(first, k, factors)) in self.spans.iter().enumerate() {
-                let e = &w[first..first + k];
-                let mut suffix: f64 = e[factors..].iter().sum();
-                let (mut num, mut den) = (1.0, 1.0);
-                for i in (0..factors).rev() {
-                    suffix += e[i];
-                    num *= e[i];
-                    den *= suffix;
-                }
-                scratch.per_mode[t * modes + m] = num / den;
-            }
+            let per_mode = &mut scratch.per_mode;
+            self.span_probabilities(
+                params.omega(m),
+                &mut scratch.weights[..n_rows],
+                &mut scratch.exact,
+                |t, p| per_mode[t * modes + m] = p,
+            );
         }
         let mut total = 0.0;
         let mut product = 1.0;
@@ -313,6 +287,89 @@ impl LnLikelihood {
             }
         }
         total + product.ln()
+    }
+
+    /// The Plackett–Luce probability of every stored order under one reward vector `omega`,
+    /// handed to `store(span, p)` in plain arithmetic; spans whose shifted weights could
+    /// underflow are flagged in `exact` (sized to the spans) for the caller's exact path.
+    fn span_probabilities(
+        &self,
+        omega: &[f64],
+        w: &mut [f64],
+        exact: &mut [bool],
+        mut store: impl FnMut(usize, f64),
+    ) {
+        w.fill(0.0);
+        for (column, &wf) in self.columns.iter().zip(omega) {
+            for (r, &x) in w.iter_mut().zip(column) {
+                *r += x * wf;
+            }
+        }
+        for (t, &(first, k, _)) in self.spans.iter().enumerate() {
+            let block = &mut w[first..first + k];
+            let mx = block.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut lowest = 0.0f64;
+            for r in block.iter_mut() {
+                *r -= mx;
+                lowest = lowest.min(*r);
+            }
+            // Written so that NaN also takes the exact path.
+            if lowest.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
+                exact[t] = true;
+            }
+        }
+        exp_nonpositive_in_place(w);
+        for (t, &(first, k, factors)) in self.spans.iter().enumerate() {
+            let e = &w[first..first + k];
+            let mut suffix: f64 = e[factors..].iter().sum();
+            let (mut num, mut den) = (1.0, 1.0);
+            for i in (0..factors).rev() {
+                suffix += e[i];
+                num *= e[i];
+                den *= suffix;
+            }
+            store(t, num / den);
+        }
+    }
+
+    /// ln P(x_a | Q_a, ω) of every answer `a` under the single reward vector `omega` (one
+    /// mixture component), written to `out` (one per answer): what a sampler that allocates
+    /// answers to components needs.
+    pub fn ln_answers_one_mode(
+        &self,
+        omega: &[f64],
+        scratch: &mut LikelihoodScratch,
+        out: &mut [f64],
+    ) {
+        assert_eq!(out.len(), self.answers.len(), "one output per answer");
+        let n_rows = self.rows();
+        let n_spans = self.spans.len();
+        scratch.weights.resize(n_rows, 0.0);
+        scratch.per_mode.resize(n_spans, 0.0);
+        scratch.exact.clear();
+        scratch.exact.resize(n_spans, false);
+        let per_span = &mut scratch.per_mode;
+        self.span_probabilities(
+            omega,
+            &mut scratch.weights[..n_rows],
+            &mut scratch.exact,
+            |t, p| per_span[t] = p,
+        );
+        for (a, &(first, count)) in self.answers.iter().enumerate() {
+            let spans = first..first + count;
+            let p: f64 = spans.clone().map(|t| scratch.per_mode[t]).sum();
+            let exact = spans.clone().any(|t| scratch.exact[t]);
+            out[a] = if exact || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
+                let one = Params {
+                    alpha: vec![1.0],
+                    omega: omega.to_vec(),
+                    d: self.d,
+                };
+                self.ln_answer_exact(&one, a)
+            } else {
+                p.ln()
+            };
+        }
     }
 
     /// ln P(x_a | Q_a, Θ) of answer `a` in log space, exact for any finite rewards.

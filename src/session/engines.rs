@@ -295,6 +295,16 @@ impl SessionEngines {
         engine.map().map(|(p, _)| p)
     }
 
+    /// With `--modes auto`: the most probable number of modes in use by the learner that asks
+    /// `role` queries, and its posterior probability.
+    pub fn modes_in_use_for(&self, role: Role) -> Option<(usize, f64)> {
+        let (_, _, engine) = self.engines.iter().find(|(r, _, _)| *r == role)?;
+        if engine.answers().is_empty() {
+            return None;
+        }
+        engine.modes_in_use()
+    }
+
     /// The instruction of query `index`, drawn by its probability from its own stream.
     fn draw_instruction(&self, index: usize) -> Option<InstructionRecord> {
         let instructions = &self.dataset.instructions;

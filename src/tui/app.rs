@@ -108,6 +108,8 @@ pub struct App {
     pub information: Vec<f64>,
     /// The latest MAP estimate.
     pub map: Option<Params>,
+    /// With `--modes auto`: the most probable number of modes in use and its probability.
+    pub modes_in_use: Option<(usize, f64)>,
     /// A one-line message (saved, opened, an error).
     pub status: Option<String>,
     /// Spinner frame.
@@ -187,6 +189,7 @@ impl App {
             answers: 0,
             information: Vec::new(),
             map: None,
+            modes_in_use: None,
             status: None,
             spinner: 0,
             study: None,
@@ -513,8 +516,11 @@ impl App {
                 self.worker = WorkerState::Ready;
                 Effect::None
             }
-            WorkerEvent::Map { map, .. } => {
+            WorkerEvent::Map {
+                map, modes_in_use, ..
+            } => {
                 self.map = Some(map);
+                self.modes_in_use = modes_in_use;
                 Effect::None
             }
             WorkerEvent::Complete { study, .. } => {

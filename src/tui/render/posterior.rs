@@ -17,18 +17,28 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let block = Block::bordered().title(Span::styled(" Posterior (MAP) ", TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
-    let lines = match &app.map {
+    let mut lines = match &app.map {
         None => vec![Line::styled("prior only: no answers yet", DIM)],
         Some(map) => {
             let d = map.omega(0).len();
             // A tall panel shows every weight as a signed bar; a short one the strongest three.
-            if inner.height as usize >= map.modes() * (d + 1) + 4 {
+            let extra = usize::from(app.modes_in_use.is_some());
+            if inner.height as usize >= map.modes() * (d + 1) + 4 + extra {
                 full_weights(app, map, inner.width as usize)
             } else {
                 strongest(app, map, inner.width as usize)
             }
         }
     };
+    if let Some((modes, p)) = app.modes_in_use {
+        lines.insert(
+            0,
+            Line::from(cut(
+                &format!("modes in use: {modes} (p = {p:.2})"),
+                inner.width as usize,
+            )),
+        );
+    }
     // The sparkline is read by its shape: a few lines are enough.
     let [text, label, spark, _] = Layout::vertical([
         Constraint::Length(lines.len() as u16),

@@ -1,0 +1,347 @@
+//! The number of modes learned from the answers (`--modes auto`): an over-sized mixture of
+//! M_max components under a sparse Dirichlet prior on α, sampled with the answers' allocations
+//! to components made explicit, so that unneeded components empty out (Malsiner-Walli,
+//! Frühwirth-Schnatter & Grün, Stat. Comput. 2016, "sparse finite mixtures").
+//!
+//! A chain keeps, beside Θ = (α, ω), the component z_u of every unit u (one answer, or all the
+//! answers of one annotator) and sweeps:
+//!
+//! 1. α | z ~ Dirichlet(e0 + n_1, …, e0 + n_M), exact (n_m: units allocated to m);
+//! 2. per component m: an empty one draws ω_m from its prior, exactly; a used one takes one
+//!    Gaussian random-walk step of σ_MH on ω_m, accepted on the likelihood of its own units;
+//! 3. z_u | α, ω ∝ α_m Π_{a ∈ u} P(x_a | ω_m), exact.
+//!
+//! Every chain starts with every component in use (units spread at random), so the sweeps
+//! only have to empty components; an empty one's weight is a Beta(e0, ·) draw, far below the
+//! threshold, and with a small e0 it is almost never refilled. As in the paper's sampler, many
+//! short chains each give their last state.
+
+use std::ops::Range;
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Gamma, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::metropolis::{Cancelled, MhParams, Posterior, CANCEL_CHECK_EVERY};
+use crate::model::{ln_sum_exp, LikelihoodScratch, LnLikelihood, Params, Prior};
+use crate::rng;
+use crate::{Error, Result};
+
+/// Settings of `--modes auto`; the number of components M_max is the engine's `modes`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SparseModes {
+    /// The sparse Dirichlet concentration e0 on α (replaces the prior's `concentration`).
+    pub concentration: f64,
+    /// A component is in use (non-empty) when its weight α_m exceeds this.
+    pub threshold: f64,
+}
+
+impl Default for SparseModes {
+    fn default() -> Self {
+        SparseModes {
+            concentration: 0.05,
+            threshold: 0.05,
+        }
+    }
+}
+
+/// M_max of `--modes auto` unless told otherwise.
+pub const DEFAULT_MAX_MODES: usize = 5;
+
+impl SparseModes {
+    /// Checks both values.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.concentration.is_finite() && self.concentration > 0.0) {
+            return Err(Error::param(
+                "sparse concentration",
+                "must be positive and finite",
+            ));
+        }
+        if !(self.threshold > 0.0 && self.threshold < 0.5) {
+            return Err(Error::param(
+                "sparse threshold",
+                "must lie strictly between 0 and 0.5",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Components of `params` in use: weight above the threshold.
+    pub fn modes_in_use(&self, params: &Params) -> usize {
+        params
+            .alpha
+            .iter()
+            .filter(|&&a| a > self.threshold)
+            .count()
+            .max(1)
+    }
+
+    /// The posterior over the number of components in use: entry m is the share of samples
+    /// with m + 1 components in use (`modes` entries).
+    pub fn modes_posterior(&self, posterior: &Posterior, modes: usize) -> Vec<f64> {
+        let mut counts = vec![0.0; modes.max(1)];
+        for sample in &posterior.samples {
+            counts[self.modes_in_use(sample).min(modes) - 1] += 1.0;
+        }
+        let n = posterior.samples.len().max(1) as f64;
+        counts.iter().map(|c| c / n).collect()
+    }
+
+    /// `params` reduced to its components in use, weights renormalised, heaviest first.
+    pub fn in_use(&self, params: &Params) -> Params {
+        let sorted = params.sorted_by_weight();
+        let keep = self.modes_in_use(&sorted);
+        let total: f64 = sorted.alpha[..keep].iter().sum();
+        Params {
+            alpha: sorted.alpha[..keep].iter().map(|a| a / total).collect(),
+            omega: sorted.omega[..keep * sorted.d].to_vec(),
+            d: sorted.d,
+        }
+    }
+}
+
+/// The most probable entry of a posterior over mode counts, as a count (ties: the fewer).
+pub fn most_probable_modes(modes_posterior: &[f64]) -> usize {
+    let mut best = 0;
+    for (m, &p) in modes_posterior.iter().enumerate() {
+        if p > modes_posterior[best] {
+            best = m;
+        }
+    }
+    best + 1
+}
+
+/// Samples the sparse mixture's posterior: one sample per chain, `modes` (= M_max) components
+/// each, with its log posterior under the mixture likelihood of `units`. `units` splits the
+/// answers into groups that share one component (contiguous ranges covering every answer
+/// once); `None`: every answer is its own unit, the paper's per-ranking mixture. `None` is
+/// returned soon after `cancelled` turns true.
+// The sampler's whole context, as in `sample_posterior_until`, plus the units.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_sparse_until<R: Rng + ?Sized>(
+    likelihood: &LnLikelihood,
+    prior: &Prior,
+    sparse: &SparseModes,
+    modes: usize,
+    d: usize,
+    params: &MhParams,
+    units: Option<&[Range<usize>]>,
+    rng: &mut R,
+    cancelled: Cancelled<'_>,
+) -> Option<Posterior> {
+    let singletons: Vec<Range<usize>>;
+    let units = match units {
+        Some(u) => u,
+        None => {
+            singletons = (0..likelihood.len()).map(|a| a..a + 1).collect();
+            &singletons
+        }
+    };
+    let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
+    let results: Option<Vec<(Params, f64, usize)>> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut chain_rng = rng::Rng::seed_from_u64(seed);
+            let mut chain =
+                Chain::start(likelihood, prior, sparse, modes, d, units, &mut chain_rng);
+            let mut accepted = 0;
+            for step in 0..params.steps {
+                if step % CANCEL_CHECK_EVERY == 0 && cancelled() {
+                    return None;
+                }
+                accepted += chain.sweep(params.step_size, &mut chain_rng);
+            }
+            let ln_posterior = chain.ln_posterior();
+            Some((chain.theta, ln_posterior, accepted))
+        })
+        .collect();
+    let results = results?;
+    let accepted: usize = results.iter().map(|r| r.2).sum();
+    let (samples, ln_posterior) = results.into_iter().map(|(p, l, _)| (p, l)).unzip();
+    Some(Posterior {
+        samples,
+        ln_posterior,
+        acceptance: accepted as f64 / (params.chains * params.steps * modes) as f64,
+    })
+}
+
+/// One chain's state: Θ, the allocations, and ln P(x_a | ω_m) of every answer under every
+/// component's current ω (`ln_p[m][a]`).
+struct Chain<'a> {
+    likelihood: &'a LnLikelihood,
+    prior: &'a Prior,
+    sparse: &'a SparseModes,
+    units: &'a [Range<usize>],
+    theta: Params,
+    z: Vec<usize>,
+    ln_p: Vec<Vec<f64>>,
+    proposal_ln_p: Vec<f64>,
+    scratch: LikelihoodScratch,
+}
+
+impl<'a> Chain<'a> {
+    fn start<R: Rng>(
+        likelihood: &'a LnLikelihood,
+        prior: &'a Prior,
+        sparse: &'a SparseModes,
+        modes: usize,
+        d: usize,
+        units: &'a [Range<usize>],
+        rng: &mut R,
+    ) -> Self {
+        let omega = (0..modes * d)
+            .map(|_| prior.omega_std * rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let theta = Params {
+            alpha: vec![1.0 / modes as f64; modes],
+            omega,
+            d,
+        };
+        let z = units.iter().map(|_| rng.gen_range(0..modes)).collect();
+        let n = likelihood.len();
+        let mut chain = Chain {
+            likelihood,
+            prior,
+            sparse,
+            units,
+            theta,
+            z,
+            ln_p: vec![vec![0.0; n]; modes],
+            proposal_ln_p: vec![0.0; n],
+            scratch: LikelihoodScratch::default(),
+        };
+        for m in 0..modes {
+            chain.refresh(m);
+        }
+        chain
+    }
+
+    /// Recomputes `ln_p[m]` for the current ω_m.
+    fn refresh(&mut self, m: usize) {
+        let omega = self.theta.omega(m);
+        self.likelihood
+            .ln_answers_one_mode(omega, &mut self.scratch, &mut self.ln_p[m]);
+    }
+
+    fn unit_ln_p(ln_p: &[f64], unit: &Range<usize>) -> f64 {
+        ln_p[unit.clone()].iter().sum()
+    }
+
+    /// One sweep (α, every ω_m, every z_u); returns the accepted ω proposals.
+    fn sweep<R: Rng>(&mut self, step_size: f64, rng: &mut R) -> usize {
+        let modes = self.theta.modes();
+        let d = self.theta.d;
+        let mut counts = vec![0usize; modes];
+        for &m in &self.z {
+            counts[m] += 1;
+        }
+        // 1. α | z.
+        let mut total = 0.0;
+        for (a, &n) in self.theta.alpha.iter_mut().zip(&counts) {
+            let g = Gamma::new(self.sparse.concentration + n as f64, 1.0)
+                .map(|g| g.sample(rng))
+                .unwrap_or(f64::MIN_POSITIVE);
+            *a = g.max(f64::MIN_POSITIVE);
+            total += *a;
+        }
+        for a in self.theta.alpha.iter_mut() {
+            *a = (*a / total).max(f64::MIN_POSITIVE);
+        }
+        // 2. ω_m | z, x.
+        let mut accepted = 0;
+        let mut proposal = vec![0.0; d];
+        for (m, &count) in counts.iter().enumerate() {
+            if count == 0 {
+                for w in &mut self.theta.omega[m * d..(m + 1) * d] {
+                    *w = self.prior.omega_std * rng.sample::<f64, _>(StandardNormal);
+                }
+                self.refresh(m);
+                continue;
+            }
+            for (p, c) in proposal.iter_mut().zip(self.theta.omega(m)) {
+                *p = c + step_size * rng.sample::<f64, _>(StandardNormal);
+            }
+            self.likelihood.ln_answers_one_mode(
+                &proposal,
+                &mut self.scratch,
+                &mut self.proposal_ln_p,
+            );
+            let mut current = self.prior.ln_omega(self.theta.omega(m));
+            let mut proposed = self.prior.ln_omega(&proposal);
+            for (unit, &zu) in self.units.iter().zip(&self.z) {
+                if zu == m {
+                    current += Self::unit_ln_p(&self.ln_p[m], unit);
+                    proposed += Self::unit_ln_p(&self.proposal_ln_p, unit);
+                }
+            }
+            let ln_u = rng.gen::<f64>().ln();
+            // A NaN proposal (non-finite features) is never accepted.
+            if ln_u < proposed - current {
+                self.theta.omega[m * d..(m + 1) * d].copy_from_slice(&proposal);
+                std::mem::swap(&mut self.ln_p[m], &mut self.proposal_ln_p);
+                accepted += 1;
+            }
+        }
+        // 3. z | α, ω.
+        let mut weights = vec![0.0; modes];
+        for (u, unit) in self.units.iter().enumerate() {
+            for (m, w) in weights.iter_mut().enumerate() {
+                *w = self.theta.alpha[m].ln() + Self::unit_ln_p(&self.ln_p[m], unit);
+            }
+            let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            for w in weights.iter_mut() {
+                *w = (*w - mx).exp();
+            }
+            self.z[u] = crate::model::sample_index(&weights, rng);
+        }
+        accepted
+    }
+
+    /// ln P(x | Θ) + ln P(Θ) of the current Θ, allocations summed out, with α's sparse
+    /// Dirichlet density (up to constants).
+    fn ln_posterior(&self) -> f64 {
+        let modes = self.theta.modes();
+        let mut terms = vec![0.0; modes];
+        let mut ln_lik = 0.0;
+        for unit in self.units {
+            for (m, t) in terms.iter_mut().enumerate() {
+                *t = self.theta.alpha[m].ln() + Self::unit_ln_p(&self.ln_p[m], unit);
+            }
+            ln_lik += ln_sum_exp(&terms);
+        }
+        let sparse_prior = Prior {
+            concentration: self.sparse.concentration,
+            ..*self.prior
+        };
+        ln_lik + sparse_prior.ln_prior(&self.theta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_use_drops_light_components_and_renormalises() {
+        let sparse = SparseModes::default();
+        let p = Params {
+            alpha: vec![0.01, 0.6, 0.39],
+            omega: vec![9.0, 1.0, 2.0],
+            d: 1,
+        };
+        assert_eq!(sparse.modes_in_use(&p), 2);
+        let kept = sparse.in_use(&p);
+        assert_eq!(kept.omega, vec![1.0, 2.0]);
+        assert!((kept.alpha[0] - 0.6 / 0.99).abs() < 1e-12);
+        assert_eq!(most_probable_modes(&[0.2, 0.5, 0.3]), 2);
+        assert_eq!(most_probable_modes(&[0.5, 0.5]), 1);
+        assert!(SparseModes {
+            threshold: 0.6,
+            ..SparseModes::default()
+        }
+        .validate()
+        .is_err());
+    }
+}

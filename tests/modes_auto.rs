@@ -1,0 +1,272 @@
+//! `--modes auto`: the number of modes learned from the answers by an over-sized mixture under
+//! a sparse Dirichlet prior. Seeded: each check is one fixed draw; the rates over many runs are
+//! measured by `mixrank simulate --modes auto` (README).
+
+use std::sync::Arc;
+
+use assert_cmd::Command;
+use mixrank::engine::{Engine, EngineConfig};
+use mixrank::fit::{
+    modes_posterior, random_truth, simulated_annotators, AutoModesConfig, PoolModel,
+};
+use mixrank::inference::most_probable_modes;
+use mixrank::model::{Answer, Features, LikelihoodScratch, LnLikelihood, Params, Prior};
+use mixrank::query::Method;
+use mixrank::rng;
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+fn gaussian_features(n: usize, d: usize, seed: u64) -> Features {
+    let mut r = rng::seeded(seed);
+    let data = (0..n * d)
+        .map(|_| r.sample::<f64, _>(StandardNormal))
+        .collect();
+    Features::new(n, d, data)
+}
+
+/// A learner with `--modes auto` after `answers` random queries answered by `truth`, and the
+/// posterior over the number of modes in use.
+fn learn(features: Arc<Features>, truth: &Params, answers: usize, seed: u64) -> (Engine, Vec<f64>) {
+    let mut engine = Engine::new(features.clone(), EngineConfig::auto_modes(5)).unwrap();
+    let mut r = rng::seeded(seed);
+    for _ in 0..answers {
+        let selection = engine.next_query(Method::Random, &mut r).unwrap();
+        let (_, ranking) = truth.sample_answer(&features, &selection.query, &mut r);
+        engine
+            .add_answer(Answer::strict(selection.query, ranking))
+            .unwrap();
+    }
+    engine.update_posterior(&mut r);
+    let posterior = engine
+        .modes_posterior()
+        .expect("auto modes report a posterior");
+    (engine, posterior)
+}
+
+#[test]
+fn one_mode_is_found_and_the_estimate_has_one() {
+    let features = Arc::new(gaussian_features(200, 4, 1));
+    let truth = Params {
+        alpha: vec![1.0],
+        omega: vec![2.0, -1.5, 1.0, 0.5],
+        d: 4,
+    };
+    let (engine, posterior) = learn(features, &truth, 30, 2);
+    assert_eq!(posterior.len(), 5);
+    assert!((posterior.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    assert_eq!(most_probable_modes(&posterior), 1, "{posterior:?}");
+    let (map, _) = engine.map().unwrap();
+    assert_eq!(map.modes(), 1);
+    let (m, p) = engine.modes_in_use().unwrap();
+    assert_eq!((m, p), (1, posterior[0]));
+}
+
+#[test]
+fn two_distinct_modes_are_found() {
+    let features = Arc::new(gaussian_features(200, 4, 3));
+    let truth = Params {
+        alpha: vec![0.5, 0.5],
+        omega: vec![3.0, 0.0, 0.0, 1.0, -3.0, 0.0, 0.0, 1.0],
+        d: 4,
+    };
+    let (engine, posterior) = learn(features, &truth, 30, 4);
+    assert_eq!(most_probable_modes(&posterior), 2, "{posterior:?}");
+    let (map, _) = engine.map().unwrap();
+    assert_eq!(map.modes(), 2);
+    // The estimate's modes point the truth's ways (either order).
+    let agree = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>() > 0.0;
+    assert!(
+        agree(map.omega(0), truth.omega(0)) != agree(map.omega(0), truth.omega(1)),
+        "{map:?}"
+    );
+}
+
+#[test]
+fn a_fixed_learner_reports_no_modes_posterior() {
+    let features = Arc::new(gaussian_features(50, 3, 5));
+    let mut engine = Engine::new(features, EngineConfig::default()).unwrap();
+    assert_eq!(engine.modes_posterior(), None);
+    let mut r = rng::seeded(1);
+    let q = engine.next_query(Method::Random, &mut r).unwrap().query;
+    engine.add_answer(Answer::strict(q.clone(), q)).unwrap();
+    engine.update_posterior(&mut r);
+    assert_eq!(engine.modes_posterior(), None);
+    assert_eq!(engine.modes_in_use(), None);
+}
+
+#[test]
+fn auto_modes_are_validated_and_warned_about_honestly() {
+    let one = EngineConfig {
+        modes: 1,
+        ..EngineConfig::auto_modes(5)
+    };
+    assert!(one.validate(100).is_err());
+    let warnings = EngineConfig::auto_modes(5).validate(100).unwrap();
+    assert_eq!(warnings.len(), 1);
+    assert!(warnings[0].contains("up to 5 modes"), "{}", warnings[0]);
+    assert!(warnings[0].contains("= 2"), "{}", warnings[0]);
+    // K = 8 identifies up to 6: no warning for M_max = 5.
+    let wide = EngineConfig {
+        query_size: 8,
+        ..EngineConfig::auto_modes(5)
+    };
+    assert!(wide.validate(100).unwrap().is_empty());
+}
+
+#[test]
+fn per_answer_likelihoods_sum_to_the_one_mode_likelihood() {
+    let features = gaussian_features(40, 3, 7);
+    let mut r = rng::seeded(8);
+    let answers: Vec<Answer> = (0..12)
+        .map(|a| {
+            let query: Vec<usize> = (0..5).map(|i| (a * 3 + i * 7) % 40).collect();
+            let mut ranking = query.clone();
+            ranking.reverse();
+            ranking.truncate(if a % 3 == 0 { 2 } else { 5 });
+            let ties = if a % 4 == 1 { vec![1] } else { Vec::new() };
+            Answer {
+                query,
+                ranking,
+                ties,
+            }
+        })
+        .collect();
+    let likelihood = LnLikelihood::new(&features, &answers);
+    for scale in [0.5, 5.0, 400.0] {
+        let omega: Vec<f64> = (0..3)
+            .map(|_| scale * r.sample::<f64, _>(StandardNormal))
+            .collect();
+        let mut per_answer = vec![0.0; answers.len()];
+        likelihood.ln_answers_one_mode(&omega, &mut LikelihoodScratch::default(), &mut per_answer);
+        let one = Params {
+            alpha: vec![1.0],
+            omega: omega.clone(),
+            d: 3,
+        };
+        let total = likelihood.ln_likelihood(&one);
+        let sum: f64 = per_answer.iter().sum();
+        assert!(
+            (sum - total).abs() < 1e-9 * total.abs().max(1.0),
+            "{sum} vs {total}"
+        );
+        for (a, answer) in answers.iter().enumerate() {
+            let alone =
+                LnLikelihood::new(&features, std::slice::from_ref(answer)).ln_likelihood(&one);
+            assert!((per_answer[a] - alone).abs() < 1e-9 * alone.abs().max(1.0));
+        }
+    }
+}
+
+#[test]
+fn pooled_annotators_from_two_modes_use_two() {
+    let set = mixrank::dataset::load("lunar_lander").unwrap();
+    let features = set.features(&set.standardizer());
+    let mut r = rng::seeded(11);
+    let truth = random_truth(2, features.d(), &mut r);
+    let (annotators, _) = simulated_annotators(&features, &truth, 12, 15, 6, &mut r);
+    let config = AutoModesConfig::default();
+    let posterior = modes_posterior(
+        &features,
+        &annotators,
+        PoolModel::PerAnnotator,
+        &Prior::default(),
+        &config,
+        0,
+    )
+    .unwrap();
+    assert_eq!(most_probable_modes(&posterior), 2, "{posterior:?}");
+    // One annotator alone cannot show two modes.
+    let alone = modes_posterior(
+        &features,
+        &annotators[..1],
+        PoolModel::PerAnnotator,
+        &Prior::default(),
+        &config,
+        0,
+    )
+    .unwrap();
+    assert_eq!(most_probable_modes(&alone), 1, "{alone:?}");
+}
+
+fn mixrank() -> Command {
+    Command::cargo_bin("mixrank").expect("the binary is built")
+}
+
+#[test]
+fn simulate_reports_the_modes_posterior_of_auto_learners_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim.json");
+    let run = mixrank()
+        .args([
+            "simulate",
+            "--dataset",
+            "synthetic",
+            "--methods",
+            "random",
+            "--modes",
+            "auto,2",
+            "--runs",
+            "2",
+            "--queries",
+            "3",
+            "--seed",
+            "5",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8(run.get_output().stdout.clone()).unwrap();
+    assert!(
+        stdout.contains("random-auto modes in use after query 3"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("learner M = auto (up to 5)/2"), "{stdout}");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let auto = &json["methods"]["random-auto"]["modes_posterior"];
+    let runs = auto.as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for run in runs {
+        let queries = run.as_array().unwrap();
+        assert_eq!(queries.len(), 3);
+        for q in queries {
+            let p: Vec<f64> = serde_json::from_value(q.clone()).unwrap();
+            assert_eq!(p.len(), 5);
+            assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        }
+    }
+    assert!(json["methods"]["random-m2"]
+        .get("modes_posterior")
+        .is_none());
+}
+
+#[test]
+fn bad_modes_flags_are_named() {
+    for (args, says) in [
+        (vec!["--modes", "0"], "must be at least 1"),
+        (vec!["--modes", "many"], "not a whole number"),
+        (
+            vec!["--modes", "auto", "--max-modes", "1"],
+            "must be 2 to 9",
+        ),
+        (vec!["--modes", "2,2"], "names a value twice"),
+    ] {
+        let run = mixrank()
+            .args([
+                "simulate",
+                "--dataset",
+                "synthetic",
+                "--runs",
+                "1",
+                "--queries",
+                "1",
+            ])
+            .args(&args)
+            .assert()
+            .failure();
+        let stderr = String::from_utf8(run.get_output().stderr.clone()).unwrap();
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}
