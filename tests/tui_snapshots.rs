@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{keys, new_session, run_script, run_script_on, stable_screen, Bundled, Drive};
+use common::{
+    keys, new_session, new_session_with, run_script, run_script_on, stable_screen, Bundled, Drive,
+};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 
@@ -45,6 +47,21 @@ fn complete_ranking() {
 #[test]
 fn after_three_answers() {
     snapshot("after_three_answers", "12345\n65432\n21\n2j", false);
+}
+
+/// `--modes auto`: the posterior panel says how many modes are in use and how sure it is.
+#[test]
+fn modes_in_use() {
+    for (w, h) in SIZES {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let engine = mixrank::engine::EngineConfig::auto_modes(5);
+        let mut store = new_session_with(dir.path(), "s.json", false, 7, engine);
+        let script = keys("12345\n65432\n21\n");
+        let (mut app, mut terminal, _) = run_script(&mut store, w, h, script, Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        assert!(screen.contains("modes in use: "), "{screen}");
+        insta::assert_snapshot!(format!("modes_in_use_{w}x{h}"), screen);
+    }
 }
 
 /// `c`: the features as rows, the trajectories as columns, highest and lowest marked; a

@@ -39,11 +39,22 @@ pub fn lunar() -> Arc<Dataset> {
 
 /// A new session file in `dir`.
 pub fn new_session(dir: &Path, name: &str, study: bool, seed: u64) -> SessionStore {
+    new_session_with(dir, name, study, seed, EngineConfig::default())
+}
+
+/// [`new_session`] with its own engine configuration.
+pub fn new_session_with(
+    dir: &Path,
+    name: &str,
+    study: bool,
+    seed: u64,
+    engine: EngineConfig,
+) -> SessionStore {
     let config = SessionConfig {
         method: Method::InfoGain,
         study,
         seed,
-        engine: EngineConfig::default(),
+        engine,
     };
     SessionStore::create(&dir.join(name), &lunar(), "lunar_lander", config).expect("create")
 }
