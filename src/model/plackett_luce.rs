@@ -1,5 +1,6 @@
 //! Plackett–Luce probabilities in log space, the mixture likelihood, and sampling rankings.
 
+use rand::distributions::{Distribution, WeightedIndex};
 use rand::Rng;
 
 use super::fast_exp::exp_nonpositive_in_place;
@@ -145,17 +146,19 @@ impl Params {
     }
 }
 
-/// Draws an index with probability proportional to `weights` (non-negative, not all zero).
-pub(crate) fn sample_index<R: Rng + ?Sized>(weights: &[f64], rng: &mut R) -> usize {
-    let total: f64 = weights.iter().sum();
-    let mut u = rng.gen::<f64>() * total;
-    for (i, &w) in weights.iter().enumerate() {
-        u -= w;
-        if u < 0.0 {
-            return i;
+/// Draws an index with probability proportional to `weights` (non-negative, not all zero;
+/// otherwise the last positive one, or the last). One draw of the generator either way.
+pub fn sample_index<R: Rng + ?Sized>(weights: &[f64], rng: &mut R) -> usize {
+    match WeightedIndex::new(weights) {
+        Ok(index) => index.sample(rng),
+        Err(_) => {
+            let _: u64 = rng.gen();
+            weights
+                .iter()
+                .rposition(|&w| w > 0.0)
+                .unwrap_or(weights.len().saturating_sub(1))
         }
     }
-    weights.iter().rposition(|&w| w > 0.0).unwrap_or(0)
 }
 
 /// Answers compiled for fast repeated likelihood evaluation (the Metropolis–Hastings hot loop):

@@ -312,15 +312,11 @@ impl SessionEngines {
             return None;
         }
         let mut rng = rng::derive(self.config.seed ^ INSTRUCTION_SALT, index as u64);
-        let total: f64 = instructions.iter().map(|i| i.probability.max(0.0)).sum();
-        let mut u = rng.gen::<f64>() * total;
-        let chosen = instructions
+        let weights: Vec<f64> = instructions
             .iter()
-            .find(|i| {
-                u -= i.probability.max(0.0);
-                u < 0.0
-            })
-            .or(instructions.last())?;
+            .map(|i| i.probability.max(0.0))
+            .collect();
+        let chosen = &instructions[crate::model::sample_index(&weights, &mut rng)];
         Some(InstructionRecord {
             text: chosen.text.clone(),
             probability: chosen.probability,
