@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
-use mixrank::inference::DEFAULT_MAX_MODES;
+use mixrank::inference::{Sampler, DEFAULT_MAX_MODES};
 use mixrank::query::Method;
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -387,6 +387,10 @@ pub struct SimulateArgs {
     /// The most components `--modes auto` may use.
     #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
     pub max_modes: usize,
+    /// How the posterior's chains move: `paper` (App. C) or `allocations` (Gibbs sweeps over
+    /// the answers' components; always used by `--modes auto`).
+    #[arg(long, value_enum, default_value_t = Sampler::Paper)]
+    pub sampler: Sampler,
     /// Mixture components of the simulated truth.
     #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub true_modes: usize,
@@ -433,9 +437,12 @@ pub struct BenchArgs {
     /// Timed repetitions.
     #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub repeats: usize,
-    /// Mixture components.
-    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
-    pub modes: usize,
+    /// Mixture components, or `auto` (up to 5).
+    #[arg(long, default_value = "2", value_parser = modes)]
+    pub modes: Modes,
+    /// How the posterior's chains move (see `simulate --sampler`).
+    #[arg(long, value_enum, default_value_t = Sampler::Paper)]
+    pub sampler: Sampler,
     /// Items per query K.
     #[arg(long, default_value_t = 6, value_parser = query_size)]
     pub query_size: usize,

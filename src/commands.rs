@@ -130,6 +130,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
             ..modes.engine_config(args.max_modes)
         };
         engine.anneal.common_random_numbers = !args.fresh_answers;
+        engine.mh.sampler = args.sampler;
         for &method in &methods {
             let mut arm = Arm::method(method, engine.clone());
             if learners.len() > 1 {
@@ -247,11 +248,13 @@ fn bench_command(args: BenchArgs) -> Result<()> {
     });
     let set = dataset::load(&name)?;
     let mut engine = EngineConfig {
-        modes: args.modes,
         query_size: args.query_size,
-        ..Default::default()
+        ..args
+            .modes
+            .engine_config(mixrank::inference::DEFAULT_MAX_MODES)
     };
     engine.mh.chains = args.samples;
+    engine.mh.sampler = args.sampler;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }

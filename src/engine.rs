@@ -8,8 +8,8 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::inference::{
-    map_estimate, map_estimate_sparse, most_probable_modes, sample_posterior_until,
-    sample_sparse_until, Cancelled, MapParams, MhParams, Posterior, SparseModes,
+    map_estimate, map_estimate_sparse, most_probable_modes, sample_allocations_until,
+    sample_posterior_until, Cancelled, MapParams, MhParams, Posterior, Sampler, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
@@ -279,11 +279,16 @@ impl Engine {
         cancelled: Cancelled<'_>,
     ) -> Option<&Posterior> {
         let c = &self.config;
-        let posterior = match &c.auto_modes {
-            Some(sparse) => sample_sparse_until(
+        let allocations = match (&c.auto_modes, c.mh.sampler) {
+            (Some(sparse), _) => Some(sparse.concentration),
+            (None, Sampler::Allocations) => Some(c.prior.concentration),
+            (None, Sampler::Paper) => None,
+        };
+        let posterior = match allocations {
+            Some(concentration) => sample_allocations_until(
                 &self.likelihood,
                 &c.prior,
-                sparse,
+                concentration,
                 c.modes,
                 self.features.d(),
                 &c.mh,

@@ -19,7 +19,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
 
-use crate::inference::{sample_sparse_until, MhParams, SparseModes};
+use crate::inference::{sample_allocations_until, MhParams, SparseModes};
 use crate::model::features::permutations;
 use crate::model::{ln_sum_exp, Answer, Features, LnLikelihood, Params, Prior};
 use crate::{Error, Result};
@@ -211,7 +211,7 @@ impl Default for AutoModesConfig {
 
 /// The posterior over the number of modes the annotators' answers use, entry m the probability
 /// that m + 1 components are in use: an over-sized mixture of `max_modes` under a sparse
-/// Dirichlet prior ([`crate::inference::sample_sparse_until`]) whose units are the annotators
+/// Dirichlet prior ([`crate::inference::sample_allocations_until`]) whose units are the annotators
 /// (per-annotator model) or the rankings (per-ranking model). `mixrank fit --modes auto`
 /// then fits the most probable number with [`fit`].
 pub fn modes_posterior(
@@ -249,10 +249,10 @@ pub fn modes_posterior(
         PoolModel::PerAnnotator => Some(units.as_slice()),
         PoolModel::PerRanking => None,
     };
-    let posterior = sample_sparse_until(
+    let posterior = sample_allocations_until(
         &likelihood,
         prior,
-        &config.sparse,
+        config.sparse.concentration,
         config.max_modes,
         features.d(),
         &config.mh,

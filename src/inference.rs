@@ -1,5 +1,7 @@
 //! Posterior inference over Θ (paper Sec. 4.1, App. C): multi-chain Metropolis–Hastings keeping
-//! only the last state of each chain, and a maximum a posteriori estimate.
+//! only the last state of each chain (the paper's moves, or Gibbs sweeps over the answers'
+//! allocations to components, which also learn the number of modes in use), and a maximum a
+//! posteriori estimate.
 
 mod map;
 mod metropolis;
@@ -7,6 +9,6 @@ mod sparse;
 
 pub use map::{map_estimate, map_estimate_sparse, MapParams};
 pub use metropolis::{
-    sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior,
+    sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior, Sampler,
 };
-pub use sparse::{most_probable_modes, sample_sparse_until, SparseModes, DEFAULT_MAX_MODES};
+pub use sparse::{most_probable_modes, sample_allocations_until, SparseModes, DEFAULT_MAX_MODES};

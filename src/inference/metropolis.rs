@@ -28,6 +28,28 @@ pub struct MhParams {
     /// Start each chain from the previous posterior's sample instead of the prior (an option,
     /// not the paper's scheme; it needs fewer steps once the posterior concentrates).
     pub warm_start: bool,
+    /// Which sampler moves the chains; `--modes auto` always uses [`Sampler::Allocations`].
+    #[serde(skip_serializing_if = "Sampler::is_paper")]
+    pub sampler: Sampler,
+}
+
+/// How the chains move.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampler {
+    /// The paper's: a random walk on every ω at once, α redrawn from its prior (App. C).
+    #[default]
+    Paper,
+    /// Gibbs sweeps with each answer's component made explicit: α drawn exactly, each ω_m
+    /// stepping on its own answers ([`crate::inference::sample_allocations_until`]).
+    Allocations,
+}
+
+impl Sampler {
+    /// Whether this is the paper's sampler (the default, left out of stored files).
+    pub fn is_paper(&self) -> bool {
+        *self == Sampler::Paper
+    }
 }
 
 impl Default for MhParams {
@@ -37,6 +59,7 @@ impl Default for MhParams {
             steps: 200,
             step_size: 0.15,
             warm_start: false,
+            sampler: Sampler::Paper,
         }
     }
 }

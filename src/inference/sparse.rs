@@ -15,6 +15,10 @@
 //! only have to empty components; an empty one's weight is a Beta(e0, ·) draw, far below the
 //! threshold, and with a small e0 it is almost never refilled. As in the paper's sampler, many
 //! short chains each give their last state.
+//!
+//! With the paper's Dirichlet(1) in place of the sparse one, the same sweeps sample a mixture of
+//! a fixed M ([`Sampler::Allocations`], an option beside the paper's sampler): α is then drawn
+//! exactly instead of by an independence proposal, and each ω_m moves on its own answers.
 
 use std::ops::Range;
 
@@ -113,17 +117,18 @@ pub fn most_probable_modes(modes_posterior: &[f64]) -> usize {
     best + 1
 }
 
-/// Samples the sparse mixture's posterior: one sample per chain, `modes` (= M_max) components
-/// each, with its log posterior under the mixture likelihood of `units`. `units` splits the
-/// answers into groups that share one component (contiguous ranges covering every answer
-/// once); `None`: every answer is its own unit, the paper's per-ranking mixture. `None` is
-/// returned soon after `cancelled` turns true.
+/// Samples a mixture's posterior with explicit allocations under a Dirichlet(`concentration`)
+/// prior on α (the prior's own concentration is not used): one sample per chain, `modes`
+/// components each (M_max for a sparse mixture), with its log posterior under the mixture
+/// likelihood of `units`. `units` splits the answers into groups that share one component
+/// (contiguous ranges covering every answer once); `None`: every answer is its own unit, the
+/// paper's per-ranking mixture. `None` is returned soon after `cancelled` turns true.
 // The sampler's whole context, as in `sample_posterior_until`, plus the units.
 #[allow(clippy::too_many_arguments)]
-pub fn sample_sparse_until<R: Rng + ?Sized>(
+pub fn sample_allocations_until<R: Rng + ?Sized>(
     likelihood: &LnLikelihood,
     prior: &Prior,
-    sparse: &SparseModes,
+    concentration: f64,
     modes: usize,
     d: usize,
     params: &MhParams,
@@ -139,13 +144,16 @@ pub fn sample_sparse_until<R: Rng + ?Sized>(
             &singletons
         }
     };
+    let prior = &Prior {
+        concentration,
+        ..*prior
+    };
     let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
     let results: Option<Vec<(Params, f64, usize)>> = seeds
         .par_iter()
         .map(|&seed| {
             let mut chain_rng = rng::Rng::seed_from_u64(seed);
-            let mut chain =
-                Chain::start(likelihood, prior, sparse, modes, d, units, &mut chain_rng);
+            let mut chain = Chain::start(likelihood, prior, modes, d, units, &mut chain_rng);
             let mut accepted = 0;
             for step in 0..params.steps {
                 if step % CANCEL_CHECK_EVERY == 0 && cancelled() {
@@ -171,8 +179,8 @@ pub fn sample_sparse_until<R: Rng + ?Sized>(
 /// component's current ω (`ln_p[m][a]`).
 struct Chain<'a> {
     likelihood: &'a LnLikelihood,
+    /// Its concentration is the Dirichlet's on α.
     prior: &'a Prior,
-    sparse: &'a SparseModes,
     units: &'a [Range<usize>],
     theta: Params,
     z: Vec<usize>,
@@ -185,7 +193,6 @@ impl<'a> Chain<'a> {
     fn start<R: Rng>(
         likelihood: &'a LnLikelihood,
         prior: &'a Prior,
-        sparse: &'a SparseModes,
         modes: usize,
         d: usize,
         units: &'a [Range<usize>],
@@ -204,7 +211,6 @@ impl<'a> Chain<'a> {
         let mut chain = Chain {
             likelihood,
             prior,
-            sparse,
             units,
             theta,
             z,
@@ -240,7 +246,7 @@ impl<'a> Chain<'a> {
         // 1. α | z.
         let mut total = 0.0;
         for (a, &n) in self.theta.alpha.iter_mut().zip(&counts) {
-            let g = Gamma::new(self.sparse.concentration + n as f64, 1.0)
+            let g = Gamma::new(self.prior.concentration + n as f64, 1.0)
                 .map(|g| g.sample(rng))
                 .unwrap_or(f64::MIN_POSITIVE);
             *a = g.max(f64::MIN_POSITIVE);
@@ -299,8 +305,8 @@ impl<'a> Chain<'a> {
         accepted
     }
 
-    /// ln P(x | Θ) + ln P(Θ) of the current Θ, allocations summed out, with α's sparse
-    /// Dirichlet density (up to constants).
+    /// ln P(x | Θ) + ln P(Θ) of the current Θ, allocations summed out, with α's Dirichlet
+    /// density (up to constants).
     fn ln_posterior(&self) -> f64 {
         let modes = self.theta.modes();
         let mut terms = vec![0.0; modes];
@@ -311,11 +317,7 @@ impl<'a> Chain<'a> {
             }
             ln_lik += ln_sum_exp(&terms);
         }
-        let sparse_prior = Prior {
-            concentration: self.sparse.concentration,
-            ..*self.prior
-        };
-        ln_lik + sparse_prior.ln_prior(&self.theta)
+        ln_lik + self.prior.ln_prior(&self.theta)
     }
 }
 

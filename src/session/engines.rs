@@ -5,7 +5,6 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-
 use crate::dataset::Dataset;
 use crate::engine::Engine;
 use crate::inference::Cancelled;
