@@ -270,3 +270,39 @@ fn bad_modes_flags_are_named() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
+
+/// `--sampler allocations` with a fixed M: every sample keeps M components on the simplex, and
+/// a single clear mode is found (the heavier component points its way).
+#[test]
+fn the_allocation_sampler_serves_a_fixed_number_of_modes_too() {
+    let features = Arc::new(gaussian_features(200, 4, 9));
+    let truth = Params {
+        alpha: vec![1.0],
+        omega: vec![2.0, -1.5, 1.0, 0.5],
+        d: 4,
+    };
+    let mut config = EngineConfig::default();
+    config.mh.sampler = mixrank::inference::Sampler::Allocations;
+    let mut engine = Engine::new(features.clone(), config).unwrap();
+    let mut r = rng::seeded(10);
+    for _ in 0..25 {
+        let q = engine.next_query(Method::Random, &mut r).unwrap().query;
+        let (_, ranking) = truth.sample_answer(&features, &q, &mut r);
+        engine.add_answer(Answer::strict(q, ranking)).unwrap();
+    }
+    let posterior = engine.update_posterior(&mut r).clone();
+    assert_eq!(posterior.samples.len(), 100);
+    for (s, l) in posterior.samples.iter().zip(&posterior.ln_posterior) {
+        assert_eq!(s.modes(), 2);
+        assert!((s.alpha.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!(l.is_finite());
+    }
+    assert!(posterior.acceptance > 0.0 && posterior.acceptance < 1.0);
+    assert_eq!(engine.modes_posterior(), None);
+    let (map, _) = engine.map().unwrap();
+    let w = map.omega(0);
+    let cos = w.iter().zip(&truth.omega).map(|(a, b)| a * b).sum::<f64>()
+        / (w.iter().map(|a| a * a).sum::<f64>().sqrt()
+            * truth.omega.iter().map(|b| b * b).sum::<f64>().sqrt());
+    assert!(cos > 0.9, "cosine {cos}: {map:?}");
+}
