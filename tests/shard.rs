@@ -242,3 +242,31 @@ fn policy_reward_parts_merge_into_the_files_of_one_run() {
         &["--quick", "--runs", "3", "--queries", "2"],
     );
 }
+
+/// A sweep with a `--modes auto` learner merges exactly too, its `modes_posterior` included.
+#[test]
+fn auto_modes_parts_merge_into_the_bytes_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let flags = ["--modes", "auto,2"];
+    let whole = dir.path().join("whole.json");
+    simulate_to(&whole, &flags).success();
+    let parts: Vec<PathBuf> = (0..2)
+        .map(|i| dir.path().join(format!("part{i}.json")))
+        .collect();
+    for (i, part) in parts.iter().enumerate() {
+        let shard = format!("{i}/2");
+        let mut args = flags.to_vec();
+        args.extend(["--shard", &shard]);
+        simulate_to(part, &args).success();
+    }
+    let merged = dir.path().join("merged.json");
+    mixrank()
+        .arg("merge")
+        .arg(&merged)
+        .args([&parts[1], &parts[0]])
+        .assert()
+        .success();
+    let bytes = std::fs::read(&whole).unwrap();
+    assert!(String::from_utf8_lossy(&bytes).contains("modes_posterior"));
+    assert_eq!(bytes, std::fs::read(&merged).unwrap());
+}
