@@ -405,7 +405,9 @@ fn lane_sum(
     acc.iter().sum::<f64>() + tail
 }
 
-/// The index whose cumulative weight first exceeds `u` times the total.
+/// The index whose cumulative weight first exceeds `u` times the total. Not
+/// [`crate::model::sample_index`] (rand's `WeightedIndex`): `u` is a stored uniform, shared by
+/// every query of a search (common random numbers), and this runs in the search's hot loop.
 #[inline]
 fn pick(weights: &[f64], u: f64) -> usize {
     let total: f64 = weights.iter().sum();
