@@ -79,7 +79,8 @@ pub struct BenchReport {
     /// Peak resident memory of the process (VmHWM), in MB.
     pub peak_rss_mb: Option<f64>,
     /// The sampler, MAP and query checks of `mixrank diagnose` at the same state (after the
-    /// timings, so they do not disturb them); `None` without answers.
+    /// timings, so they do not disturb them); `None` without answers or with `--modes auto`
+    /// (whose components have no fixed labels to diagnose).
     pub diagnostics: Option<Diagnostics>,
 }
 
@@ -139,7 +140,7 @@ pub fn run(
     }
     let (cancel_posterior, cancel_query) = cancel_latencies(&mut engine, config, &mut rng);
     let peak_rss = peak_rss_mb();
-    let diagnostics = if engine.answers().is_empty() {
+    let diagnostics = if engine.answers().is_empty() || engine.config().auto_modes.is_some() {
         None
     } else {
         Some(diagnose(

@@ -243,6 +243,33 @@ fn bench_prints_json() {
     assert_eq!(v["samples"], 20);
 }
 
+/// `bench --modes auto` times the sparse mixture's step; it has no fixed labels to diagnose.
+#[test]
+fn bench_times_auto_modes() {
+    let out = mixrank()
+        .args([
+            "bench",
+            "--dataset",
+            "synthetic",
+            "--modes",
+            "auto",
+            "--repeats",
+            "2",
+            "--samples",
+            "20",
+            "--json",
+        ])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert!(v["total_ms"]["median"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["modes"], 5);
+    assert!(v["diagnostics"].is_null());
+}
+
 #[test]
 fn experiments_list_and_run() {
     mixrank()
