@@ -171,6 +171,8 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
     Some(Posterior {
         samples,
         ln_posterior,
+        // Per component update; an empty component's exact draw from its prior counts as not
+        // accepted, so with components emptying this is below the random walk's own rate.
         acceptance: accepted as f64 / (params.chains * params.steps * modes) as f64,
     })
 }
