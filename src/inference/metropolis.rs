@@ -101,6 +101,18 @@ impl Posterior {
         }
     }
 
+    /// The posterior of chains' end states (state, log posterior, accepted proposals), with
+    /// the acceptance over `proposals` proposals in all.
+    pub(crate) fn from_chains(chains: Vec<(Params, f64, usize)>, proposals: usize) -> Self {
+        let accepted: usize = chains.iter().map(|r| r.2).sum();
+        let (samples, ln_posterior) = chains.into_iter().map(|(p, l, _)| (p, l)).unzip();
+        Posterior {
+            samples,
+            ln_posterior,
+            acceptance: accepted as f64 / proposals as f64,
+        }
+    }
+
     /// Number of modes of the samples.
     pub fn modes(&self) -> usize {
         self.samples.first().map_or(0, Params::modes)
@@ -173,14 +185,10 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
             )
         })
         .collect();
-    let results = results?;
-    let accepted: usize = results.iter().map(|r| r.2).sum();
-    let (samples, ln_posterior) = results.into_iter().map(|(p, l, _)| (p, l)).unzip();
-    Some(Posterior {
-        samples,
-        ln_posterior,
-        acceptance: accepted as f64 / (params.chains * params.steps) as f64,
-    })
+    Some(Posterior::from_chains(
+        results?,
+        params.chains * params.steps,
+    ))
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -165,16 +165,12 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
             Some((chain.theta, ln_posterior, accepted))
         })
         .collect();
-    let results = results?;
-    let accepted: usize = results.iter().map(|r| r.2).sum();
-    let (samples, ln_posterior) = results.into_iter().map(|(p, l, _)| (p, l)).unzip();
-    Some(Posterior {
-        samples,
-        ln_posterior,
-        // Per component update; an empty component's exact draw from its prior counts as not
-        // accepted, so with components emptying this is below the random walk's own rate.
-        acceptance: accepted as f64 / (params.chains * params.steps * modes) as f64,
-    })
+    // Per component update; an empty component's exact draw from its prior counts as not
+    // accepted, so with components emptying this is below the random walk's own rate.
+    Some(Posterior::from_chains(
+        results?,
+        params.chains * params.steps * modes,
+    ))
 }
 
 /// One chain's state: Θ, the allocations, and ln P(x_a | ω_m) of every answer under every
