@@ -24,6 +24,7 @@ pub mod query;
 pub mod rng;
 pub mod session;
 pub mod sim;
+pub mod simd;
 pub mod text;
 pub mod tui;
 pub mod viz;

@@ -7,6 +7,7 @@
 
 mod fast_exp;
 pub(crate) mod features;
+mod order_blocks;
 mod params;
 mod plackett_luce;
 

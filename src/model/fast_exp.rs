@@ -37,7 +37,7 @@ pub fn exp_nonpositive(x: f64) -> f64 {
 }
 
 /// Replaces every value x of `xs` (all ≤ 0) by e^x.
-#[inline]
+#[inline(always)]
 pub fn exp_nonpositive_in_place(xs: &mut [f64]) {
     for x in xs.iter_mut() {
         *x = exp_nonpositive(*x);

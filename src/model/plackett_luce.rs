@@ -3,12 +3,12 @@
 use rand::distributions::{Distribution, WeightedIndex};
 use rand::Rng;
 
-use super::fast_exp::exp_nonpositive_in_place;
 use super::features::{dot, Answer, Features};
+use super::order_blocks::{OrderBlocks, SpanProbabilities, LANES};
 use super::params::Params;
 
 /// Below this shifted log-weight the fast exponential path could underflow; use the exact one.
-const FAST_PATH_MIN_LOG: f64 = -600.0;
+pub(super) const FAST_PATH_MIN_LOG: f64 = -600.0;
 
 /// ln Σ exp(x_i), exact for any finite input (−∞ for an empty slice).
 pub fn ln_sum_exp(xs: &[f64]) -> f64 {
@@ -174,6 +174,8 @@ pub struct LnLikelihood {
     spans: Vec<(usize, usize, usize)>,
     /// (first span, number of spans) per answer.
     answers: Vec<(usize, usize)>,
+    /// The same orders, regrouped for the fast path.
+    blocks: OrderBlocks,
 }
 
 /// Buffers for [`LnLikelihood::ln_likelihood_with`], reused across calls.
@@ -192,6 +194,7 @@ impl LnLikelihood {
             columns: vec![Vec::new(); features.d()],
             spans: Vec::new(),
             answers: Vec::new(),
+            blocks: OrderBlocks::new(features.d()),
         };
         for answer in answers {
             compiled.push(features, answer);
@@ -210,6 +213,11 @@ impl LnLikelihood {
                     column.push(x);
                 }
             }
+            self.blocks.push(
+                self.spans.len(),
+                items.iter().map(|&i| features.row(i)),
+                answer.factors(),
+            );
             self.spans.push((first, items.len(), answer.factors()));
         }
         self.answers.push((first_span, orders.len()));
@@ -247,9 +255,7 @@ impl LnLikelihood {
     /// answer whose weights or probability could underflow is recomputed exactly in log space.
     pub fn ln_likelihood_with(&self, params: &Params, scratch: &mut LikelihoodScratch) -> f64 {
         let modes = params.modes();
-        let n_rows = self.rows();
         let n_spans = self.spans.len();
-        scratch.weights.resize(n_rows, 0.0);
         scratch.per_mode.resize(n_spans * modes, 0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
@@ -257,7 +263,7 @@ impl LnLikelihood {
             let per_mode = &mut scratch.per_mode;
             self.span_probabilities(
                 params.omega(m),
-                &mut scratch.weights[..n_rows],
+                &mut scratch.weights,
                 &mut scratch.exact,
                 |t, p| per_mode[t * modes + m] = p,
             );
@@ -298,41 +304,18 @@ impl LnLikelihood {
     fn span_probabilities(
         &self,
         omega: &[f64],
-        w: &mut [f64],
+        scratch: &mut Vec<f64>,
         exact: &mut [bool],
-        mut store: impl FnMut(usize, f64),
+        store: impl FnMut(usize, f64),
     ) {
-        w.fill(0.0);
-        for (column, &wf) in self.columns.iter().zip(omega) {
-            for (r, &x) in w.iter_mut().zip(column) {
-                *r += x * wf;
-            }
-        }
-        for (t, &(first, k, _)) in self.spans.iter().enumerate() {
-            let block = &mut w[first..first + k];
-            let mx = block.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mut lowest = 0.0f64;
-            for r in block.iter_mut() {
-                *r -= mx;
-                lowest = lowest.min(*r);
-            }
-            // Written so that NaN also takes the exact path.
-            if lowest.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
-                exact[t] = true;
-            }
-        }
-        exp_nonpositive_in_place(w);
-        for (t, &(first, k, factors)) in self.spans.iter().enumerate() {
-            let e = &w[first..first + k];
-            let mut suffix: f64 = e[factors..].iter().sum();
-            let (mut num, mut den) = (1.0, 1.0);
-            for i in (0..factors).rev() {
-                suffix += e[i];
-                num *= e[i];
-                den *= suffix;
-            }
-            store(t, num / den);
-        }
+        scratch.resize(self.blocks.max_items() * LANES, 0.0);
+        crate::simd::fast(SpanProbabilities {
+            blocks: &self.blocks,
+            omega,
+            scratch,
+            exact,
+            store,
+        })
     }
 
     /// ln P(x_a | Q_a, ω) of every answer `a` under the single reward vector `omega` (one
@@ -345,19 +328,14 @@ impl LnLikelihood {
         out: &mut [f64],
     ) {
         assert_eq!(out.len(), self.answers.len(), "one output per answer");
-        let n_rows = self.rows();
         let n_spans = self.spans.len();
-        scratch.weights.resize(n_rows, 0.0);
         scratch.per_mode.resize(n_spans, 0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
         let per_span = &mut scratch.per_mode;
-        self.span_probabilities(
-            omega,
-            &mut scratch.weights[..n_rows],
-            &mut scratch.exact,
-            |t, p| per_span[t] = p,
-        );
+        self.span_probabilities(omega, &mut scratch.weights, &mut scratch.exact, |t, p| {
+            per_span[t] = p
+        });
         for (a, &(first, count)) in self.answers.iter().enumerate() {
             let spans = first..first + count;
             let p: f64 = spans.clone().map(|t| scratch.per_mode[t]).sum();

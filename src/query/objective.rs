@@ -44,7 +44,6 @@ pub struct Scratch {
     weights: Vec<f64>,
     lane_max: Vec<f64>,
     scaled: Vec<f64>,
-    suffix: Vec<f64>,
     product: Vec<f64>,
     ranking: Vec<usize>,
     remaining: Vec<usize>,
@@ -90,9 +89,16 @@ impl<'a> Objective<'a> {
     /// The loss to minimise for `query`, with the answers x_i simulated from `noise` (uniforms in
     /// [0, 1), `noise_len` of them): one picks the mode of sample i, the rest pick the ranking.
     pub fn loss(&self, query: &[usize], noise: &[f64], scratch: &mut Scratch) -> f64 {
-        self.loss_of(self.kind, query, noise, scratch)
+        crate::simd::fast(Loss {
+            objective: self,
+            query,
+            noise,
+            scratch,
+        })
     }
 
+    // Inlined into the AVX2 copy that `loss` runs.
+    #[inline(always)]
     fn loss_of(
         &self,
         kind: ObjectiveKind,
@@ -111,7 +117,6 @@ impl<'a> Objective<'a> {
             rewards,
             weights,
             scaled,
-            suffix,
             product,
             ranking,
             remaining,
@@ -144,7 +149,7 @@ impl<'a> Objective<'a> {
             ranking.extend(remaining.iter().copied());
 
             let fast = if safe {
-                let sum = lane_sum(ranking, n_lanes, scaled, weights, suffix, product);
+                let sum = lane_sum(ranking, n_lanes, scaled, weights, product);
                 let own: f64 = (0..self.modes)
                     .map(|m| {
                         let l = i * self.modes + m;
@@ -262,7 +267,6 @@ impl<'a> Objective<'a> {
             n_lanes,
             &scratch.scaled,
             &scratch.weights,
-            &mut scratch.suffix,
             &mut scratch.product,
         )
     }
@@ -287,6 +291,7 @@ impl<'a> Objective<'a> {
     }
 
     /// Fills rewards, shifted weights and lane weights; returns whether the fast path is safe.
+    #[inline(always)]
     fn prepare(&self, query: &[usize], scratch: &mut Scratch) -> bool {
         let k = query.len();
         let n_lanes = self.samples * self.modes;
@@ -295,7 +300,6 @@ impl<'a> Objective<'a> {
         scratch.lane_max.clear();
         scratch.lane_max.resize(n_lanes, f64::NEG_INFINITY);
         scratch.weights.resize(n_lanes, 0.0);
-        scratch.suffix.resize(n_lanes, 0.0);
         scratch.product.resize(n_lanes, 0.0);
         for (pos, &item) in query.iter().enumerate() {
             let phi = self.features.row(item);
@@ -367,25 +371,59 @@ impl<'a> Objective<'a> {
     }
 }
 
+/// [`Objective::loss`]'s arguments, for its AVX2 copy.
+struct Loss<'o, 'a> {
+    objective: &'o Objective<'a>,
+    query: &'o [usize],
+    noise: &'o [f64],
+    scratch: &'o mut Scratch,
+}
+
+impl crate::simd::Kernel for Loss<'_, '_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn run(self) -> f64 {
+        let o = self.objective;
+        o.loss_of(o.kind, self.query, self.noise, self.scratch)
+    }
+}
+
 /// Σ_l w_l / Π_i S_i,l for the answer `ranking` (positions), over all lanes; leaves each lane's
-/// Π_i S_i in `product`. Eight partial sums keep the reduction vectorisable.
-#[inline]
+/// Π_i S_i in `product`. Lanes go in blocks whose suffix sums and products stay in registers;
+/// eight partial sums keep the reduction vectorisable.
+#[inline(always)]
 fn lane_sum(
     ranking: &[usize],
     n_lanes: usize,
     scaled: &[f64],
     weights: &[f64],
-    suffix: &mut [f64],
     product: &mut [f64],
 ) -> f64 {
-    suffix.fill(0.0);
-    product.fill(1.0);
-    for &pos in ranking.iter().rev() {
-        let row = &scaled[pos * n_lanes..(pos + 1) * n_lanes];
-        for ((s, p), e) in suffix.iter_mut().zip(product.iter_mut()).zip(row) {
-            *s += e;
-            *p *= *s;
+    const BLOCK: usize = 16;
+    let blocked = n_lanes / BLOCK * BLOCK;
+    for (start, out) in (0..blocked)
+        .step_by(BLOCK)
+        .zip(product[..blocked].chunks_exact_mut(BLOCK))
+    {
+        let mut s = [0.0f64; BLOCK];
+        let mut p = [1.0f64; BLOCK];
+        for &pos in ranking.iter().rev() {
+            let row = &scaled[pos * n_lanes + start..][..BLOCK];
+            for j in 0..BLOCK {
+                s[j] += row[j];
+                p[j] *= s[j];
+            }
         }
+        out.copy_from_slice(&p);
+    }
+    for (l, out) in product.iter_mut().enumerate().skip(blocked) {
+        let (mut s, mut p) = (0.0, 1.0);
+        for &pos in ranking.iter().rev() {
+            s += scaled[pos * n_lanes + l];
+            p *= s;
+        }
+        *out = p;
     }
     let mut acc = [0.0f64; 8];
     let chunks = n_lanes / 8 * 8;
@@ -419,4 +457,51 @@ fn pick(weights: &[f64], u: f64) -> usize {
         }
     }
     weights.len() - 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Params;
+    use crate::simd::Kernel;
+
+    #[test]
+    fn the_avx2_copy_gives_the_same_bits_as_the_baseline() {
+        let (n, d, k) = (40, 4, 6);
+        let mut rng = crate::rng::seeded(5);
+        let features = Features::new(n, d, (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect());
+        // 13 samples × 2 modes = 26 lanes: one full block of 16 and a tail.
+        let samples = (0..13)
+            .map(|_| {
+                let a: f64 = rng.gen_range(0.1..0.9);
+                Params {
+                    alpha: vec![a, 1.0 - a],
+                    omega: (0..2 * d).map(|_| rng.gen_range(-3.0..3.0)).collect(),
+                    d,
+                }
+            })
+            .collect();
+        let posterior = Posterior {
+            samples,
+            ln_posterior: vec![0.0; 13],
+            acceptance: 1.0,
+        };
+        for kind in [ObjectiveKind::InfoGain, ObjectiveKind::Volume] {
+            let objective = Objective::new(&features, &posterior, kind);
+            for _ in 0..20 {
+                let query = rand::seq::index::sample(&mut rng, n, k).into_vec();
+                let noise: Vec<f64> = (0..objective.noise_len(k)).map(|_| rng.gen()).collect();
+                let fast = objective.loss(&query, &noise, &mut Scratch::default());
+                // Called from here, the kernel is compiled for the baseline target.
+                let baseline = Loss {
+                    objective: &objective,
+                    query: &query,
+                    noise: &noise,
+                    scratch: &mut Scratch::default(),
+                }
+                .run();
+                assert_eq!(fast.to_bits(), baseline.to_bits(), "{kind:?} {query:?}");
+            }
+        }
+    }
 }

@@ -1,0 +1,226 @@
+//! The stored orders of [`super::LnLikelihood`] regrouped for its fast path: orders of one shape
+//! (items, factors) side by side in blocks of [`LANES`], so that every step of the Plackett–Luce
+//! product (rewards, shift by the maximum, exponential, suffix sums) handles a whole block per
+//! instruction. Each order's arithmetic is the same operations in the same order as one order
+//! at a time, so the probabilities are bit-for-bit the same.
+
+use super::fast_exp::exp_nonpositive_in_place;
+use super::plackett_luce::FAST_PATH_MIN_LOG;
+
+/// Orders per block.
+pub(super) const LANES: usize = 8;
+
+/// Every stored order, grouped by shape.
+#[derive(Debug, Clone, Default)]
+pub(super) struct OrderBlocks {
+    d: usize,
+    groups: Vec<Group>,
+}
+
+/// The orders of one shape.
+#[derive(Debug, Clone)]
+struct Group {
+    items: usize,
+    factors: usize,
+    /// Feature f of the item at position `pos` of lane `lane` of block `b`, at
+    /// `x[((b * items + pos) * d + f) * LANES + lane]`; unused lanes hold zeros.
+    x: Vec<f64>,
+    /// The order (span) index of each lane in use, block by block.
+    spans: Vec<usize>,
+}
+
+impl OrderBlocks {
+    pub(super) fn new(d: usize) -> Self {
+        OrderBlocks {
+            d,
+            groups: Vec::new(),
+        }
+    }
+
+    /// Adds order `span`: the feature rows of its items, best first, and its number of factors.
+    pub(super) fn push<'r>(
+        &mut self,
+        span: usize,
+        rows: impl ExactSizeIterator<Item = &'r [f64]>,
+        factors: usize,
+    ) {
+        let items = rows.len();
+        let d = self.d;
+        let group = match self
+            .groups
+            .iter_mut()
+            .position(|g| g.items == items && g.factors == factors)
+        {
+            Some(g) => &mut self.groups[g],
+            None => {
+                self.groups.push(Group {
+                    items,
+                    factors,
+                    x: Vec::new(),
+                    spans: Vec::new(),
+                });
+                self.groups.last_mut().expect("just pushed")
+            }
+        };
+        let (block, lane) = (group.spans.len() / LANES, group.spans.len() % LANES);
+        if lane == 0 {
+            group.x.resize((block + 1) * items * d * LANES, 0.0);
+        }
+        for (pos, row) in rows.enumerate() {
+            for (f, &x) in row.iter().enumerate() {
+                group.x[((block * items + pos) * d + f) * LANES + lane] = x;
+            }
+        }
+        group.spans.push(span);
+    }
+
+    /// The most items of any order (the scratch each block needs is this many × [`LANES`]).
+    pub(super) fn max_items(&self) -> usize {
+        self.groups.iter().map(|g| g.items).max().unwrap_or(0)
+    }
+}
+
+/// The Plackett–Luce probability of every stored order under one reward vector: the body of
+/// [`super::LnLikelihood`]'s `span_probabilities`, inlined into its AVX2 copy
+/// ([`crate::simd::fast`]).
+pub(super) struct SpanProbabilities<'a, S> {
+    pub blocks: &'a OrderBlocks,
+    pub omega: &'a [f64],
+    /// At least [`OrderBlocks::max_items`] × [`LANES`] values.
+    pub scratch: &'a mut [f64],
+    /// Set for the orders whose shifted weights could underflow.
+    pub exact: &'a mut [bool],
+    /// Receives (order, probability) of every order.
+    pub store: S,
+}
+
+impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let SpanProbabilities {
+            blocks,
+            omega,
+            scratch,
+            exact,
+            mut store,
+        } = self;
+        let d = blocks.d;
+        for group in &blocks.groups {
+            let (k, factors) = (group.items, group.factors);
+            let e = &mut scratch[..k * LANES];
+            for (b, spans) in group.spans.chunks(LANES).enumerate() {
+                // Rewards: each is 0 + x_0·ω_0 + x_1·ω_1 + … in feature order.
+                for (pos, r) in e.chunks_exact_mut(LANES).enumerate() {
+                    let mut acc = [0.0f64; LANES];
+                    let first = (b * k + pos) * d * LANES;
+                    for (x, &w) in group.x[first..first + d * LANES]
+                        .chunks_exact(LANES)
+                        .zip(omega)
+                    {
+                        for l in 0..LANES {
+                            acc[l] += x[l] * w;
+                        }
+                    }
+                    r.copy_from_slice(&acc);
+                }
+                // Shift by the maximum, so the weights lie in (0, 1].
+                let mut mx = [f64::NEG_INFINITY; LANES];
+                for r in e.chunks_exact(LANES) {
+                    for l in 0..LANES {
+                        mx[l] = mx[l].max(r[l]);
+                    }
+                }
+                let mut lowest = [0.0f64; LANES];
+                for r in e.chunks_exact_mut(LANES) {
+                    for l in 0..LANES {
+                        r[l] -= mx[l];
+                        lowest[l] = lowest[l].min(r[l]);
+                    }
+                }
+                for (&span, low) in spans.iter().zip(lowest) {
+                    // Written so that NaN also takes the exact path.
+                    if low.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
+                        exact[span] = true;
+                    }
+                }
+                exp_nonpositive_in_place(e);
+                // Π_i e_i / Π_i S_i, the suffix sums S_i built from the unranked end.
+                let mut suffix = [0.0f64; LANES];
+                for r in e[factors * LANES..].chunks_exact(LANES) {
+                    for l in 0..LANES {
+                        suffix[l] += r[l];
+                    }
+                }
+                let (mut num, mut den) = ([1.0f64; LANES], [1.0f64; LANES]);
+                for r in e[..factors * LANES].chunks_exact(LANES).rev() {
+                    for l in 0..LANES {
+                        suffix[l] += r[l];
+                        num[l] *= r[l];
+                        den[l] *= suffix[l];
+                    }
+                }
+                for (l, &span) in spans.iter().enumerate() {
+                    store(span, num[l] / den[l]);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Kernel;
+    use rand::Rng;
+
+    /// (order, probability bits) of every order, and the exact-path flags.
+    fn probabilities(blocks: &OrderBlocks, omega: &[f64], spans: usize, avx2: bool) -> Vec<u64> {
+        let mut scratch = vec![0.0; blocks.max_items() * LANES];
+        let mut exact = vec![false; spans];
+        let mut out = vec![0u64; spans];
+        let kernel = SpanProbabilities {
+            blocks,
+            omega,
+            scratch: &mut scratch,
+            exact: &mut exact,
+            store: |t: usize, p: f64| out[t] = p.to_bits(),
+        };
+        if avx2 {
+            crate::simd::fast(kernel);
+        } else {
+            // Called from here, the kernel is compiled for the baseline target.
+            kernel.run();
+        }
+        out.extend(exact.iter().map(|&e| e as u64));
+        out
+    }
+
+    #[test]
+    fn the_avx2_copy_gives_the_same_bits_as_the_baseline() {
+        let d = 5;
+        let mut rng = crate::rng::seeded(11);
+        let mut blocks = OrderBlocks::new(d);
+        // Three shapes, none filling its last block, rewards up to the exact path's range.
+        let shapes = [(6, 5), (6, 3), (9, 8)];
+        let mut spans = 0;
+        for t in 0..29 {
+            let (items, factors) = shapes[t % 3];
+            let rows: Vec<Vec<f64>> = (0..items)
+                .map(|_| (0..d).map(|_| rng.gen_range(-4.0..4.0)).collect())
+                .collect();
+            blocks.push(spans, rows.iter().map(Vec::as_slice), factors);
+            spans += 1;
+        }
+        for scale in [0.1, 1.0, 30.0] {
+            let omega: Vec<f64> = (0..d).map(|_| scale * rng.gen_range(-1.0..1.0)).collect();
+            let fast = probabilities(&blocks, &omega, spans, true);
+            let baseline = probabilities(&blocks, &omega, spans, false);
+            assert_eq!(fast, baseline, "scale {scale}");
+        }
+        if !crate::simd::avx2() {
+            eprintln!("no AVX2 here: both sides ran the baseline code");
+        }
+    }
+}
