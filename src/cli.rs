@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
-use mixrank::inference::{Sampler, DEFAULT_MAX_MODES};
+use mixrank::inference::{Sampler, SparseModes, DEFAULT_MAX_MODES};
 use mixrank::query::Method;
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -45,14 +45,65 @@ pub enum Modes {
 }
 
 impl Modes {
-    /// The paper's engine defaults with these components (`max_modes` for `auto`).
-    pub fn engine_config(self, max_modes: usize) -> EngineConfig {
+    /// The paper's engine defaults with these components (`auto`'s settings from `auto`).
+    pub fn engine_config(self, auto: &AutoArgs) -> EngineConfig {
         match self {
             Modes::Fixed(m) => EngineConfig::with_modes(m),
-            Modes::Auto => EngineConfig::auto_modes(max_modes),
+            Modes::Auto => EngineConfig {
+                auto_modes: Some(auto.sparse()),
+                ..EngineConfig::auto_modes(auto.max_modes)
+            },
         }
     }
 }
+
+/// How `--modes auto` learns the number of modes.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct AutoArgs {
+    /// The most components `--modes auto` may use.
+    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
+    pub max_modes: usize,
+    /// `--modes auto`: the concentration e0 of the sparse Dirichlet prior on the modes'
+    /// weights. Smaller empties unneeded components sooner and counts fewer modes; larger
+    /// counts more (measured in docs/modes.md).
+    #[arg(long, default_value_t = SparseModes::default().concentration, value_parser = concentration)]
+    pub modes_concentration: f64,
+    /// `--modes auto`: a component counts as in use when its weight exceeds this.
+    #[arg(long, default_value_t = SparseModes::default().threshold, value_parser = weight_threshold)]
+    pub modes_threshold: f64,
+}
+
+impl AutoArgs {
+    /// The sparse prior and threshold these name.
+    pub fn sparse(&self) -> SparseModes {
+        SparseModes {
+            concentration: self.modes_concentration,
+            threshold: self.modes_threshold,
+        }
+    }
+}
+
+/// A sparse Dirichlet concentration: positive and finite.
+fn concentration(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} must be positive"))
+    }
+}
+
+/// A weight threshold: strictly between 0 and 0.5.
+fn weight_threshold(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v > 0.0 && v < 0.5 {
+        Ok(v)
+    } else {
+        Err(format!("{s} must lie strictly between 0 and 0.5"))
+    }
+}
+
+impl Modes {}
 
 impl std::fmt::Display for Modes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -180,9 +231,8 @@ pub struct FitArgs {
     /// --max-modes), its posterior reported.
     #[arg(long, default_value = "2", value_parser = modes)]
     pub modes: Modes,
-    /// The most components `--modes auto` may use.
-    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
-    pub max_modes: usize,
+    #[command(flatten)]
+    pub auto: AutoArgs,
     /// `annotator`: all of one annotator's rankings come from one mode (each person has their
     /// own preference); `ranking`: each ranking draws its mode (the paper's model).
     #[arg(long, value_enum, default_value_t = FitModel::Annotator)]
@@ -384,9 +434,8 @@ pub struct SimulateArgs {
     /// per value, named like `ig-auto` and `ig-m2`.
     #[arg(long, value_delimiter = ',', default_value = "2", value_parser = modes)]
     pub modes: Vec<Modes>,
-    /// The most components `--modes auto` may use.
-    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
-    pub max_modes: usize,
+    #[command(flatten)]
+    pub auto: AutoArgs,
     /// How the posterior's chains move: `paper` (App. C) or `allocations` (Gibbs sweeps over
     /// the answers' components; always used by `--modes auto`).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
@@ -437,9 +486,11 @@ pub struct BenchArgs {
     /// Timed repetitions.
     #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub repeats: usize,
-    /// Mixture components, or `auto` (up to 5).
+    /// Mixture components, or `auto` (up to --max-modes).
     #[arg(long, default_value = "2", value_parser = modes)]
     pub modes: Modes,
+    #[command(flatten)]
+    pub auto: AutoArgs,
     /// How the posterior's chains move (see `simulate --sampler`).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
     pub sampler: Sampler,
@@ -500,9 +551,8 @@ pub struct AnnotateArgs {
     /// answers, up to --max-modes (default: 2).
     #[arg(long, value_parser = modes)]
     pub modes: Option<Modes>,
-    /// The most components `--modes auto` may use.
-    #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
-    pub max_modes: usize,
+    #[command(flatten)]
+    pub auto: AutoArgs,
     /// Items per query K (default: 6, at most 9: one digit key per item).
     #[arg(long, value_parser = query_size)]
     pub query_size: Option<usize>,

@@ -127,7 +127,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     for &modes in learners {
         let mut engine = EngineConfig {
             query_size: args.query_size,
-            ..modes.engine_config(args.max_modes)
+            ..modes.engine_config(&args.auto)
         };
         engine.anneal.common_random_numbers = !args.fresh_answers;
         engine.mh.sampler = args.sampler;
@@ -249,9 +249,7 @@ fn bench_command(args: BenchArgs) -> Result<()> {
     let set = dataset::load(&name)?;
     let mut engine = EngineConfig {
         query_size: args.query_size,
-        ..args
-            .modes
-            .engine_config(mixrank::inference::DEFAULT_MAX_MODES)
+        ..args.modes.engine_config(&args.auto)
     };
     engine.mh.chains = args.samples;
     engine.mh.sampler = args.sampler;
@@ -663,7 +661,8 @@ fn fit_command(args: FitArgs) -> Result<()> {
         Modes::Fixed(m) => (m, None),
         Modes::Auto => {
             let auto = AutoModesConfig {
-                max_modes: args.max_modes,
+                max_modes: args.auto.max_modes,
+                sparse: args.auto.sparse(),
                 ..AutoModesConfig::default()
             };
             let posterior = modes_posterior(
@@ -682,7 +681,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 .collect();
             println!(
                 "modes in use (posterior, up to {}): {} → fitting M = {m}",
-                args.max_modes,
+                args.auto.max_modes,
                 shares.join(", ")
             );
             (m, Some(posterior))

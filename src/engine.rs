@@ -69,10 +69,17 @@ impl EngineConfig {
         }
     }
 
-    /// "2", or "auto (up to 5)": the components as a person reads them.
+    /// "2", or "auto (up to 5)": the components as a person reads them (with the sparse
+    /// prior's settings where they are not the defaults).
     pub fn modes_label(&self) -> String {
         match self.auto_modes {
-            Some(_) => format!("auto (up to {})", self.modes),
+            Some(sparse) if sparse == SparseModes::default() => {
+                format!("auto (up to {})", self.modes)
+            }
+            Some(sparse) => format!(
+                "auto (up to {}, e0 = {}, threshold {})",
+                self.modes, sparse.concentration, sparse.threshold
+            ),
             None => self.modes.to_string(),
         }
     }

@@ -252,6 +252,18 @@ fn bad_modes_flags_are_named() {
             "must be 2 to 9",
         ),
         (vec!["--modes", "2,2"], "names a value twice"),
+        (
+            vec!["--modes", "auto", "--modes-concentration", "0"],
+            "must be positive",
+        ),
+        (
+            vec!["--modes", "auto", "--modes-concentration", "x"],
+            "is not a number",
+        ),
+        (
+            vec!["--modes", "auto", "--modes-threshold", "0.5"],
+            "strictly between 0 and 0.5",
+        ),
     ] {
         let run = mixrank()
             .args([
@@ -269,6 +281,65 @@ fn bad_modes_flags_are_named() {
         let stderr = String::from_utf8(run.get_output().stderr.clone()).unwrap();
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
+}
+
+/// `--modes-concentration` and `--modes-threshold` reach the learner: they are stored with the
+/// run, named in its table, and change what it learns.
+#[test]
+fn the_sparse_prior_settings_reach_the_learner() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let done = mixrank()
+            .args([
+                "simulate",
+                "--dataset",
+                "synthetic",
+                "--methods",
+                "random",
+                "--modes",
+                "auto",
+                "--runs",
+                "2",
+                "--queries",
+                "4",
+                "--seed",
+                "3",
+                "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .assert()
+            .success();
+        let stdout = String::from_utf8(done.get_output().stdout.clone()).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+        (stdout, json)
+    };
+    let (plain_out, plain) = run(&[], "plain.json");
+    let (set_out, set) = run(
+        &["--modes-concentration", "0.5", "--modes-threshold", "0.2"],
+        "set.json",
+    );
+    assert!(
+        plain_out.contains("learner M = auto (up to 5) "),
+        "{plain_out}"
+    );
+    assert!(
+        set_out.contains("learner M = auto (up to 5, e0 = 0.5, threshold 0.2)"),
+        "{set_out}"
+    );
+    let sparse = &set["config"]["arms"][0]["engine"]["auto_modes"];
+    assert_eq!(sparse["concentration"], 0.5);
+    assert_eq!(sparse["threshold"], 0.2);
+    assert_eq!(
+        plain["config"]["arms"][0]["engine"]["auto_modes"]["concentration"],
+        0.05
+    );
+    assert_ne!(
+        plain["methods"]["random"]["modes_posterior"],
+        set["methods"]["random"]["modes_posterior"]
+    );
 }
 
 /// `--sampler allocations` with a fixed M: every sample keeps M components on the simplex, and

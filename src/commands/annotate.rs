@@ -52,7 +52,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         ..args
             .modes
             .unwrap_or(Modes::Fixed(2))
-            .engine_config(args.max_modes)
+            .engine_config(&args.auto)
     };
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
@@ -102,7 +102,7 @@ fn check_flags(
     if let Some(m) = args.modes {
         let wanted = EngineConfig {
             query_size: c.engine.query_size,
-            ..m.engine_config(args.max_modes)
+            ..m.engine_config(&args.auto)
         };
         if (wanted.modes, wanted.auto_modes) != (c.engine.modes, c.engine.auto_modes) {
             conflicts.push(format!(
