@@ -436,8 +436,9 @@ pub struct SimulateArgs {
     pub modes: Vec<Modes>,
     #[command(flatten)]
     pub auto: AutoArgs,
-    /// How the posterior's chains move: `paper` (App. C) or `allocations` (Gibbs sweeps over
-    /// the answers' components; always used by `--modes auto`).
+    /// How the posterior's chains move: `paper` (App. C), `allocations` (Gibbs sweeps over
+    /// the answers' components; always used by `--modes auto`) or `elliptical` (elliptical
+    /// slice sampling of ω; about six times the paper's cost per step).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
     pub sampler: Sampler,
     /// Mixture components of the simulated truth.

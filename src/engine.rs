@@ -289,7 +289,7 @@ impl Engine {
         let allocations = match (&c.auto_modes, c.mh.sampler) {
             (Some(sparse), _) => Some(sparse.concentration),
             (None, Sampler::Allocations) => Some(c.prior.concentration),
-            (None, Sampler::Paper) => None,
+            (None, Sampler::Paper | Sampler::Elliptical) => None,
         };
         let posterior = match allocations {
             Some(concentration) => sample_allocations_until(

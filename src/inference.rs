@@ -3,6 +3,7 @@
 //! allocations to components, which also learn the number of modes in use), and a maximum a
 //! posteriori estimate.
 
+mod elliptical;
 mod map;
 mod metropolis;
 mod sparse;

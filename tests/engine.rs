@@ -256,6 +256,97 @@ fn sampler_finds_a_likelihood_peak() {
     assert!(mean_w0 > 1.0, "posterior mean of ω_0 = {mean_w0}");
 }
 
+/// Elliptical slice sampling draws from the exact posterior: on a one-feature problem, the
+/// mean and standard deviation of its chains' end states match those of the posterior computed
+/// on a grid; with two modes every sample's weights stay on the simplex.
+#[test]
+fn elliptical_slice_sampling_matches_the_grid_posterior() {
+    let features = gaussian_features(50, 1, 31);
+    let truth = Params {
+        alpha: vec![1.0],
+        omega: vec![1.5],
+        d: 1,
+    };
+    let mut r = rng::seeded(32);
+    let answers: Vec<Answer> = (0..8)
+        .map(|_| {
+            let query: Vec<usize> = rand::seq::index::sample(&mut r, 50, 4).into_vec();
+            let ranking = truth.sample_ranking(&features, &query, &mut r);
+            Answer::strict(query, ranking)
+        })
+        .collect();
+    let lik = LnLikelihood::new(&features, &answers);
+    let prior = Prior::default();
+    // The posterior of ω on a fine grid over ±8 prior standard deviations.
+    let grid: Vec<f64> = (0..16_001).map(|i| -8.0 + i as f64 * 0.001).collect();
+    let ln_p: Vec<f64> = grid
+        .iter()
+        .map(|&w| {
+            let p = Params {
+                alpha: vec![1.0],
+                omega: vec![w],
+                d: 1,
+            };
+            lik.ln_likelihood(&p) + prior.ln_omega(&p.omega)
+        })
+        .collect();
+    let top = ln_p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let weights: Vec<f64> = ln_p.iter().map(|l| (l - top).exp()).collect();
+    let total: f64 = weights.iter().sum();
+    let mean: f64 = grid.iter().zip(&weights).map(|(w, p)| w * p).sum::<f64>() / total;
+    let var: f64 = grid
+        .iter()
+        .zip(&weights)
+        .map(|(w, p)| (w - mean).powi(2) * p)
+        .sum::<f64>()
+        / total;
+    let params = MhParams {
+        chains: 2000,
+        steps: 50,
+        sampler: mixrank::inference::Sampler::Elliptical,
+        ..MhParams::default()
+    };
+    let post = sample_posterior(&lik, &prior, 1, 1, &params, None, &mut r);
+    let n = post.samples.len() as f64;
+    let s_mean = post.samples.iter().map(|s| s.omega[0]).sum::<f64>() / n;
+    let s_var = post
+        .samples
+        .iter()
+        .map(|s| (s.omega[0] - s_mean).powi(2))
+        .sum::<f64>()
+        / (n - 1.0);
+    // 2000 draws: the mean's standard error is sd/45, so these bounds hold with room.
+    assert!(
+        (s_mean - mean).abs() < 0.1 * var.sqrt(),
+        "sampled mean {s_mean}, grid mean {mean} (sd {})",
+        var.sqrt()
+    );
+    assert!(
+        (s_var / var - 1.0).abs() < 0.15,
+        "sampled variance {s_var}, grid variance {var}"
+    );
+    assert_eq!(post.acceptance, 1.0, "with one mode every step moves ω");
+
+    let two = sample_posterior(
+        &lik,
+        &prior,
+        2,
+        1,
+        &MhParams {
+            chains: 50,
+            ..params
+        },
+        None,
+        &mut r,
+    );
+    for (s, l) in two.samples.iter().zip(&two.ln_posterior) {
+        assert_eq!(s.modes(), 2);
+        assert!((s.alpha.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!(l.is_finite());
+    }
+    assert!(two.acceptance > 0.0 && two.acceptance < 1.0);
+}
+
 /// Seeded results do not change between builds or thread counts (value stability).
 #[test]
 fn value_stability() {

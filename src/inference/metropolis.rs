@@ -43,6 +43,9 @@ pub enum Sampler {
     /// Gibbs sweeps with each answer's component made explicit: α drawn exactly, each ω_m
     /// stepping on its own answers ([`crate::inference::sample_allocations_until`]).
     Allocations,
+    /// Elliptical slice sampling of every ω at once under its Gaussian prior, then the paper's
+    /// α move; no step size ([`super::elliptical`]).
+    Elliptical,
 }
 
 impl Sampler {
@@ -172,7 +175,7 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
         .zip(starts.par_iter())
         .map(|(&seed, start)| {
             let mut chain_rng = rng::Rng::seed_from_u64(seed);
-            run_chain(
+            chain_of(params.sampler)(
                 likelihood,
                 prior,
                 modes,
@@ -189,6 +192,29 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
         results?,
         params.chains * params.steps,
     ))
+}
+
+/// One chain's run: the likelihood, prior, modes, d, settings, start, generator, cancel flag and
+/// an optional trace of every state; returns the last state, its log posterior and the
+/// accepted moves.
+type ChainRun = fn(
+    &LnLikelihood,
+    &Prior,
+    usize,
+    usize,
+    &MhParams,
+    Option<Params>,
+    &mut rng::Rng,
+    Cancelled<'_>,
+    Option<&mut Vec<Params>>,
+) -> Option<(Params, f64, usize)>;
+
+/// The chain of a fixed-M sampler (the allocation sweeps run apart, in [`super::sparse`]).
+fn chain_of(sampler: Sampler) -> ChainRun {
+    match sampler {
+        Sampler::Elliptical => super::elliptical::run_chain,
+        Sampler::Paper | Sampler::Allocations => run_chain,
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -252,7 +278,7 @@ pub fn trace_chains<R: Rng + ?Sized>(
         .map(|&seed| {
             let mut chain_rng = rng::Rng::seed_from_u64(seed);
             let mut trace = Vec::with_capacity(params.steps);
-            let (_, _, accepted) = run_chain(
+            let (_, _, accepted) = chain_of(params.sampler)(
                 likelihood,
                 prior,
                 modes,
