@@ -79,8 +79,9 @@ pub struct BenchReport {
     /// Peak resident memory of the process (VmHWM), in MB.
     pub peak_rss_mb: Option<f64>,
     /// The sampler, MAP and query checks of `mixrank diagnose` at the same state (after the
-    /// timings, so they do not disturb them); `None` without answers or with `--modes auto`
-    /// (whose components have no fixed labels to diagnose).
+    /// timings, so they do not disturb them); `None` without answers, with `--modes auto`
+    /// (whose components have no fixed labels to diagnose) or with `--sampler allocations`
+    /// (whose sweeps keep no trace).
     pub diagnostics: Option<Diagnostics>,
 }
 
@@ -140,7 +141,11 @@ pub fn run(
     }
     let (cancel_posterior, cancel_query) = cancel_latencies(&mut engine, config, &mut rng);
     let peak_rss = peak_rss_mb();
-    let diagnostics = if engine.answers().is_empty() || engine.config().auto_modes.is_some() {
+    let c = engine.config();
+    let diagnostics = if engine.answers().is_empty()
+        || c.auto_modes.is_some()
+        || c.mh.sampler == crate::inference::Sampler::Allocations
+    {
         None
     } else {
         Some(diagnose(

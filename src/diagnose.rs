@@ -15,7 +15,7 @@ use serde::Serialize;
 use crate::engine::Engine;
 use crate::experiment::metrics::hungarian;
 use crate::experiment::stats::{mean, quantile};
-use crate::inference::{map_estimate, trace_chains, MapParams};
+use crate::inference::{map_estimate, trace_chains, MapParams, Sampler};
 use crate::model::Params;
 use crate::query::{random_query, Method, Objective, ObjectiveKind};
 use crate::{Error, Result};
@@ -137,6 +137,13 @@ pub fn diagnose<R: Rng + ?Sized>(
         return Err(Error::param(
             "modes",
             "diagnostics cover a fixed number of modes, not --modes auto",
+        ));
+    }
+    if engine.config().mh.sampler == Sampler::Allocations {
+        // Its sweeps keep no trace of their states to compute R̂ from.
+        return Err(Error::param(
+            "sampler",
+            "diagnostics trace the paper's and the elliptical sampler's chains, not --sampler allocations",
         ));
     }
     let mut engine = engine.clone();

@@ -362,6 +362,30 @@ fn the_allocation_sampler_serves_a_fixed_number_of_modes_too() {
         engine.add_answer(Answer::strict(q, ranking)).unwrap();
     }
     let posterior = engine.update_posterior(&mut r).clone();
+    // The library's sampler entry point runs the same sweeps for this setting.
+    let direct = mixrank::inference::sample_posterior(
+        engine.likelihood(),
+        &engine.config().prior,
+        2,
+        4,
+        &engine.config().mh,
+        None,
+        &mut rng::seeded(3),
+    );
+    let via_engine = engine.clone().update_posterior(&mut rng::seeded(3)).clone();
+    assert_eq!(direct, via_engine);
+    // Its sweeps keep no trace, so there are no chain diagnostics to give.
+    let refused = mixrank::diagnose::diagnose(
+        &engine,
+        &["a".into(), "b".into(), "c".into(), "d".into()],
+        &mixrank::diagnose::DiagnoseConfig::default(),
+        &mut r,
+    )
+    .unwrap_err();
+    assert!(
+        refused.to_string().contains("not --sampler allocations"),
+        "{refused}"
+    );
     assert_eq!(posterior.samples.len(), 100);
     for (s, l) in posterior.samples.iter().zip(&posterior.ln_posterior) {
         assert_eq!(s.modes(), 2);

@@ -161,6 +161,19 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
     rng: &mut R,
     cancelled: Cancelled<'_>,
 ) -> Option<Posterior> {
+    if params.sampler == Sampler::Allocations {
+        return super::sample_allocations_until(
+            likelihood,
+            prior,
+            prior.concentration,
+            modes,
+            d,
+            params,
+            None,
+            rng,
+            cancelled,
+        );
+    }
     let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
     let starts: Vec<Option<&Params>> = (0..params.chains)
         .map(|c| match previous {
@@ -209,7 +222,8 @@ type ChainRun = fn(
     Option<&mut Vec<Params>>,
 ) -> Option<(Params, f64, usize)>;
 
-/// The chain of a fixed-M sampler (the allocation sweeps run apart, in [`super::sparse`]).
+/// The chain of a sampler that moves chain by chain (the allocation sweeps run in
+/// [`super::sparse`], and [`trace_chains`] does not cover them).
 fn chain_of(sampler: Sampler) -> ChainRun {
     match sampler {
         Sampler::Elliptical => super::elliptical::run_chain,
@@ -264,6 +278,7 @@ fn run_chain<R: Rng>(
 
 /// Every chain's state after each of its steps, and its accepted proposals: the sampler exactly
 /// as [`sample_posterior`] runs it from the prior (same seeds from `rng`), for diagnostics.
+/// Not for [`Sampler::Allocations`], whose sweeps keep no trace (`diagnose` refuses it).
 pub fn trace_chains<R: Rng + ?Sized>(
     likelihood: &LnLikelihood,
     prior: &Prior,
