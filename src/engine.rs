@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::inference::{
     map_estimate, map_estimate_sparse, most_probable_modes, sample_allocations_until,
-    sample_posterior_until, Cancelled, MapParams, MhParams, Posterior, Sampler, SparseModes,
+    sample_posterior_until, Cancelled, MapParams, MhParams, Posterior, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
@@ -286,16 +286,13 @@ impl Engine {
         cancelled: Cancelled<'_>,
     ) -> Option<&Posterior> {
         let c = &self.config;
-        let allocations = match (&c.auto_modes, c.mh.sampler) {
-            (Some(sparse), _) => Some(sparse.concentration),
-            (None, Sampler::Allocations) => Some(c.prior.concentration),
-            (None, Sampler::Paper | Sampler::Elliptical) => None,
-        };
-        let posterior = match allocations {
-            Some(concentration) => sample_allocations_until(
+        // A fixed M goes to `sample_posterior_until` whatever the sampler (it runs the
+        // allocation sweeps too); `--modes auto` needs their sparse prior.
+        let posterior = match &c.auto_modes {
+            Some(sparse) => sample_allocations_until(
                 &self.likelihood,
                 &c.prior,
-                concentration,
+                sparse.concentration,
                 c.modes,
                 self.features.d(),
                 &c.mh,
