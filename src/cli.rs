@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
-use mixrank::inference::{Sampler, SparseModes, DEFAULT_MAX_MODES};
+use mixrank::inference::{Estimate, Sampler, SparseModes, DEFAULT_MAX_MODES};
 use mixrank::query::Method;
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -441,6 +441,14 @@ pub struct SimulateArgs {
     /// slice sampling of ω; about six times the paper's cost per step).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
     pub sampler: Sampler,
+    /// Start each update's chains from the previous update's samples instead of the prior
+    /// (not the paper's scheme: the chains then run on from where they were).
+    #[arg(long)]
+    pub warm_start: bool,
+    /// The estimate whose error the MSE measures: `map` (the paper's) or `mean` (the
+    /// posterior mean, each sample's modes matched to the MAP's).
+    #[arg(long, value_enum, default_value_t = Estimate::Map)]
+    pub estimate: Estimate,
     /// Mixture components of the simulated truth.
     #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub true_modes: usize,
@@ -495,6 +503,10 @@ pub struct BenchArgs {
     /// How the posterior's chains move (see `simulate --sampler`).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
     pub sampler: Sampler,
+    /// Start the timed update's chains from the previous update's samples (see `simulate
+    /// --warm-start`).
+    #[arg(long)]
+    pub warm_start: bool,
     /// Items per query K.
     #[arg(long, default_value_t = 6, value_parser = query_size)]
     pub query_size: usize,

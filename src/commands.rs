@@ -131,6 +131,8 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         };
         engine.anneal.common_random_numbers = !args.fresh_answers;
         engine.mh.sampler = args.sampler;
+        engine.mh.warm_start = args.warm_start;
+        engine.estimate = args.estimate;
         for &method in &methods {
             let mut arm = Arm::method(method, engine.clone());
             if learners.len() > 1 {
@@ -253,6 +255,7 @@ fn bench_command(args: BenchArgs) -> Result<()> {
     };
     engine.mh.chains = args.samples;
     engine.mh.sampler = args.sampler;
+    engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }

@@ -13,10 +13,10 @@ use rand::Rng;
 use serde::Serialize;
 
 use crate::engine::Engine;
-use crate::experiment::metrics::hungarian;
 use crate::experiment::stats::{mean, quantile};
 use crate::inference::{map_estimate, trace_chains, MapParams, Sampler};
 use crate::model::Params;
+use crate::num::hungarian;
 use crate::query::{random_query, Method, Objective, ObjectiveKind};
 use crate::{Error, Result};
 

@@ -8,8 +8,9 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::inference::{
-    map_estimate, map_estimate_sparse, most_probable_modes, sample_allocations_until,
-    sample_posterior_until, Cancelled, MapParams, MhParams, Posterior, SparseModes,
+    map_estimate, map_estimate_sparse, most_probable_modes, posterior_mean,
+    sample_allocations_until, sample_posterior_until, Cancelled, Estimate, MapParams, MhParams,
+    Posterior, Sampler, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
@@ -35,6 +36,10 @@ pub struct EngineConfig {
     pub anneal: AnnealParams,
     /// MAP search settings.
     pub map: MapParams,
+    /// The point estimate that stands for the posterior in the MSE metric (the MAP, the
+    /// paper's, or the posterior mean).
+    #[serde(skip_serializing_if = "Estimate::is_map")]
+    pub estimate: Estimate,
 }
 
 impl Default for EngineConfig {
@@ -47,6 +52,7 @@ impl Default for EngineConfig {
             mh: MhParams::default(),
             anneal: AnnealParams::default(),
             map: MapParams::default(),
+            estimate: Estimate::Map,
         }
     }
 }
@@ -84,6 +90,27 @@ impl EngineConfig {
         }
     }
 
+    /// The learner's choices that are not the paper's, as a person reads them ("sampler
+    /// elliptical", "warm starts", "estimate: posterior mean"); empty for the paper's learner.
+    pub fn departures(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.mh.sampler.is_paper() {
+            let name = match self.mh.sampler {
+                Sampler::Paper => "paper",
+                Sampler::Allocations => "allocations",
+                Sampler::Elliptical => "elliptical",
+            };
+            out.push(format!("sampler {name}"));
+        }
+        if self.mh.warm_start {
+            out.push("warm starts".into());
+        }
+        if self.estimate == Estimate::Mean {
+            out.push("estimate: posterior mean".into());
+        }
+        out
+    }
+
     /// Checks the configuration against a set of `n_items`; returns warnings that do not stop a
     /// run (a mixture beyond the identifiability bound).
     pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
@@ -98,6 +125,12 @@ impl EngineConfig {
                 ));
             }
             sparse.validate()?;
+            if !self.estimate.is_map() {
+                return Err(Error::param(
+                    "estimate",
+                    "the posterior mean needs a fixed number of modes, not --modes auto",
+                ));
+            }
         }
         if self.query_size < 2 {
             return Err(Error::param(
@@ -119,6 +152,14 @@ impl EngineConfig {
         }
         self.prior.validate()?;
         self.mh.validate()?;
+        let sweeps = self.auto_modes.is_some() || self.mh.sampler == Sampler::Allocations;
+        if self.mh.warm_start && sweeps {
+            return Err(Error::param(
+                "warm start",
+                "the allocation sweeps (--sampler allocations, --modes auto) start afresh \
+                 every update; warm starts need --sampler paper or elliptical",
+            ));
+        }
         self.anneal.validate()?;
         self.map.validate()?;
         let warning = match self.auto_modes {
@@ -379,5 +420,15 @@ impl Engine {
                 &self.config.map,
             ),
         }
+    }
+
+    /// The point estimate that `EngineConfig::estimate` names: the MAP, or the posterior mean
+    /// with each sample's modes matched to the MAP's ([`posterior_mean`]).
+    pub fn estimate(&self) -> Option<Params> {
+        let (map, _) = self.map()?;
+        Some(match (self.config.estimate, &self.posterior) {
+            (Estimate::Mean, Some(posterior)) => posterior_mean(&map, posterior),
+            _ => map,
+        })
     }
 }

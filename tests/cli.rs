@@ -150,6 +150,21 @@ fn bad_parameters() {
     // A thread count far beyond the cores is refused before any thread starts.
     simulate_fails(&p, &["--threads", "10000"], "must be 1 to 256");
     simulate_fails(&p, &["--threads", "0"], "must be 1 to 256");
+    simulate_fails(
+        &p,
+        &["--modes", "auto", "--estimate", "mean"],
+        "the posterior mean needs a fixed number of modes",
+    );
+    simulate_fails(
+        &p,
+        &["--sampler", "allocations", "--warm-start"],
+        "warm starts need --sampler paper or elliptical",
+    );
+    simulate_fails(
+        &p,
+        &["--modes", "auto", "--warm-start"],
+        "warm starts need --sampler paper or elliptical",
+    );
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "0"])
         .assert()
@@ -179,6 +194,64 @@ fn beyond_identifiability_warns_but_runs() {
         .assert()
         .success()
         .stderr(predicate::str::contains("beyond the identifiability bound"));
+}
+
+/// `--estimate mean` changes what the MSE scores and nothing else: the same seed asks the same
+/// queries and gets the same log-likelihoods, and the table names the learner's departures.
+#[test]
+fn the_estimate_changes_only_the_mse() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 40);
+    let run = |estimate: &str| {
+        let out = dir.path().join(format!("{estimate}.json"));
+        let assert = mixrank()
+            .args(["simulate", "--dataset", &p, "--runs", "2", "--queries", "4"])
+            .args([
+                "--methods",
+                "ig,random",
+                "--eval-queries",
+                "3",
+                "--seed",
+                "5",
+            ])
+            .args([
+                "--sampler",
+                "elliptical",
+                "--warm-start",
+                "--estimate",
+                estimate,
+            ])
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        (stdout, v)
+    };
+    let (map_table, map) = run("map");
+    let (mean_table, mean) = run("mean");
+    assert!(
+        map_table.contains("learner: sampler elliptical · warm starts\n"),
+        "{map_table}"
+    );
+    assert!(
+        mean_table.contains("learner: sampler elliptical · warm starts · estimate: posterior mean"),
+        "{mean_table}"
+    );
+    for method in ["ig", "random"] {
+        let (a, b) = (&map["methods"][method], &mean["methods"][method]);
+        assert_eq!(a["ll"], b["ll"]);
+        assert_eq!(a["answers"], b["answers"]);
+        assert_ne!(a["mse"], b["mse"]);
+    }
+    assert_eq!(mean["config"]["arms"][0]["engine"]["estimate"], "mean");
+    assert_eq!(
+        mean["config"]["arms"][0]["engine"]["mh"]["warm_start"],
+        true
+    );
+    assert!(map["config"]["arms"][0]["engine"].get("estimate").is_none());
 }
 
 #[test]

@@ -256,6 +256,67 @@ fn sampler_finds_a_likelihood_peak() {
     assert!(mean_w0 > 1.0, "posterior mean of ω_0 = {mean_w0}");
 }
 
+/// A warm start runs each chain on from the previous posterior's sample of the same index: with
+/// one short step each new sample lies next to its predecessor, while a cold start lies near a
+/// fresh prior draw, far from it.
+#[test]
+fn warm_starts_run_on_from_the_previous_samples() {
+    let features = gaussian_features(100, 3, 31);
+    let truth = Params {
+        alpha: vec![0.5, 0.5],
+        omega: vec![2.0, 0.0, 0.0, 0.0, -2.0, 1.0],
+        d: 3,
+    };
+    let mut r = rng::seeded(32);
+    let answers: Vec<Answer> = (0..10)
+        .map(|_| {
+            let query: Vec<usize> = rand::seq::index::sample(&mut r, 100, 6).into_vec();
+            let ranking = truth.sample_ranking(&features, &query, &mut r);
+            Answer {
+                query,
+                ranking,
+                ties: Vec::new(),
+            }
+        })
+        .collect();
+    let lik = LnLikelihood::new(&features, &answers);
+    let prior = Prior::default();
+    let previous = sample_posterior(&lik, &prior, 2, 3, &MhParams::default(), None, &mut r);
+    let one_step = |warm_start| MhParams {
+        steps: 1,
+        step_size: 0.01,
+        warm_start,
+        ..MhParams::default()
+    };
+    let largest_move = |posterior: &mixrank::inference::Posterior| {
+        posterior
+            .samples
+            .iter()
+            .zip(&previous.samples)
+            .map(|(new, old)| {
+                new.omega
+                    .iter()
+                    .zip(&old.omega)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    };
+    let warm = sample_posterior(&lik, &prior, 2, 3, &one_step(true), Some(&previous), &mut r);
+    let cold = sample_posterior(
+        &lik,
+        &prior,
+        2,
+        3,
+        &one_step(false),
+        Some(&previous),
+        &mut r,
+    );
+    // One step of σ = 0.01 moves a coordinate by more than 0.06 with probability below 1e-8.
+    assert!(largest_move(&warm) < 0.06, "warm: {}", largest_move(&warm));
+    assert!(largest_move(&cold) > 1.0, "cold: {}", largest_move(&cold));
+}
+
 /// Elliptical slice sampling draws from the exact posterior: on a one-feature problem, the
 /// mean and standard deviation of its chains' end states match those of the posterior computed
 /// on a grid; with two modes every sample's weights stay on the simplex.

@@ -5,71 +5,9 @@ use rand::Rng;
 
 use crate::inference::Posterior;
 use crate::model::{ln_mixture, Answer, Features, Params};
+use crate::num::hungarian;
 use crate::query::{random_query, AskedQueries, Objective, ObjectiveKind};
 use crate::Result;
-
-/// An optimal assignment for a square cost matrix (Kuhn–Munkres with potentials, O(n³)):
-/// `result[row] = column`, minimising Σ cost[row][result[row]].
-pub fn hungarian(cost: &[Vec<f64>]) -> Vec<usize> {
-    let n = cost.len();
-    // 1-based potentials u (rows), v (columns); p[col] = row matched to col; way = predecessor.
-    let mut u = vec![0.0; n + 1];
-    let mut v = vec![0.0; n + 1];
-    let mut p = vec![0usize; n + 1];
-    let mut way = vec![0usize; n + 1];
-    for i in 1..=n {
-        p[0] = i;
-        let mut j0 = 0;
-        let mut minv = vec![f64::INFINITY; n + 1];
-        let mut used = vec![false; n + 1];
-        loop {
-            used[j0] = true;
-            let i0 = p[j0];
-            let mut delta = f64::INFINITY;
-            let mut j1 = 0;
-            for j in 1..=n {
-                if !used[j] {
-                    let cur = cost[i0 - 1][j - 1] - u[i0] - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
-                    }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
-                    }
-                }
-            }
-            for j in 0..=n {
-                if used[j] {
-                    u[p[j]] += delta;
-                    v[j] -= delta;
-                } else {
-                    minv[j] -= delta;
-                }
-            }
-            j0 = j1;
-            if p[j0] == 0 {
-                break;
-            }
-        }
-        loop {
-            let j1 = way[j0];
-            p[j0] = p[j1];
-            j0 = j1;
-            if j0 == 0 {
-                break;
-            }
-        }
-    }
-    let mut result = vec![0; n];
-    for j in 1..=n {
-        if p[j] > 0 {
-            result[p[j] - 1] = j - 1;
-        }
-    }
-    result
-}
 
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
@@ -273,19 +211,6 @@ pub fn auc(curve: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn hungarian_finds_the_optimum() {
-        let cost = vec![
-            vec![4.0, 1.0, 3.0],
-            vec![2.0, 0.0, 5.0],
-            vec![3.0, 2.0, 2.0],
-        ];
-        let a = hungarian(&cost);
-        let total: f64 = a.iter().enumerate().map(|(i, &j)| cost[i][j]).sum();
-        assert_eq!(total, 5.0);
-        assert_eq!(a, vec![1, 0, 2]);
-    }
 
     #[test]
     fn mse_matches_modes() {

@@ -6,12 +6,12 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::metrics::hungarian;
 use super::shard::Shard;
 use super::simulate::SimResults;
 use super::stats::{format_p, mean, paired_t_test, std_err, TTest};
 use crate::dataset::{Dataset, Standardizer};
 use crate::model::Params;
+use crate::num::hungarian;
 use crate::sim::lunar_lander::{self, policy, CemConfig};
 use crate::{rng, Error, Result};
 

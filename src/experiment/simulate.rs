@@ -203,7 +203,8 @@ pub struct MethodCurves {
     /// The same for `ll_mean_of_logs`.
     #[serde(default)]
     pub auc_ll_mean_of_logs: Vec<f64>,
-    /// The MAP estimate after each query, `map[run][t]`.
+    /// The point estimate after each query, `map[run][t]`: the MAP, or the posterior mean
+    /// with `EngineConfig::estimate` (the field keeps its name for older files).
     pub map: Vec<Vec<Option<Params>>>,
     /// Every answered query, `answers[run][t]`.
     pub answers: Vec<Vec<Answer>>,
@@ -401,7 +402,7 @@ fn simulate_run(
             if let Some(modes) = engine.modes_posterior() {
                 curves.modes_posterior.push(modes);
             }
-            let map = engine.map().map(|(estimate, _)| estimate);
+            let map = engine.estimate();
             curves
                 .mse
                 .push(map.as_ref().and_then(|estimate| mse(&truth, estimate)));
@@ -793,6 +794,15 @@ impl SimResults {
             c.true_modes,
             c.seed
         );
+        let mut departures: Vec<String> = Vec::new();
+        for departure in c.arms.iter().flat_map(|a| a.engine.departures()) {
+            if !departures.contains(&departure) {
+                departures.push(departure);
+            }
+        }
+        if !departures.is_empty() {
+            let _ = writeln!(s, "learner: {}", departures.join(" · "));
+        }
         let _ = writeln!(
             s,
             "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
