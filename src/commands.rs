@@ -422,6 +422,13 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         d.query.random_mean,
         100.0 * d.query.share_below_chosen
     );
+    for direction in &d.blind_directions {
+        let _ = writeln!(
+            s,
+            "blind direction   {}: every item has the same value along it, so no ranking informs the reward there (the posterior stays the prior)",
+            direction.text()
+        );
+    }
     s
 }
 

@@ -8,6 +8,8 @@
 //! - The MAP: the log posterior of the configured search against a much longer one.
 //! - The query: the estimated information of the query information gain chooses against that
 //!   of many random queries.
+//! - The features: directions along which every item has the same value, where no ranking
+//!   informs the reward (see [`crate::model::Features::blind_directions`]).
 
 use rand::Rng;
 use serde::Serialize;
@@ -95,6 +97,44 @@ pub struct QueryCheck {
     pub share_below_chosen: f64,
 }
 
+/// A direction of feature space that no ranking informs, as its terms (feature name, weight),
+/// largest first, leaving out weights below 0.01.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BlindDirection {
+    /// (feature, weight) of a unit vector.
+    pub terms: Vec<(String, f64)>,
+}
+
+impl BlindDirection {
+    fn new(direction: &[f64], feature_names: &[String]) -> Self {
+        let mut terms: Vec<(String, f64)> = direction
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.abs() >= 0.01)
+            .map(|(f, &w)| (feature_name(feature_names, f), w))
+            .collect();
+        // Weights equal to the printed digits keep the features' order (a stable sort).
+        let printed = |w: f64| (w.abs() * 1000.0).round();
+        terms.sort_by(|a, b| printed(b.1).total_cmp(&printed(a.1)));
+        BlindDirection { terms }
+    }
+
+    /// "0.577 shelf_1 + 0.577 shelf_2 − 0.577 shelf_3".
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        for (i, (name, w)) in self.terms.iter().enumerate() {
+            match (i, *w < 0.0) {
+                (0, false) => {}
+                (0, true) => s.push('−'),
+                (_, false) => s.push_str(" + "),
+                (_, true) => s.push_str(" − "),
+            }
+            s.push_str(&format!("{:.3} {name}", w.abs()));
+        }
+        s
+    }
+}
+
 /// Everything `diagnose` reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostics {
@@ -116,6 +156,8 @@ pub struct Diagnostics {
     pub map: MapCheck,
     /// The query search.
     pub query: QueryCheck,
+    /// Directions of feature space that no ranking informs (empty when there are none).
+    pub blind_directions: Vec<BlindDirection>,
 }
 
 /// Diagnoses `engine` (which needs at least one answer) with names for its features.
@@ -234,18 +276,29 @@ pub fn diagnose<R: Rng + ?Sized>(
             share_below_chosen: random.iter().filter(|&&v| v < chosen_information).count() as f64
                 / random.len().max(1) as f64,
         },
+        blind_directions: engine
+            .features()
+            .blind_directions()
+            .iter()
+            .map(|u| BlindDirection::new(u, feature_names))
+            .collect(),
     })
 }
 
 /// `omega[m][feature]` for every mode and feature, then `alpha[m]`.
+/// Feature `f`'s name, safe for a terminal (its index when the set names none).
+fn feature_name(feature_names: &[String], f: usize) -> String {
+    feature_names.get(f).map_or_else(
+        || f.to_string(),
+        |n| crate::text::escape_control(n).into_owned(),
+    )
+}
+
 fn parameter_names(modes: usize, feature_names: &[String], d: usize) -> Vec<String> {
     let mut names = Vec::with_capacity(modes * (d + 1));
     for m in 0..modes {
         for f in 0..d {
-            let feature = feature_names.get(f).map_or_else(
-                || f.to_string(),
-                |n| crate::text::escape_control(n).into_owned(),
-            );
+            let feature = feature_name(feature_names, f);
             names.push(format!("omega[{}][{feature}]", m + 1));
         }
     }

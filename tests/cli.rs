@@ -509,6 +509,35 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     let share = d["query"]["share_below_chosen"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&share));
     assert_eq!(d["query"]["random_queries"], 50);
+    assert_eq!(d["blind_directions"], serde_json::json!([]));
+    // A one-hot group of columns: their sum is the same for every item.
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("id,left,right,speed\n");
+    for i in 0..30 {
+        let left = i % 2;
+        csv.push_str(&format!(
+            "t{i},{left},{},{}\n",
+            1 - left,
+            (i * 7 % 11) as f64 / 3.0
+        ));
+    }
+    let one_hot = write(dir.path(), "one_hot.csv", &csv);
+    mixrank()
+        .args([
+            "diagnose",
+            "--dataset",
+            &one_hot,
+            "--history",
+            "3",
+            "--samples",
+            "10",
+        ])
+        .args(["--random-queries", "10"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "blind direction   0.707 left + 0.707 right: every item has the same value",
+        ));
     Command::cargo_bin("mixrank")
         .unwrap()
         .arg("diagnose")

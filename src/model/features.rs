@@ -48,6 +48,63 @@ impl Features {
     pub fn reward(&self, i: usize, omega: &[f64]) -> f64 {
         dot(self.row(i), omega)
     }
+
+    /// Unit directions of feature space along which every item has the same value, such as
+    /// the sum of a one-hot group's columns or a constant column. A reward's component along
+    /// them adds the same amount to every item, so no ranking says anything about it: the
+    /// posterior there stays the prior. They are the eigenvectors of the centred features'
+    /// scatter matrix whose eigenvalues are below `1e-9` of the largest, each signed so that
+    /// its largest entry is positive.
+    pub fn blind_directions(&self) -> Vec<Vec<f64>> {
+        let (n, d) = (self.n, self.d);
+        if n == 0 || d == 0 {
+            return Vec::new();
+        }
+        let mut mean = vec![0.0; d];
+        for i in 0..n {
+            for (m, &x) in mean.iter_mut().zip(self.row(i)) {
+                *m += x / n as f64;
+            }
+        }
+        let mut scatter = nalgebra::DMatrix::<f64>::zeros(d, d);
+        let mut centred = vec![0.0; d];
+        for i in 0..n {
+            for ((c, &x), &m) in centred.iter_mut().zip(self.row(i)).zip(&mean) {
+                *c = x - m;
+            }
+            for a in 0..d {
+                for b in a..d {
+                    scatter[(a, b)] += centred[a] * centred[b];
+                }
+            }
+        }
+        for a in 0..d {
+            for b in 0..a {
+                scatter[(a, b)] = scatter[(b, a)];
+            }
+        }
+        let eigen = nalgebra::SymmetricEigen::new(scatter);
+        let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
+        let mut blind: Vec<(f64, Vec<f64>)> = eigen
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .filter(|&(_, &value)| value <= 1e-9 * largest)
+            .map(|(k, &value)| {
+                let mut u: Vec<f64> = eigen.eigenvectors.column(k).iter().copied().collect();
+                let peak = u
+                    .iter()
+                    .copied()
+                    .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
+                if peak < 0.0 {
+                    u.iter_mut().for_each(|x| *x = -*x);
+                }
+                (value, u)
+            })
+            .collect();
+        blind.sort_by(|a, b| a.0.total_cmp(&b.0));
+        blind.into_iter().map(|(_, u)| u).collect()
+    }
 }
 
 /// The dot product of two equally long slices.
@@ -172,4 +229,42 @@ pub(crate) fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_one_hot_group_is_a_blind_direction() {
+        // Columns 0..3 one-hot (exactly one is 1), column 3 free: only (1, 1, 1, 0)/√3 is blind.
+        let rows: Vec<Vec<f64>> = (0..12)
+            .map(|i| {
+                let mut row = vec![0.0; 4];
+                row[i % 3] = 1.0;
+                row[3] = (i * i % 7) as f64;
+                row
+            })
+            .collect();
+        let blind = Features::from_rows(&rows).blind_directions();
+        assert_eq!(blind.len(), 1, "{blind:?}");
+        let third = 1.0 / 3f64.sqrt();
+        for (got, want) in blind[0].iter().zip([third, third, third, 0.0]) {
+            assert!((got - want).abs() < 1e-9, "{:?}", blind[0]);
+        }
+    }
+
+    #[test]
+    fn independent_and_constant_columns() {
+        let rows: Vec<Vec<f64>> = (0..10)
+            .map(|i| vec![i as f64, (i * i % 5) as f64, 2.5])
+            .collect();
+        let blind = Features::from_rows(&rows).blind_directions();
+        assert_eq!(blind.len(), 1, "only the constant column: {blind:?}");
+        assert!((blind[0][2] - 1.0).abs() < 1e-9, "{:?}", blind[0]);
+        let free: Vec<Vec<f64>> = (0..10)
+            .map(|i| vec![i as f64, (i * i % 5) as f64])
+            .collect();
+        assert!(Features::from_rows(&free).blind_directions().is_empty());
+    }
 }
