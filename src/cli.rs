@@ -569,6 +569,13 @@ pub struct AnnotateArgs {
     /// Items per query K (default: 6, at most 9: one digit key per item).
     #[arg(long, value_parser = query_size)]
     pub query_size: Option<usize>,
+    /// How the posterior's chains move (default: paper; see `simulate --sampler`).
+    #[arg(long, value_enum)]
+    pub sampler: Option<Sampler>,
+    /// Start each update's chains from the previous update's samples (see `simulate
+    /// --warm-start`); stored in the session.
+    #[arg(long)]
+    pub warm_start: bool,
     /// Seed of every random choice (default: drawn from the clock and stored).
     #[arg(long)]
     pub seed: Option<u64>,

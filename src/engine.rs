@@ -95,12 +95,7 @@ impl EngineConfig {
     pub fn departures(&self) -> Vec<String> {
         let mut out = Vec::new();
         if !self.mh.sampler.is_paper() {
-            let name = match self.mh.sampler {
-                Sampler::Paper => "paper",
-                Sampler::Allocations => "allocations",
-                Sampler::Elliptical => "elliptical",
-            };
-            out.push(format!("sampler {name}"));
+            out.push(format!("sampler {}", self.mh.sampler.name()));
         }
         if self.mh.warm_start {
             out.push("warm starts".into());

@@ -163,6 +163,9 @@ fn conflicting_flags_on_resume_are_named() {
             "random",
             "--query-size",
             "5",
+            "--sampler",
+            "elliptical",
+            "--warm-start",
             "--session",
         ])
         .arg(store.path())
@@ -170,6 +173,12 @@ fn conflicting_flags_on_resume_are_named() {
         .failure()
         .stderr(predicate::str::contains(
             "--method random (the session uses ig)",
+        ))
+        .stderr(predicate::str::contains(
+            "--sampler elliptical (the session uses paper)",
+        ))
+        .stderr(predicate::str::contains(
+            "--warm-start (the session starts its chains from the prior)",
         ))
         .stderr(predicate::str::contains(
             "--query-size 5 (the session uses 6)",
@@ -215,9 +224,16 @@ fn a_session_is_locked_while_open() {
         .failure()
         .stderr(predicate::str::contains("another mixrank"));
     assert_eq!(std::fs::read(store.path()).unwrap(), before);
-    // A lock ends with its holder (the kernel drops it for a killed process too).
+    // A lock ends with its holder (the kernel drops it for a killed process too). A child that
+    // another test spawns in these moments shares the lock's file until its exec closes it,
+    // so the second lock may take a few tries.
     drop(held);
-    other.lock().expect("lock after release");
+    let mut tries = 0;
+    while let Err(e) = other.lock() {
+        tries += 1;
+        assert!(tries < 200, "lock after release: {e}");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
 }
 
 #[test]

@@ -47,13 +47,15 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         .clone()
         .unwrap_or_else(|| "lunar_lander".into());
     let set = dataset::load(&spec)?;
-    let engine = EngineConfig {
+    let mut engine = EngineConfig {
         query_size: args.query_size.unwrap_or(6),
         ..args
             .modes
             .unwrap_or(Modes::Fixed(2))
             .engine_config(&args.auto)
     };
+    engine.mh.sampler = args.sampler.unwrap_or_default();
+    engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }
@@ -116,6 +118,16 @@ fn check_flags(
             "--query-size {k} (the session uses {})",
             c.engine.query_size
         ));
+    }
+    if let Some(s) = args.sampler.filter(|s| *s != c.engine.mh.sampler) {
+        conflicts.push(format!(
+            "--sampler {} (the session uses {})",
+            s.name(),
+            c.engine.mh.sampler.name()
+        ));
+    }
+    if args.warm_start && !c.engine.mh.warm_start {
+        conflicts.push("--warm-start (the session starts its chains from the prior)".to_string());
     }
     if let Some(s) = args.seed.filter(|s| *s != c.seed) {
         conflicts.push(format!("--seed {s} (the session uses {})", c.seed));

@@ -53,6 +53,15 @@ impl Sampler {
     pub fn is_paper(&self) -> bool {
         *self == Sampler::Paper
     }
+
+    /// Its name on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Sampler::Paper => "paper",
+            Sampler::Allocations => "allocations",
+            Sampler::Elliptical => "elliptical",
+        }
+    }
 }
 
 impl Default for MhParams {
