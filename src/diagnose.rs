@@ -285,7 +285,6 @@ pub fn diagnose<R: Rng + ?Sized>(
     })
 }
 
-/// `omega[m][feature]` for every mode and feature, then `alpha[m]`.
 /// Feature `f`'s name, safe for a terminal (its index when the set names none).
 fn feature_name(feature_names: &[String], f: usize) -> String {
     feature_names.get(f).map_or_else(
@@ -294,6 +293,7 @@ fn feature_name(feature_names: &[String], f: usize) -> String {
     )
 }
 
+/// `omega[m][feature]` for every mode and feature, then `alpha[m]`.
 fn parameter_names(modes: usize, feature_names: &[String], d: usize) -> Vec<String> {
     let mut names = Vec::with_capacity(modes * (d + 1));
     for m in 0..modes {
