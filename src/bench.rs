@@ -65,6 +65,9 @@ pub struct BenchReport {
     pub repeats: usize,
     /// Worker threads available.
     pub threads: usize,
+    /// The learner's departures from the paper ([`EngineConfig::departures`]; empty for the
+    /// paper's learner).
+    pub learner: Vec<String>,
     /// The posterior update.
     pub posterior_ms: Timing,
     /// The next information-gain query.
@@ -165,6 +168,7 @@ pub fn run(
         query_size: config.engine.query_size,
         repeats: config.repeats.max(1),
         threads: rayon::current_num_threads(),
+        learner: config.engine.departures(),
         posterior_ms: Timing::of(&post),
         query_ms: Timing::of(&query),
         total_ms: Timing::of(&total),

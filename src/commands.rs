@@ -282,6 +282,9 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             report.repeats,
             report.threads
         );
+        if !report.learner.is_empty() {
+            println!("learner: {}", report.learner.join(" · "));
+        }
         for (what, t) in [
             ("posterior update", report.posterior_ms),
             ("next IG query", report.query_ms),

@@ -314,6 +314,24 @@ fn bench_prints_json() {
         assert!(v[key]["p95"].as_f64().unwrap() >= v[key]["median"].as_f64().unwrap());
     }
     assert_eq!(v["samples"], 20);
+    assert_eq!(v["learner"], serde_json::json!([]));
+    // A learner other than the paper's is named with its timings.
+    mixrank()
+        .args([
+            "bench",
+            "--dataset",
+            "synthetic",
+            "--repeats",
+            "2",
+            "--samples",
+            "20",
+        ])
+        .args(["--sampler", "elliptical", "--warm-start"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "learner: sampler elliptical · warm starts",
+        ));
 }
 
 /// `bench --modes auto` times the sparse mixture's step; it has no fixed labels to diagnose.
