@@ -573,7 +573,8 @@ pub struct AnnotateArgs {
     #[arg(long, value_enum)]
     pub sampler: Option<Sampler>,
     /// Start each update's chains from the previous update's samples (see `simulate
-    /// --warm-start`); stored in the session.
+    /// --warm-start`); stored in the session. The chains are not: a resumed session's first
+    /// update starts from the prior.
     #[arg(long)]
     pub warm_start: bool,
     /// Seed of every random choice (default: drawn from the clock and stored).

@@ -428,8 +428,14 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
     for direction in &d.blind_directions {
         let _ = writeln!(
             s,
-            "blind direction   {}: every item has the same value along it, so no ranking informs the reward there (the posterior stays the prior)",
+            "blind direction   {} (standardised features)",
             direction.text()
+        );
+    }
+    if !d.blind_directions.is_empty() {
+        let _ = writeln!(
+            s,
+            "                  every item has the same value along these, so no ranking informs the reward there: its posterior stays the prior"
         );
     }
     s

@@ -191,6 +191,8 @@ pub fn diagnose<R: Rng + ?Sized>(
     let mut engine = engine.clone();
     let c = engine.config().clone();
     let d = engine.features().d();
+    // A warm-started update starts from the posterior before it; the traced chains must too.
+    let before = engine.posterior().cloned();
     engine.update_posterior(rng);
     let posterior = engine
         .posterior()
@@ -202,7 +204,15 @@ pub fn diagnose<R: Rng + ?Sized>(
     let (long, ln_long) = map_estimate(engine.likelihood(), &c.prior, &posterior, &config.long_map)
         .ok_or_else(|| Error::invariant("no long MAP estimate"))?;
 
-    let traces = trace_chains(engine.likelihood(), &c.prior, c.modes, d, &c.mh, rng);
+    let traces = trace_chains(
+        engine.likelihood(),
+        &c.prior,
+        c.modes,
+        d,
+        &c.mh,
+        before.as_ref(),
+        rng,
+    );
     let names = parameter_names(c.modes, feature_names, d);
     let half = c.mh.steps / 2;
     // draws[chain][step][parameter], second half of each chain, modes relabelled to the MAP's.

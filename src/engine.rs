@@ -123,7 +123,8 @@ impl EngineConfig {
             if !self.estimate.is_map() {
                 return Err(Error::param(
                     "estimate",
-                    "the posterior mean needs a fixed number of modes, not --modes auto",
+                    "the posterior mean needs a fixed number of modes for every learner, \
+                     not --modes auto",
                 ));
             }
         }
@@ -151,8 +152,9 @@ impl EngineConfig {
         if self.mh.warm_start && sweeps {
             return Err(Error::param(
                 "warm start",
-                "the allocation sweeps (--sampler allocations, --modes auto) start afresh \
-                 every update; warm starts need --sampler paper or elliptical",
+                "warm starts need --sampler paper or elliptical and a fixed --modes for every \
+                 learner: the allocation sweeps (--sampler allocations, --modes auto) start \
+                 afresh every update",
             ));
         }
         self.anneal.validate()?;

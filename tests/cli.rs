@@ -162,8 +162,8 @@ fn bad_parameters() {
     );
     simulate_fails(
         &p,
-        &["--modes", "auto", "--warm-start"],
-        "warm starts need --sampler paper or elliptical",
+        &["--modes", "2,auto", "--warm-start"],
+        "and a fixed --modes for every learner",
     );
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "0"])
@@ -554,7 +554,7 @@ fn diagnose_reports_sampler_map_and_query_checks() {
         .assert()
         .success()
         .stdout(predicate::str::contains(
-            "blind direction   0.707 left + 0.707 right: every item has the same value",
+            "blind direction   0.707 left + 0.707 right (standardised features)\n                  every item has the same value along these",
         ));
     Command::cargo_bin("mixrank")
         .unwrap()

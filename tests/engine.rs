@@ -315,6 +315,26 @@ fn warm_starts_run_on_from_the_previous_samples() {
     // One step of σ = 0.01 moves a coordinate by more than 0.06 with probability below 1e-8.
     assert!(largest_move(&warm) < 0.06, "warm: {}", largest_move(&warm));
     assert!(largest_move(&cold) > 1.0, "cold: {}", largest_move(&cold));
+    // `diagnose` traces the chains from the same starts as the update.
+    let traced = mixrank::inference::trace_chains(
+        &lik,
+        &prior,
+        2,
+        3,
+        &one_step(true),
+        Some(&previous),
+        &mut r,
+    );
+    let ends = mixrank::inference::Posterior {
+        samples: traced.iter().map(|(states, _)| states[0].clone()).collect(),
+        ln_posterior: vec![0.0; traced.len()],
+        acceptance: 0.0,
+    };
+    assert!(
+        largest_move(&ends) < 0.06,
+        "traced: {}",
+        largest_move(&ends)
+    );
 }
 
 /// Elliptical slice sampling draws from the exact posterior: on a one-feature problem, the

@@ -286,29 +286,38 @@ fn run_chain<R: Rng>(
 }
 
 /// Every chain's state after each of its steps, and its accepted proposals: the sampler exactly
-/// as [`sample_posterior`] runs it from the prior (same seeds from `rng`), for diagnostics.
-/// Not for [`Sampler::Allocations`], whose sweeps keep no trace (`diagnose` refuses it).
+/// as [`sample_posterior`] runs it (same seeds from `rng`; with `warm_start`, from `previous`'s
+/// samples), for diagnostics. Not for [`Sampler::Allocations`], whose sweeps keep no trace
+/// (`diagnose` refuses it).
 pub fn trace_chains<R: Rng + ?Sized>(
     likelihood: &LnLikelihood,
     prior: &Prior,
     modes: usize,
     d: usize,
     params: &MhParams,
+    previous: Option<&Posterior>,
     rng: &mut R,
 ) -> Vec<(Vec<Params>, usize)> {
     let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
     seeds
         .par_iter()
-        .map(|&seed| {
+        .enumerate()
+        .map(|(c, &seed)| {
             let mut chain_rng = rng::Rng::seed_from_u64(seed);
             let mut trace = Vec::with_capacity(params.steps);
+            let start = match previous {
+                Some(p) if params.warm_start && !p.samples.is_empty() => {
+                    Some(p.samples[c % p.samples.len()].clone())
+                }
+                _ => None,
+            };
             let (_, _, accepted) = chain_of(params.sampler)(
                 likelihood,
                 prior,
                 modes,
                 d,
                 params,
-                None,
+                start,
                 &mut chain_rng,
                 &|| false,
                 Some(&mut trace),
