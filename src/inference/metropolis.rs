@@ -33,7 +33,9 @@ pub struct MhParams {
     pub sampler: Sampler,
 }
 
-/// How the chains move.
+/// How the chains move. The allocation sweeps are [`crate::inference::sample_allocations_until`],
+/// the elliptical chains [`super::elliptical`]. (The variants' comments are also their
+/// command-line help, so they hold no links.)
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampler {
@@ -41,10 +43,10 @@ pub enum Sampler {
     #[default]
     Paper,
     /// Gibbs sweeps with each answer's component made explicit: α drawn exactly, each ω_m
-    /// stepping on its own answers ([`crate::inference::sample_allocations_until`]).
+    /// stepping on its own answers.
     Allocations,
     /// Elliptical slice sampling of every ω at once under its Gaussian prior, then the paper's
-    /// α move; no step size ([`super::elliptical`]).
+    /// α move; no step size.
     Elliptical,
 }
 
