@@ -21,6 +21,23 @@ fn gaussian_features(n: usize, d: usize, seed: u64) -> Features {
     Features::new(n, d, data)
 }
 
+/// `count` answers of `truth` to queries of `k` items drawn uniformly from the whole set.
+fn expert_answers(
+    features: &Features,
+    truth: &Params,
+    count: usize,
+    k: usize,
+    r: &mut rng::Rng,
+) -> Vec<Answer> {
+    (0..count)
+        .map(|_| {
+            let query: Vec<usize> = rand::seq::index::sample(r, features.n(), k).into_vec();
+            let ranking = truth.sample_ranking(features, &query, r);
+            Answer::strict(query, ranking)
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -225,17 +242,7 @@ fn sampler_finds_a_likelihood_peak() {
         d: 2,
     };
     let mut r = rng::seeded(22);
-    let answers: Vec<Answer> = (0..30)
-        .map(|_| {
-            let query: Vec<usize> = rand::seq::index::sample(&mut r, 100, 6).into_vec();
-            let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer {
-                query,
-                ranking,
-                ties: Vec::new(),
-            }
-        })
-        .collect();
+    let answers = expert_answers(&features, &truth, 30, 6, &mut r);
     let lik = LnLikelihood::new(&features, &answers);
     let post = sample_posterior(
         &lik,
@@ -268,17 +275,7 @@ fn warm_starts_run_on_from_the_previous_samples() {
         d: 3,
     };
     let mut r = rng::seeded(32);
-    let answers: Vec<Answer> = (0..10)
-        .map(|_| {
-            let query: Vec<usize> = rand::seq::index::sample(&mut r, 100, 6).into_vec();
-            let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer {
-                query,
-                ranking,
-                ties: Vec::new(),
-            }
-        })
-        .collect();
+    let answers = expert_answers(&features, &truth, 10, 6, &mut r);
     let lik = LnLikelihood::new(&features, &answers);
     let prior = Prior::default();
     let previous = sample_posterior(&lik, &prior, 2, 3, &MhParams::default(), None, &mut r);
@@ -349,13 +346,7 @@ fn elliptical_slice_sampling_matches_the_grid_posterior() {
         d: 1,
     };
     let mut r = rng::seeded(32);
-    let answers: Vec<Answer> = (0..8)
-        .map(|_| {
-            let query: Vec<usize> = rand::seq::index::sample(&mut r, 50, 4).into_vec();
-            let ranking = truth.sample_ranking(&features, &query, &mut r);
-            Answer::strict(query, ranking)
-        })
-        .collect();
+    let answers = expert_answers(&features, &truth, 8, 4, &mut r);
     let lik = LnLikelihood::new(&features, &answers);
     let prior = Prior::default();
     // The posterior of ω on a fine grid over ±8 prior standard deviations.
