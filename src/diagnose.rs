@@ -16,9 +16,8 @@ use serde::Serialize;
 
 use crate::engine::Engine;
 use crate::experiment::stats::{mean, quantile};
-use crate::inference::{map_estimate, trace_chains, MapParams, Sampler};
+use crate::inference::{map_estimate, mode_matching, trace_chains, MapParams, Sampler};
 use crate::model::Params;
-use crate::num::hungarian;
 use crate::query::{random_query, Method, Objective, ObjectiveKind};
 use crate::{Error, Result};
 
@@ -319,22 +318,7 @@ fn parameter_names(modes: usize, feature_names: &[String], d: usize) -> Vec<Stri
 /// `state` flattened as [ω of each mode, α of each mode], its modes permuted to match
 /// `reference`'s (Hungarian matching of the ω).
 fn relabelled(state: &Params, reference: &Params) -> Vec<f64> {
-    let modes = state.modes();
-    let cost: Vec<Vec<f64>> = (0..modes)
-        .map(|i| {
-            (0..modes)
-                .map(|j| {
-                    reference
-                        .omega(i)
-                        .iter()
-                        .zip(state.omega(j))
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum()
-                })
-                .collect()
-        })
-        .collect();
-    let order = hungarian(&cost);
+    let order = mode_matching(reference, state);
     let mut flat: Vec<f64> = order
         .iter()
         .flat_map(|&j| state.omega(j).iter().copied())

@@ -9,7 +9,7 @@ mod map;
 mod metropolis;
 mod sparse;
 
-pub use estimate::{posterior_mean, Estimate};
+pub use estimate::{mode_matching, posterior_mean, Estimate};
 pub use map::{map_estimate, map_estimate_sparse, MapParams};
 pub use metropolis::{
     sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior, Sampler,

@@ -8,6 +8,11 @@ pub fn round_to(x: f64, decimals: i32) -> f64 {
     (x * f).round() / f
 }
 
+/// ‖a − b‖² of two equally long slices.
+pub fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
 /// An optimal assignment for a square cost matrix (Kuhn–Munkres with potentials, O(n³)):
 /// `result[row] = column`, minimising Σ cost[row][result[row]].
 pub fn hungarian(cost: &[Vec<f64>]) -> Vec<usize> {

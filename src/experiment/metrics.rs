@@ -3,15 +3,11 @@
 
 use rand::Rng;
 
-use crate::inference::Posterior;
+use crate::inference::{mode_matching, Posterior};
 use crate::model::{ln_mixture, Answer, Features, Params};
-use crate::num::hungarian;
+use crate::num::squared_distance;
 use crate::query::{random_query, AskedQueries, Objective, ObjectiveKind};
 use crate::Result;
-
-fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
-}
 
 /// Σ_m ‖ω*_m − ω̂_m‖² with modes matched by the Hungarian algorithm (App. H.1); for a unimodal
 /// estimate, Σ_m ‖ω*_m − ω̂‖². `None` when the mode counts differ otherwise (not defined).
@@ -26,19 +22,11 @@ pub fn mse(truth: &Params, estimate: &Params) -> Option<f64> {
     if estimate.modes() != truth.modes() {
         return None;
     }
-    let cost: Vec<Vec<f64>> = (0..truth.modes())
-        .map(|i| {
-            (0..estimate.modes())
-                .map(|j| squared_distance(truth.omega(i), estimate.omega(j)))
-                .collect()
-        })
-        .collect();
-    let assignment = hungarian(&cost);
     Some(
-        assignment
+        mode_matching(truth, estimate)
             .iter()
             .enumerate()
-            .map(|(i, &j)| cost[i][j])
+            .map(|(i, &j)| squared_distance(truth.omega(i), estimate.omega(j)))
             .sum(),
     )
 }

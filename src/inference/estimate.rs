@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Posterior;
 use crate::model::Params;
-use crate::num::hungarian;
+use crate::num::{hungarian, squared_distance};
 
 /// The point estimate that the MSE metric scores.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -52,14 +52,7 @@ pub fn posterior_mean(reference: &Params, posterior: &Posterior) -> Params {
         let mut omega = vec![0.0; modes * d];
         let mut alpha = vec![0.0; modes];
         for sample in &posterior.samples {
-            let cost: Vec<Vec<f64>> = (0..modes)
-                .map(|i| {
-                    (0..modes)
-                        .map(|j| squared_distance(centre.omega(i), sample.omega(j)))
-                        .collect()
-                })
-                .collect();
-            for (i, &j) in hungarian(&cost).iter().enumerate() {
+            for (i, &j) in mode_matching(&centre, sample).iter().enumerate() {
                 for (sum, &w) in omega[i * d..(i + 1) * d].iter_mut().zip(sample.omega(j)) {
                     *sum += w;
                 }
@@ -75,8 +68,17 @@ pub fn posterior_mean(reference: &Params, posterior: &Posterior) -> Params {
     centre.sorted_by_weight()
 }
 
-fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+/// The modes of `other` matched to those of `reference` (same count) by the Hungarian algorithm
+/// on the squared distance of their ω: entry i is the mode of `other` that plays mode i.
+pub fn mode_matching(reference: &Params, other: &Params) -> Vec<usize> {
+    let cost: Vec<Vec<f64>> = (0..reference.modes())
+        .map(|i| {
+            (0..other.modes())
+                .map(|j| squared_distance(reference.omega(i), other.omega(j)))
+                .collect()
+        })
+        .collect();
+    hungarian(&cost)
 }
 
 #[cfg(test)]
