@@ -5,7 +5,7 @@
 //! is P(x | Q, Θ) = Σ_m α_m Π_i exp(R_m(ξ_ai)) / Σ_{j≥i} exp(R_m(ξ_aj)). Everything is computed in
 //! log space with log-sum-exp, so it stays finite for any finite input.
 
-mod fast_exp;
+pub(crate) mod fast_exp;
 pub(crate) mod features;
 mod order_blocks;
 mod params;

@@ -5,11 +5,27 @@
 //! Inputs below −708 return e^−708 (tiny but normal, so later divisions stay finite); the callers
 //! only pass shifted values x ≤ 0 and check separately that nothing that small matters.
 
-const LOG2E: f64 = std::f64::consts::LOG2_E;
-const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+pub(crate) const LOG2E: f64 = std::f64::consts::LOG2_E;
+pub(crate) const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+pub(crate) const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// 1.5·2^52: adding it rounds to an integer held in the low mantissa bits.
-const ROUNDER: f64 = 6_755_399_441_055_744.0;
+pub(crate) const ROUNDER: f64 = 6_755_399_441_055_744.0;
+/// The Taylor coefficients 1/12!, 1/11!, …, 1/1!, 1/0!, highest first (Horner's order).
+pub(crate) const COEFFICIENTS: [f64; 13] = [
+    1.0 / 479_001_600.0,
+    1.0 / 39_916_800.0,
+    1.0 / 3_628_800.0,
+    1.0 / 362_880.0,
+    1.0 / 40_320.0,
+    1.0 / 5_040.0,
+    1.0 / 720.0,
+    1.0 / 120.0,
+    1.0 / 24.0,
+    1.0 / 6.0,
+    0.5,
+    1.0,
+    1.0,
+];
 
 /// e^x for x ≤ 0 (larger x are clamped to 0).
 #[inline(always)]
@@ -18,27 +34,22 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let t = x * LOG2E + ROUNDER;
     let k = t - ROUNDER;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let mut p = 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    let mut p = COEFFICIENTS[0];
+    for c in &COEFFICIENTS[1..] {
+        p = p * r + c;
+    }
     // The low bits of t hold k; move k + 1023 into the exponent field.
     let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
     p * scale
 }
 
-/// Replaces every value x of `xs` (all ≤ 0) by e^x.
+/// Replaces every value x of `xs` (all ≤ 0) by e^x, bit for bit as [`exp_nonpositive`]
+/// (through [`crate::simd::exp_nonpositive_in_place`] where the processor has AVX2).
 #[inline(always)]
 pub fn exp_nonpositive_in_place(xs: &mut [f64]) {
+    if crate::simd::exp_nonpositive_in_place(xs).is_some() {
+        return;
+    }
     for x in xs.iter_mut() {
         *x = exp_nonpositive(*x);
     }
@@ -60,5 +71,22 @@ mod tests {
         assert!(worst < 1e-14, "worst relative error {worst}");
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert!(exp_nonpositive(-1e9) > 0.0);
+    }
+
+    #[test]
+    fn the_vectorised_exponential_gives_the_same_bits() {
+        // Whole blocks and a remainder; the clamped ends, −0 and NaN included.
+        let xs: Vec<f64> = (0..53)
+            .map(|i| -(i as f64).powf(1.9) * 0.37)
+            .chain([0.0, -0.0, -708.0, -709.5, -1e9, 3.0, f64::NAN])
+            .collect();
+        let mut fast = xs.clone();
+        exp_nonpositive_in_place(&mut fast);
+        for (x, e) in xs.iter().zip(&fast) {
+            assert_eq!(e.to_bits(), exp_nonpositive(*x).to_bits(), "x = {x}");
+        }
+        if !crate::simd::avx2() {
+            eprintln!("no AVX2 here: both sides ran the scalar code");
+        }
     }
 }
