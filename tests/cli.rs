@@ -254,6 +254,29 @@ fn the_estimate_changes_only_the_mse() {
     assert!(map["config"]["arms"][0]["engine"].get("estimate").is_none());
 }
 
+/// When no MSE can be shown (learner M ≠ true M), the table says that the estimate chosen has
+/// nothing to score; when one is shown, it does not.
+#[test]
+fn an_estimate_without_an_mse_is_said_to_score_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 30);
+    let table = |true_modes: &str| {
+        let assert = mixrank()
+            .args(["simulate", "--dataset", &p, "--runs", "1", "--queries", "2"])
+            .args(["--methods", "random", "--eval-queries", "2", "--seed", "3"])
+            .args(["--modes", "2", "--true-modes", true_modes])
+            .args(["--estimate", "mean"])
+            .assert()
+            .success();
+        String::from_utf8(assert.get_output().stdout.clone()).unwrap()
+    };
+    let note = "the estimate is scored by the MSE only, and there is none here";
+    let without = table("3");
+    assert!(without.contains(note), "{without}");
+    let with = table("2");
+    assert!(!with.contains(note), "{with}");
+}
+
 #[test]
 fn simulate_is_independent_of_thread_count() {
     let dir = tempfile::tempdir().unwrap();

@@ -803,13 +803,25 @@ impl SimResults {
         if !departures.is_empty() {
             let _ = writeln!(s, "learner: {}", departures.join(" · "));
         }
+        let summaries = self.summaries();
+        let mean_estimate = c
+            .arms
+            .iter()
+            .any(|a| a.engine.estimate == crate::inference::Estimate::Mean);
+        if mean_estimate && summaries.iter().all(|m| m.final_mse.is_none()) {
+            let _ = writeln!(
+                s,
+                "(the estimate is scored by the MSE only, and there is none here: the learner's M \
+                 is not the true M)"
+            );
+        }
         let _ = writeln!(
             s,
             "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
             "method", "final MSE", "final LL", "AUC MSE", "AUC LL", "AUC LL mean-of-logs"
         );
         let na = || "n/a".to_string();
-        for m in self.summaries() {
+        for m in summaries {
             let _ = writeln!(
                 s,
                 "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
