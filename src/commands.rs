@@ -583,7 +583,7 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
         .unwrap_or_else(|| dataset::bundled_dir().join(&args.name));
     dataset::bundle::write(&dir, &generated)?;
     // Read it back through the one loader, so what was written is known to load.
-    let set = dataset::load(&dir.to_string_lossy())?;
+    let set = dataset::load_path(&dir)?;
     set.motion()?;
     eprintln!(
         "wrote {} ({} trajectories) in {:.1} s",
@@ -624,10 +624,23 @@ fn import_command(args: ImportArgs) -> Result<()> {
         started.elapsed().as_secs_f64(),
         read_s,
         summary.spec.display(),
-        summary.out.display(),
-        summary.out.display(),
+        dataset_arg(&summary.out),
+        dataset_arg(&summary.out),
     );
     Ok(())
+}
+
+/// How to name the set folder `dir` on the command line so that it loads that folder: a bare
+/// name that is also a bundled set's gets `./` (a bare name alone would be refused as
+/// ambiguous, see [`dataset::bundled_folder`]).
+fn dataset_arg(dir: &std::path::Path) -> String {
+    let shown = dir.display().to_string();
+    let bare = !shown.contains(['/', '\\']);
+    if bare && dataset::bundled_dir().join(&shown).join("manifest.json").is_file() {
+        format!("./{shown}")
+    } else {
+        shown
+    }
 }
 
 fn fit_command(args: FitArgs) -> Result<()> {
@@ -800,9 +813,8 @@ fn fit_command(args: FitArgs) -> Result<()> {
 }
 
 fn features_command(mut args: FeaturesArgs) -> Result<()> {
-    // A bundled set may be named like everywhere else (`--dataset reach`).
-    let bundled = dataset::bundled_dir().join(&args.dataset);
-    if !args.dataset.exists() && args.dataset.components().count() == 1 && bundled.is_dir() {
+    // A bundled set may be named like everywhere else (`--dataset reach`), by the same rule.
+    if let Some(bundled) = dataset::bundled_folder(&args.dataset.to_string_lossy())? {
         args.dataset = bundled;
     }
     let spec_path = args

@@ -2,7 +2,8 @@
 //! (paper App. G; SPEC §5).
 //!
 //! A set is loaded from one of:
-//! - a bundled name (`trajectories/<name>/manifest.json`, see docs/own-data.md for the format);
+//! - a bundled name (`trajectories/<name>/manifest.json`, see docs/own-data.md for the format),
+//!   refused when the same bare name is also a file or folder in the working directory;
 //! - a directory holding such a manifest;
 //! - a single JSON file `{"name", "feature_names", "trajectories": [{"id", "features", ...}]}`
 //!   (extra fields are kept as metadata);
@@ -25,7 +26,7 @@ pub mod synthetic;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-pub use load::{bundled_dir, bundled_names, load, load_file};
+pub use load::{bundled_dir, bundled_folder, bundled_names, load, load_file, load_path};
 pub use motion::{Motion, MotionSet};
 pub use standardize::Standardizer;
 

@@ -243,7 +243,7 @@ pub fn write_set(
         let settled = spec.settle_into(&spec_dir, &tmp)?;
         crate::fsutil::write_atomic(&tmp.join(SPEC_FILE), settled.to_toml()?.as_bytes())?;
         bundle::write(&tmp, &generated)?;
-        let back = crate::dataset::load(&tmp.to_string_lossy())?;
+        let back = crate::dataset::load_path(&tmp)?;
         back.motion()?;
         if out.exists() {
             let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));

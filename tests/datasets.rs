@@ -393,3 +393,35 @@ fn trajectories_are_described_in_a_few_words() {
     let synthetic = dataset::load("synthetic").unwrap();
     assert!(describe(&synthetic).unwrap().iter().all(Option::is_none));
 }
+
+/// A folder here named like a bundled set is never silently replaced by the bundled one: the
+/// bare name is refused, naming both, `./name` loads the folder, and `features` (which rewrites
+/// a set's table) refuses the bare name too instead of writing the bundled set's rows into it.
+#[test]
+fn a_local_set_named_like_a_bundled_one_is_not_shadowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let own = copy_set("reach", dir.path());
+    let table = own.join("trajectories.json");
+    let before = std::fs::read(&table).unwrap();
+
+    mixrank()
+        .current_dir(dir.path())
+        .args(["datasets", "show", "reach"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("names both this and the bundled set"))
+        .stderr(predicate::str::contains("write ./reach"));
+    mixrank()
+        .current_dir(dir.path())
+        .args(["datasets", "show", "./reach"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("source: ./reach"));
+    mixrank()
+        .current_dir(dir.path())
+        .args(["features", "--dataset", "reach"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("names both this and the bundled set"));
+    assert_eq!(std::fs::read(&table).unwrap(), before, "the table was rewritten");
+}

@@ -329,7 +329,7 @@ impl FeatureSpec {
 pub fn recompute(dir: &Path, spec_path: &Path) -> Result<super::Dataset> {
     let spec = FeatureSpec::read(spec_path)?;
     let extra = spec.extra(spec_path.parent().unwrap_or(Path::new(".")))?;
-    let set = super::load(&dir.to_string_lossy())?;
+    let set = super::load_path(dir)?;
     let motion_path = set.motion_path.clone().unwrap_or_else(|| dir.to_path_buf());
     let Some(super::MotionSet::Generic {
         dimension_names,

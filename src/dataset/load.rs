@@ -44,16 +44,12 @@ pub fn bundled_names() -> Vec<String> {
 /// assert!(err.to_string().contains("no-such-set"));
 /// ```
 pub fn load(spec: &str) -> Result<Dataset> {
-    let bundled = bundled_dir().join(spec);
-    if !spec.contains(['/', '\\']) && bundled.join("manifest.json").is_file() {
+    if let Some(bundled) = bundled_folder(spec)? {
         return load_dir(&bundled);
     }
     let path = Path::new(spec);
-    if path.is_dir() {
-        return load_dir(path);
-    }
     if path.exists() {
-        return load_file(path);
+        return load_path(path);
     }
     if spec == "synthetic" {
         return Ok(synthetic::generate(synthetic::DEFAULT_SEED));
@@ -62,6 +58,44 @@ pub fn load(spec: &str) -> Result<Dataset> {
         return Err(Error::data(path, "no such file"));
     }
     Err(Error::UnknownDataset(spec.to_string()))
+}
+
+/// The folder of the bundled set that `spec` names (a bare name, no path separator), if any.
+/// A name that is also a file or folder here, other than that bundled folder, is refused:
+/// a user's own `reach/` must never silently give way to the bundled `reach`.
+pub fn bundled_folder(spec: &str) -> Result<Option<PathBuf>> {
+    if spec.is_empty() || spec.contains(['/', '\\']) {
+        return Ok(None);
+    }
+    let bundled = bundled_dir().join(spec);
+    if !bundled.join("manifest.json").is_file() {
+        return Ok(None);
+    }
+    let local = Path::new(spec);
+    let same = std::fs::canonicalize(local).ok() == std::fs::canonicalize(&bundled).ok();
+    if local.exists() && !same {
+        return Err(Error::data(
+            local,
+            format!(
+                "`{spec}` names both this and the bundled set {}; write ./{spec} for this \
+                 one, or the bundled set's path for that one",
+                bundled.display()
+            ),
+        ));
+    }
+    Ok(Some(bundled))
+}
+
+/// Loads the set at `path` exactly: a set folder, or a single-file JSON or CSV set (no bundled
+/// name is looked up).
+pub fn load_path(path: &Path) -> Result<Dataset> {
+    if path.is_dir() {
+        load_dir(path)
+    } else if path.exists() {
+        load_file(path)
+    } else {
+        Err(Error::data(path, "no such file or folder"))
+    }
 }
 
 /// The manifest of a bundled set (documented in docs/own-data.md).
