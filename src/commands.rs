@@ -26,6 +26,25 @@ use mixrank::model::Prior;
 use mixrank::query::Method;
 
 /// Runs one parsed command line.
+/// `println!` for a command's output that returns an error when stdout is closed (`mixrank
+/// diagnose ... | head -1`) instead of panicking; `main` ends such a run quietly.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
+pub(crate) use out;
+
+/// [`out!`] without the newline.
+macro_rules! out_text {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
+pub(crate) use out_text;
+
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_command(args),
@@ -172,9 +191,9 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     })??;
     bar.finish_and_clear();
     if let Some(shard) = shard {
-        println!("shard {shard}: {runs} of the {} runs", config.runs);
+        out!("shard {shard}: {runs} of the {} runs", config.runs);
     }
-    print!("{}", results.table());
+    out_text!("{}", results.table());
     if let Some(out) = &args.out {
         write_simulation(&results, out)?;
     }
@@ -204,7 +223,7 @@ fn merge_command(args: MergeArgs) -> Result<()> {
     if !simulations.is_empty() {
         check_writable_file(&args.out)?;
         let results = SimResults::merge(simulations)?;
-        print!("{}", results.table());
+        out_text!("{}", results.table());
         return write_simulation(&results, &args.out);
     }
     let mut names: Vec<String> = experiments
@@ -226,7 +245,7 @@ fn merge_command(args: MergeArgs) -> Result<()> {
             .cloned()
             .collect();
         let written = paper::Experiment::merge(parts, &out)?;
-        println!("{}", written.summary);
+        out!("{}", written.summary);
         eprintln!(
             "{name}: merged; wrote {}",
             written
@@ -268,9 +287,9 @@ fn bench_command(args: BenchArgs) -> Result<()> {
     let features = Arc::new(set.features(&set.standardizer()));
     let report = bench::run(&set.name, features, &set.feature_names, &config)?;
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        out!("{}", serde_json::to_string(&report)?);
     } else {
-        println!(
+        out!(
             "{}: {} items × {} features · history {} · N = {} · M = {} · K = {} · {} repeats · {} threads",
             report.dataset,
             report.items,
@@ -283,14 +302,14 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             report.threads
         );
         if !report.learner.is_empty() {
-            println!("learner: {}", report.learner.join(" · "));
+            out!("learner: {}", report.learner.join(" · "));
         }
         for (what, t) in [
             ("posterior update", report.posterior_ms),
             ("next IG query", report.query_ms),
             ("total", report.total_ms),
         ] {
-            println!(
+            out!(
                 "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
                 t.median, t.p95
             );
@@ -300,19 +319,19 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             ("cancel query", report.cancel_query_ms),
         ] {
             match t {
-                Some(t) => println!(
+                Some(t) => out!(
                     "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms   (flag raised → stage returns)",
                     t.median, t.p95
                 ),
-                None => println!("{what:<17} n/a (the stage finished within 5 ms)"),
+                None => out!("{what:<17} n/a (the stage finished within 5 ms)"),
             }
         }
         match report.peak_rss_mb {
-            Some(mb) => println!("peak memory       {mb:.1} MB"),
-            None => println!("peak memory       unknown (no /proc/self/status)"),
+            Some(mb) => out!("peak memory       {mb:.1} MB"),
+            None => out!("peak memory       unknown (no /proc/self/status)"),
         }
         if let Some(d) = &report.diagnostics {
-            print!("{}", diagnostics_text(d, false));
+            out_text!("{}", diagnostics_text(d, false));
         }
     }
     Ok(())
@@ -361,13 +380,13 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
     };
     let d = diagnose(&engine, &set.feature_names, &config, &mut rng)?;
     if args.json {
-        println!("{}", serde_json::to_string(&d)?);
+        out!("{}", serde_json::to_string(&d)?);
     } else {
-        println!(
+        out!(
             "{}: {} answers · N = {} chains × {} steps",
             set.name, d.answers, d.chains, d.steps
         );
-        print!("{}", diagnostics_text(&d, true));
+        out_text!("{}", diagnostics_text(&d, true));
     }
     Ok(())
 }
@@ -446,16 +465,16 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         None => {
             let names = dataset::bundled_names();
             if names.is_empty() {
-                println!("no bundled sets under {}", dataset::bundled_dir().display());
+                out!("no bundled sets under {}", dataset::bundled_dir().display());
             }
-            println!(
+            out!(
                 "{:<14} {:>6} {:>9}  description",
                 "name", "items", "features"
             );
             for name in names {
                 let set = dataset::load(&name)?;
                 let first_line = set.description.lines().next().unwrap_or("");
-                println!(
+                out!(
                     "{:<14} {:>6} {:>9}  {}",
                     set.name,
                     set.len(),
@@ -467,7 +486,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         }
         Some(DatasetsAction::Show { name }) => {
             let set = dataset::load(&name)?;
-            print!("{}", describe(&set));
+            out_text!("{}", describe(&set));
             Ok(())
         }
         Some(DatasetsAction::Export { name, out }) => {
@@ -478,7 +497,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
                     write_atomic(&path, &json)?;
                     eprintln!("wrote {} ({} trajectories)", path.display(), set.len());
                 }
-                None => println!("{}", String::from_utf8_lossy(&json)),
+                None => out!("{}", String::from_utf8_lossy(&json)),
             }
             Ok(())
         }
@@ -488,7 +507,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
 fn experiment_command(args: ExperimentArgs) -> Result<()> {
     if args.name == "list" {
         for e in &EXPERIMENTS {
-            println!(
+            out!(
                 "{:<20} {} runs (--quick {})  {}",
                 e.name, e.runs, e.quick_runs, e.about
             );
@@ -544,7 +563,7 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             experiment.run(&options, &|n| bar.inc(n))
         })??;
         bar.finish_and_clear();
-        println!("{}", written.summary);
+        out!("{}", written.summary);
         eprintln!(
             "{} finished in {:.0} s; wrote {}",
             experiment.name,
@@ -566,7 +585,7 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
             bail!("--check is the LunarLander fidelity check; it needs `generate lunar_lander`");
         }
         let check = mixrank::sim::lunar_lander::check(args.episodes, args.seed);
-        println!(
+        out!(
             "{}",
             serde_json::json!({
                 "episodes": check.episodes,
@@ -711,7 +730,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 .enumerate()
                 .map(|(m, p)| format!("{}: {p:.2}", m + 1))
                 .collect();
-            println!(
+            out!(
                 "modes in use (posterior, up to {}): {} → fitting M = {m}",
                 args.auto.max_modes,
                 shares.join(", ")
@@ -727,7 +746,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
         ..FitConfig::default()
     };
     let result = fit(&features, &annotators, &config)?;
-    println!(
+    out!(
         "{} sessions of `{}`, {} rankings, M = {}, {}: fitted in {:.2} s",
         files.len(),
         set.name,
@@ -749,7 +768,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
             .take(3)
             .map(|&f| format!("{:+.2} {}", omega[f], names[f]))
             .collect();
-        println!(
+        out!(
             "mode {}: α = {:.2}; strongest weights {}",
             m + 1,
             result.params.alpha[m],
@@ -766,7 +785,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(m, p)| (m, *p))
             .unwrap_or((0, 0.0));
-        println!(
+        out!(
             "{}: mode {} with p = {p:.2} ({n} rankings)",
             path.display(),
             m + 1
@@ -923,7 +942,7 @@ fn record_command(args: RecordArgs) -> Result<()> {
     } else {
         format!("made in {made_ms:.0} ms")
     };
-    println!("{shown}");
+    out!("{shown}");
     eprintln!(
         "{what} of `{}`: {how} (set and motion loaded in {motion_s:.2} s)",
         recorder.dataset().name

@@ -632,3 +632,22 @@ fn simulate_stops_below_a_threshold() {
     let full = run("-1000", &dir.path().join("b.json"));
     assert_eq!(full["queries_asked"], serde_json::json!([4, 4, 4]));
 }
+
+/// Output into a pipe that the reader has closed (`mixrank datasets export ... | head -1`) ends
+/// the run quietly with SIGPIPE's status 141, not with a panic.
+#[test]
+fn a_closed_pipe_ends_the_run_quietly() {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("mixrank"))
+        .args(["datasets", "export", "lunar_lander"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before reading anything: the export (far more than a pipe holds)
+    // then meets a closed pipe.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -238,23 +238,23 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     result.context("the terminal interface failed")?;
     let n = store.file().queries.len();
     if app.unsaved {
-        println!(
+        super::out!(
             "NOT saved: the last ranking (its save failed); {} holds the {n} rankings before it",
             store.path().display()
         );
     } else {
-        println!("session saved: {} ({n} rankings)", store.path().display());
+        super::out!("session saved: {} ({n} rankings)", store.path().display());
     }
-    println!(
+    super::out!(
         "resume with:   mixrank annotate --session {}",
         store.path().display()
     );
-    println!(
+    super::out!(
         "export with:   mixrank export --session {}",
         store.path().display()
     );
     if store.file().study_result.is_some() {
-        println!(
+        super::out!(
             "study result:  mixrank report --session {}",
             store.path().display()
         );
@@ -310,7 +310,7 @@ pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
                 store.file().queries.len()
             );
         }
-        None => println!("{}", String::from_utf8_lossy(&bytes)),
+        None => super::out!("{}", String::from_utf8_lossy(&bytes)),
     }
     Ok(())
 }
@@ -348,7 +348,7 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
             r
         }
     };
-    print!("{}", report::table(&result));
+    super::out_text!("{}", report::table(&result));
     if let Some(path) = &args.plot {
         report::plot(&result, path)?;
         eprintln!("wrote {}", path.display());
