@@ -167,12 +167,15 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     app.hyperlinks = mixrank::viz::terminal_supports_hyperlinks();
     app.stop_below = args.stop_below;
     // A line of what each trajectory did and the motion preview; a motion file that cannot be
-    // read only costs them (replay reports the problem when asked).
-    if let Ok(motion) = set_for_replay.motion() {
-        let descriptions =
-            mixrank::dataset::describe::describe_with(&set_for_replay, motion.as_ref());
-        app.set_descriptions(Arc::new(descriptions));
-        app.set_motion(Arc::new(motion));
+    // read only costs them and the replay, and the status line says why from the start.
+    match set_for_replay.motion() {
+        Ok(motion) => {
+            let descriptions =
+                mixrank::dataset::describe::describe_with(&set_for_replay, motion.as_ref());
+            app.set_descriptions(Arc::new(descriptions));
+            app.set_motion(Arc::new(motion));
+        }
+        Err(e) => app.status = Some(format!("replay is off: {e}")),
     }
     let (tx, rx) = mpsc::channel();
     // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is
@@ -201,7 +204,9 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         Ok(recorder) => Arc::new(VizReplay::new(recorder)),
         Err(e) => {
             eprintln!("note: replay is off: {e}");
-            Arc::new(NoReplay)
+            Arc::new(NoReplay {
+                reason: e.to_string(),
+            })
         }
     };
     let result = {

@@ -92,19 +92,19 @@ impl Replay for VizReplay {
     }
 }
 
-/// No viewer: says so.
-#[derive(Debug, Default, Clone, Copy)]
-pub struct NoReplay;
+/// No viewer (the set's motion could not be read): says why.
+#[derive(Debug, Default, Clone)]
+pub struct NoReplay {
+    /// What stopped the replay, as the status line shows it.
+    pub reason: String,
+}
 
 impl Replay for NoReplay {
     fn open_trajectory(&self, id: &str) -> String {
-        format!("replay is not available in this build (trajectory {id})")
+        format!("replay is off (trajectory {id}): {}", self.reason)
     }
     fn open_query(&self, ids: &[String]) -> String {
-        format!(
-            "replay is not available in this build ({} trajectories)",
-            ids.len()
-        )
+        format!("replay is off ({} trajectories): {}", ids.len(), self.reason)
     }
     fn link(&self, _id: &str) -> Option<String> {
         None
@@ -133,5 +133,23 @@ impl Replay for FakeReplay {
     }
     fn link(&self, id: &str) -> Option<String> {
         Some(format!("file:///tmp/mixrank-recordings/{id}.rrd"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A replay that is off says why, for one trajectory and for a query, and links nothing.
+    #[test]
+    fn no_replay_gives_its_reason() {
+        let off = NoReplay {
+            reason: "set/motion.json: no motion for trajectory 'ep5'".into(),
+        };
+        let one = off.open_trajectory("ep0");
+        assert!(one.starts_with("replay is off (trajectory ep0): set/motion.json"), "{one}");
+        let all = off.open_query(&["a".into(), "b".into()]);
+        assert!(all.contains("(2 trajectories)") && all.ends_with("'ep5'"), "{all}");
+        assert_eq!(off.link("ep0"), None);
     }
 }
