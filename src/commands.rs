@@ -311,7 +311,8 @@ fn bench_command(args: BenchArgs) -> Result<()> {
         ] {
             out!(
                 "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
-                t.median, t.p95
+                t.median,
+                t.p95
             );
         }
         for (what, t) in [
@@ -321,7 +322,8 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             match t {
                 Some(t) => out!(
                     "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms   (flag raised → stage returns)",
-                    t.median, t.p95
+                    t.median,
+                    t.p95
                 ),
                 None => out!("{what:<17} n/a (the stage finished within 5 ms)"),
             }
@@ -384,7 +386,10 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
     } else {
         out!(
             "{}: {} answers · N = {} chains × {} steps",
-            set.name, d.answers, d.chains, d.steps
+            set.name,
+            d.answers,
+            d.chains,
+            d.steps
         );
         out_text!("{}", diagnostics_text(&d, true));
     }
@@ -469,7 +474,9 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
             }
             out!(
                 "{:<14} {:>6} {:>9}  description",
-                "name", "items", "features"
+                "name",
+                "items",
+                "features"
             );
             for name in names {
                 let set = dataset::load(&name)?;
@@ -509,7 +516,10 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
         for e in &EXPERIMENTS {
             out!(
                 "{:<20} {} runs (--quick {})  {}",
-                e.name, e.runs, e.quick_runs, e.about
+                e.name,
+                e.runs,
+                e.quick_runs,
+                e.about
             );
         }
         return Ok(());
@@ -655,7 +665,12 @@ fn import_command(args: ImportArgs) -> Result<()> {
 fn dataset_arg(dir: &std::path::Path) -> String {
     let shown = dir.display().to_string();
     let bare = !shown.contains(['/', '\\']);
-    if bare && dataset::bundled_dir().join(&shown).join("manifest.json").is_file() {
+    if bare
+        && dataset::bundled_dir()
+            .join(&shown)
+            .join("manifest.json")
+            .is_file()
+    {
         format!("./{shown}")
     } else {
         shown
@@ -866,7 +881,15 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             );
         }
         None => {
+            let before = dataset::load_path(&args.dataset)?.content_hash();
             dataset::bundle::write_table(&args.dataset, &table)?;
+            if table.content_hash() != before {
+                eprintln!(
+                    "note: the features changed, so sessions recorded on this set before now \
+                     are refused with it (they belong to the old table; keep a copy of it, or \
+                     write new features elsewhere with --out, to go on using them)"
+                );
+            }
             // The set's own spec is the one its table came from.
             let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
             let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();

@@ -409,7 +409,9 @@ fn a_local_set_named_like_a_bundled_one_is_not_shadowed() {
         .args(["datasets", "show", "reach"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("names both this and the bundled set"))
+        .stderr(predicate::str::contains(
+            "names both this and the bundled set",
+        ))
         .stderr(predicate::str::contains("write ./reach"));
     mixrank()
         .current_dir(dir.path())
@@ -422,6 +424,12 @@ fn a_local_set_named_like_a_bundled_one_is_not_shadowed() {
         .args(["features", "--dataset", "reach"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("names both this and the bundled set"));
-    assert_eq!(std::fs::read(&table).unwrap(), before, "the table was rewritten");
+        .stderr(predicate::str::contains(
+            "names both this and the bundled set",
+        ));
+    assert_eq!(
+        std::fs::read(&table).unwrap(),
+        before,
+        "the table was rewritten"
+    );
 }

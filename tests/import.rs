@@ -737,13 +737,25 @@ fn features_are_recomputed_from_an_edited_spec() {
          dim = \"gripper\"\nabove = 0.5\n",
     )
     .unwrap();
+    // Changed features: sessions of the old table will be refused, and the user is told.
+    let changed = "the features changed, so sessions recorded on this set before";
     mixrank()
         .args(["features", "--dataset"])
         .arg(&set_dir)
         .assert()
-        .success();
+        .success()
+        .stderr(predicates::str::contains(changed));
     let set = dataset::load(&set_dir.to_string_lossy()).unwrap();
     assert_eq!(set.feature_names, ["reach", "time to grip"]);
+    // The same spec again changes nothing, and says nothing of sessions.
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .assert()
+        .success()
+        .stderr(predicates::prelude::PredicateBooleanExt::not(
+            predicates::str::contains(changed),
+        ));
     let t = &set.trajectories[2];
     let n = LENGTHS[2];
     assert!((t.features[0] - (2.0 + (n - 1) as f64 / n as f64)).abs() < 1e-6);

@@ -180,7 +180,9 @@ impl SessionFile {
                 path,
                 format!(
                     "the session was recorded on set `{}` (content hash {}…) but `{}` loaded \
-                     from {} has content hash {}…; refusing to mix sets",
+                     from {} has content hash {}…; refusing to mix sets (if the set's features \
+                     were recomputed since, by `mixrank features`, the session belongs to the \
+                     old table)",
                     self.dataset.name,
                     short(&self.dataset.content_hash),
                     dataset.name,

@@ -104,7 +104,11 @@ impl Replay for NoReplay {
         format!("replay is off (trajectory {id}): {}", self.reason)
     }
     fn open_query(&self, ids: &[String]) -> String {
-        format!("replay is off ({} trajectories): {}", ids.len(), self.reason)
+        format!(
+            "replay is off ({} trajectories): {}",
+            ids.len(),
+            self.reason
+        )
     }
     fn link(&self, _id: &str) -> Option<String> {
         None
@@ -147,9 +151,15 @@ mod tests {
             reason: "set/motion.json: no motion for trajectory 'ep5'".into(),
         };
         let one = off.open_trajectory("ep0");
-        assert!(one.starts_with("replay is off (trajectory ep0): set/motion.json"), "{one}");
+        assert!(
+            one.starts_with("replay is off (trajectory ep0): set/motion.json"),
+            "{one}"
+        );
         let all = off.open_query(&["a".into(), "b".into()]);
-        assert!(all.contains("(2 trajectories)") && all.ends_with("'ep5'"), "{all}");
+        assert!(
+            all.contains("(2 trajectories)") && all.ends_with("'ep5'"),
+            "{all}"
+        );
         assert_eq!(off.link("ep0"), None);
     }
 }
