@@ -680,6 +680,18 @@ fn dataset_arg(dir: &std::path::Path) -> String {
 fn fit_command(args: FitArgs) -> Result<()> {
     use mixrank::fit::{fit, modes_posterior, AutoModesConfig, FitConfig, PoolModel};
     use mixrank::session::{SessionEngines, SessionStore};
+    // Each session is one annotator: the same file twice would count one person twice.
+    let mut seen = std::collections::HashMap::new();
+    for p in &args.sessions {
+        let key = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        if let Some(earlier) = seen.insert(key, p) {
+            bail!(
+                "{} and {} are the same session file: each session counts as one annotator",
+                earlier.display(),
+                p.display()
+            );
+        }
+    }
     let files = args
         .sessions
         .iter()
@@ -800,11 +812,17 @@ fn fit_command(args: FitArgs) -> Result<()> {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(m, p)| (m, *p))
             .unwrap_or((0, 0.0));
-        out!(
-            "{}: mode {} with p = {p:.2} ({n} rankings)",
-            path.display(),
-            m + 1
-        );
+        if *n == 0 {
+            // Only skipped queries: the answers say nothing of this annotator's mode.
+            out!("{}: no rankings (only skips), no mode", path.display());
+        } else {
+            out!(
+                "{}: mode {} with p = {p:.2} ({n} ranking{})",
+                path.display(),
+                m + 1,
+                if *n == 1 { "" } else { "s" }
+            );
+        }
     }
     if let Some(out) = &args.out {
         check_writable_file(out)?;

@@ -182,6 +182,16 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .stderr(predicates::str::contains("annotator_00.json"))
         .stderr(predicates::str::contains("set `fetch`"))
         .stderr(predicates::str::contains("one set"));
+    // The same file twice, once by another path, would count one annotator twice.
+    let again = dir.path().join(".").join(lunar[0].file_name().unwrap());
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&lunar[0])
+        .arg(&again)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("are the same session file"));
 }
 
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.
