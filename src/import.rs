@@ -102,6 +102,56 @@ pub(crate) fn selected(range: Option<&EpisodeRange>, index: u64) -> bool {
     range.is_none_or(|r| r.contains(index))
 }
 
+impl EpisodeRange {
+    /// Up to `limit` selected episodes that are not among `available`, smallest first.
+    fn missing(&self, available: &std::collections::BTreeSet<u64>, limit: usize) -> Vec<u64> {
+        let mut missing = std::collections::BTreeSet::new();
+        for r in &self.0 {
+            // Walk only as far as needed: past the last available episode, every index is
+            // missing.
+            for i in r.clone() {
+                if !available.contains(&i) {
+                    missing.insert(i);
+                    if missing.len() >= limit && available.last().is_none_or(|&l| i > l) {
+                        break;
+                    }
+                }
+            }
+        }
+        missing.into_iter().take(limit).collect()
+    }
+}
+
+/// Refuses an `--episodes` that names episodes the dataset at `source` lacks (importing the
+/// rest silently would leave the user with fewer than asked for).
+pub(crate) fn check_selection(
+    range: Option<&EpisodeRange>,
+    available: impl IntoIterator<Item = u64>,
+    source: &Path,
+) -> Result<()> {
+    let Some(range) = range else {
+        return Ok(());
+    };
+    let available: std::collections::BTreeSet<u64> = available.into_iter().collect();
+    let missing = range.missing(&available, 5);
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let listed: Vec<String> = missing.iter().map(u64::to_string).collect();
+    let has = match (available.first(), available.last()) {
+        (Some(a), Some(b)) => format!("it has {} episodes, {a} to {b}", available.len()),
+        _ => "it has no episodes".to_string(),
+    };
+    Err(Error::data(
+        source,
+        format!(
+            "--episodes names episodes this dataset lacks: {}{} ({has})",
+            listed.join(", "),
+            if missing.len() == 5 { ", …" } else { "" }
+        ),
+    ))
+}
+
 /// What [`write_set`] did.
 #[derive(Debug, Clone)]
 pub struct ImportSummary {

@@ -16,7 +16,7 @@ use arrow_array::{Array, ArrayRef, RecordBatch};
 use arrow_schema::DataType;
 use serde_json::{json, Map, Value};
 
-use super::{read_json, selected, Episode, EpisodeRange, Imported};
+use super::{check_selection, read_json, selected, Episode, EpisodeRange, Imported};
 use crate::dataset::generic::{GenericMotion, Series, VideoLink};
 use crate::dataset::Instruction;
 use crate::{Error, Result};
@@ -100,6 +100,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
     } else {
         episodes_v2(dir)?
     };
+    check_selection(range, metas.iter().map(|m| m.index), dir)?;
     let metas: Vec<EpisodeMeta> = metas
         .into_iter()
         .filter(|m| selected(range, m.index))

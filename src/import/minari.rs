@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use hdf5_pure::{AttrValue, File, Group};
 use serde_json::{json, Map, Value};
 
-use super::{selected, Episode, EpisodeRange, Imported};
+use super::{check_selection, selected, Episode, EpisodeRange, Imported};
 use crate::dataset::generic::{GenericMotion, Series};
 use crate::{Error, Result};
 
@@ -101,6 +101,7 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
             "no episode_N group: not a Minari dataset",
         ));
     }
+    check_selection(range, names.iter().map(|(n, _)| *n), &hdf5)?;
     let names: Vec<(u64, String)> = names
         .into_iter()
         .filter(|(n, _)| selected(range, *n))
