@@ -1084,4 +1084,54 @@ fn imported_sets_simulate_and_linked_recordings_open_as_they_are() {
         err.contains("motion.json") && err.contains("`4`") && err.contains("own.rrd"),
         "{err}"
     );
+
+    // Values that are not numbers, as a hand-written file or Python's json.dump may hold them,
+    // are named by trajectory and series; an empty trajectory is named as such.
+    motion["trajectories"]["4"]
+        .as_object_mut()
+        .unwrap()
+        .remove("rrd");
+    let series = motion["trajectories"]["3"]["series"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .next()
+        .unwrap()
+        .clone();
+    let spoilt = |value: serde_json::Value| {
+        let mut m = motion.clone();
+        let first = &mut m["trajectories"]["3"]["series"][&series][0];
+        if first.is_array() {
+            first[0] = value;
+        } else {
+            *first = value;
+        }
+        m.to_string()
+    };
+    let load_err = |text: String| {
+        std::fs::write(set_dir.join("motion.json"), text).unwrap();
+        dataset::load(&set_dir.to_string_lossy())
+            .unwrap()
+            .motion()
+            .unwrap_err()
+            .to_string()
+    };
+    let err = load_err(spoilt(serde_json::Value::Null));
+    assert!(
+        err.contains(&format!("trajectory `3`, series `{series}`: holds null")),
+        "{err}"
+    );
+    let err = load_err(spoilt(json!("__nan__")).replace("\"__nan__\"", "NaN"));
+    assert!(err.contains("NaN or Infinity, which JSON does not allow"), "{err}");
+    let mut empty = motion.clone();
+    empty["trajectories"]["3"]["t"] = json!([]);
+    for (_, v) in empty["trajectories"]["3"]["series"]
+        .as_object_mut()
+        .unwrap()
+        .iter_mut()
+    {
+        *v = json!([]);
+    }
+    let err = load_err(empty.to_string());
+    assert!(err.contains("trajectory `3` has no frames"), "{err}");
 }

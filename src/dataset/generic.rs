@@ -309,6 +309,10 @@ pub fn check_set(
     scene: &Scene,
     motions: &BTreeMap<String, GenericMotion>,
 ) -> Check {
+    // An empty trajectory first: its empty series would otherwise be blamed on their shape.
+    if let Some((id, _)) = motions.iter().find(|(_, m)| m.t.is_empty()) {
+        return Err(format!("trajectory `{id}` has no frames (its `t` is empty)"));
+    }
     for (series, names) in dimension_names {
         for (id, m) in motions {
             if let Some(s) = m.series.get(series) {

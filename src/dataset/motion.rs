@@ -116,8 +116,8 @@ impl MotionSet {
                 .read_to_string(&mut text)
                 .map_err(|e| Error::io(path, "cannot read", e))?;
         }
-        let parsed: MotionFile = serde_json::from_str(&text)
-            .map_err(|e| Error::data(path, format!("invalid motion JSON: {e}")))?;
+        let parsed: MotionFile =
+            serde_json::from_str(&text).map_err(|e| Error::data(path, explain(&text, &e)))?;
         if parsed.format_version > MOTION_FORMAT_VERSION {
             return Err(Error::data(
                 path,
@@ -286,4 +286,52 @@ impl Dataset {
             None => Ok(None),
         }
     }
+}
+
+/// What is wrong with a motion file that does not parse, in the writer's terms: a NaN or
+/// Infinity (which JSON has no words for), or the trajectory and series whose values are not
+/// numbers; else serde's own message. Only runs on a file that failed, so it may re-parse it.
+fn explain(text: &str, e: &serde_json::Error) -> String {
+    let plain = format!("invalid motion JSON: {e}");
+    if e.is_syntax() {
+        // serde's line and column point at the token it could not read.
+        let line_start: usize = text
+            .split_inclusive('\n')
+            .take(e.line().saturating_sub(1))
+            .map(str::len)
+            .sum();
+        let at = line_start + e.column().saturating_sub(1);
+        let near = text.get(at.saturating_sub(1)..(at + 9).min(text.len())).unwrap_or("");
+        if ["NaN", "Infinity"].iter().any(|t| near.contains(t)) {
+            return format!(
+                "{plain}: a value there is NaN or Infinity, which JSON does not allow \
+                 (Python's json.dump writes them unless allow_nan=False); every value of a \
+                 motion must be a finite number"
+            );
+        }
+        return plain;
+    }
+    let Ok(value) = serde_json::from_str::<serde_json::Value>(text) else {
+        return plain;
+    };
+    let trajectories = value.get("trajectories").and_then(|t| t.as_object());
+    for (id, motion) in trajectories.into_iter().flatten() {
+        let series = motion.get("series").and_then(|s| s.as_object());
+        for (name, values) in series.into_iter().flatten() {
+            if serde_json::from_value::<super::generic::Series>(values.clone()).is_err() {
+                let null = values
+                    .as_array()
+                    .is_some_and(|v| v.iter().any(|x| x.is_null() || x.as_array().is_some_and(|r| r.iter().any(|y| y.is_null()))));
+                return format!(
+                    "invalid motion JSON: trajectory `{id}`, series `{name}`: {}",
+                    if null {
+                        "holds null; every value of a motion must be a finite number"
+                    } else {
+                        "is neither a list of numbers nor a list of number lists"
+                    }
+                );
+            }
+        }
+    }
+    plain
 }
