@@ -228,3 +228,28 @@ fn play_starts_and_stops_the_motion_preview() {
     app.update(Action::Play);
     assert!(!app.animating());
 }
+
+/// A pick that cannot be taken says why; the tie prompt of `=` goes once its tie is used or
+/// undone, so it never describes a tie that no longer exists.
+#[test]
+fn refused_picks_say_why_and_the_tie_prompt_does_not_outlive_its_tie() {
+    let mut app = ready_app();
+    app.update(Action::Pick(2));
+    app.update(Action::Pick(2));
+    assert_eq!(app.status.as_deref(), Some("row 3 is ranked already"));
+    app.update(Action::Pick(8));
+    assert_eq!(app.status.as_deref(), Some("no row 9 (the rows are 1-6)"));
+    assert_eq!(app.picks, vec![2]);
+
+    app.update(Action::Tie);
+    assert_eq!(app.status.as_deref(), Some("the next pick ties with place 1"));
+    app.update(Action::Undo);
+    assert_eq!(app.status, None, "undone: no tie is pending");
+    assert!(app.picks.is_empty() && !app.tie_next);
+
+    app.update(Action::Pick(0));
+    app.update(Action::Tie);
+    app.update(Action::Pick(1));
+    assert_eq!(app.status, None, "the tie is used");
+    assert_eq!((app.picks.clone(), app.ties.clone()), (vec![0, 1], vec![1]));
+}

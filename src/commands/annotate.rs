@@ -241,14 +241,19 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     drop(worker);
     signal_handle.close();
     result.context("the terminal interface failed")?;
-    let n = store.file().queries.len();
+    let queries = &store.file().queries;
+    let skipped = queries.iter().filter(|q| q.ranking.is_empty()).count();
+    let held = match (queries.len() - skipped, skipped) {
+        (r, 0) => format!("{r} rankings"),
+        (r, s) => format!("{r} rankings, {s} skipped"),
+    };
     if app.unsaved {
         super::out!(
-            "NOT saved: the last ranking (its save failed); {} holds the {n} rankings before it",
+            "NOT saved: the last ranking (its save failed); {} holds the answers before it ({held})",
             store.path().display()
         );
     } else {
-        super::out!("session saved: {} ({n} rankings)", store.path().display());
+        super::out!("session saved: {} ({held})", store.path().display());
     }
     super::out!(
         "resume with:   mixrank annotate --session {}",

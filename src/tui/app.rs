@@ -11,6 +11,12 @@ use crate::worker::WorkerEvent;
 
 use super::action::{Action, Effect, Submission};
 
+
+/// The status line after `=`, up to the place it ties with.
+const TIE_PROMPT: &str = "the next pick ties with place ";
+/// The status line after a second `=`.
+const NO_TIE: &str = "no tie";
+
 /// What the header shows about the session.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionInfo {
@@ -364,9 +370,9 @@ impl App {
                 } else {
                     self.tie_next = !self.tie_next;
                     self.status = Some(if self.tie_next {
-                        format!("the next pick ties with place {}", self.picks.len())
+                        format!("{TIE_PROMPT}{}", self.picks.len())
                     } else {
-                        "no tie".into()
+                        NO_TIE.into()
                     });
                 }
                 Effect::None
@@ -411,12 +417,21 @@ impl App {
 
     fn pick(&mut self, n: usize) {
         let k = self.rows();
-        if n >= k || self.picks.contains(&n) || self.complete() {
+        if self.complete() {
+            return;
+        }
+        if n >= k {
+            self.status = Some(format!("no row {} (the rows are 1-{k})", n + 1));
+            return;
+        }
+        if self.picks.contains(&n) {
+            self.status = Some(format!("row {} is ranked already", n + 1));
             return;
         }
         if std::mem::take(&mut self.tie_next) && !self.picks.is_empty() {
             self.ties.push(self.picks.len());
         }
+        self.clear_tie_prompt();
         self.picks.push(n);
         // The last place is implied once K − 1 are ranked.
         if self.picks.len() + 1 == k {
@@ -441,6 +456,18 @@ impl App {
         let n = self.picks.len();
         self.ties.retain(|&p| p < n);
         self.tie_next = false;
+        self.clear_tie_prompt();
+    }
+
+    /// Drops the status line of `=` once the tie it announced is used or undone.
+    fn clear_tie_prompt(&mut self) {
+        if self
+            .status
+            .as_deref()
+            .is_some_and(|s| s.starts_with(TIE_PROMPT) || s == NO_TIE)
+        {
+            self.status = None;
+        }
     }
 
     fn submit(&mut self) -> Effect {
