@@ -222,6 +222,26 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
     }
 }
 
+/// Cuts a feature name to at most `n` characters. A path-like name (`.` or `/` in it), such as
+/// `observation.state.shoulder_pan.final` beside `action.shoulder_pan.change`, loses its
+/// middle, since such names differ at both ends (a third of the room for the head, two thirds
+/// for the tail); a plain name (`distance_to_goal`) keeps its head, which reads best.
+pub(crate) fn cut_middle(s: &str, n: usize) -> String {
+    let len = s.chars().count();
+    if len <= n {
+        return s.to_string();
+    }
+    if n < 5 || !s.contains(['.', '/']) {
+        return cut(s, n);
+    }
+    let head = (n - 1) / 3;
+    let tail = n - 1 - head;
+    let mut t: String = s.chars().take(head).collect();
+    t.push('…');
+    t.extend(s.chars().skip(len - tail));
+    t
+}
+
 /// A number in at most about 8 characters.
 pub(crate) fn compact(x: f64) -> String {
     if !x.is_finite() {
@@ -240,6 +260,21 @@ pub(crate) fn compact(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn path_like_names_keep_both_ends() {
+        let names = [
+            "observation.state.shoulder_pan.final",
+            "observation.state.shoulder_lift.final",
+            "action.shoulder_pan.change",
+        ];
+        let cut: Vec<String> = names.iter().map(|n| cut_middle(n, 16)).collect();
+        assert_eq!(cut, ["obser…_pan.final", "obser…lift.final", "actio…pan.change"]);
+        assert!(cut.iter().all(|c| c.chars().count() == 16));
+        // Plain names keep their head; short ones stay whole.
+        assert_eq!(cut_middle("distance_to_goal", 12), "distance_to…");
+        assert_eq!(cut_middle("score", 12), "score");
+    }
 
     #[test]
     fn no_control_character_survives_the_drawing() {

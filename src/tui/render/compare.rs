@@ -7,7 +7,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget};
 
-use super::{compact, cut, BAD, DIM, GOOD, KEY, TITLE};
+use super::{compact, cut, cut_middle, BAD, DIM, GOOD, KEY, TITLE};
 use crate::tui::app::App;
 
 /// Characters of one value column.
@@ -21,7 +21,17 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ));
     let inner_w = area.width.saturating_sub(2);
     let k = q.ids.len() as u16;
-    let name_w = inner_w.saturating_sub(k * (COLUMN + 1)).clamp(6, 28);
+    // Names get the room the value columns leave, up to the longest name.
+    let longest = app
+        .feature_names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(0) as u16;
+    let name_w = inner_w
+        .saturating_sub(k * (COLUMN + 1))
+        .min(longest)
+        .max(6);
     let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
     let mut header = vec![Cell::from("")];
     header.extend((0..q.ids.len()).map(|r| {
@@ -40,7 +50,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         let finite = values.iter().copied().filter(|v| v.is_finite());
         let hi = finite.clone().fold(f64::NEG_INFINITY, f64::max);
         let lo = finite.fold(f64::INFINITY, f64::min);
-        let mut cells = vec![Cell::from(cut(name, name_w as usize))];
+        let mut cells = vec![Cell::from(cut_middle(name, name_w as usize))];
         cells.extend(values.iter().map(|&v| {
             let text = compact(v);
             let cell = if hi > lo && v == hi {

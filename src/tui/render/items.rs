@@ -6,7 +6,7 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget, Wrap};
 
-use super::{bar, compact, cut, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use super::{bar, compact, cut_middle, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
 use crate::tui::app::{App, WorkerState};
 
 /// The text of a row's replay link.
@@ -182,7 +182,7 @@ fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
             let (c, s) = bar(z);
             Line::from(vec![
                 Span::styled(c, s),
-                Span::raw(format!(" {:<name_w$} ", cut(name, name_w))),
+                Span::raw(format!(" {:<name_w$} ", cut_middle(name, name_w))),
                 Span::raw(format!("{:>9} ", compact(raw))),
                 Span::styled(format!("{z:+.1}σ"), DIM),
             ])

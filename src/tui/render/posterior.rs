@@ -7,7 +7,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Sparkline, Widget};
 
-use super::{cut, BAD, DIM, GOOD, TITLE};
+use super::{cut, cut_middle, BAD, DIM, GOOD, TITLE};
 use crate::tui::app::App;
 
 /// Features listed per mode.
@@ -97,7 +97,7 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
                     ("−", BAD)
                 };
                 let name = app.feature_names.get(f).map_or("?", String::as_str);
-                spans.push(Span::styled(format!("{sign}{} ", cut(name, name_w)), style));
+                spans.push(Span::styled(format!("{sign}{} ", cut_middle(name, name_w)), style));
             }
             Line::from(spans)
         })
@@ -137,7 +137,7 @@ fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line
                 )
             };
             lines.push(Line::from(vec![
-                Span::raw(format!(" {:<name_w$} ", cut(name, name_w))),
+                Span::raw(format!(" {:<name_w$} ", cut_middle(name, name_w))),
                 Span::styled(left, style),
                 Span::styled("│", DIM),
                 Span::styled(format!("{right:<half$}"), style),
