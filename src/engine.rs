@@ -141,7 +141,8 @@ impl EngineConfig {
             return Err(Error::param(
                 "query size",
                 format!(
-                    "{} is more than the {n_items} items of the set",
+                    "{} is more than the {n_items} items of the set (--query-size {n_items} or \
+                     fewer)",
                     self.query_size
                 ),
             ));

@@ -116,14 +116,18 @@ fn out_of_range_json_number() {
 fn duplicate_ids() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "dup.csv", "id,a\nx,1\ny,2\nx,3\n");
-    simulate_fails(&p, &[], "trajectory 2: duplicate id `x`");
+    simulate_fails(&p, &[], "dup.csv: line 4: duplicate id `x`");
 }
 
 #[test]
 fn fewer_items_than_query_size() {
     let dir = tempfile::tempdir().unwrap();
     let p = small_csv(dir.path(), 4);
-    simulate_fails(&p, &[], "query size: 6 is more than the 4 items of the set");
+    simulate_fails(
+        &p,
+        &[],
+        "query size: 6 is more than the 4 items of the set (--query-size 4 or fewer)",
+    );
 }
 
 #[test]

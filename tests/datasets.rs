@@ -347,7 +347,7 @@ fn bad_text_gets_a_line_and_blank_names_are_refused() {
         b"id,a\nx,1\ny\xe9,2\n",
         "line 3, column 2: not UTF-8 text (byte 0xe9)",
     );
-    bad("blank.csv", b"id,a\n   ,1\ny,2\n", "trajectory 0: empty id");
+    bad("blank.csv", b"id,a\n   ,1\ny,2\n", "line 2: empty id");
     bad(
         "noname.json",
         br#"{"feature_names":["a"," "],"trajectories":[{"id":"x","features":[1,2]},{"id":"y","features":[3,4]}]}"#,

@@ -447,6 +447,8 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         e.contains("empty") && e.contains("not a LeRobot dataset"),
         "{e}"
     );
+    let e = import_fails("lerobot", &d.join("nowhere"), d, &[]);
+    assert!(e.contains("nowhere: no such folder"), "{e}");
 
     let old = case("old", Spoil::default());
     let mut i = info("v1.6", true);
@@ -807,6 +809,23 @@ fn features_are_recomputed_from_an_edited_spec() {
         .failure()
         .stderr(predicates::str::contains("trajectory `0`"))
         .stderr(predicates::str::contains("no dimension `z`"));
+    // A headline naming no column of the spec is refused, naming the columns it could name.
+    std::fs::write(
+        set_dir.join("headline.toml"),
+        "headline = [\"grip\"]\n\n[[feature]]\nname = \"reach\"\nreducer = \"max\"\n\
+         of = \"observation.state\"\ndim = \"x\"\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(set_dir.join("headline.toml"))
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(
+            "headline.toml: headline names `grip`, which is none of the spec's columns (reach)",
+        ));
 }
 
 #[test]

@@ -345,6 +345,15 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<super::Dataset> {
     };
     let mut out = set.clone();
     out.feature_names = spec.names(extra.as_ref());
+    if let Some(h) = spec.headline.iter().find(|h| !out.feature_names.contains(h)) {
+        return Err(Error::data(
+            spec_path,
+            format!(
+                "headline names `{h}`, which is none of the spec's columns ({})",
+                out.feature_names.join(", ")
+            ),
+        ));
+    }
     for t in &mut out.trajectories {
         let motion = trajectories
             .get(&t.id)

@@ -344,21 +344,31 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
         ));
     }
     let mut ids = HashSet::new();
+    // A CSV's reader counts lines (the header is line 1), a JSON's the array from 0.
+    let csv = path.extension().is_some_and(|e| e == "csv");
+    let at = |row: usize| {
+        if csv {
+            format!("line {}", row + 2)
+        } else {
+            format!("trajectory {row}")
+        }
+    };
     for (row, t) in dataset.trajectories.iter().enumerate() {
         if t.id.trim().is_empty() {
-            return Err(Error::data(path, format!("trajectory {row}: empty id")));
+            return Err(Error::data(path, format!("{}: empty id", at(row))));
         }
         if !ids.insert(t.id.as_str()) {
             return Err(Error::data(
                 path,
-                format!("trajectory {row}: duplicate id `{}`", t.id),
+                format!("{}: duplicate id `{}`", at(row), t.id),
             ));
         }
         if t.features.len() != d {
             return Err(Error::data(
                 path,
                 format!(
-                    "trajectory {row} (id `{}`): {} features, expected {d} (one per feature name)",
+                    "{} (id `{}`): {} features, expected {d} (one per feature name)",
+                    at(row),
                     t.id,
                     t.features.len()
                 ),
@@ -368,8 +378,10 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
             return Err(Error::data(
                 path,
                 format!(
-                    "trajectory {row} (id `{}`): feature `{}` is not finite",
-                    t.id, dataset.feature_names[f]
+                    "{} (id `{}`): feature `{}` is not finite",
+                    at(row),
+                    t.id,
+                    dataset.feature_names[f]
                 ),
             ));
         }

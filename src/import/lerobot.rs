@@ -52,6 +52,9 @@ struct EpisodeMeta {
 
 /// Reads the LeRobot dataset in `dir`, the episodes `range` selects (all when none).
 pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
+    if !dir.is_dir() {
+        return Err(Error::data(dir, "no such folder"));
+    }
     let info_path = dir.join("meta").join("info.json");
     if !info_path.is_file() {
         return Err(Error::data(
