@@ -73,6 +73,12 @@ pub struct Context<'a> {
     pub events: Sender<Event>,
 }
 
+/// Whether the terminal now shows the interface (see [`App::fits`]).
+fn fits<B: Backend>(app: &App, terminal: &Terminal<B>) -> std::io::Result<bool> {
+    let size = terminal.size()?;
+    Ok(app.fits(size.width, size.height))
+}
+
 /// Runs the interface until the user quits or the events end. Every submitted ranking is
 /// durable in the session file before the worker hears of it.
 pub fn run<B: Backend>(
@@ -98,6 +104,8 @@ pub fn run<B: Backend>(
                 Effect::None
             }
             Some(Event::Key(key)) => match keymap::action_for(key) {
+                // A terminal too small to show the query takes no key but quitting.
+                Some(action) if action != Action::Quit && !fits(app, terminal)? => Effect::None,
                 Some(action) => app.update(action),
                 None => Effect::None,
             },

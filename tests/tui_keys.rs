@@ -253,3 +253,16 @@ fn refused_picks_say_why_and_the_tie_prompt_does_not_outlive_its_tie() {
     assert_eq!(app.status, None, "the tie is used");
     assert_eq!((app.picks.clone(), app.ties.clone()), (vec![0, 1], vec![1]));
 }
+
+/// While the terminal is too small to show the query, digits pick nothing (the annotator could
+/// not see what they picked); at a size that shows it, the same keys pick.
+#[test]
+fn a_terminal_too_small_takes_no_picks() {
+    for ((w, h), expected) in [((40, 10), vec![]), ((80, 24), vec![0, 1])] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = new_session(dir.path(), "s.json", false, 11);
+        let (app, _, _) = run_script(&mut store, w, h, keys("12"), Drive::Sync);
+        assert!(app.query.is_some(), "{w}×{h}: the query is there");
+        assert_eq!(app.picks, expected, "{w}×{h}");
+    }
+}

@@ -78,6 +78,22 @@ fn show_controls(buf: &mut Buffer, area: Rect) {
 }
 
 impl App {
+    /// The fewest rows that show every trajectory row at this width (the layout's own need).
+    fn min_height(&self, width: u16) -> u16 {
+        let k = self.info.query_size as u16;
+        let d = self.feature_names.len() as u16;
+        let wide = width >= WIDE;
+        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
+        let detail_h = if wide { 0 } else { 3 };
+        MIN_HEIGHT.max(table_h + detail_h + 8)
+    }
+
+    /// Whether a terminal of this size shows the interface (else only "terminal too small",
+    /// and keys other than quitting are not taken: the annotator could not see them act).
+    pub fn fits(&self, width: u16, height: u16) -> bool {
+        width >= MIN_WIDTH && height >= self.min_height(width)
+    }
+
     /// Draws every panel; returns the trajectory table's area (where the links go), if drawn.
     fn draw(&self, area: Rect, buf: &mut Buffer) -> Option<Rect> {
         let k = self.info.query_size as u16;
@@ -85,9 +101,8 @@ impl App {
         let wide = area.width >= WIDE;
         let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
         let detail_h = if wide { 0 } else { 3 };
-        // Every trajectory row must be visible: the minimum height follows from the layout.
-        let min_height = MIN_HEIGHT.max(table_h + detail_h + 8);
-        if area.width < MIN_WIDTH || area.height < min_height {
+        let min_height = self.min_height(area.width);
+        if !self.fits(area.width, area.height) {
             Paragraph::new(vec![
                 Line::styled("terminal too small", BAD),
                 Line::raw(format!(
