@@ -879,7 +879,10 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             spec_path.display()
         );
     }
-    let table = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    let (table, notes) = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    for note in notes {
+        eprintln!("note: {note}");
+    }
     match &args.out {
         Some(out) => {
             let bytes = if out.extension().is_some_and(|e| e == "csv") {

@@ -325,8 +325,9 @@ impl FeatureSpec {
 }
 
 /// The set in folder `dir` with its features recomputed from its generic motion by the spec
-/// at `spec_path` (ids, order and metadata kept). Errors name the file, the id and the feature.
-pub fn recompute(dir: &Path, spec_path: &Path) -> Result<super::Dataset> {
+/// at `spec_path` (ids, order and metadata kept), and notes for the user (rows of the extra
+/// columns that no trajectory has). Errors name the file, the id and the feature.
+pub fn recompute(dir: &Path, spec_path: &Path) -> Result<(super::Dataset, Vec<String>)> {
     let spec = FeatureSpec::read(spec_path)?;
     let extra = spec.extra(spec_path.parent().unwrap_or(Path::new(".")))?;
     let set = super::load_path(dir)?;
@@ -343,6 +344,29 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<super::Dataset> {
              by `mixrank generate`)",
         ));
     };
+    // Rows for ids the set lacks are left out; the caller says so (a typo, or a labels file
+    // that covers more episodes than were imported).
+    let mut notes = Vec::new();
+    if let Some(extra) = &extra {
+        let ids: std::collections::HashSet<&str> =
+            set.trajectories.iter().map(|t| t.id.as_str()).collect();
+        let unknown: Vec<&str> = extra
+            .rows
+            .keys()
+            .map(String::as_str)
+            .filter(|id| !ids.contains(id))
+            .collect();
+        if !unknown.is_empty() {
+            let shown: Vec<String> = unknown.iter().take(5).map(|id| format!("`{id}`")).collect();
+            notes.push(format!(
+                "{}: {} row(s) for ids the set does not have, left out: {}{}",
+                extra.path.display(),
+                unknown.len(),
+                shown.join(", "),
+                if unknown.len() > 5 { ", …" } else { "" }
+            ));
+        }
+    }
     let mut out = set.clone();
     out.feature_names = spec.names(extra.as_ref());
     if let Some(h) = spec.headline.iter().find(|h| !out.feature_names.contains(h)) {
@@ -363,7 +387,7 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<super::Dataset> {
             .map_err(|m| Error::data(&motion_path, format!("trajectory `{}`: {m}", t.id)))?;
     }
     super::load::validate(&out, spec_path)?;
-    Ok(out)
+    Ok((out, notes))
 }
 
 /// Columns a user adds by hand: a CSV `id,<column>,...` with a finite number in every cell.
