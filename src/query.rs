@@ -215,7 +215,9 @@ pub fn random_query<R: Rng + ?Sized>(
     if query_size > n {
         return Err(Error::param(
             "query size",
-            format!("{query_size} is more than the {n} items of the set (--query-size {n} or fewer)"),
+            format!(
+                "{query_size} is more than the {n} items of the set (--query-size {n} or fewer)"
+            ),
         ));
     }
     for _ in 0..10_000 {

@@ -391,6 +391,23 @@ fn lerobot_v3_becomes_a_set_with_named_series_tasks_and_videos() {
         e.contains("this dataset lacks: 5, 6, 7, 8, 99, … (it has 5 episodes, 0 to 4)"),
         "{e}"
     );
+    // A missing video that holds every episode is one note, not one per episode.
+    std::fs::remove_file(src.join("videos/observation.images.top/chunk-000/file-000.mp4")).unwrap();
+    let no_video = dir.path().join("sets").join("no_video");
+    import("lerobot", &src, &no_video, &[]).success();
+    let set = dataset::load(&no_video.to_string_lossy()).unwrap();
+    assert_eq!(
+        set.description.matches("is missing").count(),
+        1,
+        "{}",
+        set.description
+    );
+    assert!(
+        set.description
+            .contains("file-000.mp4 is missing (episodes 0, 1, 2, 3, 4)"),
+        "{}",
+        set.description
+    );
 }
 
 #[test]
@@ -1158,7 +1175,10 @@ fn imported_sets_simulate_and_linked_recordings_open_as_they_are() {
         "{err}"
     );
     let err = load_err(spoilt(json!("__nan__")).replace("\"__nan__\"", "NaN"));
-    assert!(err.contains("NaN or Infinity, which JSON does not allow"), "{err}");
+    assert!(
+        err.contains("NaN or Infinity, which JSON does not allow"),
+        "{err}"
+    );
     let mut empty = motion.clone();
     empty["trajectories"]["3"]["t"] = json!([]);
     for (_, v) in empty["trajectories"]["3"]["series"]

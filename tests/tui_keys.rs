@@ -242,7 +242,10 @@ fn refused_picks_say_why_and_the_tie_prompt_does_not_outlive_its_tie() {
     assert_eq!(app.picks, vec![2]);
 
     app.update(Action::Tie);
-    assert_eq!(app.status.as_deref(), Some("the next pick ties with place 1"));
+    assert_eq!(
+        app.status.as_deref(),
+        Some("the next pick ties with place 1")
+    );
     app.update(Action::Undo);
     assert_eq!(app.status, None, "undone: no tie is pending");
     assert!(app.picks.is_empty() && !app.tie_next);

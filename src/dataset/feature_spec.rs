@@ -369,7 +369,11 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<(super::Dataset, Vec<St
     }
     let mut out = set.clone();
     out.feature_names = spec.names(extra.as_ref());
-    if let Some(h) = spec.headline.iter().find(|h| !out.feature_names.contains(h)) {
+    if let Some(h) = spec
+        .headline
+        .iter()
+        .find(|h| !out.feature_names.contains(h))
+    {
         return Err(Error::data(
             spec_path,
             format!(

@@ -311,7 +311,9 @@ pub fn check_set(
 ) -> Check {
     // An empty trajectory first: its empty series would otherwise be blamed on their shape.
     if let Some((id, _)) = motions.iter().find(|(_, m)| m.t.is_empty()) {
-        return Err(format!("trajectory `{id}` has no frames (its `t` is empty)"));
+        return Err(format!(
+            "trajectory `{id}` has no frames (its `t` is empty)"
+        ));
     }
     for (series, names) in dimension_names {
         for (id, m) in motions {

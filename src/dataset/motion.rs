@@ -301,7 +301,9 @@ fn explain(text: &str, e: &serde_json::Error) -> String {
             .map(str::len)
             .sum();
         let at = line_start + e.column().saturating_sub(1);
-        let near = text.get(at.saturating_sub(1)..(at + 9).min(text.len())).unwrap_or("");
+        let near = text
+            .get(at.saturating_sub(1)..(at + 9).min(text.len()))
+            .unwrap_or("");
         if ["NaN", "Infinity"].iter().any(|t| near.contains(t)) {
             return format!(
                 "{plain}: a value there is NaN or Infinity, which JSON does not allow \
@@ -319,9 +321,11 @@ fn explain(text: &str, e: &serde_json::Error) -> String {
         let series = motion.get("series").and_then(|s| s.as_object());
         for (name, values) in series.into_iter().flatten() {
             if serde_json::from_value::<super::generic::Series>(values.clone()).is_err() {
-                let null = values
-                    .as_array()
-                    .is_some_and(|v| v.iter().any(|x| x.is_null() || x.as_array().is_some_and(|r| r.iter().any(|y| y.is_null()))));
+                let null = values.as_array().is_some_and(|v| {
+                    v.iter().any(|x| {
+                        x.is_null() || x.as_array().is_some_and(|r| r.iter().any(|y| y.is_null()))
+                    })
+                });
                 return format!(
                     "invalid motion JSON: trajectory `{id}`, series `{name}`: {}",
                     if null {

@@ -160,6 +160,8 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
     }
 
     let mut notes = Vec::new();
+    // v3.0 keeps many episodes in one video file: one note per missing file.
+    let mut missing_videos: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     let mut episodes = Vec::with_capacity(metas.len());
     let mut task_counts: BTreeMap<String, usize> = BTreeMap::new();
     for (m, motion) in metas.iter().zip(motions) {
@@ -198,7 +200,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
                     start_s,
                 });
             } else {
-                notes.push(format!("episode {}: video {path} is missing", m.index));
+                missing_videos.entry(path).or_default().push(m.index);
             }
         }
         for task in &m.tasks {
@@ -234,6 +236,15 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         dir.display(),
         episodes.len()
     );
+    for (path, indices) in missing_videos {
+        let listed: Vec<String> = indices.iter().take(5).map(u64::to_string).collect();
+        let more = if indices.len() > 5 { ", …" } else { "" };
+        notes.push(format!(
+            "video {path} is missing (episode{} {}{more})",
+            if indices.len() == 1 { "" } else { "s" },
+            listed.join(", ")
+        ));
+    }
     for note in &notes {
         description.push_str(&format!("\nnote: {note}"));
     }

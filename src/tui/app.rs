@@ -11,7 +11,6 @@ use crate::worker::WorkerEvent;
 
 use super::action::{Action, Effect, Submission};
 
-
 /// The status line after `=`, up to the place it ties with.
 const TIE_PROMPT: &str = "the next pick ties with place ";
 /// The status line after a second `=`.

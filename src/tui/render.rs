@@ -284,7 +284,10 @@ mod tests {
             "action.shoulder_pan.change",
         ];
         let cut: Vec<String> = names.iter().map(|n| cut_middle(n, 16)).collect();
-        assert_eq!(cut, ["obser…_pan.final", "obser…lift.final", "actio…pan.change"]);
+        assert_eq!(
+            cut,
+            ["obser…_pan.final", "obser…lift.final", "actio…pan.change"]
+        );
         assert!(cut.iter().all(|c| c.chars().count() == 16));
         // Plain names keep their head; short ones stay whole.
         assert_eq!(cut_middle("distance_to_goal", 12), "distance_to…");

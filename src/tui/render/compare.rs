@@ -28,10 +28,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|n| n.chars().count())
         .max()
         .unwrap_or(0) as u16;
-    let name_w = inner_w
-        .saturating_sub(k * (COLUMN + 1))
-        .min(longest)
-        .max(6);
+    let name_w = inner_w.saturating_sub(k * (COLUMN + 1)).min(longest).max(6);
     let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
     let mut header = vec![Cell::from("")];
     header.extend((0..q.ids.len()).map(|r| {

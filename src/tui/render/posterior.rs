@@ -97,7 +97,10 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
                     ("−", BAD)
                 };
                 let name = app.feature_names.get(f).map_or("?", String::as_str);
-                spans.push(Span::styled(format!("{sign}{} ", cut_middle(name, name_w)), style));
+                spans.push(Span::styled(
+                    format!("{sign}{} ", cut_middle(name, name_w)),
+                    style,
+                ));
             }
             Line::from(spans)
         })
