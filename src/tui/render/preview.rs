@@ -33,7 +33,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Some(t) => format!("{:.1}/{duration:.1} s, p stops", t.min(duration)),
         None => format!("{duration:.1} s, p plays"),
     };
-    let title = format!(" Motion of {row} · {clock} ");
+    // The row's key as the table shows it, then its id (ids are often numbers too).
+    let id = app
+        .query
+        .as_ref()
+        .and_then(|q| q.ids.get(app.highlight))
+        .map(|id| format!(" {}", crate::text::escape_control(id)))
+        .unwrap_or_default();
+    let title = format!(" Motion of [{row}]{id} · {clock} ");
     let block = Block::bordered().title(Span::styled(cut(&title, area.width as usize - 2), TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
