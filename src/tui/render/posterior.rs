@@ -48,7 +48,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ])
     .areas(inner);
     Paragraph::new(lines).render(text, buf);
-    Paragraph::new(Line::styled(information_label(&app.information), DIM)).render(label, buf);
+    Paragraph::new(Line::styled(
+        information_label(&app.information, label.width as usize),
+        DIM,
+    ))
+    .render(label, buf);
     // Sparkline data are integers: millinats. Show the newest that fit.
     let data: Vec<u64> = app
         .information
@@ -63,22 +67,37 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// The latest query's information against the first queries' (the mean of the first three
-/// that were estimated): when it has fallen far, more queries pay less.
-fn information_label(information: &[f64]) -> String {
+/// that were estimated): when it has fallen far, more queries pay less. The longest wording
+/// that fits `width` characters.
+fn information_label(information: &[f64], width: usize) -> String {
     let estimated: Vec<f64> = information.iter().copied().filter(|&v| v > 0.0).collect();
     let Some(&last) = estimated.last() else {
-        return "information per query (nats), last -".into();
+        return cut("information per query (nats), last -", width);
     };
     let first: Vec<f64> = estimated.iter().copied().take(3).collect();
     let first_mean = first.iter().sum::<f64>() / first.len() as f64;
     let peak = estimated.iter().copied().fold(0.0, f64::max);
-    if estimated.len() <= 3 {
-        return format!("information per query (nats), last {last:.2}, max {peak:.2}");
-    }
-    format!(
-        "information per query (nats), last {last:.2} = {:.0}% of the first queries' {first_mean:.2}, max {peak:.2}",
-        100.0 * last / first_mean
-    )
+    let wordings = if estimated.len() <= 3 {
+        vec![
+            format!("information per query (nats), last {last:.2}, max {peak:.2}"),
+            format!("information (nats): last {last:.2}, max {peak:.2}"),
+            format!("last {last:.2} nats, max {peak:.2}"),
+        ]
+    } else {
+        let share = 100.0 * last / first_mean;
+        vec![
+            format!(
+                "information per query (nats), last {last:.2} = {share:.0}% of the first \
+                 queries' {first_mean:.2}, max {peak:.2}"
+            ),
+            format!("information (nats): last {last:.2} = {share:.0}% of the first, max {peak:.2}"),
+            format!("last {last:.2} nats = {share:.0}% of the first"),
+            format!("last {last:.2} nats ({share:.0}%)"),
+        ]
+    };
+    let fits = wordings.iter().find(|w| w.chars().count() <= width);
+    fits.cloned()
+        .unwrap_or_else(|| cut(wordings.last().expect("wordings"), width))
 }
 
 /// Per mode: α̂ and the three most strongly weighted features with their sign.
@@ -149,4 +168,25 @@ fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line
         }
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The label says the most that fits: all of it when wide, the share of the first
+    /// queries' information when narrow, never more than the width.
+    #[test]
+    fn the_information_label_fits_its_width() {
+        let info = [2.0, 2.2, 2.4, 1.1];
+        let wide = information_label(&info, 200);
+        assert_eq!(
+            wide,
+            "information per query (nats), last 1.10 = 50% of the first queries' 2.20, max 2.40"
+        );
+        assert_eq!(information_label(&info, 40), "last 1.10 nats = 50% of the first");
+        for width in [10, 25, 40, 60, 90] {
+            assert!(information_label(&info, width).chars().count() <= width);
+        }
+    }
 }

@@ -77,9 +77,10 @@ fn status_line(app: &App) -> Line<'static> {
     Line::from(spans)
 }
 
-/// Footer hints dropped first when the line is too narrow; rank, submit, help and quit stay.
+/// Footer hints dropped first when the line is too narrow; rank, submit, help and quit stay,
+/// and the answers a person can give (tie, top-k, skip) go last.
 const DROPPED_FIRST: [&str; 9] = [
-    "play", "tie", "move", "sync", "compare", "undo", "open", "top-k", "skip",
+    "play", "move", "sync", "compare", "open", "undo", "tie", "top-k", "skip",
 ];
 
 /// The footer; `preview` says whether the motion preview is on screen (else `p` is not hinted).
