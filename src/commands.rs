@@ -126,6 +126,19 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
+/// `--modes auto` always samples with its allocation sweeps: a `--sampler` other than the
+/// default would be ignored, so it is refused rather than recorded as if it ran.
+pub(crate) fn refuse_sampler_with_auto_modes(sampler: mixrank::inference::Sampler) -> Result<()> {
+    if !sampler.is_paper() && sampler != mixrank::inference::Sampler::Allocations {
+        bail!(
+            "--sampler {} has no effect with --modes auto, which always runs its allocation \
+             sweeps (give a fixed --modes too, e.g. --modes auto,2, to use it there)",
+            sampler.name()
+        );
+    }
+    Ok(())
+}
+
 fn simulate_command(args: SimulateArgs) -> Result<()> {
     let shard = shard_of(&args.sweep)?;
     if shard.is_some() && args.out.is_none() {
@@ -142,6 +155,9 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     if named.windows(2).any(|w| w[0] == w[1]) {
         bail!("--modes names a value twice");
     }
+    if learners.iter().all(|m| *m == Modes::Auto) {
+        refuse_sampler_with_auto_modes(args.sampler)?;
+    }
     let mut arms = Vec::new();
     for &modes in learners {
         let mut engine = EngineConfig {
@@ -149,7 +165,10 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
             ..modes.engine_config(&args.auto)
         };
         engine.anneal.common_random_numbers = !args.fresh_answers;
-        engine.mh.sampler = args.sampler;
+        // `--sampler` is for the fixed-M learners; `--modes auto` runs its own sweeps.
+        if modes != Modes::Auto {
+            engine.mh.sampler = args.sampler;
+        }
         engine.mh.warm_start = args.warm_start;
         engine.estimate = args.estimate;
         for &method in &methods {
@@ -273,6 +292,9 @@ fn bench_command(args: BenchArgs) -> Result<()> {
         ..args.modes.engine_config(&args.auto)
     };
     engine.mh.chains = args.samples;
+    if args.modes == Modes::Auto {
+        refuse_sampler_with_auto_modes(args.sampler)?;
+    }
     engine.mh.sampler = args.sampler;
     engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {

@@ -169,6 +169,11 @@ fn bad_parameters() {
         &["--modes", "2,auto", "--warm-start"],
         "and a fixed --modes for every learner",
     );
+    simulate_fails(
+        &p,
+        &["--modes", "auto", "--sampler", "elliptical"],
+        "--sampler elliptical has no effect with --modes auto",
+    );
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "0"])
         .assert()
@@ -604,7 +609,7 @@ fn simulate_stops_below_a_threshold() {
                 "--dataset",
                 "synthetic",
                 "--methods",
-                "ig",
+                "ig,random",
                 "--runs",
                 "3",
                 "--queries",
@@ -621,6 +626,11 @@ fn simulate_stops_below_a_threshold() {
             .stdout(predicates::str::contains("queries asked"));
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        // The rule reads the best query's information: random queries never stop it.
+        assert_eq!(
+            json["methods"]["random"]["queries_asked"],
+            serde_json::json!([4, 4, 4])
+        );
         json["methods"]["ig"].clone()
     };
     let stopped = run("1000", &dir.path().join("a.json"));
@@ -633,8 +643,10 @@ fn simulate_stops_below_a_threshold() {
             "stays at its last value: {c:?}"
         );
     }
-    let full = run("-1000", &dir.path().join("b.json"));
+    let full = run("1e-12", &dir.path().join("b.json"));
     assert_eq!(full["queries_asked"], serde_json::json!([4, 4, 4]));
+    // A threshold information never falls below would never stop: refused.
+    simulate_fails("synthetic", &["--stop-below", "-1"], "must be a positive");
 }
 
 /// Output into a pipe that the reader has closed (`mixrank datasets export ... | head -1`) ends

@@ -55,6 +55,9 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
             .engine_config(&args.auto)
     };
     engine.mh.sampler = args.sampler.unwrap_or_default();
+    if args.modes == Some(Modes::Auto) {
+        super::refuse_sampler_with_auto_modes(engine.mh.sampler)?;
+    }
     engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");

@@ -107,10 +107,10 @@ impl SimConfig {
         if self.eval_queries == 0 {
             return Err(Error::param("eval queries", "must be at least 1"));
         }
-        if self.stop_below.is_some_and(|t| !t.is_finite()) {
+        if self.stop_below.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
             return Err(Error::param(
                 "stop below",
-                "must be a finite number of nats",
+                "must be a positive, finite number of nats (information is never below 0)",
             ));
         }
         if self.tie_below.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
@@ -364,7 +364,10 @@ fn simulate_run(
         for t in 0..config.queries {
             let selection = engine.next_query(arm.method, &mut rng)?;
             let below = |threshold: f64| selection.information.is_some_and(|i| i < threshold);
-            if t > 0 && config.stop_below.is_some_and(below) {
+            // The rule reads the best query's information, which only an information-gain
+            // search finds; a random query's information says nothing of what is left.
+            let stops = arm.method == Method::InfoGain && config.stop_below.is_some_and(below);
+            if t > 0 && stops {
                 // Stopped: the learner keeps what it has for the rest of the budget.
                 curves.queries_asked = t;
                 for _ in t..config.queries {
@@ -873,7 +876,8 @@ impl SimResults {
         if let Some(threshold) = c.stop_below {
             let _ = write!(
                 s,
-                "stopping below {threshold} nats: queries asked (mean of {})",
+                "stopping below {threshold} nats (information-gain learners only; the others \
+                 ask every query): queries asked (mean of {})",
                 c.queries
             );
             for arm in &c.arms {
