@@ -270,3 +270,24 @@ fn auto_modes_parts_merge_into_the_bytes_of_one_run() {
     assert!(String::from_utf8_lossy(&bytes).contains("modes_posterior"));
     assert_eq!(bytes, std::fs::read(&merged).unwrap());
 }
+
+/// A budget below the paper's checkpoints (5, 10, 15 queries) is its own only checkpoint: no
+/// row or figure is labelled with queries that were never asked.
+#[test]
+fn policy_reward_checkpoints_stay_within_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pr");
+    mixrank()
+        .args(["experiment", "policy-reward", "--quick", "--runs", "2"])
+        .args(["--queries", "3", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let rows: Vec<&str> = summary
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| after") && !l.starts_with("| ---"))
+        .collect();
+    assert_eq!(rows.len(), 1, "{summary}");
+    assert!(rows[0].starts_with("| 3 |"), "{summary}");
+}

@@ -531,11 +531,17 @@ fn policy_reward(x: &Setup) -> Result<Computed> {
     ];
     let (set, features, config) = x.base("lunar_lander", arms, 2, 20)?;
     let results = x.simulate(features, &config)?;
-    let pr_config = if x.options.quick {
+    let mut pr_config = if x.options.quick {
         PolicyRewardConfig::quick()
     } else {
         PolicyRewardConfig::default()
     };
+    // The paper's checkpoints (5, 10, 15 queries) that the budget reaches; a budget below the
+    // first is its own only checkpoint, so no row is labelled with queries never asked.
+    pr_config.checkpoints.retain(|&c| c <= config.queries);
+    if pr_config.checkpoints.is_empty() {
+        pr_config.checkpoints.push(config.queries);
+    }
     let pr = policy_reward::evaluate(&set, &results, &pr_config, &|| (x.progress)(1))?;
     Ok(Computed {
         simulations: vec![("lunar_lander".into(), results)],
@@ -639,7 +645,14 @@ fn unimodal_baseline_report(
                 .collect::<Vec<_>>()),
         );
     }
-    out.summary.push_str("Log-likelihood of the evaluation rankings under a point estimate: the baseline ω = Σ_t φ(top choice of query t) / ‖·‖ (one mode, α = 1) against the bimodal MAP, both from the same 15 random queries; 10 random evaluation queries per run (App. K). Mean ± s.e. over runs.\n\n");
+    let queries = c
+        .simulations
+        .first()
+        .map_or(15, |(_, results)| results.config.queries);
+    let _ = write!(
+        out.summary,
+        "Log-likelihood of the evaluation rankings under a point estimate: the baseline ω = Σ_t φ(top choice of query t) / ‖·‖ (one mode, α = 1) against the bimodal MAP, both from the same {queries} random queries; 10 random evaluation queries per run (App. K). Mean ± s.e. over runs.\n\n"
+    );
     out.summary.push_str(&table);
     Ok(())
 }
