@@ -184,6 +184,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     }
     let config = SimConfig {
         dataset: set.name.clone(),
+        dataset_hash: set.content_hash(),
         query_size: args.query_size,
         truth_prior: Prior::default(),
         top_k: args.top_k,
@@ -228,6 +229,18 @@ fn write_simulation(results: &SimResults, out: &std::path::Path) -> Result<()> {
 }
 
 fn merge_command(args: MergeArgs) -> Result<()> {
+    // Writing over a part would lose it (and a second merge would read the merge as a part).
+    let out = std::fs::canonicalize(&args.out).ok();
+    if let Some(part) = args
+        .parts
+        .iter()
+        .find(|p| out.is_some() && std::fs::canonicalize(p).ok() == out)
+    {
+        bail!(
+            "{}: OUT is one of the parts; name a new file or folder to merge into",
+            part.display()
+        );
+    }
     let mut simulations = Vec::new();
     let mut experiments: Vec<(std::path::PathBuf, ExperimentPart)> = Vec::new();
     for path in &args.parts {

@@ -105,6 +105,49 @@ fn simulate_parts_merge_into_the_bytes_of_one_run() {
         .assert()
         .failure()
         .stderr(predicate::str::contains("whole.json").and(predicate::str::contains("not a part")));
+    // OUT is one of the parts: refused before anything is overwritten.
+    let before = std::fs::read(&parts[0]).unwrap();
+    mixrank()
+        .arg("merge")
+        .arg(&parts[0])
+        .args([&parts[0], &parts[1], &parts[2]])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("OUT is one of the parts"));
+    assert_eq!(std::fs::read(&parts[0]).unwrap(), before);
+}
+
+/// Parts computed on different data (the same set name, its features changed between them)
+/// are refused: the config keeps the set's content hash.
+#[test]
+fn parts_of_different_data_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set.csv");
+    let rows: String = (0..30)
+        .map(|i| format!("i{i},{},{}\n", i % 7, (i * 3) % 11))
+        .collect();
+    std::fs::write(&set, format!("id,a,b\n{rows}")).unwrap();
+    let run = |shard: &str, out: &Path| {
+        mixrank()
+            .args(["simulate", "--dataset"])
+            .arg(&set)
+            .args(["--methods", "random", "--runs", "2", "--queries", "2"])
+            .args(["--eval-queries", "2", "--shard", shard, "--out"])
+            .arg(out)
+            .assert()
+            .success();
+    };
+    let (p0, p1) = (dir.path().join("p0.json"), dir.path().join("p1.json"));
+    run("0/2", &p0);
+    std::fs::write(&set, format!("id,a,b\n{}", rows.replace(",1,", ",2,"))).unwrap();
+    run("1/2", &p1);
+    mixrank()
+        .arg("merge")
+        .arg(dir.path().join("m.json"))
+        .args([&p0, &p1])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("p1.json: it ran on other data than"));
 }
 
 #[test]

@@ -17,6 +17,7 @@ fn information_gain_beats_random_on_synthetic() {
     let features = Arc::new(set.features(&set.standardizer()));
     let config = SimConfig {
         dataset: set.name.clone(),
+        dataset_hash: set.content_hash(),
         arms: vec![
             Arm::method(Method::InfoGain, EngineConfig::with_modes(2)),
             Arm::method(Method::Random, EngineConfig::with_modes(2)),

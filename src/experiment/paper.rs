@@ -370,6 +370,7 @@ impl Setup<'_> {
         let features = Arc::new(set.features(&set.standardizer()));
         let config = SimConfig {
             dataset: set.name.clone(),
+            dataset_hash: set.content_hash(),
             arms,
             runs: self.runs,
             queries: self.queries,

@@ -52,6 +52,10 @@ impl Arm {
 pub struct SimConfig {
     /// The set's name (for the record).
     pub dataset: String,
+    /// The set's content hash ([`crate::dataset::Dataset::content_hash`]), so that parts
+    /// computed on different data are never merged; empty in files written before it was kept.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub dataset_hash: String,
     /// Learners compared, each on its own answers to its own queries.
     pub arms: Vec<Arm>,
     /// Independent runs (expert draws).
@@ -604,6 +608,19 @@ impl SimResults {
                     "not a shard's part (it was not written with --shard I/N)",
                 ));
             };
+            if part.config.dataset_hash != config.dataset_hash {
+                return Err(Error::data(
+                    &path,
+                    format!(
+                        "it ran on other data than {} (set `{}`, content hash {} against {}): \
+                         parts of one sweep run on the same set",
+                        first_path.display(),
+                        part.config.dataset,
+                        short_hash(&part.config.dataset_hash),
+                        short_hash(&config.dataset_hash)
+                    ),
+                ));
+            }
             if part.config != config {
                 return Err(Error::data(
                     &path,
@@ -936,4 +953,13 @@ pub fn tie_close_neighbours(
         }
     }
     ties
+}
+
+/// The first 12 characters of a content hash, or a word when none was kept.
+fn short_hash(hash: &str) -> String {
+    if hash.is_empty() {
+        "(not kept)".into()
+    } else {
+        format!("{}…", &hash[..hash.len().min(12)])
+    }
 }
