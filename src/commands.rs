@@ -477,12 +477,13 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
     );
     let _ = writeln!(
         s,
-        "query             information {:.3} nats; {} random queries: best {:.3}, mean {:.3}; {:.0}% below the chosen",
+        "query             information {:.3} nats; {} random queries: best {:.3}, mean {:.3}; {} of them below the chosen",
         d.query.chosen,
         d.query.random_queries,
         d.query.random_best,
         d.query.random_mean,
-        100.0 * d.query.share_below_chosen
+        // A count, not a rounded share: 499 of 500 must not read as 100%.
+        (d.query.share_below_chosen * d.query.random_queries as f64).round()
     );
     for direction in &d.blind_directions {
         let _ = writeln!(
