@@ -57,8 +57,10 @@ pub struct BenchReport {
     pub history: usize,
     /// Posterior samples (Metropolis–Hastings chains).
     pub samples: usize,
-    /// Mixture components.
+    /// Mixture components (with `--modes auto`, the most it may use).
     pub modes: usize,
+    /// The learner's M as the tables print it: `2`, or `auto (up to 5)`.
+    pub modes_label: String,
     /// Items per query.
     pub query_size: usize,
     /// Timed repetitions.
@@ -165,6 +167,7 @@ pub fn run(
         history: config.history,
         samples: config.engine.mh.chains,
         modes: config.engine.modes,
+        modes_label: config.engine.modes_label(),
         query_size: config.engine.query_size,
         repeats: config.repeats.max(1),
         threads: rayon::current_num_threads(),

@@ -396,7 +396,7 @@ pub struct RecordArgs {
 /// `mixrank generate`.
 #[derive(Debug, Args)]
 pub struct GenerateArgs {
-    /// Which set: lunar_lander, fetch or synthetic.
+    /// Which set: lunar_lander, fetch, synthetic or reach.
     pub name: String,
     /// Seed (the Fetch grid is deterministic and ignores it).
     #[arg(long, default_value_t = 0)]

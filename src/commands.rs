@@ -331,7 +331,7 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             report.features,
             report.history,
             report.samples,
-            report.modes,
+            report.modes_label,
             report.query_size,
             report.repeats,
             report.threads
@@ -367,8 +367,13 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             Some(mb) => out!("peak memory       {mb:.1} MB"),
             None => out!("peak memory       unknown (no /proc/self/status)"),
         }
-        if let Some(d) = &report.diagnostics {
-            out_text!("{}", diagnostics_text(d, false));
+        match &report.diagnostics {
+            Some(d) => out_text!("{}", diagnostics_text(d, false)),
+            None if report.history > 0 => out!(
+                "diagnostics       none: the allocation sweeps (--modes auto, --sampler \
+                 allocations) keep no chain trace, and auto's components no fixed labels"
+            ),
+            None => {}
         }
     }
     Ok(())

@@ -346,6 +346,7 @@ fn bench_prints_json() {
         assert!(v[key]["p95"].as_f64().unwrap() >= v[key]["median"].as_f64().unwrap());
     }
     assert_eq!(v["samples"], 20);
+    assert_eq!(v["modes_label"], "2");
     assert_eq!(v["learner"], serde_json::json!([]));
     // A learner other than the paper's is named with its timings.
     mixrank()
@@ -390,7 +391,16 @@ fn bench_times_auto_modes() {
     let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     assert!(v["total_ms"]["median"].as_f64().unwrap() > 0.0);
     assert_eq!(v["modes"], 5);
+    assert_eq!(v["modes_label"], "auto (up to 5)");
     assert!(v["diagnostics"].is_null());
+    // The table says auto, and why there are no diagnostics.
+    mixrank()
+        .args(["bench", "--dataset", "synthetic", "--modes", "auto"])
+        .args(["--repeats", "2", "--samples", "20"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("M = auto (up to 5)"))
+        .stdout(predicate::str::contains("diagnostics       none"));
 }
 
 #[test]
