@@ -677,3 +677,36 @@ fn a_closed_pipe_ends_the_run_quietly() {
     assert_eq!(out.status.code(), Some(141), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// A note on stderr into a closed pipe (`mixrank merge ... 2>&1 | head`) ends the run like a
+/// closed stdout does: status 141, not a panic (101).
+#[test]
+fn a_closed_stderr_ends_the_run_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let parts: Vec<_> = (0..2)
+        .map(|i| {
+            let part = dir.path().join(format!("p{i}.json"));
+            mixrank()
+                .env_remove("SLURM_ARRAY_TASK_ID")
+                .env_remove("JOB_COMPLETION_INDEX")
+                .args(["simulate", "--dataset", "synthetic", "--methods", "random"])
+                .args(["--runs", "2", "--queries", "2", "--eval-queries", "2"])
+                .args(["--shard", &format!("{i}/2"), "--out"])
+                .arg(&part)
+                .assert()
+                .success();
+            part
+        })
+        .collect();
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("mixrank"))
+        .arg("merge")
+        .arg(dir.path().join("merged.json"))
+        .args(&parts)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    assert_eq!(child.wait().unwrap().code(), Some(141));
+}
