@@ -89,6 +89,12 @@ fn shard_of(sweep: &SweepArgs) -> Result<Option<Shard>> {
             Shard::from_env(sweep.shards, |k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?
         }
     };
+    // One shard of one is the whole sweep: full results, not a part (also the way out of a
+    // batch system's shard when a job array sweeps something else, such as seeds).
+    if let Some((shard, _)) = shard.as_ref().filter(|(s, _)| s.count == 1) {
+        eprintln!("shard {shard} is the whole sweep: writing its full results, not a part");
+        return Ok(None);
+    }
     if let Some((shard, source)) = &shard {
         let from = match source {
             ShardSource::Flag => "",

@@ -175,6 +175,22 @@ fn shards_come_from_the_batch_system_and_bad_ones_are_refused() {
         "runs 1 of 0..5"
     );
 
+    // Inside a job array that sweeps something else (seeds), `--shard 0/1` is the whole sweep.
+    let full = dir.path().join("full.json");
+    mixrank()
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .args(SIMULATE)
+        .args(["--shard", "0/1", "--out"])
+        .arg(&full)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("is the whole sweep"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
+    assert!(json.get("shard").is_none());
+    assert_eq!(json["truths"].as_array().unwrap().len(), 5);
+
     let k8s = dir.path().join("k8s.json");
     mixrank()
         .env("JOB_COMPLETION_INDEX", "0")
