@@ -219,7 +219,12 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     if let Some(shard) = shard {
         out!("shard {shard}: {runs} of the {} runs", config.runs);
     }
-    out_text!("{}", results.table());
+    if runs == 0 {
+        // More shards than runs: an empty part, which merges as nothing; no table of NaNs.
+        out!("(no runs in this shard: its part adds nothing to the merge)");
+    } else {
+        out_text!("{}", results.table());
+    }
     if let Some(out) = &args.out {
         write_simulation(&results, out)?;
     }
