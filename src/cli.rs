@@ -191,6 +191,9 @@ pub enum Command {
     Annotate(AnnotateArgs),
     /// Write the learned model of a session as JSON: MAP, posterior samples, query log.
     Export(ExportArgs),
+    /// Move sessions onto their set's recomputed features (after `mixrank features`), so
+    /// that their answers can be resumed, fitted and exported again.
+    Rebase(RebaseArgs),
     /// Print a study session's result table (and optionally plot it).
     Report(ReportArgs),
     /// Simulated experts answer queries; compare query methods (paper Sec. 5).
@@ -599,6 +602,17 @@ pub struct ExportArgs {
     /// Output file (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// `mixrank rebase`.
+#[derive(Debug, Args)]
+pub struct RebaseArgs {
+    /// The session files.
+    #[arg(long, num_args = 1.., required = true)]
+    pub sessions: Vec<PathBuf>,
+    /// The set they move onto (default: where each session's set was loaded from).
+    #[arg(long)]
+    pub dataset: Option<String>,
 }
 
 /// `mixrank report`.

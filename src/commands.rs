@@ -60,6 +60,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Fit(args) => fit_command(args),
         Command::Annotate(args) => annotate::annotate_command(args),
         Command::Export(args) => annotate::export_command(args),
+        Command::Rebase(args) => annotate::rebase_command(args),
         Command::Report(args) => annotate::report_command(args),
     }
 }
@@ -959,8 +960,8 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             if table.content_hash() != before {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \
-                     are refused with it (they belong to the old table; keep a copy of it, or \
-                     write new features elsewhere with --out, to go on using them)"
+                     are refused with it until moved onto the new features: `mixrank rebase \
+                     --sessions FILE...`"
                 );
             }
             // The set's own spec is the one its table came from.

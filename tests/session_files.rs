@@ -405,3 +405,109 @@ fn huge_finite_features_make_a_session_that_reads_back() {
         model["standardizer"]
     );
 }
+
+/// After a set's features change (`mixrank features`), its sessions are refused until `rebase`
+/// moves them onto the new features: answers kept, the file before kept beside it; refused for
+/// another set or when an answered id is gone.
+#[test]
+fn rebase_moves_a_session_onto_recomputed_features() {
+    use mixrank::engine::EngineConfig;
+    use mixrank::query::Method;
+    use mixrank::session::{Role, SessionConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let table = |scale: i32| -> String {
+        let rows: String = (0..12)
+            .map(|i| format!("t{i},{},{}\n", i % 5, (i * scale) % 7))
+            .collect();
+        format!("id,a,b\n{rows}")
+    };
+    let set_path = dir.path().join("own.csv");
+    std::fs::write(&set_path, table(3)).unwrap();
+    let set = dataset::load(&set_path.to_string_lossy()).unwrap();
+    let session = dir.path().join("s.json");
+    let config = SessionConfig {
+        method: Method::Random,
+        study: false,
+        seed: 1,
+        engine: EngineConfig::default(),
+    };
+    let source = set_path.to_string_lossy().into_owned();
+    let mut store = SessionStore::create(&session, &set, &source, config).unwrap();
+    let ids: Vec<String> = (0..6).map(|i| format!("t{i}")).collect();
+    store
+        .record(QueryRecord {
+            index: 0,
+            role: Role::Learn,
+            method: Method::Random,
+            items: ids.clone(),
+            instruction: None,
+            information: None,
+            ranking: ids.iter().rev().cloned().collect(),
+            ties: Vec::new(),
+            seconds: 2.0,
+            timestamp: "2026-12-18T00:00:00+00:00".into(),
+        })
+        .unwrap();
+    drop(store);
+    let export = || {
+        mixrank()
+            .args(["export", "--session"])
+            .arg(&session)
+            .assert()
+    };
+    export().success();
+
+    // New features: refused, naming the way out; then moved.
+    std::fs::write(&set_path, table(4)).unwrap();
+    export()
+        .failure()
+        .stderr(predicate::str::contains("mixrank rebase"));
+    let before = std::fs::read(&session).unwrap();
+    mixrank()
+        .args(["rebase", "--sessions"])
+        .arg(&session)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("moved onto the features of"))
+        .stdout(predicate::str::contains("1 answers kept"));
+    let backups: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().contains("s.features-"))
+        .collect();
+    assert_eq!(backups.len(), 1, "{backups:?}");
+    assert_eq!(std::fs::read(&backups[0]).unwrap(), before);
+    export().success();
+    let moved = SessionStore::read(&session).unwrap();
+    assert_eq!(moved.queries.len(), 1);
+    assert_eq!(moved.queries[0].ranking[0], "t5");
+    mixrank()
+        .args(["rebase", "--sessions"])
+        .arg(&session)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("already on the features"));
+
+    // An answered id gone, or another set: refused, the session untouched.
+    let fewer = dir.path().join("fewer.csv");
+    let five = table(5);
+    let kept: Vec<&str> = five.lines().filter(|l| !l.starts_with("t2,")).collect();
+    std::fs::write(&fewer, kept.join("\n") + "\n").unwrap();
+    let now = std::fs::read(&session).unwrap();
+    mixrank()
+        .args(["rebase", "--sessions"])
+        .arg(&session)
+        .arg("--dataset")
+        .arg(&fewer)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("not `fewer`"));
+    std::fs::write(&set_path, kept.join("\n") + "\n").unwrap();
+    mixrank()
+        .args(["rebase", "--sessions"])
+        .arg(&session)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("item `t2` is not in set"));
+    assert_eq!(std::fs::read(&session).unwrap(), now);
+}

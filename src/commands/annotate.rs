@@ -368,3 +368,26 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// `mixrank rebase`: each session moved onto its set's current features, the file before kept.
+pub fn rebase_command(args: crate::cli::RebaseArgs) -> Result<()> {
+    for path in &args.sessions {
+        let file = SessionStore::read(path)?;
+        let set = mixrank::session::load_dataset_for(&file, args.dataset.as_deref())?;
+        match SessionStore::rebase(path, &set)? {
+            Some(backup) => super::out!(
+                "{}: moved onto the features of {} ({} answers kept; the file before is {})",
+                path.display(),
+                set.source.display(),
+                file.queries.len(),
+                backup.display()
+            ),
+            None => super::out!(
+                "{}: already on the features of {}",
+                path.display(),
+                set.source.display()
+            ),
+        }
+    }
+    Ok(())
+}

@@ -181,8 +181,8 @@ impl SessionFile {
                 format!(
                     "the session was recorded on set `{}` (content hash {}…) but `{}` loaded \
                      from {} has content hash {}…; refusing to mix sets (if the set's features \
-                     were recomputed since, by `mixrank features`, the session belongs to the \
-                     old table)",
+                     were recomputed since, by `mixrank features`, move the session onto them \
+                     with `mixrank rebase --sessions FILE`)",
                     self.dataset.name,
                     short(&self.dataset.content_hash),
                     dataset.name,

@@ -90,6 +90,48 @@ impl SessionStore {
         })
     }
 
+    /// Moves the session at `path` onto `dataset`, the same set with other features (after
+    /// `mixrank features` recomputed them): its answers are over trajectory ids, so they carry
+    /// over, and a resumed learner refits them on the new features. Refused for another set
+    /// (a different name) or when an answered id is gone. The file before is kept beside it
+    /// (`NAME.features-<old hash>.json`) and the session is locked meanwhile. Returns the
+    /// backup, or `None` when the session is on these features already.
+    pub fn rebase(path: &Path, dataset: &Dataset) -> Result<Option<PathBuf>> {
+        let before = std::fs::read(path).map_err(|e| Error::io(path, "cannot read session", e))?;
+        let file = SessionFile::parse(path, &before)?;
+        let hash = dataset.content_hash();
+        if file.dataset.content_hash == hash {
+            return Ok(None);
+        }
+        if file.dataset.name != dataset.name {
+            return Err(Error::data(
+                path,
+                format!(
+                    "the session is of set `{}`, not `{}`: a session moves only onto new \
+                     features of its own set",
+                    file.dataset.name, dataset.name
+                ),
+            ));
+        }
+        let old_hash = file.dataset.content_hash.clone();
+        let mut moved = file;
+        moved.dataset.content_hash = hash;
+        moved.standardizer = dataset.standardizer();
+        moved.check_against(path, dataset)?;
+        let store = SessionStore::from_parts(path.to_path_buf(), moved);
+        let _lock = store.lock()?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "session".into(), |s| s.to_string_lossy().into_owned());
+        let backup = path.with_file_name(format!(
+            "{stem}.features-{}.json",
+            old_hash.get(..12).unwrap_or(&old_hash)
+        ));
+        write_atomic(&backup, &before)?;
+        store.write()?;
+        Ok(Some(backup))
+    }
+
     /// Wraps an already checked file (for tests and tools).
     pub fn from_parts(path: PathBuf, file: SessionFile) -> SessionStore {
         SessionStore { path, file }
