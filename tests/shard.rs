@@ -147,7 +147,9 @@ fn parts_of_different_data_are_refused() {
         .args([&p0, &p1])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("p1.json: it ran on other data than"));
+        .stderr(predicate::str::contains(
+            "p1.json: it ran on other data than",
+        ));
 }
 
 #[test]

@@ -184,7 +184,10 @@ mod tests {
             wide,
             "information per query (nats), last 1.10 = 50% of the first queries' 2.20, max 2.40"
         );
-        assert_eq!(information_label(&info, 40), "last 1.10 nats = 50% of the first");
+        assert_eq!(
+            information_label(&info, 40),
+            "last 1.10 nats = 50% of the first"
+        );
         for width in [10, 25, 40, 60, 90] {
             assert!(information_label(&info, width).chars().count() <= width);
         }
