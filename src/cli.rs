@@ -74,6 +74,29 @@ pub struct AutoArgs {
 }
 
 impl AutoArgs {
+    /// Refuses these settings given with no `--modes auto` learner to use them (they would be
+    /// ignored without a word). A value equal to the default cannot be told from none.
+    pub fn check_used(&self, auto: bool) -> Result<(), String> {
+        let defaults = SparseModes::default();
+        let given = [
+            ("--max-modes", self.max_modes != DEFAULT_MAX_MODES),
+            (
+                "--modes-concentration",
+                self.modes_concentration != defaults.concentration,
+            ),
+            (
+                "--modes-threshold",
+                self.modes_threshold != defaults.threshold,
+            ),
+        ];
+        match given.iter().find(|(_, g)| *g) {
+            Some((flag, _)) if !auto => Err(format!(
+                "{flag} is a setting of --modes auto, and no learner here learns its modes"
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// The sparse prior and threshold these name.
     pub fn sparse(&self) -> SparseModes {
         SparseModes {
@@ -320,16 +343,16 @@ pub struct DiagnoseArgs {
     #[arg(long)]
     pub dataset: Option<String>,
     /// Answered queries before the check (with --dataset).
-    #[arg(long, default_value_t = 15, value_parser = at_least_one)]
+    #[arg(long, conflicts_with = "session", default_value_t = 15, value_parser = at_least_one)]
     pub history: usize,
     /// Posterior samples N (with --dataset).
-    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
+    #[arg(long, conflicts_with = "session", default_value_t = 100, value_parser = at_least_one)]
     pub samples: usize,
     /// Mixture components (with --dataset).
-    #[arg(long, default_value_t = 2, value_parser = at_least_one)]
+    #[arg(long, conflicts_with = "session", default_value_t = 2, value_parser = at_least_one)]
     pub modes: usize,
     /// Items per query K (with --dataset).
-    #[arg(long, default_value_t = 6, value_parser = query_size)]
+    #[arg(long, conflicts_with = "session", default_value_t = 6, value_parser = query_size)]
     pub query_size: usize,
     /// Random queries the chosen one is compared with.
     #[arg(long, default_value_t = 500, value_parser = at_least_one)]

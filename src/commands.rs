@@ -165,6 +165,9 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     if learners.iter().all(|m| *m == Modes::Auto) {
         refuse_sampler_with_auto_modes(args.sampler)?;
     }
+    args.auto
+        .check_used(learners.contains(&Modes::Auto))
+        .map_err(anyhow::Error::msg)?;
     let mut arms = Vec::new();
     for &modes in learners {
         let mut engine = EngineConfig {
@@ -320,6 +323,9 @@ fn bench_command(args: BenchArgs) -> Result<()> {
     if args.modes == Modes::Auto {
         refuse_sampler_with_auto_modes(args.sampler)?;
     }
+    args.auto
+        .check_used(args.modes == Modes::Auto)
+        .map_err(anyhow::Error::msg)?;
     engine.mh.sampler = args.sampler;
     engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {
@@ -788,6 +794,9 @@ fn fit_command(args: FitArgs) -> Result<()> {
         FitModel::Ranking => PoolModel::PerRanking,
     };
     let started = std::time::Instant::now();
+    args.auto
+        .check_used(args.modes == Modes::Auto)
+        .map_err(anyhow::Error::msg)?;
     let (modes, modes_in_use) = match args.modes {
         Modes::Fixed(m) => (m, None),
         Modes::Auto => {

@@ -174,6 +174,17 @@ fn bad_parameters() {
         &["--modes", "auto", "--sampler", "elliptical"],
         "--sampler elliptical has no effect with --modes auto",
     );
+    simulate_fails(
+        &p,
+        &["--max-modes", "3"],
+        "--max-modes is a setting of --modes auto, and no learner here learns its modes",
+    );
+    // diagnose's --dataset settings make no sense with a session.
+    mixrank()
+        .args(["diagnose", "--session", "s.json", "--history", "3"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("cannot be used with"));
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "0"])
         .assert()

@@ -193,6 +193,19 @@ fn shards_come_from_the_batch_system_and_bad_ones_are_refused() {
     assert!(json.get("shard").is_none());
     assert_eq!(json["truths"].as_array().unwrap().len(), 5);
 
+    // A bad index from the batch system names the variables it came from.
+    mixrank()
+        .env("SLURM_ARRAY_TASK_ID", "7")
+        .env("SLURM_ARRAY_TASK_COUNT", "3")
+        .args(SIMULATE)
+        .arg("--out")
+        .arg(dir.path().join("bad.json"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "from SLURM_ARRAY_TASK_ID=7 (MIN 0, STEP 1) and SLURM_ARRAY_TASK_COUNT=3",
+        ));
+
     let k8s = dir.path().join("k8s.json");
     mixrank()
         .env("JOB_COMPLETION_INDEX", "0")

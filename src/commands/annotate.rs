@@ -58,6 +58,9 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
     if args.modes == Some(Modes::Auto) {
         super::refuse_sampler_with_auto_modes(engine.mh.sampler)?;
     }
+    if let Some(Modes::Fixed(_)) = args.modes {
+        args.auto.check_used(false).map_err(anyhow::Error::msg)?;
+    }
     engine.mh.warm_start = args.warm_start;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");

@@ -94,17 +94,23 @@ impl Shard {
             let offset = id.checked_sub(min).ok_or_else(|| {
                 format!("SLURM_ARRAY_TASK_ID={id} is below SLURM_ARRAY_TASK_MIN={min}")
             })?;
-            return Ok(Some((
-                Shard::new(offset / step, count)?,
-                ShardSource::Slurm,
-            )));
+            let shard = Shard::new(offset / step, count).map_err(|e| {
+                format!(
+                    "from SLURM_ARRAY_TASK_ID={id} (MIN {min}, STEP {step}) and \
+                     SLURM_ARRAY_TASK_COUNT={count}: {e}"
+                )
+            })?;
+            return Ok(Some((shard, ShardSource::Slurm)));
         }
         if let Some(index) = number("JOB_COMPLETION_INDEX")? {
             let count = shards.ok_or(
                 "JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): say how many shards \
                  with --shards N (the Job's completions)",
             )?;
-            return Ok(Some((Shard::new(index, count)?, ShardSource::Kubernetes)));
+            let shard = Shard::new(index, count).map_err(|e| {
+                format!("from JOB_COMPLETION_INDEX={index} and --shards {count}: {e}")
+            })?;
+            return Ok(Some((shard, ShardSource::Kubernetes)));
         }
         match shards {
             Some(_) => Err(
