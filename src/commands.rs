@@ -571,7 +571,26 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
 }
 
 fn experiment_command(args: ExperimentArgs) -> Result<()> {
+    if !args.sessions.is_empty() && !["unimodal-baseline", "all"].contains(&args.name.as_str()) {
+        bail!(
+            "--sessions is read only by unimodal-baseline (and all), not by {}",
+            args.name
+        );
+    }
     if args.name == "list" {
+        let s = &args.sweep;
+        let given = s.runs.is_some()
+            || s.queries.is_some()
+            || s.shard.is_some()
+            || s.shards.is_some()
+            || s.threads.is_some()
+            || s.seed != 0
+            || args.out.is_some()
+            || args.quick
+            || !args.sessions.is_empty();
+        if given {
+            bail!("`experiment list` only lists the experiments: it takes no other flag");
+        }
         for e in &EXPERIMENTS {
             out!(
                 "{:<20} {} runs (--quick {})  {}",

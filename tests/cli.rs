@@ -179,6 +179,23 @@ fn bad_parameters() {
         &["--max-modes", "3"],
         "--max-modes is a setting of --modes auto, and no learner here learns its modes",
     );
+    // Flags an experiment command would ignore are refused.
+    for (args, message) in [
+        (
+            &["experiment", "list", "--quick"][..],
+            "`experiment list` only lists the experiments",
+        ),
+        (
+            &["experiment", "synthetic-m5", "--sessions", "s.json"][..],
+            "--sessions is read only by unimodal-baseline",
+        ),
+    ] {
+        mixrank()
+            .args(args)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(message));
+    }
     // diagnose's --dataset settings make no sense with a session.
     mixrank()
         .args(["diagnose", "--session", "s.json", "--history", "3"])
