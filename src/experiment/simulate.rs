@@ -798,11 +798,15 @@ impl SimResults {
     pub fn table(&self) -> String {
         let mut s = String::new();
         let c = &self.config;
+        // A shard's table covers its own runs.
+        let runs = match self.shard {
+            Some(shard) => format!("{} of {} runs", shard.runs(c.runs).len(), c.runs),
+            None => format!("{} runs", c.runs),
+        };
         let _ = writeln!(
             s,
-            "dataset {} · {} runs · {} queries · K = {} · learner M = {} · true M = {} · seed {}",
+            "dataset {} · {runs} · {} queries · K = {} · learner M = {} · true M = {} · seed {}",
             c.dataset,
-            c.runs,
             c.queries,
             c.query_size,
             {
