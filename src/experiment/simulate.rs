@@ -839,16 +839,23 @@ impl SimResults {
                  is not the true M)"
             );
         }
+        // The first column as wide as the longest arm name (`random-auto`), at least 8.
+        let w = summaries
+            .iter()
+            .map(|m| m.method.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(8);
         let _ = writeln!(
             s,
-            "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
+            "{:<w$} {:>18} {:>18} {:>20} {:>20} {:>20}",
             "method", "final MSE", "final LL", "AUC MSE", "AUC LL", "AUC LL mean-of-logs"
         );
         let na = || "n/a".to_string();
         for m in summaries {
             let _ = writeln!(
                 s,
-                "{:<8} {:>18} {:>18} {:>20} {:>20} {:>20}",
+                "{:<w$} {:>18} {:>18} {:>20} {:>20} {:>20}",
                 m.method,
                 m.final_mse.map_or_else(na, |v| v.to_string()),
                 m.final_ll.to_string(),
