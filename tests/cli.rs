@@ -196,6 +196,14 @@ fn bad_parameters() {
             .failure()
             .stderr(predicate::str::contains(message));
     }
+    // A stopping threshold information never falls below is refused before anything starts.
+    mixrank()
+        .args(["annotate", "--stop-below", "-1"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "must be a positive, finite number of nats",
+        ));
     // diagnose's --dataset settings make no sense with a session.
     mixrank()
         .args(["diagnose", "--session", "s.json", "--history", "3"])

@@ -150,6 +150,10 @@ fn check_flags(
 }
 
 pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
+    if let Some(t) = args.stop_below.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        // Information is never below 0: such a threshold would never stop the session.
+        bail!("--stop-below {t}: must be a positive, finite number of nats");
+    }
     // A new session is created only where it can be annotated; a stored one is checked first,
     // so a bad file is reported as such (reading it writes nothing).
     let resuming = args.session.as_ref().is_some_and(|p| p.exists());
