@@ -55,8 +55,8 @@ pub struct Experiment {
     pub runs: usize,
     /// Runs with `--quick`.
     pub quick_runs: usize,
-    /// Progress ticks of `runs` runs (runs × arms, plus policy searches).
-    ticks: fn(u64) -> u64,
+    /// Progress ticks of `runs` runs of `queries` queries (runs × arms, plus policy searches).
+    ticks: fn(u64, usize) -> u64,
     /// Everything that is computed run by run: the simulations, and for `policy-reward` the
     /// policy searches. With a shard, only its runs.
     compute: fn(&Setup) -> Result<Computed>,
@@ -81,7 +81,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "Fig. 3: random querying, M = 2 truth, learner M = 1 vs M = 2; MSE mean and median with quartiles (lunar_lander)",
         runs: 100,
         quick_runs: 8,
-        ticks: |runs| 2 * runs,
+        ticks: |runs, _| 2 * runs,
         compute: unimodal_vs_bimodal,
         report: unimodal_vs_bimodal_report,
     },
@@ -90,7 +90,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "Fig. 4: IG vs random vs volume removal, M = 2, K = 6; MSE and log-likelihood on lunar_lander and fetch",
         runs: 75,
         quick_runs: 6,
-        ticks: |runs| 6 * runs,
+        ticks: |runs, _| 6 * runs,
         compute: querying,
         report: querying_report,
     },
@@ -99,7 +99,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "Fig. 9 (App. J.1): the synthetic set with M = 5, K = 6; IG vs random vs volume removal",
         runs: 250,
         quick_runs: 6,
-        ticks: |runs| 3 * runs,
+        ticks: |runs, _| 3 * runs,
         compute: synthetic_m5,
         report: synthetic_m5_report,
     },
@@ -108,7 +108,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "Fig. 10 (App. J.2): truth M = 5, IG learners with M = 1, 3, 5, 7; log-likelihood (synthetic)",
         runs: 100,
         quick_runs: 5,
-        ticks: |runs| 4 * runs,
+        ticks: |runs, _| 4 * runs,
         compute: misspecified_m,
         report: misspecified_m_report,
     },
@@ -117,7 +117,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "Fig. 5: policies found for each mode's MAP reward, scored under the matched true reward; IG vs random (lunar_lander)",
         runs: 75,
         quick_runs: 3,
-        ticks: |runs| 2 * runs + policy_reward::ticks(runs as usize),
+        ticks: |runs, queries| 2 * runs + policy_reward::ticks(runs as usize, queries),
         compute: policy_reward,
         report: policy_reward_report,
     },
@@ -126,7 +126,7 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         about: "App. K / Table 1: normalised sum of top-choice features vs the mixture MAP, log-likelihood on evaluation queries",
         runs: 75,
         quick_runs: 8,
-        ticks: |runs| 2 * runs,
+        ticks: |runs, _| 2 * runs,
         compute: unimodal_baseline,
         report: unimodal_baseline_report,
     },
@@ -193,7 +193,7 @@ impl Experiment {
     pub fn ticks(&self, options: &ExperimentOptions, shard: Option<Shard>) -> u64 {
         let runs = self.run_count(options);
         let runs = shard.map_or(runs, |s| s.runs(runs).len());
-        (self.ticks)(runs as u64)
+        (self.ticks)(runs as u64, options.queries.unwrap_or(15))
     }
 
     fn setup<'a>(
@@ -537,12 +537,8 @@ fn policy_reward(x: &Setup) -> Result<Computed> {
     } else {
         PolicyRewardConfig::default()
     };
-    // The paper's checkpoints (5, 10, 15 queries) that the budget reaches; a budget below the
-    // first is its own only checkpoint, so no row is labelled with queries never asked.
-    pr_config.checkpoints.retain(|&c| c <= config.queries);
-    if pr_config.checkpoints.is_empty() {
-        pr_config.checkpoints.push(config.queries);
-    }
+    pr_config.checkpoints =
+        policy_reward::checkpoints_within(&pr_config.checkpoints, config.queries);
     let pr = policy_reward::evaluate(&set, &results, &pr_config, &|| (x.progress)(1))?;
     Ok(Computed {
         simulations: vec![("lunar_lander".into(), results)],

@@ -59,10 +59,26 @@ impl PolicyRewardConfig {
     }
 }
 
-/// Progress ticks of [`evaluate`] for `runs` runs of 2 arms × 2 modes × 3 checkpoints, plus the
-/// oracle's 2 searches per run.
-pub fn ticks(runs: usize) -> u64 {
-    (runs * (2 * 2 * 3 + 2)) as u64
+/// The checkpoints (the paper's 5, 10, 15 queries) that a budget of `queries` reaches; a budget
+/// below the first is its own only checkpoint, so no row is labelled with queries never asked.
+pub fn checkpoints_within(checkpoints: &[usize], queries: usize) -> Vec<usize> {
+    let within: Vec<usize> = checkpoints
+        .iter()
+        .copied()
+        .filter(|&c| c <= queries)
+        .collect();
+    if within.is_empty() {
+        vec![queries]
+    } else {
+        within
+    }
+}
+
+/// Progress ticks of [`evaluate`] for `runs` runs of `queries` queries: 2 arms × 2 modes × the
+/// checkpoints within the budget, plus the oracle's 2 searches per run.
+pub fn ticks(runs: usize, queries: usize) -> u64 {
+    let checkpoints = checkpoints_within(&PolicyRewardConfig::default().checkpoints, queries);
+    (runs * (2 * 2 * checkpoints.len() + 2)) as u64
 }
 
 /// The scores: per arm and checkpoint, one value per (run, true mode).
@@ -370,5 +386,21 @@ impl PolicyRewards {
                 }
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checkpoints_stay_within_the_budget_and_the_ticks_follow() {
+        let paper = [5, 10, 15];
+        assert_eq!(checkpoints_within(&paper, 3), [3]);
+        assert_eq!(checkpoints_within(&paper, 12), [5, 10]);
+        assert_eq!(checkpoints_within(&paper, 20), [5, 10, 15]);
+        // 2 arms × 2 modes per checkpoint, and the oracle's 2 searches, per run.
+        assert_eq!(ticks(4, 3), 4 * (4 + 2));
+        assert_eq!(ticks(4, 15), 4 * (12 + 2));
     }
 }
