@@ -1038,34 +1038,23 @@ fn extra_columns_join_by_id() {
         .success();
     let again = dataset::load(&set_dir.to_string_lossy()).unwrap();
     assert_eq!(again.trajectories, set.trajectories);
+    let recompute_with = |labels: &str| {
+        std::fs::write(dir.path().join("labels.csv"), labels).unwrap();
+        mixrank()
+            .args(["features", "--dataset"])
+            .arg(&set_dir)
+            .arg("--spec")
+            .arg(&spec)
+            .assert()
+    };
     // An id without a row is refused, naming the CSV and the trajectory.
-    std::fs::write(
-        dir.path().join("labels.csv"),
-        "id,success,smoothness rating\n0,1,4\n1,0,2\n",
-    )
-    .unwrap();
-    mixrank()
-        .args(["features", "--dataset"])
-        .arg(&set_dir)
-        .arg("--spec")
-        .arg(&spec)
-        .assert()
+    recompute_with("id,success,smoothness rating\n0,1,4\n1,0,2\n")
         .failure()
         .stderr(predicates::str::contains("trajectory `2`"))
         .stderr(predicates::str::contains("labels.csv"));
     // A row for an id the set lacks (a typo, or labels of episodes not imported) is left
     // out, and said.
-    std::fs::write(
-        dir.path().join("labels.csv"),
-        "id,success,smoothness rating\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n40,1,1\n",
-    )
-    .unwrap();
-    mixrank()
-        .args(["features", "--dataset"])
-        .arg(&set_dir)
-        .arg("--spec")
-        .arg(&spec)
-        .assert()
+    recompute_with("id,success,smoothness rating\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n40,1,1\n")
         .success()
         .stderr(predicates::str::contains(
             "labels.csv: 1 row(s) for ids the set does not have, left out: `40`",
