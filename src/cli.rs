@@ -552,9 +552,11 @@ pub struct DatasetsArgs {
     pub action: Option<DatasetsAction>,
 }
 
-/// `mixrank datasets show|export`.
+/// `mixrank datasets list|show|export`.
 #[derive(Debug, Subcommand)]
 pub enum DatasetsAction {
+    /// The bundled sets, their sizes and descriptions (what plain `mixrank datasets` prints).
+    List,
     /// Feature names, instructions and per-feature summary statistics of a set.
     Show {
         /// A bundled set's name or a file.

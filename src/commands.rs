@@ -526,7 +526,7 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
 
 fn datasets_command(args: DatasetsArgs) -> Result<()> {
     match args.action {
-        None => {
+        None | Some(DatasetsAction::List) => {
             let names = dataset::bundled_names();
             if names.is_empty() {
                 out!("no bundled sets under {}", dataset::bundled_dir().display());

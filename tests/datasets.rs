@@ -237,6 +237,19 @@ fn show_prints_statistics() {
         .stdout(predicate::str::contains("median"));
 }
 
+/// `datasets list` prints what plain `datasets` does: every bundled set.
+#[test]
+fn list_names_every_bundled_set() {
+    let plain = mixrank().arg("datasets").assert().success();
+    let list = mixrank().args(["datasets", "list"]).assert().success();
+    let (plain, list) = (&plain.get_output().stdout, &list.get_output().stdout);
+    assert_eq!(plain, list);
+    let text = String::from_utf8_lossy(list);
+    for name in dataset::bundled_names() {
+        assert!(text.contains(&name), "{name}: {text}");
+    }
+}
+
 /// Copies a bundled set into a temp folder so a test can break it.
 fn copy_set(name: &str, dir: &Path) -> std::path::PathBuf {
     let src = dataset::bundled_dir().join(name);
