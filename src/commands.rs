@@ -742,13 +742,7 @@ fn import_command(args: ImportArgs) -> Result<()> {
 /// ambiguous, see [`dataset::bundled_folder`]).
 fn dataset_arg(dir: &std::path::Path) -> String {
     let shown = dir.display().to_string();
-    let bare = !shown.contains(['/', '\\']);
-    if bare
-        && dataset::bundled_dir()
-            .join(&shown)
-            .join("manifest.json")
-            .is_file()
-    {
+    if dataset::bundled_set_named(&shown).is_some() {
         format!("./{shown}")
     } else {
         shown
@@ -960,8 +954,9 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             spec_path.display()
         );
     }
-    let (table, notes) = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
-    for note in notes {
+    let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    let table = recomputed.set;
+    for note in recomputed.notes {
         eprintln!("note: {note}");
     }
     match &args.out {
@@ -983,9 +978,8 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             );
         }
         None => {
-            let before = dataset::load_path(&args.dataset)?.content_hash();
             dataset::bundle::write_table(&args.dataset, &table)?;
-            if table.content_hash() != before {
+            if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \
                      are refused with it until moved onto the new features: `mixrank rebase \

@@ -26,7 +26,9 @@ pub mod synthetic;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-pub use load::{bundled_dir, bundled_folder, bundled_names, load, load_file, load_path};
+pub use load::{
+    bundled_dir, bundled_folder, bundled_names, bundled_set_named, load, load_file, load_path,
+};
 pub use motion::{Motion, MotionSet};
 pub use standardize::Standardizer;
 
@@ -142,6 +144,11 @@ impl Dataset {
             data.extend(standardizer.apply(&t.features));
         }
         Features::new(self.trajectories.len(), d, data)
+    }
+
+    /// The first 12 characters of a [`Dataset::content_hash`], as messages and file names show it.
+    pub fn short_hash(hash: &str) -> &str {
+        hash.get(..12).unwrap_or(hash)
     }
 
     /// A hash of ids and raw features, so a session can tell whether it sees the same set.

@@ -324,10 +324,20 @@ impl FeatureSpec {
     }
 }
 
+/// What [`recompute`] made.
+#[derive(Debug, Clone)]
+pub struct Recomputed {
+    /// The set with its new features (ids, order and metadata kept).
+    pub set: super::Dataset,
+    /// For the user: rows of the extra columns that no trajectory has.
+    pub notes: Vec<String>,
+    /// [`super::Dataset::content_hash`] of the set before, so a caller can tell a change.
+    pub previous_hash: String,
+}
+
 /// The set in folder `dir` with its features recomputed from its generic motion by the spec
-/// at `spec_path` (ids, order and metadata kept), and notes for the user (rows of the extra
-/// columns that no trajectory has). Errors name the file, the id and the feature.
-pub fn recompute(dir: &Path, spec_path: &Path) -> Result<(super::Dataset, Vec<String>)> {
+/// at `spec_path`. Errors name the file, the id and the feature.
+pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
     let spec = FeatureSpec::read(spec_path)?;
     let extra = spec.extra(spec_path.parent().unwrap_or(Path::new(".")))?;
     let set = super::load_path(dir)?;
@@ -391,7 +401,11 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<(super::Dataset, Vec<St
             .map_err(|m| Error::data(&motion_path, format!("trajectory `{}`: {m}", t.id)))?;
     }
     super::load::validate(&out, spec_path)?;
-    Ok((out, notes))
+    Ok(Recomputed {
+        set: out,
+        notes,
+        previous_hash: set.content_hash(),
+    })
 }
 
 /// Columns a user adds by hand: a CSV `id,<column>,...` with a finite number in every cell.

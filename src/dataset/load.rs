@@ -64,13 +64,9 @@ pub fn load(spec: &str) -> Result<Dataset> {
 /// A name that is also a file or folder here, other than that bundled folder, is refused:
 /// a user's own `reach/` must never silently give way to the bundled `reach`.
 pub fn bundled_folder(spec: &str) -> Result<Option<PathBuf>> {
-    if spec.is_empty() || spec.contains(['/', '\\']) {
+    let Some(bundled) = bundled_set_named(spec) else {
         return Ok(None);
-    }
-    let bundled = bundled_dir().join(spec);
-    if !bundled.join("manifest.json").is_file() {
-        return Ok(None);
-    }
+    };
     let local = Path::new(spec);
     let same = std::fs::canonicalize(local).ok() == std::fs::canonicalize(&bundled).ok();
     if local.exists() && !same {
@@ -84,6 +80,16 @@ pub fn bundled_folder(spec: &str) -> Result<Option<PathBuf>> {
         ));
     }
     Ok(Some(bundled))
+}
+
+/// The bundled set's folder that the bare name `spec` (no path separator) names, if one does,
+/// whatever is in the working directory.
+pub fn bundled_set_named(spec: &str) -> Option<PathBuf> {
+    if spec.is_empty() || spec.contains(['/', '\\']) {
+        return None;
+    }
+    let bundled = bundled_dir().join(spec);
+    bundled.join("manifest.json").is_file().then_some(bundled)
 }
 
 /// Loads the set at `path` exactly: a set folder, or a single-file JSON or CSV set (no bundled

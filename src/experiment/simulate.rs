@@ -966,11 +966,11 @@ pub fn tie_close_neighbours(
     ties
 }
 
-/// The first 12 characters of a content hash, or a word when none was kept.
+/// A content hash as a merge error shows it, or a word when none was kept.
 fn short_hash(hash: &str) -> String {
     if hash.is_empty() {
         "(not kept)".into()
     } else {
-        format!("{}…", &hash[..hash.len().min(12)])
+        format!("{}…", crate::dataset::Dataset::short_hash(hash))
     }
 }

@@ -184,10 +184,10 @@ impl SessionFile {
                      were recomputed since, by `mixrank features`, move the session onto them \
                      with `mixrank rebase --sessions FILE`)",
                     self.dataset.name,
-                    short(&self.dataset.content_hash),
+                    Dataset::short_hash(&self.dataset.content_hash),
                     dataset.name,
                     dataset.source.display(),
-                    short(&dataset.content_hash())
+                    Dataset::short_hash(&dataset.content_hash())
                 ),
             ));
         }
@@ -272,8 +272,4 @@ impl SessionFile {
         }
         Ok(())
     }
-}
-
-fn short(hash: &str) -> &str {
-    hash.get(..12).unwrap_or(hash)
 }

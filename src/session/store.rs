@@ -125,7 +125,7 @@ impl SessionStore {
             .map_or_else(|| "session".into(), |s| s.to_string_lossy().into_owned());
         let backup = path.with_file_name(format!(
             "{stem}.features-{}.json",
-            old_hash.get(..12).unwrap_or(&old_hash)
+            Dataset::short_hash(&old_hash)
         ));
         write_atomic(&backup, &before)?;
         store.write()?;

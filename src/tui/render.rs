@@ -78,13 +78,21 @@ fn show_controls(buf: &mut Buffer, area: Rect) {
 }
 
 impl App {
-    /// The fewest rows that show every trajectory row at this width (the layout's own need).
-    fn min_height(&self, width: u16) -> u16 {
+    /// The heights of the trajectory table and the detail pane at this width: a wide screen
+    /// shows the details beside the rows, a narrow one below them.
+    fn table_and_detail_heights(&self, width: u16) -> (u16, u16) {
         let k = self.info.query_size as u16;
         let d = self.feature_names.len() as u16;
-        let wide = width >= WIDE;
-        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
-        let detail_h = if wide { 0 } else { 3 };
+        if width >= WIDE {
+            ((k + 3).max(d + 2), 0)
+        } else {
+            (k + 3, 3)
+        }
+    }
+
+    /// The fewest rows that show every trajectory row at this width (the layout's own need).
+    fn min_height(&self, width: u16) -> u16 {
+        let (table_h, detail_h) = self.table_and_detail_heights(width);
         MIN_HEIGHT.max(table_h + detail_h + 8)
     }
 
@@ -97,10 +105,8 @@ impl App {
     /// Draws every panel; returns the trajectory table's area (where the links go), if drawn.
     fn draw(&self, area: Rect, buf: &mut Buffer) -> Option<Rect> {
         let k = self.info.query_size as u16;
-        let d = self.feature_names.len() as u16;
         let wide = area.width >= WIDE;
-        let table_h = if wide { (k + 3).max(d + 2) } else { k + 3 };
-        let detail_h = if wide { 0 } else { 3 };
+        let (table_h, detail_h) = self.table_and_detail_heights(area.width);
         let min_height = self.min_height(area.width);
         if !self.fits(area.width, area.height) {
             Paragraph::new(vec![
