@@ -811,38 +811,34 @@ fn features_are_recomputed_from_an_edited_spec() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.starts_with("id,reach,time to grip\n0,"), "{text}");
 
+    // Recomputing with a spec written to `name`.
+    let with_spec = |name: &str, spec: &str| {
+        std::fs::write(set_dir.join(name), spec).unwrap();
+        mixrank()
+            .args(["features", "--dataset"])
+            .arg(&set_dir)
+            .arg("--spec")
+            .arg(set_dir.join(name))
+            .assert()
+    };
     // A spec naming a dimension the data lacks is refused with the trajectory named.
-    std::fs::write(
-        set_dir.join("bad.toml"),
+    with_spec(
+        "bad.toml",
         "[[feature]]\nname = \"z\"\nreducer = \"final\"\nof = \"observation.state\"\ndim = \"z\"\n",
     )
-    .unwrap();
-    mixrank()
-        .args(["features", "--dataset"])
-        .arg(&set_dir)
-        .arg("--spec")
-        .arg(set_dir.join("bad.toml"))
-        .assert()
-        .failure()
-        .stderr(predicates::str::contains("trajectory `0`"))
-        .stderr(predicates::str::contains("no dimension `z`"));
+    .failure()
+    .stderr(predicates::str::contains("trajectory `0`"))
+    .stderr(predicates::str::contains("no dimension `z`"));
     // A headline naming no column of the spec is refused, naming the columns it could name.
-    std::fs::write(
-        set_dir.join("headline.toml"),
+    with_spec(
+        "headline.toml",
         "headline = [\"grip\"]\n\n[[feature]]\nname = \"reach\"\nreducer = \"max\"\n\
          of = \"observation.state\"\ndim = \"x\"\n",
     )
-    .unwrap();
-    mixrank()
-        .args(["features", "--dataset"])
-        .arg(&set_dir)
-        .arg("--spec")
-        .arg(set_dir.join("headline.toml"))
-        .assert()
-        .failure()
-        .stderr(predicates::str::contains(
-            "headline.toml: headline names `grip`, which is none of the spec's columns (reach)",
-        ));
+    .failure()
+    .stderr(predicates::str::contains(
+        "headline.toml: headline names `grip`, which is none of the spec's columns (reach)",
+    ));
 }
 
 #[test]
