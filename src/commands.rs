@@ -715,11 +715,8 @@ fn import_command(args: ImportArgs) -> Result<()> {
     };
     let read_s = started.elapsed().as_secs_f64();
     let summary = import::write_set(imported, args.spec.as_deref(), &args.out, args.force)?;
-    for (series, episodes) in &summary.dropped_series {
-        eprintln!(
-            "note: series `{series}` holds values that are not numbers in {episodes} episode(s): \
-             left out of the replay"
-        );
+    for note in &summary.notes {
+        eprintln!("note: {note}");
     }
     eprintln!(
         "wrote {} ({} trajectories, {} features) in {:.2} s (reading {:.2} s)\n\

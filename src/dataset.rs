@@ -29,7 +29,7 @@ use serde_json::{Map, Value};
 pub use load::{
     bundled_dir, bundled_folder, bundled_names, bundled_set_named, load, load_file, load_path,
 };
-pub use motion::{Motion, MotionSet};
+pub use motion::{MissingMedia, Motion, MotionSet};
 pub use standardize::Standardizer;
 
 use crate::model::Features;

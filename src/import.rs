@@ -41,6 +41,9 @@ pub struct Imported {
     pub source: PathBuf,
     /// What it is (written into the manifest's description).
     pub description: String,
+    /// What the import left out or could not find, one line each: printed by `import` and
+    /// added to the description.
+    pub notes: Vec<String>,
     /// Names of vector series' dimensions.
     pub dimension_names: BTreeMap<String, Vec<String>>,
     /// The episodes, in order.
@@ -163,9 +166,9 @@ pub struct ImportSummary {
     pub feature_names: Vec<String>,
     /// The spec the features came from (in the set folder).
     pub spec: PathBuf,
-    /// Series left out of the replay because they hold values that are not finite, with the
-    /// number of episodes where that happened.
-    pub dropped_series: BTreeMap<String, usize>,
+    /// What the import left out or could not find, and warnings about the set, one line
+    /// each (also in the set's description).
+    pub notes: Vec<String>,
 }
 
 /// Writes `imported` as the set folder `out` (its name is the folder's name). The features come
@@ -245,8 +248,15 @@ pub fn write_set(
             }
             finite
         });
+        // Relative, so the set and its media can move together; the absolute path too, for a
+        // set folder moved alone.
         for video in &mut episode.motion.videos {
-            video.path = relative_path(Path::new(&video.path), &out_abs);
+            let found = Path::new(&video.path);
+            let absolute = std::fs::canonicalize(found).unwrap_or_else(|_| found.to_path_buf());
+            video.path = relative_path(found, &out_abs);
+            if Path::new(&video.path).is_relative() {
+                video.source = Some(absolute.to_string_lossy().into_owned());
+            }
         }
         trajectories.push(Trajectory {
             id: episode.id.clone(),
@@ -265,10 +275,30 @@ pub fn write_set(
                 .is_some_and(|m| m.series.contains_key(series))
         })
         .collect();
+    let mut notes = imported.notes;
+    for (series, episodes) in &dropped_series {
+        notes.push(format!(
+            "series `{series}` holds values that are not numbers in {episodes} episode(s): \
+             left out of the replay"
+        ));
+    }
+    if trajectories.len() <= feature_names.len() {
+        notes.push(format!(
+            "{} trajectories and {} features: rankings can inform at most {} directions of \
+             the reward; fewer features (edit {SPEC_FILE}) or more episodes fix that",
+            trajectories.len(),
+            feature_names.len(),
+            trajectories.len() - 1
+        ));
+    }
+    let mut description = imported.description;
+    for note in &notes {
+        description.push_str(&format!("\nnote: {note}"));
+    }
     let generated = Generated {
         dataset: Dataset {
             name: name.clone(),
-            description: imported.description,
+            description,
             feature_names: feature_names.clone(),
             trajectories,
             instructions: imported.instructions,
@@ -314,7 +344,7 @@ pub fn write_set(
         trajectories: generated.dataset.trajectories.len(),
         feature_names,
         spec: out.join(SPEC_FILE),
-        dropped_series,
+        notes,
     })
 }
 

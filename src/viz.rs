@@ -54,7 +54,7 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 2;
+pub const RECORDING_FORMAT_VERSION: u32 = 3;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
 /// Entity of a query's feature comparison table.
@@ -117,6 +117,8 @@ impl RecordingSummary {
 pub struct Recorder {
     dataset: Arc<Dataset>,
     motion: Option<MotionSet>,
+    /// Media the motion names that are missing (left out of the recordings), by id.
+    missing: crate::dataset::MissingMedia,
     cache_dir: PathBuf,
     /// Hash of the set's content, its motion file and the format version.
     key: String,
@@ -199,7 +201,7 @@ impl Recorder {
     /// Loads and checks the set's motion once (a set without motion is shown as points);
     /// `cache_dir` `None` means [`default_cache_dir`]. The folder is created on first write.
     pub fn new(dataset: Arc<Dataset>, cache_dir: Option<PathBuf>) -> Result<Recorder> {
-        let motion = dataset.motion()?;
+        let (motion, missing) = dataset.motion_and_missing()?;
         let mut h = Sha256::new();
         h.update(dataset.content_hash().as_bytes());
         h.update(RECORDING_FORMAT_VERSION.to_le_bytes());
@@ -211,6 +213,7 @@ impl Recorder {
             if let Some(MotionSet::Generic { trajectories, .. }) = &motion {
                 let dir = path.parent().unwrap_or(Path::new("."));
                 for v in trajectories.values().flat_map(|m| &m.videos) {
+                    // Paths are resolved already; the file name and metadata key the cache.
                     let file = crate::dataset::generic::media_path(dir, &v.path);
                     if let Ok(meta) = std::fs::metadata(&file) {
                         h.update(file.to_string_lossy().as_bytes());
@@ -229,6 +232,7 @@ impl Recorder {
         Ok(Recorder {
             dataset,
             motion,
+            missing,
             cache_dir: cache_dir.unwrap_or_else(default_cache_dir),
             key,
         })
@@ -323,13 +327,26 @@ impl Recorder {
             })
             .map(|v| v.path.clone())
             .collect();
-        (!large.is_empty()).then(|| {
-            format!(
+        // One video file often holds many episodes: name each missing file once.
+        let mut notes: Vec<String> = Vec::new();
+        for line in sel
+            .ids()
+            .iter()
+            .filter_map(|id| self.missing.get(*id))
+            .flatten()
+        {
+            if !notes.contains(line) {
+                notes.push(line.clone());
+            }
+        }
+        if !large.is_empty() {
+            notes.push(format!(
                 "video(s) larger than {} MB not embedded: {}",
                 generic::MAX_VIDEO_BYTES / (1024 * 1024),
                 large.join(", ")
-            )
-        })
+            ));
+        }
+        (!notes.is_empty()).then(|| notes.join("; "))
     }
 
     /// The folder media paths of a generic set are relative to: the motion file's.
@@ -552,6 +569,7 @@ impl Recorder {
         if self.motion.is_none() {
             points::log_set(rec, &self.dataset).map_err(err)?;
         }
+        let mut video_assets = BTreeMap::new();
         for (i, ((id, prefix), motion)) in ids.iter().zip(&prefixes).zip(&motions).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             // Labels and texts quote the id: shown with its control characters written out.
@@ -572,6 +590,7 @@ impl Recorder {
                 Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label, fetch_bounds),
                 Some(Motion::Generic(m)) => generic::log(
                     rec,
+                    &mut video_assets,
                     prefix,
                     m,
                     &dimension_names,

@@ -374,7 +374,20 @@ fn lerobot_v3_becomes_a_set_with_named_series_tasks_and_videos() {
     assert_eq!(video.name, "observation.images.top");
     let expected: f64 = LENGTHS[..3].iter().map(|&n| n as f64 * 0.104).sum();
     assert!((video.start_s - expected).abs() < 1e-9, "{}", video.start_s);
-    assert!(!Path::new(&video.path).is_absolute(), "{}", video.path);
+    // Stored relative to the set folder, with where the import found it beside (loading
+    // resolves the path, so read the file as written).
+    let written: serde_json::Value = serde_json::from_reader(flate2::read::GzDecoder::new(
+        std::fs::File::open(out.join("motion.json.gz")).unwrap(),
+    ))
+    .unwrap();
+    let link = &written["trajectories"]["3"]["videos"][0];
+    let stored = link["path"].as_str().unwrap();
+    assert!(!Path::new(stored).is_absolute(), "{stored}");
+    assert!(Path::new(link["source"].as_str().unwrap()).is_absolute());
+    assert_eq!(
+        std::fs::canonicalize(&video.path).unwrap(),
+        std::fs::canonicalize(out.join(stored)).unwrap()
+    );
 
     // The spec it used is beside the set, ready to edit.
     assert!(out.join("features.toml").is_file());
@@ -394,7 +407,12 @@ fn lerobot_v3_becomes_a_set_with_named_series_tasks_and_videos() {
     // A missing video that holds every episode is one note, not one per episode.
     std::fs::remove_file(src.join("videos/observation.images.top/chunk-000/file-000.mp4")).unwrap();
     let no_video = dir.path().join("sets").join("no_video");
-    import("lerobot", &src, &no_video, &[]).success();
+    import("lerobot", &src, &no_video, &[])
+        .success()
+        .stderr(predicates::str::contains(
+            "note: video videos/observation.images.top/chunk-000/file-000.mp4 is missing \
+             (episodes 0, 1, 2, 3, 4)",
+        ));
     let set = dataset::load(&no_video.to_string_lossy()).unwrap();
     assert_eq!(
         set.description.matches("is missing").count(),
@@ -868,6 +886,48 @@ fn imported_motion_records_for_rerun_and_ci_verifies_it() {
     let query = rec.summarize_query(&ids).unwrap();
     assert!(query.entity_paths.contains("query/3/series/action/vy"));
     assert!(query.has_blueprint);
+    // One video file holds every episode: the query embeds it once, each view refers to it.
+    assert!(
+        query.static_paths.contains("media/0"),
+        "{:?}",
+        query.static_paths
+    );
+    assert!(!query.static_paths.iter().any(|p| p.starts_with("media/1")));
+    for view in 1..=3 {
+        let path = format!("query/{view}/video/observation.images.top");
+        assert!(query.entity_paths.contains(&path), "{path}");
+    }
+
+    // A set folder moved without its media finds them where the import did...
+    let moved = dir.path().join("elsewhere").join("deeper").join("pick");
+    std::fs::create_dir_all(&moved).unwrap();
+    for entry in std::fs::read_dir(&set_dir).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), moved.join(entry.file_name())).unwrap();
+    }
+    let record_moved = |cache: &str| {
+        let set = Arc::new(dataset::load(&moved.to_string_lossy()).unwrap());
+        let rec = Recorder::new(set, Some(dir.path().join(cache))).unwrap();
+        rec.summarize_trajectory("1").unwrap()
+    };
+    let one = record_moved("cache3");
+    assert!(one
+        .entity_paths
+        .contains("trajectory/video/observation.images.top"));
+    assert_eq!(one.note, None);
+    // ...and with the media gone too, replays the rest and says what it left out.
+    std::fs::rename(src.join("videos"), dir.path().join("videos-gone")).unwrap();
+    let one = record_moved("cache4");
+    assert!(one.entity_paths.contains("trajectory/series/action/vx"));
+    assert!(!one
+        .entity_paths
+        .contains("trajectory/video/observation.images.top"));
+    let note = one.note.expect("a note names the missing video");
+    assert!(
+        note.contains("video `observation.images.top` left out: file")
+            && note.contains("file-000.mp4 is missing"),
+        "{note}"
+    );
 
     // Minari (no video: a real file the viewer can verify) into target/recordings for CI.
     let maze = dir.path().join("maze_src");
@@ -1110,18 +1170,21 @@ fn imported_sets_simulate_and_linked_recordings_open_as_they_are() {
     let linked = rec.record_trajectory("4").unwrap();
     assert_eq!(linked.path, own);
     assert!(linked.note.unwrap().contains("opened as it is"));
-    // The others are made from their motion; a missing linked file is named on load.
+    // The others are made from their motion. A missing linked file is named on load, and
+    // the trajectory is then made from its motion.
     assert_ne!(rec.record_trajectory("3").unwrap().path, own);
     std::fs::remove_file(&own).unwrap();
-    let err = dataset::load(&set_dir.to_string_lossy())
-        .unwrap()
-        .motion()
-        .unwrap_err()
-        .to_string();
+    let set = Arc::new(dataset::load(&set_dir.to_string_lossy()).unwrap());
+    let (_, missing) = set.motion_and_missing().unwrap();
+    assert_eq!(missing.keys().collect::<Vec<_>>(), ["4"]);
     assert!(
-        err.contains("motion.json") && err.contains("`4`") && err.contains("own.rrd"),
-        "{err}"
+        missing["4"][0].contains("own.rrd is missing"),
+        "{missing:?}"
     );
+    let rec = Recorder::new(set, Some(dir.path().join("cache-gone"))).unwrap();
+    let made = rec.record_trajectory("4").unwrap();
+    assert_ne!(made.path, own);
+    assert!(made.note.unwrap().contains("linked recording left out"));
 
     // Values that are not numbers, as a hand-written file or Python's json.dump may hold them,
     // are named by trajectory and series; an empty trajectory is named as such.

@@ -178,12 +178,19 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     app.stop_below = args.stop_below;
     // A line of what each trajectory did and the motion preview; a motion file that cannot be
     // read only costs them and the replay, and the status line says why from the start.
-    match set_for_replay.motion() {
-        Ok(motion) => {
+    match set_for_replay.motion_and_missing() {
+        Ok((motion, missing)) => {
             let descriptions =
                 mixrank::dataset::describe::describe_with(&set_for_replay, motion.as_ref());
             app.set_descriptions(Arc::new(descriptions));
             app.set_motion(Arc::new(motion));
+            let lines: std::collections::BTreeSet<&String> = missing.values().flatten().collect();
+            if let Some(first) = lines.first() {
+                app.status = Some(format!(
+                    "{} media file(s) missing, replay goes on without them: {first}",
+                    lines.len()
+                ));
+            }
         }
         Err(e) => app.status = Some(format!("replay is off: {e}")),
     }

@@ -81,6 +81,24 @@ pub struct VideoLink {
     /// Time in the video, seconds, that `t = 0` of the trajectory shows.
     #[serde(default)]
     pub start_s: f64,
+    /// Where `mixrank import` found the file (absolute), tried when `path` does not resolve:
+    /// the set folder was moved or copied without its media.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
+
+impl VideoLink {
+    /// The file to play: `path` under `set_dir`, else `source`; `None` when neither exists.
+    pub fn locate(&self, set_dir: &Path) -> Option<PathBuf> {
+        let at = media_path(set_dir, &self.path);
+        if at.is_file() {
+            return Some(at);
+        }
+        self.source
+            .as_deref()
+            .map(PathBuf::from)
+            .filter(|p| p.is_file())
+    }
 }
 
 /// One trajectory's generic motion.
@@ -223,9 +241,10 @@ impl GenericMotion {
     }
 
     /// Checks the motion: `t` strictly increasing and finite, every series, track and pose one
-    /// entry per frame, finite values, vectors of one length, quaternions of non-zero norm,
-    /// media files present under `set_dir`. The message names the field and what is wrong.
-    pub fn check(&self, set_dir: &Path) -> Check {
+    /// entry per frame, finite values, vectors of one length, quaternions of non-zero norm.
+    /// The message names the field and what is wrong. Missing media are not an error here:
+    /// [`Self::drop_missing_media`] leaves them out.
+    pub fn check(&self) -> Check {
         let n = self.t.len();
         if n == 0 {
             return Err("`t` has no frames".into());
@@ -284,22 +303,40 @@ impl GenericMotion {
             if !video.start_s.is_finite() {
                 return Err(format!("video `{}`: start_s is not finite", video.name));
             }
-            let p = media_path(set_dir, &video.path);
-            if !p.is_file() {
-                return Err(format!(
-                    "video `{}`: file {} is missing",
-                    video.name,
-                    p.display()
-                ));
-            }
         }
+        Ok(())
+    }
+
+    /// Resolves every video to the file found ([`VideoLink::locate`]) and leaves out videos and
+    /// a linked recording whose files are missing, so the rest still replays; returns one line
+    /// per file left out.
+    pub fn drop_missing_media(&mut self, set_dir: &Path) -> Vec<String> {
+        let mut missing = Vec::new();
+        self.videos.retain_mut(|v| match v.locate(set_dir) {
+            Some(p) => {
+                v.path = p.to_string_lossy().into_owned();
+                true
+            }
+            None => {
+                missing.push(format!(
+                    "video `{}` left out: file {} is missing",
+                    v.name,
+                    media_path(set_dir, &v.path).display()
+                ));
+                false
+            }
+        });
         if let Some(rrd) = &self.rrd {
             let p = media_path(set_dir, rrd);
             if !p.is_file() {
-                return Err(format!("rrd: file {} is missing", p.display()));
+                missing.push(format!(
+                    "linked recording left out: file {} is missing",
+                    p.display()
+                ));
+                self.rrd = None;
             }
         }
-        Ok(())
+        missing
     }
 }
 
@@ -377,7 +414,7 @@ mod tests {
     #[test]
     fn a_good_motion_passes_and_round_trips() {
         let m = motion();
-        m.check(Path::new(".")).unwrap();
+        m.check().unwrap();
         let json = serde_json::to_string(&m).unwrap();
         let back: GenericMotion = serde_json::from_str(&json).unwrap();
         assert_eq!(back, m);
@@ -389,29 +426,33 @@ mod tests {
         let dir = Path::new(".");
         let mut m = motion();
         m.t[2] = 0.1;
-        assert!(m.check(dir).unwrap_err().contains("increase strictly"));
+        assert!(m.check().unwrap_err().contains("increase strictly"));
         let mut m = motion();
         m.series
             .insert("short".into(), Series::Scalar(vec![1.0, 2.0]));
-        let e = m.check(dir).unwrap_err();
+        let e = m.check().unwrap_err();
         assert!(e.contains("series `short` has 2 frames"), "{e}");
         let mut m = motion();
         if let Some(Series::Vector(v)) = m.series.get_mut("state") {
             v[1].push(3.0);
         }
-        let e = m.check(dir).unwrap_err();
+        let e = m.check().unwrap_err();
         assert!(e.contains("frame 1 has 3 values"), "{e}");
         let mut m = motion();
         m.tracks.get_mut("ee").unwrap()[1][0] = f64::NAN;
-        assert!(m.check(dir).unwrap_err().contains("track `ee`"));
+        assert!(m.check().unwrap_err().contains("track `ee`"));
         let mut m = motion();
         m.videos.push(VideoLink {
             name: "cam".into(),
             path: "no/such/video.mp4".into(),
             start_s: 0.0,
+            source: None,
         });
-        let e = m.check(dir).unwrap_err();
-        assert!(e.contains("video `cam`") && e.contains("missing"), "{e}");
+        m.check().unwrap();
+        let missing = m.drop_missing_media(dir);
+        assert_eq!(missing.len(), 1);
+        assert!(missing[0].contains("video `cam` left out") && missing[0].contains("missing"));
+        assert!(m.videos.is_empty(), "a missing video is left out");
     }
 
     #[test]

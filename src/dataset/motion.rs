@@ -102,9 +102,10 @@ impl MotionSet {
     }
 
     /// Reads and checks a motion file against its set: a motion for every id, every value finite,
-    /// every series of one motion equally long, media files present (relative to the file's
-    /// folder).
-    pub fn read(path: &Path, dataset: &Dataset) -> Result<Self> {
+    /// every series of one motion equally long. Media files are looked for relative to the
+    /// file's folder; those missing are left out, so the rest still replays, and returned by
+    /// trajectory id (one line per file).
+    pub fn read(path: &Path, dataset: &Dataset) -> Result<(Self, MissingMedia)> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
         let mut text = String::new();
         if path.extension().is_some_and(|e| e == "gz") {
@@ -127,7 +128,7 @@ impl MotionSet {
                 ),
             ));
         }
-        let set = parsed.set;
+        let mut set = parsed.set;
         if let MotionSet::Generic {
             dimension_names,
             scene,
@@ -137,7 +138,6 @@ impl MotionSet {
             generic::check_set(dimension_names, scene, trajectories)
                 .map_err(|m| Error::data(path, m))?;
         }
-        let set_dir = path.parent().unwrap_or(Path::new("."));
         for t in &dataset.trajectories {
             let Some(motion) = set.get(&t.id) else {
                 return Err(Error::data(
@@ -146,10 +146,20 @@ impl MotionSet {
                 ));
             };
             motion
-                .check(set_dir)
+                .check()
                 .map_err(|m| Error::data(path, format!("trajectory `{}`: {m}", t.id)))?;
         }
-        Ok(set)
+        let mut missing = MissingMedia::new();
+        if let MotionSet::Generic { trajectories, .. } = &mut set {
+            let set_dir = path.parent().unwrap_or(Path::new("."));
+            for (id, m) in trajectories.iter_mut() {
+                let lines = m.drop_missing_media(set_dir);
+                if !lines.is_empty() {
+                    missing.insert(id.clone(), lines);
+                }
+            }
+        }
+        Ok((set, missing))
     }
 
     /// Writes the set as gzip-compressed JSON (deterministic bytes: no timestamp in the header).
@@ -179,9 +189,8 @@ impl Motion<'_> {
         frames.saturating_sub(1) as f64 / rate
     }
 
-    /// Checks lengths and finiteness (and, for generic motion, that media files exist under
-    /// `set_dir`); the message says what is wrong.
-    pub fn check(&self, set_dir: &Path) -> std::result::Result<(), String> {
+    /// Checks lengths and finiteness; the message says what is wrong.
+    pub fn check(&self) -> std::result::Result<(), String> {
         fn finite(
             name: &str,
             xs: &mut dyn Iterator<Item = f64>,
@@ -273,17 +282,25 @@ impl Motion<'_> {
                 }
                 rate(m.rate_hz)
             }
-            Motion::Generic(m) => m.check(set_dir),
+            Motion::Generic(m) => m.check(),
         }
     }
 }
 
+/// Media files a motion names but that are missing, by trajectory id: one line per file.
+pub type MissingMedia = BTreeMap<String, Vec<String>>;
+
 impl Dataset {
-    /// Reads and checks this set's motion, if it has any.
+    /// Reads and checks this set's motion, if it has any; missing media are left out.
     pub fn motion(&self) -> Result<Option<MotionSet>> {
+        self.motion_and_missing().map(|(m, _)| m)
+    }
+
+    /// [`Self::motion`], and the media files left out because they are missing.
+    pub fn motion_and_missing(&self) -> Result<(Option<MotionSet>, MissingMedia)> {
         match &self.motion_path {
-            Some(p) => MotionSet::read(p, self).map(Some),
-            None => Ok(None),
+            Some(p) => MotionSet::read(p, self).map(|(m, missing)| (Some(m), missing)),
+            None => Ok((None, MissingMedia::new())),
         }
     }
 }

@@ -198,6 +198,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
                     name: key.clone(),
                     path: full.to_string_lossy().into_owned(),
                     start_s,
+                    source: None,
                 });
             } else {
                 missing_videos.entry(path).or_default().push(m.index);
@@ -231,7 +232,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         .filter_map(|(k, f)| f.names.clone().map(|n| (k.clone(), n)))
         .collect();
     let robot = info["robot_type"].as_str().unwrap_or("unknown robot");
-    let mut description = format!(
+    let description = format!(
         "Imported from the LeRobot dataset {} ({version}, {robot}, {fps} fps): {} episodes.",
         dir.display(),
         episodes.len()
@@ -245,9 +246,6 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
             listed.join(", ")
         ));
     }
-    for note in &notes {
-        description.push_str(&format!("\nnote: {note}"));
-    }
     let rewards = ["next.reward"]
         .iter()
         .filter(|k| features.contains_key(**k))
@@ -256,6 +254,7 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
     Ok(Imported {
         source: dir.to_path_buf(),
         description,
+        notes,
         dimension_names,
         episodes,
         instructions,

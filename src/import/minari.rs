@@ -198,12 +198,14 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
         description.push('\n');
         description.push_str(d);
     }
-    for (what, count) in &notes {
-        description.push_str(&format!("\nnote: {what} (in {count} episodes)"));
-    }
+    let notes = notes
+        .iter()
+        .map(|(what, count)| format!("{what} (in {count} episodes)"))
+        .collect();
     Ok(Imported {
         source: hdf5.clone(),
         description,
+        notes,
         dimension_names: BTreeMap::new(),
         episodes,
         instructions: Vec::new(),

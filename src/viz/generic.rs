@@ -3,12 +3,13 @@
 //! Under each trajectory's prefix: the static scene (`scene/`), each point track as its whole
 //! path in a pale shade with a marker at the current time (`tracks/<name>/`), each pose as a
 //! moving transform with axes and its trail (`poses/<name>`, `trails/<name>`), each series as
-//! one time series per dimension (`series/<name>/<dimension>`), and each linked video as a video
-//! asset with a frame reference per frame, so it plays in sync with `t` (`video/<name>`). 3D
-//! data is shown Z-up, as ROS and most robot stacks write it.
+//! one time series per dimension (`series/<name>/<dimension>`), and each linked video as a frame
+//! reference per frame, so it plays in sync with `t` (`video/<name>`), into the video file
+//! embedded once per recording under [`MEDIA`]. 3D data is shown Z-up, as ROS and most robot
+//! stacks write it.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use rerun::{
     Boxes3D, Color, LineStrips2D, LineStrips3D, Points2D, Points3D, RecordingStream,
@@ -17,6 +18,10 @@ use rerun::{
 
 use super::TIMELINE;
 use crate::dataset::generic::{media_path, GenericMotion, Scene};
+
+/// Where a recording keeps its embedded video files (`media/0`, `media/1`, …), apart from the
+/// views, which show them through frame references.
+pub const MEDIA: &str = "media";
 
 /// Videos larger than this are not embedded in a recording (a note says so instead).
 pub const MAX_VIDEO_BYTES: u64 = 512 * 1024 * 1024;
@@ -150,10 +155,13 @@ pub struct Skipped {
 
 /// Logs one generic motion under `prefix`. `set_dir` resolves media paths; `dimension_names`
 /// names the dimensions of vector series; `scene` is drawn under the prefix too, so each view
-/// of a query has its own copy.
+/// of a query has its own copy. `assets` holds the video files already embedded in this
+/// recording, with their entities: a file that several trajectories show (LeRobot v3 keeps many
+/// episodes in one) is embedded once and referenced by each.
 #[allow(clippy::too_many_arguments)]
 pub fn log(
     rec: &RecordingStream,
+    assets: &mut BTreeMap<PathBuf, String>,
     prefix: &str,
     m: &GenericMotion,
     dimension_names: &BTreeMap<String, Vec<String>>,
@@ -278,11 +286,17 @@ pub fn log(
             ));
             continue;
         }
+        let entity = format!("{prefix}/video/{}", part(&v.name));
+        if let Some(asset) = assets.get(&path) {
+            videos.push((entity, asset.clone(), v.start_s));
+            continue;
+        }
         match rerun::AssetVideo::from_file_path(&path) {
             Ok(asset) => {
-                let entity = format!("{prefix}/video/{}", part(&v.name));
-                rec.log_static(entity.clone(), &asset)?;
-                videos.push((entity, v.start_s));
+                let asset_entity = format!("{MEDIA}/{}", assets.len());
+                rec.log_static(asset_entity.clone(), &asset)?;
+                assets.insert(path, asset_entity.clone());
+                videos.push((entity, asset_entity, v.start_s));
             }
             Err(e) => {
                 skipped
@@ -343,12 +357,13 @@ pub fn log(
                 )?;
             }
         }
-        for (entity, start) in &videos {
+        for (entity, asset, start) in &videos {
             rec.log(
                 entity.clone(),
                 &rerun::VideoFrameReference::new(rerun::components::VideoTimestamp::from_secs(
                     start + (t - t0),
-                )),
+                ))
+                .with_video_reference(asset.clone()),
             )?;
         }
     }
