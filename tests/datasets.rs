@@ -295,9 +295,7 @@ fn broken_sets_get_clear_errors() {
     if let dataset::MotionSet::Fetch { trajectories } = &mut motion {
         let m = trajectories.values_mut().next().unwrap();
         m.torso.pop();
-        let err = Motion::Fetch(m)
-            .check(std::path::Path::new("."))
-            .unwrap_err();
+        let err = Motion::Fetch(m).check().unwrap_err();
         assert!(err.contains("torso"), "{err}");
     }
 
