@@ -44,9 +44,14 @@ impl Series {
 
     /// Whether every value is a finite number.
     pub fn all_finite(&self) -> bool {
+        self.values().all(f64::is_finite)
+    }
+
+    /// Every value, frame by frame.
+    pub fn values(&self) -> Box<dyn Iterator<Item = f64> + '_> {
         match self {
-            Series::Scalar(v) => v.iter().all(|x| x.is_finite()),
-            Series::Vector(v) => v.iter().flatten().all(|x| x.is_finite()),
+            Series::Scalar(v) => Box::new(v.iter().copied()),
+            Series::Vector(v) => Box::new(v.iter().flatten().copied()),
         }
     }
 

@@ -115,15 +115,28 @@ pub fn bounds<'a>(
     [lo, hi]
 }
 
-/// The series shown as views, in order: every series of the motions (names sorted).
-pub fn series_names<'a>(motions: impl IntoIterator<Item = &'a GenericMotion>) -> Vec<String> {
+/// The series shown as views, in order: every series of the motions, names sorted, those
+/// that only flag (every value 0 or 1, like `next.done` or `terminations`) last, so the layout's
+/// few plots go to the signals.
+pub fn series_names<'a>(
+    motions: impl IntoIterator<Item = &'a GenericMotion> + Clone,
+) -> Vec<String> {
     let mut names: Vec<String> = motions
+        .clone()
         .into_iter()
         .flat_map(|m| m.series.keys().cloned())
         .collect();
     names.sort();
     names.dedup();
-    names
+    let flag = |name: &String| {
+        motions.clone().into_iter().all(|m| {
+            m.series
+                .get(name)
+                .is_none_or(|s| s.values().all(|x| x == 0.0 || x == 1.0))
+        })
+    };
+    let (flags, signals): (Vec<String>, Vec<String>) = names.into_iter().partition(flag);
+    signals.into_iter().chain(flags).collect()
 }
 
 /// The name of dimension `d` of a series: from the set's names, else its index.
@@ -268,7 +281,13 @@ pub fn log(
                 format!("{prefix}/series/{}/{}", part(name), part(&dim)),
                 &SeriesLines::new()
                     .with_colors([series_color(color, d, dims, alone)])
-                    .with_names([format!("{label} {dim}")]),
+                    // Alone, the legend names dimensions; in a query, hovering names the
+                    // trajectory too.
+                    .with_names([if alone {
+                        dim.clone()
+                    } else {
+                        format!("{label} {dim}")
+                    }]),
             )?;
         }
     }
@@ -384,4 +403,30 @@ fn series_color(color: [u8; 4], d: usize, dims: usize, alone: bool) -> Color {
     let f = 0.45 + 0.55 * d as f32 / (dims - 1) as f32;
     let shade = |x: u8| (f32::from(x) * f + 255.0 * (1.0 - f) * 0.4).min(255.0) as u8;
     Color::from_unmultiplied_rgba(shade(color[0]), shade(color[1]), shade(color[2]), 255)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::generic::Series;
+
+    #[test]
+    fn flags_give_their_plots_to_the_signals() {
+        let mut a = GenericMotion {
+            t: vec![0.0, 1.0],
+            ..Default::default()
+        };
+        a.series
+            .insert("a.done".into(), Series::Scalar(vec![0.0, 1.0]));
+        a.series
+            .insert("b.state".into(), Series::Scalar(vec![0.0, 0.3]));
+        a.series
+            .insert("c.success".into(), Series::Scalar(vec![0.0, 0.0]));
+        let mut b = a.clone();
+        // A series that is a flag in one trajectory but not in another is a signal.
+        b.series
+            .insert("c.success".into(), Series::Scalar(vec![0.0, 2.0]));
+        assert_eq!(series_names([&a]), ["b.state", "a.done", "c.success"]);
+        assert_eq!(series_names([&a, &b]), ["b.state", "c.success", "a.done"]);
+    }
 }
