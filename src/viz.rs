@@ -770,7 +770,7 @@ impl Recorder {
         });
         // A query's feature table has a row per feature: it gets the room to show them.
         let shares: Vec<f32> = match (rows.len(), ids.len()) {
-            (3, 1) => vec![3.0, 1.5, 1.0],
+            (3, 1) => vec![3.0, 1.4, 1.4],
             (3, _) => vec![3.0, 1.4, 1.8],
             _ => vec![3.0, 1.0],
         };
@@ -928,7 +928,7 @@ impl Recorder {
                 .into()
         });
         let shares: Vec<f32> = match rows.len() {
-            3 => vec![3.0, 1.6, 1.4],
+            3 => vec![3.0, 1.5, 1.6],
             2 => vec![3.0, 1.4],
             _ => vec![1.0],
         };
@@ -946,17 +946,40 @@ impl Recorder {
         use std::fmt::Write as _;
         let set = &self.dataset;
         let esc = crate::text::escape_control;
+        // One line above the table, so the values show without scrolling.
         let mut s = format!(
-            "## {label}\n\nset `{}` · trajectory `{}`\n\n",
+            "**{label}** · set `{}` · trajectory `{}`\n\n",
             esc(&set.name),
             esc(id)
         );
         let Some(t) = set.index_of(id).map(|i| &set.trajectories[i]) else {
             return s;
         };
-        let _ = writeln!(s, "| feature | value |\n|---|---:|");
-        for (name, value) in set.feature_names.iter().zip(&t.features) {
-            let _ = writeln!(s, "| {} | {value:.6} |", esc(name));
+        // Side by side in up to three column pairs: the view is wide and short.
+        let n = set.feature_names.len();
+        let pairs = match n {
+            0..=4 => 1,
+            5..=12 => 2,
+            _ => 3,
+        };
+        let rows = n.div_ceil(pairs);
+        let _ = writeln!(
+            s,
+            "|{}\n|{}",
+            " feature | value |".repeat(pairs),
+            "---|---:|".repeat(pairs)
+        );
+        for r in 0..rows {
+            s.push('|');
+            for c in 0..pairs {
+                match set.feature_names.get(c * rows + r) {
+                    Some(name) => {
+                        let _ = write!(s, " {} | {:.6} |", esc(name), t.features[c * rows + r]);
+                    }
+                    None => s.push_str("  |  |"),
+                }
+            }
+            s.push('\n');
         }
         let scalars: Vec<(&String, String)> = t
             .metadata
