@@ -508,17 +508,33 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         // A count, not a rounded share: 499 of 500 must not read as 100%.
         (d.query.share_below_chosen * d.query.random_queries as f64).round()
     );
-    for direction in &d.blind_directions {
+    // A set with fewer items than features has many: the first few tell the story.
+    const SHOWN: usize = 3;
+    let blind = &d.blind_directions;
+    let shown = if blind.len() > SHOWN + 1 {
+        SHOWN
+    } else {
+        blind.len()
+    };
+    for direction in &blind[..shown] {
         let _ = writeln!(
             s,
             "blind direction   {} (standardised features)",
             direction.text()
         );
     }
-    if !d.blind_directions.is_empty() {
+    if shown < blind.len() {
         let _ = writeln!(
             s,
-            "                  every item has the same value along these, so no ranking informs the reward there: its posterior stays the prior"
+            "                  and {} more blind directions (all in --json)",
+            blind.len() - shown
+        );
+    }
+    if !blind.is_empty() {
+        let _ = writeln!(
+            s,
+            "                  every item has the same value along these, so no ranking informs the reward there: its posterior stays the prior \
+             (n items span at most n - 1 directions: fewer items than features leave the rest blind)"
         );
     }
     s

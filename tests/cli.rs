@@ -634,6 +634,31 @@ fn diagnose_reports_sampler_map_and_query_checks() {
         .stdout(predicate::str::contains(
             "blind direction   0.707 left + 0.707 right (standardised features)\n                  every item has the same value along these",
         ));
+    // Fewer items than features: the first three are listed, then a count.
+    let mut csv = String::from("id,a,b,c,d,e,f,g,h\n");
+    for i in 0..4 {
+        let row: Vec<String> = (0..8).map(|f| ((i * 5 + f * 3) % 7).to_string()).collect();
+        csv.push_str(&format!("t{i},{}\n", row.join(",")));
+    }
+    let wide = write(dir.path(), "wide.csv", &csv);
+    let out = mixrank()
+        .args(["diagnose", "--dataset", &wide, "--history", "2"])
+        .args([
+            "--samples",
+            "10",
+            "--random-queries",
+            "5",
+            "--query-size",
+            "3",
+        ])
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert_eq!(stdout.matches("blind direction   ").count(), 3, "{stdout}");
+    assert!(
+        stdout.contains("and 2 more blind directions (all in --json)"),
+        "{stdout}"
+    );
     Command::cargo_bin("mixrank")
         .unwrap()
         .arg("diagnose")
