@@ -62,6 +62,10 @@ const COMPARISON: &str = "query/compared";
 /// Environment variable that overrides the cache folder.
 pub const CACHE_DIR_ENV: &str = "MIXRANK_CACHE_DIR";
 
+/// The most the recording cache keeps: past it, the least recently made recordings go first.
+/// Recordings embed their videos, so a few queries of a video set can reach gigabytes.
+pub const CACHE_LIMIT_BYTES: u64 = 2 * 1024 * 1024 * 1024;
+
 /// Colours of the trajectories of a query, in order (the single trajectory gets the first).
 pub(crate) const PALETTE: [[u8; 4]; 8] = [
     [66, 165, 245, 255],
@@ -194,6 +198,33 @@ pub fn default_cache_dir() -> PathBuf {
     match dirs::cache_dir() {
         Some(cache) => cache.join("mixrank").join("recordings"),
         None => std::env::temp_dir().join("mixrank-recordings"),
+    }
+}
+
+/// Deletes the oldest recordings (`.rrd` files, by modification time) of the cache folder `dir`
+/// until they hold at most `limit` bytes, never `keep` (the one just made). Best effort: a file
+/// that cannot be read or deleted is skipped, since the cache is only a cache.
+pub fn prune_cache(dir: &Path, keep: &Path, limit: u64) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut files: Vec<(std::time::SystemTime, u64, PathBuf)> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "rrd"))
+        .filter_map(|e| {
+            let meta = e.metadata().ok().filter(std::fs::Metadata::is_file)?;
+            Some((meta.modified().ok()?, meta.len(), e.path()))
+        })
+        .collect();
+    let mut total: u64 = files.iter().map(|f| f.1).sum();
+    files.sort();
+    for (_, len, path) in files {
+        if total <= limit {
+            break;
+        }
+        if path != keep && std::fs::remove_file(&path).is_ok() {
+            total -= len;
+        }
     }
 }
 
@@ -430,6 +461,7 @@ impl Recorder {
             )
         })?;
         crate::fsutil::write_atomic(&path, &bytes)?;
+        prune_cache(&self.cache_dir, &path, CACHE_LIMIT_BYTES);
         Ok(Recording { path, note })
     }
 
@@ -1127,6 +1159,40 @@ fn recording_error(what: &str, e: impl std::fmt::Display) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_cache_drops_its_oldest_recordings_past_its_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let at = |name: &str, age_s: u64| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, [0u8; 100]).unwrap();
+            let t = std::time::SystemTime::now() - std::time::Duration::from_secs(age_s);
+            std::fs::File::options()
+                .write(true)
+                .open(&p)
+                .unwrap()
+                .set_modified(t)
+                .unwrap();
+            p
+        };
+        let oldest = at("a.rrd", 300);
+        let old = at("b.rrd", 200);
+        let other = at("notes.txt", 400);
+        // The one just made goes nowhere, even when it is the oldest by its clock.
+        let newest = at("c.rrd", 500);
+        prune_cache(dir.path(), &newest, 150);
+        assert!(
+            !oldest.exists() && !old.exists(),
+            "oldest first, down to the limit"
+        );
+        assert!(newest.exists() && other.exists());
+        let kept = at("d.rrd", 100);
+        prune_cache(dir.path(), &kept, 250);
+        assert!(
+            newest.exists() && kept.exists(),
+            "under the limit nothing goes"
+        );
+    }
 
     #[test]
     fn sanitize_keeps_safe_characters_only() {
