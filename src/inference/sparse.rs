@@ -9,12 +9,14 @@
 //! 1. α | z ~ Dirichlet(e0 + n_1, …, e0 + n_M), exact (n_m: units allocated to m);
 //! 2. per component m: an empty one draws ω_m from its prior, exactly; a used one takes one
 //!    Gaussian random-walk step of σ_MH on ω_m, accepted on the likelihood of its own units;
-//! 3. z_u | α, ω ∝ α_m Π_{a ∈ u} P(x_a | ω_m), exact.
+//! 3. z_u | z_-u, ω ∝ (n_m,-u + e0) Π_{a ∈ u} P(x_a | ω_m), exact, α integrated out (a
+//!    collapsed step: with α given, an emptied component would almost never refill);
 //!
+//! and after the last sweep α | z once more, so the sample's weights match its allocations.
 //! Every chain starts with every component in use (units spread at random), so the sweeps
-//! only have to empty components; an empty one's weight is a Beta(e0, ·) draw, far below the
-//! threshold, and with a small e0 it is almost never refilled. As in the paper's sampler, many
-//! short chains each give their last state.
+//! mostly empty components, and an empty one refills when some unit fits its fresh ω well
+//! enough to outweigh the prior's e0. As in the paper's sampler, many short chains each give
+//! their last state.
 //!
 //! With the paper's Dirichlet(1) in place of the sparse one, the same sweeps sample a mixture of
 //! a fixed M ([`Sampler::Allocations`], an option beside the paper's sampler): α is then drawn
@@ -161,6 +163,10 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
                 }
                 accepted += chain.sweep(params.step_size, &mut chain_rng);
             }
+            // The last z moved after this sweep's α: draw α for it, so a sample's weights
+            // say which components its answers use.
+            let counts = chain.counts();
+            chain.draw_alpha(&counts, &mut chain_rng);
             let ln_posterior = chain.ln_posterior();
             Some((chain.theta, ln_posterior, accepted))
         })
@@ -233,17 +239,19 @@ impl<'a> Chain<'a> {
         ln_p[unit.clone()].iter().sum()
     }
 
-    /// One sweep (α, every ω_m, every z_u); returns the accepted ω proposals.
-    fn sweep<R: Rng>(&mut self, step_size: f64, rng: &mut R) -> usize {
-        let modes = self.theta.modes();
-        let d = self.theta.d;
-        let mut counts = vec![0usize; modes];
+    /// The units allocated to each component.
+    fn counts(&self) -> Vec<usize> {
+        let mut counts = vec![0usize; self.theta.modes()];
         for &m in &self.z {
             counts[m] += 1;
         }
-        // 1. α | z.
+        counts
+    }
+
+    /// α | z ~ Dirichlet(e0 + n_1, …, e0 + n_M), exact.
+    fn draw_alpha<R: Rng>(&mut self, counts: &[usize], rng: &mut R) {
         let mut total = 0.0;
-        for (a, &n) in self.theta.alpha.iter_mut().zip(&counts) {
+        for (a, &n) in self.theta.alpha.iter_mut().zip(counts) {
             let g = Gamma::new(self.prior.concentration + n as f64, 1.0)
                 .map(|g| g.sample(rng))
                 .unwrap_or(f64::MIN_POSITIVE);
@@ -253,6 +261,15 @@ impl<'a> Chain<'a> {
         for a in self.theta.alpha.iter_mut() {
             *a = (*a / total).max(f64::MIN_POSITIVE);
         }
+    }
+
+    /// One sweep (α, every ω_m, every z_u); returns the accepted ω proposals.
+    fn sweep<R: Rng>(&mut self, step_size: f64, rng: &mut R) -> usize {
+        let modes = self.theta.modes();
+        let d = self.theta.d;
+        let mut counts = self.counts();
+        // 1. α | z.
+        self.draw_alpha(&counts, rng);
         // 2. ω_m | z, x.
         let mut accepted = 0;
         let mut proposal = vec![0.0; d];
@@ -288,17 +305,23 @@ impl<'a> Chain<'a> {
                 accepted += 1;
             }
         }
-        // 3. z | α, ω.
+        // 3. z | ω with α integrated out, one unit at a time: P(z_u = m | z_-u) ∝ n_m,-u + e0.
+        // Given α instead, an empty component's weight is a Beta(e0, ·) draw, almost always
+        // far below its mean e0 / (n + M e0), so an emptied component would hardly ever refill
+        // even where the answers call for it.
         let mut weights = vec![0.0; modes];
         for (u, unit) in self.units.iter().enumerate() {
+            counts[self.z[u]] -= 1;
             for (m, w) in weights.iter_mut().enumerate() {
-                *w = self.theta.alpha[m].ln() + Self::unit_ln_p(&self.ln_p[m], unit);
+                *w = (counts[m] as f64 + self.prior.concentration).ln()
+                    + Self::unit_ln_p(&self.ln_p[m], unit);
             }
             let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             for w in weights.iter_mut() {
                 *w = (*w - mx).exp();
             }
             self.z[u] = crate::model::sample_index(&weights, rng);
+            counts[self.z[u]] += 1;
         }
         accepted
     }
