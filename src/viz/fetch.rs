@@ -59,11 +59,13 @@ pub fn held_banana_rotation(r: &[[f64; 3]; 3]) -> Quaternion {
 }
 
 /// The objects worth naming in the view (shelves, table and base explain themselves). The five
-/// fruits sit 11 cm apart, too close for five labels: the middle one names the row.
+/// fruits sit 11 cm apart, too close for five labels: the middle one names the row. The two toys
+/// sit as close, and their two labels overlapped: one names both.
 fn shown_name(name: &str) -> Option<String> {
     match name {
         "fruit_pear" => Some("fruit".into()),
-        n if n.starts_with("toy") || n == "meal_container" => Some(n.replace('_', " ")),
+        "toy_truck" => Some("toys".into()),
+        "meal_container" => Some("meal container".into()),
         _ => None,
     }
 }
