@@ -188,7 +188,17 @@ pub fn log(
     let mut skipped = Skipped::default();
     rec.log_static(prefix.to_string(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     let grey = Color::from_unmultiplied_rgba(150, 150, 150, 255);
+    // Labels only where they can be read: a query's views are small, and their labels piled
+    // up. A box under other boxes (a table under cups) goes unnamed: its label, at its
+    // centre, sat beside a cup and read as the cup's name.
+    let holds_another = |b: &crate::dataset::generic::SceneBox| {
+        scene.boxes.iter().any(|o| {
+            !std::ptr::eq(o, b)
+                && (0..2).all(|i| (o.center[i] - b.center[i]).abs() <= b.half_size[i])
+        })
+    };
     for b in &scene.boxes {
+        let label = (alone && !holds_another(b)).then(|| b.name.clone());
         rec.log_static(
             format!("{prefix}/scene/{}", part(&b.name)),
             &Boxes3D::from_centers_and_half_sizes(
@@ -196,7 +206,7 @@ pub fn log(
                 [b.half_size.map(|x| x as f32)],
             )
             .with_colors([grey])
-            .with_labels([b.name.clone()]),
+            .with_labels(label),
         )?;
     }
     for p in &scene.points {
@@ -222,7 +232,7 @@ pub fn log(
         })
     };
     for g in &scene.goals {
-        let labels = (!on_a_box(&g.position)).then(|| g.name.clone());
+        let labels = (alone && !on_a_box(&g.position)).then(|| g.name.clone());
         let entity = format!("{prefix}/scene/{}", part(&g.name));
         let radius = 0.02 * box_size;
         if g.position.len() == 2 {
