@@ -316,6 +316,17 @@ pub fn log(
             continue;
         }
         let entity = format!("{prefix}/video/{}", part(&v.name));
+        if !alone {
+            // A query's video views have no other cue to which trajectory (and which curves)
+            // they show: its label in its colour, in the frame's top left corner (pixels).
+            rec.log_static(
+                format!("{entity}/label"),
+                &Points2D::new([[14.0, 14.0]])
+                    .with_colors([c])
+                    .with_radii([rerun::Radius::new_ui_points(6.0)])
+                    .with_labels([label.to_string()]),
+            )?;
+        }
         if let Some(asset) = assets.get(&path) {
             videos.push((entity, asset.clone(), v.start_s));
             continue;
