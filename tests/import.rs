@@ -896,7 +896,13 @@ fn imported_motion_records_for_rerun_and_ci_verifies_it() {
     for view in 1..=3 {
         let path = format!("query/{view}/video/observation.images.top");
         assert!(query.entity_paths.contains(&path), "{path}");
+        // Its trajectory's label, in its colour, tells the views apart.
+        assert!(
+            query.static_paths.contains(&format!("{path}/label")),
+            "{path}"
+        );
     }
+    assert!(!one.entity_paths.iter().any(|p| p.ends_with("/label")));
 
     // A set folder moved without its media finds them where the import did...
     let moved = dir.path().join("elsewhere").join("deeper").join("pick");
