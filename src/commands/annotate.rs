@@ -184,11 +184,15 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
                 mixrank::dataset::describe::describe_with(&set_for_replay, motion.as_ref());
             app.set_descriptions(Arc::new(descriptions));
             app.set_motion(Arc::new(motion));
-            let lines: std::collections::BTreeSet<&String> = missing.values().flatten().collect();
-            if let Some(first) = lines.first() {
+            // One line: paths are long, and `record` names them.
+            let files: std::collections::BTreeSet<&String> = missing.values().flatten().collect();
+            if let Some((id, _)) = missing.iter().next() {
                 app.status = Some(format!(
-                    "{} media file(s) missing, replay goes on without them: {first}",
-                    lines.len()
+                    "{} media file(s) missing; replay goes on without them \
+                     (`mixrank record --dataset {} --id {}` names them)",
+                    files.len(),
+                    mixrank::text::escape_control(&super::dataset_arg(&set_for_replay.source)),
+                    mixrank::text::escape_control(id)
                 ));
             }
         }
