@@ -252,7 +252,9 @@ pub fn write_set(
         // set folder moved alone.
         for video in &mut episode.motion.videos {
             let found = Path::new(&video.path);
-            let absolute = std::fs::canonicalize(found).unwrap_or_else(|_| found.to_path_buf());
+            let absolute = std::fs::canonicalize(found)
+                .or_else(|_| std::path::absolute(found))
+                .unwrap_or_else(|_| found.to_path_buf());
             video.path = relative_path(found, &out_abs);
             if Path::new(&video.path).is_relative() {
                 video.source = Some(absolute.to_string_lossy().into_owned());

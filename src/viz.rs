@@ -54,7 +54,7 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 3;
+pub const RECORDING_FORMAT_VERSION: u32 = 4;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
 /// Entity of a query's feature comparison table.
@@ -201,22 +201,31 @@ pub fn default_cache_dir() -> PathBuf {
     }
 }
 
-/// Deletes the oldest recordings (`.rrd` files, by modification time) of the cache folder `dir`
-/// until they hold at most `limit` bytes, never `keep` (the one just made). Best effort: a file
-/// that cannot be read or deleted is skipped, since the cache is only a cache.
+/// Whether `name` is a recording this cache made: `…-r<digits>.rrd` ([`Recorder`]'s names).
+fn is_cached_recording(name: &str) -> bool {
+    name.strip_suffix(".rrd")
+        .and_then(|stem| stem.rsplit_once("-r"))
+        .is_some_and(|(_, v)| !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Deletes the oldest recordings this cache made (names ending `-r<version>.rrd`, by
+/// modification time) in the folder `dir` until they hold at most `limit` bytes, never `keep`
+/// (the one just made); other files, a user's own recordings among them, are never touched.
+/// Best effort: a file that cannot be read or deleted is skipped, since the cache is a cache.
 pub fn prune_cache(dir: &Path, keep: &Path, limit: u64) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     let mut files: Vec<(std::time::SystemTime, u64, PathBuf)> = entries
         .filter_map(|e| e.ok())
-        .filter(|e| e.path().extension().is_some_and(|x| x == "rrd"))
+        .filter(|e| is_cached_recording(&e.file_name().to_string_lossy()))
         .filter_map(|e| {
             let meta = e.metadata().ok().filter(std::fs::Metadata::is_file)?;
             Some((meta.modified().ok()?, meta.len(), e.path()))
         })
         .collect();
     let mut total: u64 = files.iter().map(|f| f.1).sum();
+    // (Counts only the cache's own files: the limit is on what it keeps.)
     files.sort();
     for (_, len, path) in files {
         if total <= limit {
@@ -1175,18 +1184,20 @@ mod tests {
                 .unwrap();
             p
         };
-        let oldest = at("a.rrd", 300);
-        let old = at("b.rrd", 200);
+        let oldest = at("set-k-t-a-h-r4.rrd", 300);
+        let old = at("set-k-t-b-h-r3.rrd", 200);
         let other = at("notes.txt", 400);
+        // A user's own recording kept in the folder is not the cache's to delete.
+        let own = at("my-run.rrd", 600);
         // The one just made goes nowhere, even when it is the oldest by its clock.
-        let newest = at("c.rrd", 500);
+        let newest = at("set-k-t-c-h-r4.rrd", 500);
         prune_cache(dir.path(), &newest, 150);
         assert!(
             !oldest.exists() && !old.exists(),
             "oldest first, down to the limit"
         );
-        assert!(newest.exists() && other.exists());
-        let kept = at("d.rrd", 100);
+        assert!(newest.exists() && other.exists() && own.exists());
+        let kept = at("set-k-q-d-h-r4.rrd", 100);
         prune_cache(dir.path(), &kept, 250);
         assert!(
             newest.exists() && kept.exists(),

@@ -904,6 +904,27 @@ fn imported_motion_records_for_rerun_and_ci_verifies_it() {
     }
     assert!(!one.entity_paths.iter().any(|p| p.ends_with("/label")));
 
+    // A set named by a path relative to where mixrank runs still finds its video.
+    let cwd = std::fs::canonicalize(std::env::current_dir().unwrap()).unwrap();
+    let mut relative = PathBuf::new();
+    for _ in cwd.components().skip(1) {
+        relative.push("..");
+    }
+    relative.extend(
+        std::fs::canonicalize(&set_dir)
+            .unwrap()
+            .components()
+            .skip(1),
+    );
+    assert!(relative.is_relative());
+    let set = Arc::new(dataset::load(&relative.to_string_lossy()).unwrap());
+    let rec = Recorder::new(set, Some(dir.path().join("cache-relative"))).unwrap();
+    let by_relative = rec.summarize_trajectory("1").unwrap();
+    assert!(by_relative
+        .entity_paths
+        .contains("trajectory/video/observation.images.top"));
+    assert_eq!(by_relative.note, None);
+
     // A set folder moved without its media finds them where the import did...
     let moved = dir.path().join("elsewhere").join("deeper").join("pick");
     std::fs::create_dir_all(&moved).unwrap();

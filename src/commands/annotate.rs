@@ -189,7 +189,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
             if let Some((id, _)) = missing.iter().next() {
                 app.status = Some(format!(
                     "{} media file(s) missing; replay goes on without them \
-                     (`mixrank record --dataset {} --id {}` names them)",
+                     (`mixrank record --dataset {} --id {}` names that trajectory's)",
                     files.len(),
                     mixrank::text::escape_control(&super::dataset_arg(&set_for_replay.source)),
                     mixrank::text::escape_control(id)

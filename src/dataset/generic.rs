@@ -93,11 +93,13 @@ pub struct VideoLink {
 }
 
 impl VideoLink {
-    /// The file to play: `path` under `set_dir`, else `source`; `None` when neither exists.
+    /// The file to play, as an absolute path: `path` under `set_dir`, else `source`; `None`
+    /// when neither exists. (Absolute, because `set_dir` may be relative to where mixrank
+    /// runs, and the result is joined to it again by [`media_path`].)
     pub fn locate(&self, set_dir: &Path) -> Option<PathBuf> {
         let at = media_path(set_dir, &self.path);
         if at.is_file() {
-            return Some(at);
+            return Some(std::path::absolute(&at).unwrap_or(at));
         }
         self.source
             .as_deref()
@@ -323,8 +325,12 @@ impl GenericMotion {
                 true
             }
             None => {
+                let also = v
+                    .source
+                    .as_deref()
+                    .map_or(String::new(), |s| format!(" (and so is {s})"));
                 missing.push(format!(
-                    "video `{}` left out: file {} is missing",
+                    "video `{}` left out: file {} is missing{also}",
                     v.name,
                     media_path(set_dir, &v.path).display()
                 ));

@@ -268,7 +268,9 @@ impl<'a> Chain<'a> {
         let modes = self.theta.modes();
         let d = self.theta.d;
         let mut counts = self.counts();
-        // 1. α | z.
+        // 1. α | z. Steps 2 and 3 do not read it (step 3 integrates α out), so this only
+        // keeps the chain's state whole; it stays so that the seeded runs measured in
+        // docs/modes.md reproduce.
         self.draw_alpha(&counts, rng);
         // 2. ω_m | z, x.
         let mut accepted = 0;

@@ -225,7 +225,7 @@ pub fn log(
     let gold = Color::from_unmultiplied_rgba(255, 193, 7, 255);
     // A goal on a labelled box (a cup's rim) needs no label of its own over the box's.
     let on_a_box = |p: &[f64]| {
-        scene.boxes.iter().any(|b| {
+        scene.boxes.iter().filter(|b| !holds_another(b)).any(|b| {
             (0..3).all(|i| {
                 (p.get(i).copied().unwrap_or(0.0) - b.center[i]).abs() <= b.half_size[i] * 1.5
             })
@@ -316,6 +316,23 @@ pub fn log(
             continue;
         }
         let entity = format!("{prefix}/video/{}", part(&v.name));
+        let asset_entity = match assets.get(&path) {
+            Some(asset) => asset.clone(),
+            None => match rerun::AssetVideo::from_file_path(&path) {
+                Ok(asset) => {
+                    let asset_entity = format!("{MEDIA}/{}", assets.len());
+                    rec.log_static(asset_entity.clone(), &asset)?;
+                    assets.insert(path, asset_entity.clone());
+                    asset_entity
+                }
+                Err(e) => {
+                    skipped
+                        .videos
+                        .push(format!("{}: cannot read {}: {e}", v.name, path.display()));
+                    continue;
+                }
+            },
+        };
         if !alone {
             // A query's video views have no other cue to which trajectory (and which curves)
             // they show: its label in its colour, in the frame's top left corner (pixels).
@@ -327,23 +344,7 @@ pub fn log(
                     .with_labels([label.to_string()]),
             )?;
         }
-        if let Some(asset) = assets.get(&path) {
-            videos.push((entity, asset.clone(), v.start_s));
-            continue;
-        }
-        match rerun::AssetVideo::from_file_path(&path) {
-            Ok(asset) => {
-                let asset_entity = format!("{MEDIA}/{}", assets.len());
-                rec.log_static(asset_entity.clone(), &asset)?;
-                assets.insert(path, asset_entity.clone());
-                videos.push((entity, asset_entity, v.start_s));
-            }
-            Err(e) => {
-                skipped
-                    .videos
-                    .push(format!("{}: cannot read {}: {e}", v.name, path.display()))
-            }
-        }
+        videos.push((entity, asset_entity, v.start_s));
     }
 
     let t0 = m.t.first().copied().unwrap_or(0.0);
