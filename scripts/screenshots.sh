@@ -20,7 +20,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 venv=${RERUN_VENV:-$root/target/rerun-venv}   # under target/: ignored by git
 mixrank=${MIXRANK:-$root/target/release/mixrank}
-install=0 secs=5 size=1600x1000 views_only=0
+install=0 secs=2 size=1600x1000 views_only=0   # 2 s: inside even the shortest bundled trajectories (reach runs about 4.7 s)
 
 usage() { sed -n '2,8s/^# \{0,1\}//p' "$0"; exit "${1:-0}"; }
 while [[ $# -gt 0 ]]; do
