@@ -255,7 +255,7 @@ pub fn write_set(
             let absolute = std::fs::canonicalize(found)
                 .or_else(|_| std::path::absolute(found))
                 .unwrap_or_else(|_| found.to_path_buf());
-            video.path = relative_path(found, &out_abs);
+            video.path = relative_path(&absolute, &out_abs);
             if Path::new(&video.path).is_relative() {
                 video.source = Some(absolute.to_string_lossy().into_owned());
             }
@@ -371,10 +371,9 @@ fn is_empty_dir(p: &Path) -> bool {
     std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none())
 }
 
-/// `target` relative to the folder `base` (both absolute; `target` is resolved when it exists),
-/// so a set folder and its media can move together. Absolute when they share no root.
+/// `target` relative to the folder `base` (both absolute, `target` already resolved), so a set
+/// folder and its media can move together. Absolute when they share no root.
 fn relative_path(target: &Path, base: &Path) -> String {
-    let target = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
     let t: Vec<Component> = target.components().collect();
     let b: Vec<Component> = base.components().collect();
     let common = t.iter().zip(&b).take_while(|(x, y)| x == y).count();
