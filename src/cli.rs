@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
 use mixrank::inference::{Estimate, Sampler, SparseModes, DEFAULT_MAX_MODES};
-use mixrank::query::Method;
+use mixrank::query::{FirstQuery, Method};
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
 pub const MAX_THREADS: usize = 256;
@@ -475,6 +475,11 @@ pub struct SimulateArgs {
     /// posterior mean, each sample's modes matched to the MAP's).
     #[arg(long, value_enum, default_value_t = Estimate::Map)]
     pub estimate: Estimate,
+    /// How information gain and volume removal choose the first query, before any answer:
+    /// `random`, or `prior` (by the method itself against samples of the prior, as the
+    /// paper's companion code does).
+    #[arg(long, value_enum, default_value_t = FirstQuery::Random)]
+    pub first_query: FirstQuery,
     /// Mixture components of the simulated truth.
     #[arg(long, default_value_t = 2, value_parser = at_least_one)]
     pub true_modes: usize,
@@ -605,6 +610,10 @@ pub struct AnnotateArgs {
     /// update starts from the prior.
     #[arg(long)]
     pub warm_start: bool,
+    /// How the first query is chosen (default: random; see `simulate --first-query`); stored
+    /// in the session.
+    #[arg(long, value_enum)]
+    pub first_query: Option<FirstQuery>,
     /// Seed of every random choice (default: drawn from the clock and stored).
     #[arg(long)]
     pub seed: Option<u64>,

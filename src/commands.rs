@@ -181,6 +181,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         }
         engine.mh.warm_start = args.warm_start;
         engine.estimate = args.estimate;
+        engine.first_query = args.first_query;
         for &method in &methods {
             let mut arm = Arm::method(method, engine.clone());
             if learners.len() > 1 {

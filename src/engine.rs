@@ -13,7 +13,7 @@ use crate::inference::{
     Posterior, Sampler, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
-use crate::query::{select_query_until, AnnealParams, AskedQueries, Method, Selection};
+use crate::query::{select_query_until, AnnealParams, AskedQueries, FirstQuery, Method, Selection};
 use crate::{Error, Result};
 
 /// Everything that configures learning; the defaults are the paper's.
@@ -40,6 +40,10 @@ pub struct EngineConfig {
     /// paper's, or the posterior mean).
     #[serde(skip_serializing_if = "Estimate::is_map")]
     pub estimate: Estimate,
+    /// How the first query, before any answer, is chosen (random, or by the method against
+    /// samples of the prior).
+    #[serde(skip_serializing_if = "FirstQuery::is_random")]
+    pub first_query: FirstQuery,
 }
 
 impl Default for EngineConfig {
@@ -53,6 +57,7 @@ impl Default for EngineConfig {
             anneal: AnnealParams::default(),
             map: MapParams::default(),
             estimate: Estimate::Map,
+            first_query: FirstQuery::Random,
         }
     }
 }
@@ -102,6 +107,9 @@ impl EngineConfig {
         }
         if self.estimate == Estimate::Mean {
             out.push("estimate: posterior mean".into());
+        }
+        if self.first_query == FirstQuery::Prior {
+            out.push("first query from the prior".into());
         }
         out
     }
@@ -381,10 +389,14 @@ impl Engine {
         rng: &mut R,
         cancelled: Cancelled<'_>,
     ) -> Result<Option<Selection>> {
-        let posterior = if self.answers.is_empty() {
-            None
-        } else {
+        let from_prior;
+        let posterior = if !self.answers.is_empty() {
             self.posterior.as_ref()
+        } else if self.config.first_query == FirstQuery::Prior && method != Method::Random {
+            from_prior = self.prior_samples(rng);
+            Some(&from_prior)
+        } else {
+            None
         };
         select_query_until(
             method,
@@ -396,6 +408,29 @@ impl Engine {
             rng,
             cancelled,
         )
+    }
+
+    /// As many independent draws of the prior as the posterior has samples: the posterior
+    /// before any answer (with `--modes auto`, α under its sparse Dirichlet).
+    fn prior_samples<R: Rng + ?Sized>(&self, rng: &mut R) -> Posterior {
+        let prior = match &self.config.auto_modes {
+            Some(sparse) => Prior {
+                concentration: sparse.concentration,
+                ..self.config.prior
+            },
+            None => self.config.prior,
+        };
+        let samples: Vec<Params> = (0..self.config.mh.chains)
+            .map(|_| prior.sample(self.config.modes, self.features.d(), rng))
+            .collect();
+        Posterior {
+            // With no answers the log posterior is the log prior; α's density is left out
+            // (a sparse Dirichlet's is unbounded), which only the MAP would read, and it
+            // never reads these samples.
+            ln_posterior: samples.iter().map(|s| prior.ln_omega(&s.omega)).collect(),
+            samples,
+            acceptance: 1.0,
+        }
     }
 
     /// The MAP estimate from the current posterior (modes sorted by decreasing α).

@@ -47,6 +47,35 @@ impl Method {
     }
 }
 
+/// How a learner with no answers yet chooses its first query.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum FirstQuery {
+    /// At random, whatever the method (mixrank's default; the paper does not say).
+    #[default]
+    Random,
+    /// By the learner's own method (information gain or volume removal) against samples of
+    /// the prior, as the paper's companion code does; random queries stay random.
+    Prior,
+}
+
+impl FirstQuery {
+    /// Whether this is the default, random first query.
+    pub fn is_random(&self) -> bool {
+        *self == FirstQuery::Random
+    }
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            FirstQuery::Random => "random",
+            FirstQuery::Prior => "prior",
+        }
+    }
+}
+
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())

@@ -771,3 +771,52 @@ fn a_closed_stderr_ends_the_run_quietly() {
     drop(child.stderr.take());
     assert_eq!(child.wait().unwrap().code(), Some(141));
 }
+
+/// `--first-query prior` changes only the learners that search (random's curves stay the same),
+/// gives their first query an information estimate, and is named in the table and the JSON.
+#[test]
+fn the_first_query_from_the_prior_changes_only_searching_learners() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 40);
+    let run = |first: &str| {
+        let out = dir.path().join(format!("{first}.json"));
+        let assert = mixrank()
+            .args(["simulate", "--dataset", &p, "--runs", "2", "--queries", "3"])
+            .args([
+                "--methods",
+                "ig,random",
+                "--eval-queries",
+                "3",
+                "--seed",
+                "5",
+            ])
+            .args(["--first-query", first, "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        (stdout, v)
+    };
+    let (random_table, random_first) = run("random");
+    let (prior_table, prior_first) = run("prior");
+    assert!(!random_table.contains("learner:"), "{random_table}");
+    assert!(
+        prior_table.contains("learner: first query from the prior\n"),
+        "{prior_table}"
+    );
+    let (a, b) = (&random_first["methods"], &prior_first["methods"]);
+    assert_eq!(a["random"]["answers"], b["random"]["answers"]);
+    assert_eq!(a["random"]["ll"], b["random"]["ll"]);
+    assert_ne!(a["ig"]["answers"], b["ig"]["answers"]);
+    assert!(a["ig"]["info"][0][0].is_null());
+    assert!(b["ig"]["info"][0][0].as_f64().is_some_and(|i| i > 0.0));
+    assert_eq!(
+        prior_first["config"]["arms"][0]["engine"]["first_query"],
+        "prior"
+    );
+    assert!(random_first["config"]["arms"][0]["engine"]
+        .get("first_query")
+        .is_none());
+}

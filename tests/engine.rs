@@ -8,7 +8,9 @@ use mixrank::engine::{Engine, EngineConfig};
 use mixrank::experiment::metrics::permutations;
 use mixrank::inference::{sample_posterior, MhParams};
 use mixrank::model::{ln_mixture, ln_plackett_luce, Answer, Features, LnLikelihood, Params, Prior};
-use mixrank::query::{anneal, AnnealParams, AskedQueries, Method, Objective, ObjectiveKind};
+use mixrank::query::{
+    anneal, AnnealParams, AskedQueries, FirstQuery, Method, Objective, ObjectiveKind,
+};
 use mixrank::rng;
 use proptest::prelude::*;
 use rand::Rng;
@@ -578,4 +580,55 @@ fn both_log_likelihoods_match_brute_force() {
     assert!((both.paper - eval.ln_likelihood(&features, &posterior)).abs() < 1e-12);
     let point = eval.ln_likelihoods(&features, &Posterior::point(samples[0].clone()));
     assert!((point.paper - point.mean_of_logs).abs() < 1e-9);
+}
+
+/// `FirstQuery::Prior`: before any answer, information gain searches against draws of the
+/// prior, so its first query carries an estimate and beats random queries scored against the
+/// same draws; random queries stay random, and the default first query has no estimate.
+#[test]
+fn the_first_query_can_be_chosen_against_the_prior() {
+    let features = Arc::new(gaussian_features(200, 4, 31));
+    let config = |first_query| EngineConfig {
+        first_query,
+        ..EngineConfig::default()
+    };
+    let engine = Engine::new(features.clone(), config(FirstQuery::Prior)).expect("engine");
+    let chosen = engine
+        .next_query(Method::InfoGain, &mut rng::seeded(5))
+        .expect("query");
+    let information = chosen.information.expect("an estimate against the prior");
+
+    // The same prior draws the engine made, and random queries scored against them.
+    let mut r = rng::seeded(5);
+    let samples: Vec<Params> = (0..EngineConfig::default().mh.chains)
+        .map(|_| Prior::default().sample(2, 4, &mut r))
+        .collect();
+    let prior = mixrank::inference::Posterior {
+        ln_posterior: vec![0.0; samples.len()],
+        samples,
+        acceptance: 1.0,
+    };
+    let objective = Objective::new(&features, &prior, ObjectiveKind::InfoGain);
+    let mut scores: Vec<f64> = (0..20)
+        .map(|_| {
+            let query = rand::seq::index::sample(&mut r, features.n(), 6).into_vec();
+            objective.information(&query, &mut r)
+        })
+        .collect();
+    scores.sort_by(f64::total_cmp);
+    assert!(
+        information > scores[scores.len() - 1],
+        "chosen {information} against random queries up to {:?}",
+        scores.last()
+    );
+
+    let random = engine
+        .next_query(Method::Random, &mut rng::seeded(5))
+        .expect("query");
+    assert_eq!(random.information, None);
+    let default = Engine::new(features, config(FirstQuery::Random)).expect("engine");
+    let first = default
+        .next_query(Method::InfoGain, &mut rng::seeded(5))
+        .expect("query");
+    assert_eq!(first.information, None);
 }

@@ -166,6 +166,8 @@ fn conflicting_flags_on_resume_are_named() {
             "--sampler",
             "elliptical",
             "--warm-start",
+            "--first-query",
+            "prior",
             "--session",
         ])
         .arg(store.path())
@@ -179,6 +181,9 @@ fn conflicting_flags_on_resume_are_named() {
         ))
         .stderr(predicate::str::contains(
             "--warm-start (the session starts its chains from the prior)",
+        ))
+        .stderr(predicate::str::contains(
+            "--first-query prior (the session uses random)",
         ))
         .stderr(predicate::str::contains(
             "--query-size 5 (the session uses 6)",

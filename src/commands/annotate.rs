@@ -62,6 +62,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         args.auto.check_used(false).map_err(anyhow::Error::msg)?;
     }
     engine.mh.warm_start = args.warm_start;
+    engine.first_query = args.first_query.unwrap_or_default();
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }
@@ -134,6 +135,13 @@ fn check_flags(
     }
     if args.warm_start && !c.engine.mh.warm_start {
         conflicts.push("--warm-start (the session starts its chains from the prior)".to_string());
+    }
+    if let Some(f) = args.first_query.filter(|f| *f != c.engine.first_query) {
+        conflicts.push(format!(
+            "--first-query {} (the session uses {})",
+            f.name(),
+            c.engine.first_query.name()
+        ));
     }
     if let Some(s) = args.seed.filter(|s| *s != c.seed) {
         conflicts.push(format!("--seed {s} (the session uses {})", c.seed));

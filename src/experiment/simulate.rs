@@ -198,7 +198,8 @@ pub struct MethodCurves {
     /// of the log-probability (never above `ll`).
     #[serde(default)]
     pub ll_mean_of_logs: Vec<Vec<f64>>,
-    /// Estimated information (nats) of each asked query, `info[run][t]` (`null` for the first).
+    /// Estimated information (nats) of each asked query, `info[run][t]` (`null` for a first
+    /// query drawn at random).
     pub info: Vec<Vec<Option<f64>>>,
     /// Trapezoidal area under each run's MSE curve (`null` where MSE is undefined).
     pub auc_mse: Vec<Option<f64>>,
