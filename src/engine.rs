@@ -424,9 +424,9 @@ impl Engine {
             .map(|_| prior.sample(self.config.modes, self.features.d(), rng))
             .collect();
         Posterior {
-            // With no answers the log posterior is the log prior; α's density is left out
-            // (a sparse Dirichlet's is unbounded), which only the MAP would read, and it
-            // never reads these samples.
+            // With no answers the log posterior is the log prior. Only ω's part is kept (a
+            // sparse Dirichlet's density is unbounded); nothing reads it, since the MAP needs
+            // an answer and then starts from the chains' samples.
             ln_posterior: samples.iter().map(|s| prior.ln_omega(&s.omega)).collect(),
             samples,
             acceptance: 1.0,
