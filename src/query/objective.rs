@@ -47,6 +47,11 @@ pub struct Scratch {
     product: Vec<f64>,
     ranking: Vec<usize>,
     remaining: Vec<usize>,
+    /// The answers already scored in this evaluation ([`ranking_key`]), with their lane sums
+    /// and lane products: samples often draw the same answer, and its sum is the same.
+    seen_keys: Vec<u64>,
+    seen_sums: Vec<f64>,
+    seen_products: Vec<f64>,
 }
 
 impl<'a> Objective<'a> {
@@ -120,8 +125,13 @@ impl<'a> Objective<'a> {
             product,
             ranking,
             remaining,
+            seen_keys,
+            seen_sums,
+            seen_products,
             ..
         } = scratch;
+        seen_keys.clear();
+        seen_sums.clear();
         let mut total = 0.0;
         let mut ratio_product = 1.0f64;
         for i in 0..self.samples {
@@ -149,11 +159,32 @@ impl<'a> Objective<'a> {
             ranking.extend(remaining.iter().copied());
 
             let fast = if safe {
-                let sum = lane_sum(ranking, n_lanes, scaled, weights, product);
+                // An answer drawn before in this evaluation has the same lane sum and
+                // products, bit for bit: look them up instead of recomputing.
+                let seen =
+                    ranking_key(ranking).map(|key| (key, seen_keys.iter().position(|&k| k == key)));
+                let (sum, products) = match seen {
+                    Some((_, Some(s))) => (seen_sums[s], &seen_products[s * n_lanes..][..n_lanes]),
+                    Some((key, None)) => {
+                        let s = seen_keys.len();
+                        if seen_products.len() < (s + 1) * n_lanes {
+                            seen_products.resize((s + 1) * n_lanes, 0.0);
+                        }
+                        let out = &mut seen_products[s * n_lanes..][..n_lanes];
+                        let sum = lane_sum(ranking, n_lanes, scaled, weights, out);
+                        seen_keys.push(key);
+                        seen_sums.push(sum);
+                        (sum, &seen_products[s * n_lanes..][..n_lanes])
+                    }
+                    None => (
+                        lane_sum(ranking, n_lanes, scaled, weights, product),
+                        &product[..n_lanes],
+                    ),
+                };
                 let own: f64 = (0..self.modes)
                     .map(|m| {
                         let l = i * self.modes + m;
-                        weights[l] / product[l]
+                        weights[l] / products[l]
                     })
                     .sum();
                 (own > 1e-280 && sum.is_finite()).then_some((sum, own))
@@ -389,6 +420,18 @@ impl crate::simd::Kernel for Loss<'_, '_> {
     }
 }
 
+/// The answer `ranking` (positions below 16, at most 16 of them) as one number, four bits a
+/// position; `None` for a longer query.
+#[inline(always)]
+fn ranking_key(ranking: &[usize]) -> Option<u64> {
+    if ranking.len() > 16 {
+        return None;
+    }
+    ranking
+        .iter()
+        .try_fold(0u64, |key, &p| (p < 16).then_some(key << 4 | p as u64))
+}
+
 /// Σ_l w_l / Π_i S_i,l for the answer `ranking` (positions), over all lanes; leaves each lane's
 /// Π_i S_i in `product`. Lanes go in blocks whose suffix sums and products stay in registers;
 /// eight partial sums keep the reduction vectorisable.
@@ -502,6 +545,69 @@ mod tests {
                 .run();
                 assert_eq!(fast.to_bits(), baseline.to_bits(), "{kind:?} {query:?}");
             }
+        }
+    }
+
+    /// Answers drawn twice in one evaluation reuse the first one's lane sums: the loss equals
+    /// the exact log-space sum over every sample's own answer. The posterior here has a few
+    /// sharp samples repeated, so most of the 40 answers repeat an earlier one.
+    #[test]
+    fn repeated_answers_reuse_their_sums_and_match_the_exact_loss() {
+        let (n, d, k) = (30, 3, 5);
+        let mut rng = crate::rng::seeded(9);
+        let features = Features::new(n, d, (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect());
+        let distinct: Vec<Params> = (0..3)
+            .map(|_| Params {
+                alpha: vec![0.7, 0.3],
+                omega: (0..2 * d).map(|_| rng.gen_range(-6.0..6.0)).collect(),
+                d,
+            })
+            .collect();
+        let samples: Vec<Params> = (0..40).map(|i| distinct[i % 3].clone()).collect();
+        let posterior = Posterior {
+            ln_posterior: vec![0.0; samples.len()],
+            samples,
+            acceptance: 1.0,
+        };
+        let objective = Objective::new(&features, &posterior, ObjectiveKind::InfoGain);
+        for _ in 0..10 {
+            let query = rand::seq::index::sample(&mut rng, n, k).into_vec();
+            let noise: Vec<f64> = (0..objective.noise_len(k)).map(|_| rng.gen()).collect();
+            let mut scratch = Scratch::default();
+            let fast = objective.loss(&query, &noise, &mut scratch);
+            assert!(
+                scratch.seen_keys.len() < 40,
+                "{} distinct answers of 40: nothing repeated, nothing reused",
+                scratch.seen_keys.len()
+            );
+            // The same answers, each scored on its own in log space.
+            let mut exact = 0.0;
+            for i in 0..objective.samples {
+                let u = &noise[i * k..(i + 1) * k];
+                let mode = pick(&objective.alpha[i * 2..i * 2 + 2], u[0]);
+                let lane = i * 2 + mode;
+                let (mut ranking, mut remaining) = (Vec::new(), (0..k).collect::<Vec<_>>());
+                for &uj in &u[1..] {
+                    let w = |p: usize| scratch.scaled[p * 80 + lane];
+                    let mut target = uj * remaining.iter().map(|&p| w(p)).sum::<f64>();
+                    let mut chosen = remaining.len() - 1;
+                    for (idx, &p) in remaining.iter().enumerate() {
+                        target -= w(p);
+                        if target < 0.0 {
+                            chosen = idx;
+                            break;
+                        }
+                    }
+                    ranking.push(remaining.remove(chosen));
+                }
+                ranking.extend(remaining);
+                let (ln_sum, ln_own) = objective.ln_probabilities(&scratch.rewards, &ranking, i);
+                exact += ln_sum - ln_own;
+            }
+            assert!(
+                (fast - exact).abs() < 1e-9 * exact.abs().max(1.0),
+                "{fast} vs {exact}"
+            );
         }
     }
 }
