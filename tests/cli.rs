@@ -241,6 +241,44 @@ fn beyond_identifiability_warns_but_runs() {
         .stderr(predicate::str::contains("beyond the identifiability bound"));
 }
 
+/// `simulate` on `dataset` with ig and random, two runs, three evaluation queries and seed 5,
+/// plus `flags`, its JSON written to `dir/<name>.json`: the printed table and the JSON.
+fn simulate_ig_random(
+    dir: &Path,
+    dataset: &str,
+    queries: &str,
+    flags: &[&str],
+    name: &str,
+) -> (String, serde_json::Value) {
+    let out = dir.join(format!("{name}.json"));
+    let assert = mixrank()
+        .args([
+            "simulate",
+            "--dataset",
+            dataset,
+            "--runs",
+            "2",
+            "--queries",
+            queries,
+        ])
+        .args([
+            "--methods",
+            "ig,random",
+            "--eval-queries",
+            "3",
+            "--seed",
+            "5",
+        ])
+        .args(flags)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
+    let v = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    (stdout, v)
+}
+
 /// `--estimate mean` changes what the MSE scores and nothing else: the same seed asks the same
 /// queries and gets the same log-likelihoods, and the table names the learner's departures.
 #[test]
@@ -248,32 +286,14 @@ fn the_estimate_changes_only_the_mse() {
     let dir = tempfile::tempdir().unwrap();
     let p = small_csv(dir.path(), 40);
     let run = |estimate: &str| {
-        let out = dir.path().join(format!("{estimate}.json"));
-        let assert = mixrank()
-            .args(["simulate", "--dataset", &p, "--runs", "2", "--queries", "4"])
-            .args([
-                "--methods",
-                "ig,random",
-                "--eval-queries",
-                "3",
-                "--seed",
-                "5",
-            ])
-            .args([
-                "--sampler",
-                "elliptical",
-                "--warm-start",
-                "--estimate",
-                estimate,
-            ])
-            .arg("--out")
-            .arg(&out)
-            .assert()
-            .success();
-        let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-        (stdout, v)
+        let flags = [
+            "--sampler",
+            "elliptical",
+            "--warm-start",
+            "--estimate",
+            estimate,
+        ];
+        simulate_ig_random(dir.path(), &p, "4", &flags, estimate)
     };
     let (map_table, map) = run("map");
     let (mean_table, mean) = run("mean");
@@ -778,27 +798,8 @@ fn a_closed_stderr_ends_the_run_quietly() {
 fn the_first_query_from_the_prior_changes_only_searching_learners() {
     let dir = tempfile::tempdir().unwrap();
     let p = small_csv(dir.path(), 40);
-    let run = |first: &str| {
-        let out = dir.path().join(format!("{first}.json"));
-        let assert = mixrank()
-            .args(["simulate", "--dataset", &p, "--runs", "2", "--queries", "3"])
-            .args([
-                "--methods",
-                "ig,random",
-                "--eval-queries",
-                "3",
-                "--seed",
-                "5",
-            ])
-            .args(["--first-query", first, "--out"])
-            .arg(&out)
-            .assert()
-            .success();
-        let stdout = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-        (stdout, v)
-    };
+    let run =
+        |first: &str| simulate_ig_random(dir.path(), &p, "3", &["--first-query", first], first);
     let (random_table, random_first) = run("random");
     let (prior_table, prior_first) = run("prior");
     assert!(!random_table.contains("learner:"), "{random_table}");
