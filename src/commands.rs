@@ -21,17 +21,25 @@ use mixrank::experiment::part::{read_part, Part};
 use mixrank::experiment::shard::ShardSource;
 use mixrank::experiment::stats::{mean, quantile, std_dev};
 use mixrank::experiment::{simulate_shard, Arm, Shard, SimConfig, SimResults};
-use mixrank::fsutil::{check_writable_file, check_writable_folder, write_atomic};
+use mixrank::fsutil::{
+    check_not_an_input, check_writable_file, check_writable_folder, write_atomic,
+};
 use mixrank::model::Prior;
 use mixrank::query::Method;
 
-/// Runs one parsed command line.
 /// `println!` for a command's output that returns an error when stdout is closed (`mixrank
 /// diagnose ... | head -1`) instead of panicking; `main` ends such a run quietly.
+/// Control characters in the text (which may come from a set or a session file) are written
+/// out visibly ([`mixrank::text::escape_control_in_text`]), so they never reach the terminal.
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        writeln!(std::io::stdout().lock(), $($arg)*)?
+        let text = format!($($arg)*);
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            mixrank::text::escape_control_in_text(&text)
+        )?
     }};
 }
 pub(crate) use out;
@@ -40,11 +48,17 @@ pub(crate) use out;
 macro_rules! out_text {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        write!(std::io::stdout().lock(), $($arg)*)?
+        let text = format!($($arg)*);
+        write!(
+            std::io::stdout().lock(),
+            "{}",
+            mixrank::text::escape_control_in_text(&text)
+        )?
     }};
 }
 pub(crate) use out_text;
 
+/// Runs one parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_command(args),
@@ -155,6 +169,9 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         check_writable_file(out)?;
     }
     let set = dataset::load(&args.set.dataset)?;
+    if let Some(out) = &args.out {
+        refuse_writing_over_the_set("--out", out, &set)?;
+    }
     let methods = distinct_methods(&args.methods)?;
     let learners = &args.modes;
     let mut named: Vec<String> = learners.iter().map(Modes::to_string).collect();
@@ -234,6 +251,14 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         write_simulation(&results, out)?;
     }
     Ok(())
+}
+
+/// Refuses an output file that is one of the files `set` was read from (its file, or a file
+/// in its folder).
+fn refuse_writing_over_the_set(flag: &str, out: &std::path::Path, set: &Dataset) -> Result<()> {
+    let files = mixrank::fsutil::set_files(&set.source);
+    let inputs: Vec<&std::path::Path> = files.iter().map(|p| p.as_path()).collect();
+    Ok(check_not_an_input(flag, out, &inputs)?)
 }
 
 /// The JSON of `simulate --out` (and of `merge` for simulation parts).
@@ -574,6 +599,9 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         }
         Some(DatasetsAction::Export { name, out }) => {
             let set = dataset::load(&name)?;
+            if let Some(path) = &out {
+                refuse_writing_over_the_set("--out", path, &set)?;
+            }
             let json = serde_json::to_vec_pretty(&set.to_json())?;
             match out {
                 Some(path) => {
@@ -733,7 +761,7 @@ fn import_command(args: ImportArgs) -> Result<()> {
     let read_s = started.elapsed().as_secs_f64();
     let summary = import::write_set(imported, args.spec.as_deref(), &args.out, args.force)?;
     for note in &summary.notes {
-        eprintln!("note: {note}");
+        eprintln!("note: {}", mixrank::text::escape_control(note));
     }
     eprintln!(
         "wrote {} ({} trajectories, {} features) in {:.2} s (reading {:.2} s)\n\
@@ -766,6 +794,11 @@ fn dataset_arg(dir: &std::path::Path) -> String {
 fn fit_command(args: FitArgs) -> Result<()> {
     use mixrank::fit::{fit, modes_posterior, AutoModesConfig, FitConfig, PoolModel};
     use mixrank::session::{SessionEngines, SessionStore};
+    if let Some(out) = &args.out {
+        check_writable_file(out)?;
+        let inputs: Vec<&std::path::Path> = args.sessions.iter().map(|p| p.as_path()).collect();
+        check_not_an_input("--out", out, &inputs)?;
+    }
     // Each session is one annotator: the same file twice would count one person twice.
     let mut seen = std::collections::HashMap::new();
     for p in &args.sessions {
@@ -914,7 +947,6 @@ fn fit_command(args: FitArgs) -> Result<()> {
         }
     }
     if let Some(out) = &args.out {
-        check_writable_file(out)?;
         let mode_docs: Vec<serde_json::Value> = (0..result.params.modes())
             .map(|m| {
                 let w: serde_json::Map<String, serde_json::Value> = names
@@ -971,10 +1003,20 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
     let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
     let table = recomputed.set;
     for note in recomputed.notes {
-        eprintln!("note: {note}");
+        eprintln!("note: {}", mixrank::text::escape_control(&note));
     }
     match &args.out {
         Some(out) => {
+            if !out.extension().is_some_and(|e| e == "csv" || e == "json") {
+                bail!(
+                    "{}: --out writes a feature table as TABLE.json or TABLE.csv; name a file \
+                     ending in one of those",
+                    out.display()
+                );
+            }
+            let files = mixrank::fsutil::set_files(&args.dataset);
+            let inputs: Vec<&std::path::Path> = files.iter().map(|p| p.as_path()).collect();
+            check_not_an_input("--out", out, &inputs)?;
             let bytes = if out.extension().is_some_and(|e| e == "csv") {
                 table.to_csv().into_bytes()
             } else {
@@ -1027,6 +1069,9 @@ fn record_command(args: RecordArgs) -> Result<()> {
         check_writable_file(out)?;
     }
     let set = Arc::new(dataset::load(&args.set.dataset)?);
+    if let Some(out) = &args.out {
+        refuse_writing_over_the_set("--out", out, &set)?;
+    }
     let loaded = std::time::Instant::now();
     let recorder = Recorder::new(set, args.cache_dir.clone())?;
     let motion_s = loaded.elapsed().as_secs_f64();
@@ -1054,7 +1099,7 @@ fn record_command(args: RecordArgs) -> Result<()> {
     };
     let made_ms = started.elapsed().as_secs_f64() * 1e3;
     if let Some(note) = &recording.note {
-        eprintln!("note: {note}");
+        eprintln!("note: {}", mixrank::text::escape_control(note));
     }
     let path = match &args.out {
         Some(out) => {
@@ -1065,20 +1110,26 @@ fn record_command(args: RecordArgs) -> Result<()> {
         }
         None => recording.path.clone(),
     };
+    let text = mixrank::text::escape_control(&path.display().to_string()).into_owned();
     let shown = if viz::terminal_supports_hyperlinks() {
-        viz::hyperlink(&path, &path.display().to_string())
+        viz::hyperlink(&path, &text)
     } else {
-        path.display().to_string()
+        text
     };
     let how = if cached {
         format!("reused from the cache in {made_ms:.0} ms")
     } else {
         format!("made in {made_ms:.0} ms")
     };
-    out!("{shown}");
+    // Written as it is: a hyperlink is an escape sequence (the path was escaped inside it).
+    {
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), "{shown}")?;
+    }
     eprintln!(
-        "{what} of `{}`: {how} (set and motion loaded in {motion_s:.2} s)",
-        recorder.dataset().name
+        "{} of `{}`: {how} (set and motion loaded in {motion_s:.2} s)",
+        mixrank::text::escape_control(&what),
+        mixrank::text::escape_control(&recorder.dataset().name)
     );
     if args.open {
         match viz::open_in_viewer(&path) {

@@ -149,8 +149,8 @@ impl EngineConfig {
             return Err(Error::param(
                 "query size",
                 format!(
-                    "{} is more than the {n_items} items of the set (--query-size {n_items} or \
-                     fewer)",
+                    "{} is more than the {n_items} items of the set: a query's items are \
+                     distinct",
                     self.query_size
                 ),
             ));

@@ -1,7 +1,7 @@
 //! File writes that never leave a half-written file behind.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::{Error, Result};
@@ -86,6 +86,59 @@ pub fn check_writable_folder(dir: &Path) -> Result<()> {
     probe_folder(dir).map_err(|e| Error::io(dir, "cannot write into", e))
 }
 
+/// `path` absolute, with symbolic links and `..` resolved as far as it exists (a file not yet
+/// written resolves through its nearest existing folder), so that two names of one file compare
+/// equal.
+pub fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return p;
+    }
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut rest = Vec::new();
+    let mut existing = absolute.as_path();
+    while let (Some(parent), Some(name)) = (existing.parent(), existing.file_name()) {
+        rest.push(name.to_os_string());
+        existing = parent;
+        if let Ok(mut p) = std::fs::canonicalize(existing) {
+            p.extend(rest.iter().rev());
+            return p;
+        }
+    }
+    absolute
+}
+
+/// Refuses an output file `out` (the flag `flag`) that is one of the command's own `inputs`:
+/// writing it would replace what was read.
+pub fn check_not_an_input(flag: &str, out: &Path, inputs: &[&Path]) -> Result<()> {
+    let target = resolved(out);
+    match inputs.iter().find(|input| resolved(input) == target) {
+        Some(input) => Err(Error::data(
+            out,
+            format!(
+                "{flag} names the input {} itself, which writing would replace: choose another {flag}",
+                input.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The files a set is read from: the file itself, or every file in its folder.
+pub fn set_files(source: &Path) -> Vec<PathBuf> {
+    if !source.is_dir() {
+        return vec![source.to_path_buf()];
+    }
+    std::fs::read_dir(source)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_file())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 fn probe_folder(dir: &Path) -> std::io::Result<()> {
     let probe = dir.join(format!(".mixrank-probe-{}", std::process::id()));
     std::fs::File::create(&probe)?;
@@ -95,6 +148,32 @@ fn probe_folder(dir: &Path) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_output_that_is_an_input_is_refused_by_any_name() {
+        let dir = std::env::temp_dir().join(format!("mixrank-fsutil-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let input = dir.join("in.json");
+        std::fs::write(&input, b"{}").unwrap();
+        // The same file through `..`, and through a symbolic link to its folder.
+        let mut names = vec![input.clone(), dir.join("sub").join("..").join("in.json")];
+        #[cfg(unix)]
+        {
+            let link = dir.join("link");
+            std::os::unix::fs::symlink(&dir, &link).unwrap();
+            names.push(link.join("in.json"));
+        }
+        for out in names {
+            let err = check_not_an_input("--out", &out, &[&input]).unwrap_err();
+            assert!(err.to_string().contains("names the input"), "{err}");
+        }
+        // A new file beside it, even in a folder not yet made, is fine.
+        check_not_an_input("--out", &dir.join("out.json"), &[&input]).unwrap();
+        check_not_an_input("--out", &dir.join("new").join("in.json"), &[&input]).unwrap();
+        assert_eq!(set_files(&input), vec![input.clone()]);
+        assert_eq!(set_files(&dir), vec![input.clone()]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn writability_is_checked_up_front() {

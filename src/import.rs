@@ -185,11 +185,37 @@ pub fn write_set(
         .map(|n| n.to_string_lossy().into_owned())
         .filter(|n| !n.is_empty())
         .ok_or_else(|| Error::data(out, "--out must name a folder"))?;
-    if out.exists() && !force && !is_empty_dir(out) {
+    if crate::fsutil::resolved(&imported.source).starts_with(crate::fsutil::resolved(out)) {
         return Err(Error::data(
             out,
-            "already exists: choose another --out, or pass --force to replace it",
+            format!(
+                "is the dataset being imported ({}) or a folder that holds it, which writing \
+                 the set would remove: choose another --out",
+                imported.source.display()
+            ),
         ));
+    }
+    if out.exists() && !is_empty_dir(out) {
+        if !force {
+            return Err(Error::data(
+                out,
+                "already exists: choose another --out, or pass --force to replace it",
+            ));
+        }
+        // --force replaces an earlier import, never a folder or file of anything else.
+        if !out.is_dir() {
+            return Err(Error::data(
+                out,
+                "is a file: --force replaces only a set folder; choose another --out",
+            ));
+        }
+        if !out.join("manifest.json").is_file() {
+            return Err(Error::data(
+                out,
+                "holds no manifest.json, so it is not a set folder: --force replaces only a \
+                 set that an import wrote; choose another --out",
+            ));
+        }
     }
     if imported.episodes.len() < 2 {
         return Err(Error::data(
@@ -248,6 +274,12 @@ pub fn write_set(
             }
             finite
         });
+        // Checked here, so the message names the source and the episode, not the folder the
+        // set is first written to.
+        episode
+            .motion
+            .check()
+            .map_err(|m| Error::data(&imported.source, format!("episode `{}`: {m}", episode.id)))?;
         // Relative, so the set and its media can move together; the absolute path too, for a
         // set folder moved alone.
         for video in &mut episode.motion.videos {

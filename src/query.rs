@@ -245,7 +245,7 @@ pub fn random_query<R: Rng + ?Sized>(
         return Err(Error::param(
             "query size",
             format!(
-                "{query_size} is more than the {n} items of the set (--query-size {n} or fewer)"
+                "{query_size} is more than the {n} items of the set: a query's items are distinct"
             ),
         ));
     }

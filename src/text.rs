@@ -26,6 +26,27 @@ pub fn escape_control(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// [`escape_control`] for a whole block of output: line breaks and tabs stay as they are.
+pub fn escape_control_in_text(s: &str) -> Cow<'_, str> {
+    let keep = |c: char| c == '\n' || c == '\t';
+    if !s.chars().any(|c| c.is_control() && !keep(c)) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for (i, line) in s.split('\n').enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        for (j, part) in line.split('\t').enumerate() {
+            if j > 0 {
+                out.push('\t');
+            }
+            out.push_str(&escape_control(part));
+        }
+    }
+    Cow::Owned(out)
+}
+
 /// One visible, one-column stand-in for a control character (the Unicode "control pictures"
 /// ␛ ␇ ␍ … for C0 and DEL, `�` for C1), for a terminal cell that holds exactly one character.
 pub fn control_picture(c: char) -> Option<char> {
@@ -40,6 +61,18 @@ pub fn control_picture(c: char) -> Option<char> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_block_of_output_keeps_its_lines_and_tabs() {
+        assert_eq!(
+            escape_control_in_text("a\tb\nset \x1b[2Jx\r\n"),
+            "a\tb\nset \\x1b[2Jx\\x0d\n"
+        );
+        assert!(matches!(
+            escape_control_in_text("plain\n"),
+            Cow::Borrowed(_)
+        ));
+    }
 
     #[test]
     fn control_characters_are_written_out() {

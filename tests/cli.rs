@@ -31,6 +31,71 @@ fn small_csv(dir: &Path, n: usize) -> String {
     write(dir, "small.csv", &text)
 }
 
+#[test]
+fn outputs_never_replace_the_set_they_read() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = small_csv(dir.path(), 8);
+    let before = std::fs::read(&p).expect("read");
+    for args in [
+        vec![
+            "simulate",
+            "--dataset",
+            &p,
+            "--runs",
+            "1",
+            "--queries",
+            "1",
+            "--out",
+            &p,
+        ],
+        vec!["datasets", "export", &p, "--out", &p],
+    ] {
+        mixrank()
+            .args(&args)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains("names the input"));
+    }
+    assert_eq!(std::fs::read(&p).expect("read"), before);
+}
+
+#[test]
+fn control_characters_from_a_set_never_reach_the_terminal() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut text = String::from("id,sp\u{1b}[2Jeed,b\n");
+    for i in 0..8 {
+        text.push_str(&format!("t{i},{},{}\n", (i as f64 * 0.7).sin(), i % 3));
+    }
+    let p = write(dir.path(), "e\u{1b}]0;x\u{7}vil.csv", &text);
+    for args in [
+        vec!["datasets", "show", &p],
+        vec![
+            "simulate",
+            "--dataset",
+            &p,
+            "--runs",
+            "1",
+            "--queries",
+            "1",
+            "--query-size",
+            "3",
+        ],
+    ] {
+        let output = mixrank()
+            .args(&args)
+            .assert()
+            .success()
+            .get_output()
+            .clone();
+        let out = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            !out.contains('\u{1b}') && !out.contains('\u{7}'),
+            "{args:?}: {out:?}"
+        );
+        assert!(out.contains("\\x1b"), "{args:?}: {out:?}");
+    }
+}
+
 /// Runs `simulate` with a dataset argument and extra flags, expecting failure with `message`.
 fn simulate_fails(dataset: &str, extra: &[&str], message: &str) {
     let mut cmd = mixrank();
@@ -126,7 +191,7 @@ fn fewer_items_than_query_size() {
     simulate_fails(
         &p,
         &[],
-        "query size: 6 is more than the 4 items of the set (--query-size 4 or fewer)",
+        "query size: 6 is more than the 4 items of the set: a query's items are distinct",
     );
 }
 

@@ -561,7 +561,9 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         "{e}"
     );
 
-    // An existing --out is never overwritten without --force.
+    // An existing --out is never overwritten without --force, and --force replaces only an
+    // earlier set: never a folder of anything else, a file, the dataset being imported or a
+    // folder that holds it.
     let good = case("good", Spoil::default());
     let out = d.join("taken");
     std::fs::create_dir_all(&out).unwrap();
@@ -569,12 +571,64 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
     import("lerobot", &good, &out, &[])
         .failure()
         .stderr(predicates::str::contains("--force"));
+    import("lerobot", &good, &out, &["--force"])
+        .failure()
+        .stderr(predicates::str::contains("not a set folder"));
     assert_eq!(
         std::fs::read_to_string(out.join("keep.txt")).unwrap(),
         "mine"
     );
-    import("lerobot", &good, &out, &["--force"]).success();
-    assert!(!out.join("keep.txt").exists());
+    let file = d.join("notes.json");
+    std::fs::write(&file, "mine").unwrap();
+    import("lerobot", &good, &file, &["--force"])
+        .failure()
+        .stderr(predicates::str::contains("is a file"));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+    let listing = |p: &Path| {
+        let mut names: Vec<_> = walk(p).collect();
+        names.sort();
+        names
+    };
+    let before = listing(&good);
+    for out in [good.clone(), d.to_path_buf(), good.join("data")] {
+        let e = import("lerobot", &good, &out, &["--force"])
+            .failure()
+            .get_output()
+            .stderr
+            .clone();
+        let e = String::from_utf8_lossy(&e);
+        assert!(
+            e.contains("the dataset being imported") || e.contains("not a set folder"),
+            "{}: {e}",
+            out.display()
+        );
+    }
+    assert_eq!(listing(&good), before, "the source was changed");
+    let set = d.join("set");
+    import("lerobot", &good, &set, &[]).success();
+    std::fs::write(set.join("old.txt"), "from before").unwrap();
+    import("lerobot", &good, &set, &["--force"]).success();
+    assert!(
+        !set.join("old.txt").exists(),
+        "--force did not replace the set"
+    );
+}
+
+/// Every file under `dir`, recursively.
+fn walk(dir: &Path) -> impl Iterator<Item = PathBuf> {
+    let mut files = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    files.into_iter()
 }
 
 /// h5py's boolean type: an enum over int8.
@@ -828,6 +882,27 @@ fn features_are_recomputed_from_an_edited_spec() {
         .success();
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.starts_with("id,reach,time to grip\n0,"), "{text}");
+    // The table never goes over one of the set's own files, nor into a file of another kind.
+    let motion_before = std::fs::read(set_dir.join("motion.json.gz")).unwrap();
+    for (out, message) in [
+        (set_dir.join("motion.json.gz"), "TABLE.json or TABLE.csv"),
+        (set_dir.join("trajectories.json"), "names the input"),
+        (dir.path().join("table.txt"), "TABLE.json or TABLE.csv"),
+    ] {
+        mixrank()
+            .args(["features", "--dataset"])
+            .arg(&set_dir)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .failure()
+            .stderr(predicates::str::contains(message));
+    }
+    assert_eq!(
+        std::fs::read(set_dir.join("motion.json.gz")).unwrap(),
+        motion_before
+    );
+    dataset::load(&set_dir.to_string_lossy()).expect("the set still loads");
 
     // Recomputing with a spec written to `name`.
     let with_spec = |name: &str, spec: &str| {

@@ -11,6 +11,7 @@ use mixrank::dataset;
 use mixrank::model::Answer;
 use mixrank::session::{QueryRecord, SessionEngines, SessionStore};
 use predicates::prelude::*;
+use serde_json::json;
 
 /// Answers `n` queries of `store` with a fixed simulated expert, recording each durably.
 fn answer(store: &mut SessionStore, n: usize) {
@@ -311,6 +312,55 @@ fn export_writes_the_model() {
         Some(100)
     );
     assert_eq!(v["queries"].as_array().map(Vec::len), Some(4));
+}
+
+#[test]
+fn an_output_naming_the_session_is_refused_and_the_session_kept() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 4);
+    answer(&mut store, 2);
+    let path = store.path().to_path_buf();
+    let before = std::fs::read(&path).expect("read");
+    // The same file by another name.
+    let other_name = dir.path().join(".").join("s.json");
+    mixrank()
+        .args(["export", "--session"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&other_name)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("names the input"));
+    mixrank()
+        .args(["fit", "--sessions"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&path)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("names the input"));
+    assert_eq!(std::fs::read(&path).expect("read"), before);
+
+    // Fields a session cannot hold are named the way the file spells them.
+    for (field, value, message) in [
+        ("seconds", json!(-3.0), "queries[0]: seconds is -3"),
+        (
+            "role",
+            json!("eval"),
+            "queries[0]: role is \"eval\", expected \"learn\"",
+        ),
+    ] {
+        let mut v: serde_json::Value = serde_json::from_slice(&before).expect("json");
+        v["queries"][0][field] = value;
+        let bad = dir.path().join(format!("bad-{field}.json"));
+        std::fs::write(&bad, serde_json::to_vec(&v).expect("json")).expect("write");
+        mixrank()
+            .args(["export", "--session"])
+            .arg(&bad)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(message));
+    }
 }
 
 #[test]

@@ -15,7 +15,7 @@ use ratatui::Terminal;
 use crate::cli::{AnnotateArgs, ExportArgs, Modes, ReportArgs};
 use mixrank::dataset::{self, Dataset};
 use mixrank::engine::EngineConfig;
-use mixrank::fsutil::{check_writable_file, write_atomic};
+use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
 use mixrank::query::Method;
 use mixrank::session::{
     self, default_session_path, load_dataset_for, report, Role, SessionConfig, SessionEngines,
@@ -336,6 +336,7 @@ fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
 pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
     if let Some(out) = &args.out {
         check_writable_file(out)?;
+        check_not_an_input("--out", out, &[&args.session])?;
     }
     let (store, set) = read_checked(&args.session)?;
     let value = session::export_json(&store, set)?;
@@ -357,6 +358,7 @@ pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
 pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
     if let Some(plot) = &args.plot {
         check_writable_file(plot)?;
+        check_not_an_input("--plot", plot, &[&args.session])?;
     }
     let (mut store, set) = read_checked(&args.session)?;
     let file = store.file().clone();

@@ -191,10 +191,13 @@ impl Answer {
     pub fn check_ties(&self) -> std::result::Result<(), String> {
         for (i, &p) in self.ties.iter().enumerate() {
             if p == 0 || p >= self.ranking.len() {
-                return Err(format!(
-                    "tie position {p} is not a ranked place after the first (1..{})",
-                    self.ranking.len()
-                ));
+                return Err(match self.ranking.len() {
+                    0 | 1 => format!("tie position {p}: a ranking of fewer than two has no ties"),
+                    n => format!(
+                        "tie position {p} is not a ranked place after the first (1 to {})",
+                        n - 1
+                    ),
+                });
             }
             if self.ties[..i].contains(&p) {
                 return Err(format!("tie position {p} is listed twice"));

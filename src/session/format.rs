@@ -235,13 +235,22 @@ impl SessionFile {
             }
             let expected_role = schedule.as_ref().map_or(Role::Learn, |s| s[i]);
             if q.role != expected_role {
+                // As the file spells them.
+                let name = |r: Role| serde_json::to_string(&r).unwrap_or_default();
                 return Err(at(format!(
-                    "role is {:?}, expected {:?} for this session",
-                    q.role, expected_role
+                    "role is {}, expected {} for this session",
+                    name(q.role),
+                    name(expected_role)
                 )));
             }
             if q.items.len() != k {
                 return Err(at(format!("{} items, expected K = {k}", q.items.len())));
+            }
+            if !(q.seconds >= 0.0 && q.seconds.is_finite()) {
+                return Err(at(format!(
+                    "seconds is {}: the time taken to answer is never negative",
+                    q.seconds
+                )));
             }
             if let Some(bad) = q.items.iter().find(|id| dataset.index_of(id).is_none()) {
                 return Err(at(format!("item `{bad}` is not in set `{}`", dataset.name)));
