@@ -1164,16 +1164,26 @@ pub fn describe(set: &Dataset) -> String {
             let _ = writeln!(s, "  {:>4.0}%  {}", i.probability * 100.0, i.text);
         }
     }
+    // The name column fits the longest name (imported names such as
+    // `observation.state.shoulder.final` run long), so the numbers stay in line.
+    let width = set
+        .feature_names
+        .iter()
+        .map(|n| mixrank::text::escape_control(n).chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(26);
     let _ = writeln!(
         s,
-        "\n{:<26} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "\n{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",
         "feature", "mean", "std", "min", "median", "max"
     );
     for (f, name) in set.feature_names.iter().enumerate() {
         let col: Vec<f64> = set.trajectories.iter().map(|t| t.features[f]).collect();
+        let name = mixrank::text::escape_control(name);
         let _ = writeln!(
             s,
-            "{:<26} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4}",
+            "{:<width$} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4}",
             name,
             mean(&col),
             std_dev(&col),

@@ -561,6 +561,20 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         "{e}"
     );
 
+    // An episode listed twice in the v2.x episode table is named as such.
+    let twice = d.join("twice");
+    lerobot_v21(&twice);
+    let table = twice.join("meta/episodes.jsonl");
+    let mut lines = std::fs::read_to_string(&table).unwrap();
+    let second = lines.lines().nth(1).unwrap().to_string();
+    lines.push_str(&format!("{second}\n"));
+    std::fs::write(&table, lines).unwrap();
+    let e = import_fails("lerobot", &twice, d, &[]);
+    assert!(
+        e.contains("episodes.jsonl") && e.contains("episode 1 is listed twice"),
+        "{e}"
+    );
+
     // An existing --out is never overwritten without --force, and --force replaces only an
     // earlier set: never a folder of anything else, a file, the dataset being imported or a
     // folder that holds it.

@@ -260,7 +260,8 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         instructions,
         generator: json!({
             "generator": "mixrank import lerobot",
-            "source": dir.to_string_lossy(),
+            // Absolute, so the manifest says where the data came from wherever it is read.
+            "source": crate::fsutil::resolved(dir).to_string_lossy(),
             "codebase_version": version,
             "fps": fps,
             "robot_type": info["robot_type"],
@@ -607,6 +608,15 @@ fn episodes_v3(dir: &Path, video_keys: &[String]) -> Result<Vec<EpisodeMeta>> {
         }
     }
     out.sort_by_key(|m| m.index);
+    if let Some(w) = out.windows(2).find(|w| w[0].index == w[1].index) {
+        return Err(Error::data(
+            &meta_dir,
+            format!(
+                "episode {} is listed twice in the episode metadata",
+                w[0].index
+            ),
+        ));
+    }
     Ok(out)
 }
 
@@ -647,6 +657,12 @@ fn episodes_v2(dir: &Path) -> Result<Vec<EpisodeMeta>> {
         let index = v["episode_index"]
             .as_u64()
             .ok_or_else(|| Error::data(&path, format!("line {}: no episode_index", line_no + 1)))?;
+        if out.iter().any(|m: &EpisodeMeta| m.index == index) {
+            return Err(Error::data(
+                &path,
+                format!("line {}: episode {index} is listed twice", line_no + 1),
+            ));
+        }
         let tasks = v["tasks"]
             .as_array()
             .map(|a| {

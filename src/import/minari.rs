@@ -211,7 +211,7 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
         instructions: Vec::new(),
         generator: json!({
             "generator": "mixrank import minari",
-            "source": hdf5.to_string_lossy(),
+            "source": crate::fsutil::resolved(&hdf5).to_string_lossy(),
             "dataset_id": id,
             "minari_version": meta["minari_version"],
             "fps": fps,
