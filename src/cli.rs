@@ -427,15 +427,18 @@ pub struct GenerateArgs {
     /// Seed (the Fetch grid is deterministic and ignores it).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output folder (default: the bundled `trajectories/<name>`).
+    /// Output folder (default: the bundled `trajectories/<name>`, regenerated in place).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace an existing set at --out (never a file or a folder of anything else).
+    #[arg(long)]
+    pub force: bool,
     /// LunarLander only: instead of generating, run the fidelity check of the ported heuristic
     /// controller and print one JSON line.
     #[arg(long)]
     pub check: bool,
     /// Episodes of the fidelity check.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, requires = "check")]
     pub episodes: usize,
 }
 

@@ -22,7 +22,7 @@ use mixrank::experiment::shard::ShardSource;
 use mixrank::experiment::stats::{mean, quantile, std_dev};
 use mixrank::experiment::{simulate_shard, Arm, Shard, SimConfig, SimResults};
 use mixrank::fsutil::{
-    check_not_an_input, check_writable_file, check_writable_folder, write_atomic,
+    check_not_an_input, check_writable_file, check_writable_folder, folder_of, write_atomic,
 };
 use mixrank::model::Prior;
 use mixrank::query::Method;
@@ -305,42 +305,72 @@ fn merge_command(args: MergeArgs) -> Result<()> {
         .collect();
     names.sort();
     names.dedup();
-    for name in &names {
-        let out = if names.len() == 1 {
-            args.out.clone()
-        } else {
-            args.out.join(name)
-        };
-        check_writable_folder(&out)?;
-        let parts: Vec<_> = experiments
-            .iter()
-            .filter(|(_, p)| &p.experiment == name)
-            .cloned()
-            .collect();
-        let written = paper::Experiment::merge(parts, &out)?;
-        out!("{}", written.summary);
-        eprintln!(
-            "{name}: merged; wrote {}",
-            written
-                .files
+    // Every experiment is merged into a staging folder beside OUT first, so a part missing
+    // from any of them leaves OUT untouched (not half merged, nor created empty).
+    check_writable_folder(folder_of(&args.out))?;
+    let staging = folder_of(&args.out).join(format!(
+        ".{}.merging-{}",
+        args.out
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into()),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&staging);
+    let staged = (|| -> Result<Vec<(String, mixrank::experiment::paper::Written)>> {
+        let mut staged = Vec::new();
+        for name in &names {
+            let out = if names.len() == 1 {
+                staging.clone()
+            } else {
+                staging.join(name)
+            };
+            check_writable_folder(&out)?;
+            let parts: Vec<_> = experiments
                 .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+                .filter(|(_, p)| &p.experiment == name)
+                .cloned()
+                .collect();
+            let written = paper::Experiment::merge(parts, &out)
+                .with_context(|| format!("experiment {name}: nothing was written"))?;
+            staged.push((name.clone(), written));
+        }
+        Ok(staged)
+    })();
+    let staged = match staged {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+    };
+    for (name, written) in staged {
+        let mut files = Vec::new();
+        for file in &written.files {
+            let relative = file.strip_prefix(&staging).unwrap_or(file);
+            let target = args.out.join(relative);
+            check_writable_folder(folder_of(&target))?;
+            std::fs::rename(file, &target).with_context(|| {
+                format!("cannot move {} to {}", file.display(), target.display())
+            })?;
+            files.push(target.display().to_string());
+        }
+        out!("{}", written.summary);
+        eprintln!("{name}: merged; wrote {}", files.join(", "));
     }
+    let _ = std::fs::remove_dir_all(&staging);
     Ok(())
 }
 
 fn bench_command(args: BenchArgs) -> Result<()> {
-    let name = args.dataset.clone().unwrap_or_else(|| {
-        if dataset::bundled_names().iter().any(|n| n == "lunar_lander") {
-            "lunar_lander".into()
-        } else {
-            "synthetic".into()
+    let set = match &args.dataset {
+        Some(name) => dataset::load(name)?,
+        // The default is the bundled set, whatever the working directory holds.
+        None if dataset::bundled_names().iter().any(|n| n == "lunar_lander") => {
+            dataset::load_bundled("lunar_lander")?
         }
-    });
-    let set = dataset::load(&name)?;
+        None => dataset::load_bundled("synthetic")?,
+    };
     let mut engine = EngineConfig {
         query_size: args.query_size,
         ..args.modes.engine_config(&args.auto)
@@ -580,7 +610,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
                 "features"
             );
             for name in names {
-                let set = dataset::load(&name)?;
+                let set = dataset::load_bundled(&name)?;
                 let first_line = set.description.lines().next().unwrap_or("");
                 out!(
                     "{:<14} {:>6} {:>9}  {}",
@@ -598,6 +628,15 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
             Ok(())
         }
         Some(DatasetsAction::Export { name, out }) => {
+            if let Some(path) = out
+                .as_ref()
+                .filter(|p| !p.extension().is_some_and(|e| e == "json"))
+            {
+                bail!(
+                    "{}: --out writes the single-file JSON set format; name a file ending in .json",
+                    path.display()
+                );
+            }
             let set = dataset::load(&name)?;
             if let Some(path) = &out {
                 refuse_writing_over_the_set("--out", path, &set)?;
@@ -730,13 +769,21 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
     }
     let started = std::time::Instant::now();
     let generated = dataset::bundle::generate(&args.name, args.seed)?;
-    let dir = args
-        .out
-        .unwrap_or_else(|| dataset::bundled_dir().join(&args.name));
-    dataset::bundle::write(&dir, &generated)?;
-    // Read it back through the one loader, so what was written is known to load.
+    let dir = match args.out {
+        Some(out) => {
+            mixrank::fsutil::check_replaceable_set(&out, args.force)?;
+            out
+        }
+        None => dataset::bundled_dir().join(&args.name),
+    };
+    // Read back through the one loader before it replaces anything, so what was written is
+    // known to load.
+    mixrank::fsutil::replace_folder(&dir, |tmp| {
+        dataset::bundle::write(tmp, &generated)?;
+        dataset::load_path(tmp)?.motion()?;
+        Ok(())
+    })?;
     let set = dataset::load_path(&dir)?;
-    set.motion()?;
     eprintln!(
         "wrote {} ({} trajectories) in {:.1} s",
         dir.display(),

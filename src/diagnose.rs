@@ -137,7 +137,7 @@ impl BlindDirection {
 /// Everything `diagnose` reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostics {
-    /// Answers the learner has.
+    /// Rankings the learner has (skipped queries left out).
     pub answers: usize,
     /// Chains (posterior samples).
     pub chains: usize,
@@ -166,10 +166,16 @@ pub fn diagnose<R: Rng + ?Sized>(
     config: &DiagnoseConfig,
     rng: &mut R,
 ) -> Result<Diagnostics> {
-    if engine.answers().is_empty() {
+    // Skipped queries teach nothing, so they are not counted.
+    let rankings = engine
+        .answers()
+        .iter()
+        .filter(|a| !a.ranking.is_empty())
+        .count();
+    if rankings == 0 {
         return Err(Error::param(
             "answers",
-            "diagnostics need at least one answer",
+            "diagnostics need at least one ranking (skipped queries teach nothing)",
         ));
     }
     if engine.config().auto_modes.is_some() {
@@ -255,7 +261,7 @@ pub fn diagnose<R: Rng + ?Sized>(
             .collect()
     };
     Ok(Diagnostics {
-        answers: engine.answers().len(),
+        answers: rankings,
         chains: c.mh.chains,
         steps: c.mh.steps,
         worst_split_rhat: parameters

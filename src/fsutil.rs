@@ -60,7 +60,7 @@ pub fn remove_stray_temporaries(path: &Path) -> Vec<std::path::PathBuf> {
 }
 
 /// The folder a file `path` goes into (`.` for a bare name).
-fn folder_of(path: &Path) -> &Path {
+pub fn folder_of(path: &Path) -> &Path {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -121,6 +121,67 @@ pub fn check_not_an_input(flag: &str, out: &Path, inputs: &[&Path]) -> Result<()
         )),
         None => Ok(()),
     }
+}
+
+/// Checks that the set folder `out` may be written: absent or empty, or, with `force`, an
+/// earlier set (a folder with a `manifest.json`) that it replaces; never a plain file or a
+/// folder of anything else.
+pub fn check_replaceable_set(out: &Path, force: bool) -> Result<()> {
+    let empty = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
+    if !out.exists() || empty {
+        return Ok(());
+    }
+    if !force {
+        return Err(Error::data(
+            out,
+            "already exists: choose another --out, or pass --force to replace it",
+        ));
+    }
+    if !out.is_dir() {
+        return Err(Error::data(
+            out,
+            "is a file: --force replaces only a set folder; choose another --out",
+        ));
+    }
+    if !out.join("manifest.json").is_file() {
+        return Err(Error::data(
+            out,
+            "holds no manifest.json, so it is not a set folder: --force replaces only a set \
+             that mixrank wrote; choose another --out",
+        ));
+    }
+    Ok(())
+}
+
+/// Writes the folder `out` whole: `write` fills a new folder beside it, which then replaces
+/// `out` (moved aside, then removed), so `out` never mixes old and new files and a failed
+/// `write` leaves it as it was.
+pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let parent = folder_of(out);
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| Error::data(out, "must name a folder"))?;
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "cannot create", e))?;
+    let tmp = parent.join(format!(".{name}.new-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let result = (|| {
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
+        write(&tmp)?;
+        if out.exists() {
+            let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
+            std::fs::rename(out, &old).map_err(|e| Error::io(out, "cannot move aside", e))?;
+            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
 }
 
 /// The files a set is read from: the file itself, or every file in its folder.

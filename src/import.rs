@@ -195,28 +195,7 @@ pub fn write_set(
             ),
         ));
     }
-    if out.exists() && !is_empty_dir(out) {
-        if !force {
-            return Err(Error::data(
-                out,
-                "already exists: choose another --out, or pass --force to replace it",
-            ));
-        }
-        // --force replaces an earlier import, never a folder or file of anything else.
-        if !out.is_dir() {
-            return Err(Error::data(
-                out,
-                "is a file: --force replaces only a set folder; choose another --out",
-            ));
-        }
-        if !out.join("manifest.json").is_file() {
-            return Err(Error::data(
-                out,
-                "holds no manifest.json, so it is not a set folder: --force replaces only a \
-                 set that an import wrote; choose another --out",
-            ));
-        }
-    }
+    crate::fsutil::check_replaceable_set(out, force)?;
     if imported.episodes.len() < 2 {
         return Err(Error::data(
             &imported.source,
@@ -349,30 +328,15 @@ pub fn write_set(
         spec: None,
     };
 
-    // Write beside `out`, check by loading it back, then rename into place.
-    let tmp = parent.join(format!(".{name}.import-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let result = (|| {
-        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
-        let settled = spec.settle_into(&spec_dir, &tmp)?;
+    // Written beside `out`, checked by loading it back, then moved into place.
+    crate::fsutil::replace_folder(out, |tmp| {
+        let settled = spec.settle_into(&spec_dir, tmp)?;
         crate::fsutil::write_atomic(&tmp.join(SPEC_FILE), settled.to_toml()?.as_bytes())?;
-        bundle::write(&tmp, &generated)?;
-        let back = crate::dataset::load_path(&tmp)?;
+        bundle::write(tmp, &generated)?;
+        let back = crate::dataset::load_path(tmp)?;
         back.motion()?;
-        if out.exists() {
-            let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
-            std::fs::rename(out, &old).map_err(|e| Error::io(out, "cannot move aside", e))?;
-            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
-            let _ = std::fs::remove_dir_all(&old);
-        } else {
-            std::fs::rename(&tmp, out).map_err(|e| Error::io(out, "cannot write", e))?;
-        }
         Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    result?;
+    })?;
     Ok(ImportSummary {
         out: out.to_path_buf(),
         trajectories: generated.dataset.trajectories.len(),
@@ -397,10 +361,6 @@ fn lenient_non_finite(imported: &Imported) -> Vec<String> {
         }
     }
     out
-}
-
-fn is_empty_dir(p: &Path) -> bool {
-    std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none())
 }
 
 /// `target` relative to the folder `base` (both absolute, `target` already resolved), so a set

@@ -35,28 +35,99 @@ fn small_csv(dir: &Path, n: usize) -> String {
 fn outputs_never_replace_the_set_they_read() {
     let dir = tempfile::tempdir().expect("tempdir");
     let p = small_csv(dir.path(), 8);
-    let before = std::fs::read(&p).expect("read");
+    let json = dir.path().join("small.json").to_string_lossy().into_owned();
+    mixrank()
+        .args(["datasets", "export", &p, "--out", &json])
+        .assert()
+        .success();
+    let before = (std::fs::read(&p).unwrap(), std::fs::read(&json).unwrap());
+    let simulate = [
+        "simulate",
+        "--dataset",
+        &p,
+        "--runs",
+        "1",
+        "--queries",
+        "1",
+        "--out",
+        &p,
+    ];
     for args in [
-        vec![
-            "simulate",
-            "--dataset",
-            &p,
-            "--runs",
-            "1",
-            "--queries",
-            "1",
-            "--out",
-            &p,
-        ],
-        vec!["datasets", "export", &p, "--out", &p],
+        &simulate[..],
+        &["datasets", "export", &json, "--out", &json],
     ] {
         mixrank()
-            .args(&args)
+            .args(args)
             .assert()
             .failure()
             .stderr(predicate::str::contains("names the input"));
     }
-    assert_eq!(std::fs::read(&p).expect("read"), before);
+    // The single-file set format is JSON: a CSV name would hold JSON nothing reads as CSV.
+    mixrank()
+        .args(["datasets", "export", &json, "--out"])
+        .arg(dir.path().join("copy.csv"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("ending in .json"));
+    let after = (std::fs::read(&p).unwrap(), std::fs::read(&json).unwrap());
+    assert_eq!(after, before);
+}
+
+#[test]
+fn generate_replaces_only_an_earlier_set() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("mine");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let generate = |force: bool| {
+        let mut cmd = mixrank();
+        cmd.args(["generate", "synthetic", "--out"]).arg(&out);
+        if force {
+            cmd.arg("--force");
+        }
+        cmd.assert()
+    };
+    generate(false)
+        .failure()
+        .stderr(predicate::str::contains("already exists"));
+    generate(true)
+        .failure()
+        .stderr(predicate::str::contains("not a set folder"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    std::fs::remove_file(out.join("notes.txt")).unwrap();
+    generate(false).success();
+    // A file left in the set is gone after --force: the folder is replaced whole.
+    std::fs::write(out.join("stale.json.gz"), "old").unwrap();
+    generate(true).success();
+    assert!(!out.join("stale.json.gz").exists());
+    mixrank::dataset::load_path(&out).expect("the set loads");
+}
+
+#[test]
+fn names_mixrank_chooses_mean_the_bundled_sets_whatever_is_here() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for name in ["lunar_lander", "fetch", "reach"] {
+        std::fs::write(dir.path().join(name), "not a set").unwrap();
+    }
+    mixrank()
+        .current_dir(dir.path())
+        .arg("datasets")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("lunar_lander"))
+        .stdout(predicate::str::contains("reach"));
+    // A name the user types is still refused as ambiguous.
+    mixrank()
+        .current_dir(dir.path())
+        .args(["datasets", "show", "fetch"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "names both this and the bundled set",
+        ));
 }
 
 #[test]

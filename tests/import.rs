@@ -456,7 +456,7 @@ fn import_fails(format: &str, src: &Path, dir: &Path, extra: &[&str]) -> String 
     let leftovers: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .flatten()
-        .filter(|e| e.file_name().to_string_lossy().contains(".import-"))
+        .filter(|e| e.file_name().to_string_lossy().contains(".new-"))
         .collect();
     assert!(
         leftovers.is_empty(),

@@ -287,6 +287,26 @@ fn experiment_merges_exactly(name: &str, flags: &[&str]) {
         parts.push(out.join(format!("part-{i}-of-2.json")));
     }
     let merged = dir.path().join("merged");
+    // With a part missing, nothing is written: not a partial merge, not even an empty folder.
+    mixrank()
+        .arg("merge")
+        .arg(&merged)
+        .arg(&parts[0])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(format!("experiment {name}")))
+        .stderr(predicate::str::contains("missing"));
+    assert!(
+        !merged.exists(),
+        "a failed merge created {}",
+        merged.display()
+    );
+    let leftovers = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".merging-"))
+        .count();
+    assert_eq!(leftovers, 0, "a failed merge left its staging folder");
     mixrank()
         .arg("merge")
         .arg(&merged)

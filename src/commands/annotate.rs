@@ -42,11 +42,14 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         let store = SessionStore::open(path, &set)?;
         return Ok((store, Arc::new(set)));
     }
-    let spec = args
-        .dataset
-        .clone()
-        .unwrap_or_else(|| "lunar_lander".into());
-    let set = dataset::load(&spec)?;
+    let (spec, set) = match &args.dataset {
+        Some(spec) => (spec.clone(), dataset::load(spec)?),
+        // The default is the bundled set, whatever the working directory holds.
+        None => (
+            "lunar_lander".to_string(),
+            dataset::load_bundled("lunar_lander")?,
+        ),
+    };
     let mut engine = EngineConfig {
         query_size: args.query_size.unwrap_or(6),
         ..args
@@ -357,6 +360,15 @@ pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
 
 pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
     if let Some(plot) = &args.plot {
+        if !plot
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            bail!(
+                "{}: --plot draws a PNG image; name a file ending in .png",
+                plot.display()
+            );
+        }
         check_writable_file(plot)?;
         check_not_an_input("--plot", plot, &[&args.session])?;
     }

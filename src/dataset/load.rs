@@ -60,6 +60,17 @@ pub fn load(spec: &str) -> Result<Dataset> {
     Err(Error::UnknownDataset(spec.to_string()))
 }
 
+/// Loads the bundled set `name` whatever is in the working directory: for the names mixrank
+/// itself chooses (defaults, the listing, the experiments' sets, a session's stored bundled
+/// name), which never mean a user's file of that name.
+pub fn load_bundled(name: &str) -> Result<Dataset> {
+    match bundled_set_named(name) {
+        Some(dir) => load_dir(&dir),
+        None if name == "synthetic" => Ok(synthetic::generate(synthetic::DEFAULT_SEED)),
+        None => Err(Error::UnknownDataset(name.to_string())),
+    }
+}
+
 /// The folder of the bundled set that `spec` names (a bare name, no path separator), if any.
 /// A name that is also a file or folder here, other than that bundled folder, is refused:
 /// a user's own `reach/` must never silently give way to the bundled `reach`.

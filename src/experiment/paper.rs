@@ -366,7 +366,7 @@ impl Setup<'_> {
         true_modes: usize,
         eval_queries: usize,
     ) -> Result<(Arc<Dataset>, Arc<Features>, SimConfig)> {
-        let set = dataset::load(set)?;
+        let set = dataset::load_bundled(set)?;
         let features = Arc::new(set.features(&set.standardizer()));
         let config = SimConfig {
             dataset: set.name.clone(),
@@ -595,7 +595,7 @@ fn unimodal_baseline_report(
 ) -> Result<()> {
     let mut table = String::from("| set | source | baseline LL | mixture MAP LL | p (paired t) |\n| --- | --- | --- | --- | --- |\n");
     for (set, results) in &c.simulations {
-        let loaded = dataset::load(set)?;
+        let loaded = dataset::load_bundled(set)?;
         let features = loaded.features(&loaded.standardizer());
         let (baseline, mixture) = simulated_baseline(&features, results)?;
         let p = paired_t_test(&mixture, &baseline).map_or(f64::NAN, |t| t.p);

@@ -10,6 +10,14 @@ use crate::Result;
 /// The result as a text table: one row per number of queries, one column per method.
 pub fn table(result: &StudyResult) -> String {
     let mut s = String::new();
+    if result.eval_queries == 0 {
+        // The mean over no rankings would print as 0, the best possible score.
+        let _ = writeln!(
+            s,
+            "no evaluation ranking to score the learners on: every evaluation query was skipped"
+        );
+        return s;
+    }
     let _ = writeln!(
         s,
         "ln-likelihood of {} evaluation rankings, mean of ln E_post P(x|Q,θ) (higher is better)",
@@ -45,6 +53,13 @@ pub fn table(result: &StudyResult) -> String {
 
 /// Writes the curves (one line per method) as a PNG.
 pub fn plot(result: &StudyResult, path: &Path) -> Result<()> {
+    if result.eval_queries == 0 {
+        return Err(crate::Error::data(
+            path,
+            "not drawn: every evaluation query of the study was skipped, so there is nothing \
+             to score",
+        ));
+    }
     let series: Vec<Series> = result
         .curves
         .iter()
@@ -65,4 +80,33 @@ pub fn plot(result: &StudyResult, path: &Path) -> Result<()> {
         "log-likelihood",
         &series,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::query::Method;
+    use crate::session::protocol::StudyCurve;
+
+    #[test]
+    fn a_study_with_no_evaluation_ranking_scores_nothing() {
+        // What the learners compute when every evaluation query was skipped: means over none.
+        let result = StudyResult {
+            eval_queries: 0,
+            samples: 100,
+            curves: vec![StudyCurve {
+                method: Method::InfoGain,
+                ln_likelihood: vec![0.0; 15],
+            }],
+        };
+        let text = table(&result);
+        assert!(
+            text.contains("every evaluation query was skipped"),
+            "{text}"
+        );
+        assert!(!text.contains("0.0000"), "{text}");
+        let path = std::env::temp_dir().join(format!("mixrank-no-eval-{}.png", std::process::id()));
+        assert!(plot(&result, &path).is_err());
+        assert!(!path.exists());
+    }
 }

@@ -31,7 +31,15 @@ pub fn default_session_path(dir: &Path) -> PathBuf {
 
 /// The set a stored session refers to: `spec` when given, else the stored source.
 pub fn load_dataset_for(file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
-    dataset::load(spec.unwrap_or(&file.dataset.source))
+    match spec {
+        Some(spec) => dataset::load(spec),
+        // A bare stored name is a bundled set (others are stored as absolute paths), never a
+        // file of that name where the session is resumed.
+        None if dataset::bundled_set_named(&file.dataset.source).is_some() => {
+            dataset::load_bundled(&file.dataset.source)
+        }
+        None => dataset::load(&file.dataset.source),
+    }
 }
 
 impl SessionStore {

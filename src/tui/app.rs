@@ -107,8 +107,10 @@ pub struct App {
     pub latency_ms: Option<f64>,
     /// The worker's own compute time of the last step, ms.
     pub compute_ms: Option<f64>,
-    /// Answers so far.
+    /// Answers so far (skipped queries included).
     pub answers: usize,
+    /// Of those, queries skipped as "can't tell".
+    pub skipped: usize,
     /// Estimated information of each query asked so far (0 where none was estimated).
     pub information: Vec<f64>,
     /// The latest MAP estimate.
@@ -161,6 +163,12 @@ impl App {
         };
         let mut app = App::new(info, learner.dataset().clone(), learner.features().clone());
         app.answers = store.file().queries.len();
+        app.skipped = store
+            .file()
+            .queries
+            .iter()
+            .filter(|q| q.ranking.is_empty())
+            .count();
         app.information = store
             .file()
             .queries
@@ -192,6 +200,7 @@ impl App {
             latency_ms: None,
             compute_ms: None,
             answers: 0,
+            skipped: 0,
             information: Vec::new(),
             map: None,
             modes_in_use: None,
@@ -496,6 +505,9 @@ impl App {
         }
         self.answers += 1;
         let (picked, rows) = (self.picks.len(), self.rows_of_last);
+        if picked == 0 {
+            self.skipped += 1;
+        }
         self.picks.clear();
         self.ties.clear();
         self.tie_next = false;

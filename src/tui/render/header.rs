@@ -30,7 +30,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         }
     };
     let dataset = crate::text::escape_control(&app.info.dataset).into_owned();
-    let answers = format!("{} answers", app.answers);
+    // A skip teaches nothing, so it is not counted as an answer.
+    let answers = match app.skipped {
+        0 => format!("{} answers", app.answers),
+        s => format!("{} answers, {s} skipped", app.answers - s),
+    };
     let sep = Span::styled(" · ", DIM);
     // Everything but the session path, which is cut to the room left (and left out below 4).
     let fixed = [" mixrank ", &dataset, &query, &method, &answers]
