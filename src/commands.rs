@@ -630,7 +630,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         Some(DatasetsAction::Export { name, out }) => {
             if let Some(path) = out
                 .as_ref()
-                .filter(|p| !p.extension().is_some_and(|e| e == "json"))
+                .filter(|p| p.extension().is_none_or(|e| e != "json"))
             {
                 bail!(
                     "{}: --out writes the single-file JSON set format; name a file ending in .json",

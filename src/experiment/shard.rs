@@ -75,7 +75,10 @@ impl Shard {
         };
         if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
             let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+            let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+            if step == 0 {
+                return Err("SLURM_ARRAY_TASK_STEP=0: a job array's step is at least 1".into());
+            }
             let count = match (number("SLURM_ARRAY_TASK_COUNT")?, shards) {
                 (Some(c), Some(s)) if c != s => {
                     return Err(format!(
@@ -94,6 +97,13 @@ impl Shard {
             let offset = id.checked_sub(min).ok_or_else(|| {
                 format!("SLURM_ARRAY_TASK_ID={id} is below SLURM_ARRAY_TASK_MIN={min}")
             })?;
+            if offset % step != 0 {
+                // Such a task is not one of the array's: taking it as a neighbour's shard
+                // would run that shard twice.
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_ID={id} is not MIN {min} plus a multiple of STEP {step}"
+                ));
+            }
             let shard = Shard::new(offset / step, count).map_err(|e| {
                 format!(
                     "from SLURM_ARRAY_TASK_ID={id} (MIN {min}, STEP {step}) and \
@@ -199,6 +209,17 @@ mod tests {
         assert!(Shard::from_env(None, &k8s)
             .unwrap_err()
             .contains("--shards"));
+        for (id, step) in [("9", "4"), ("8", "0")] {
+            let off = env(&[
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_STEP", step),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ]);
+            assert!(
+                Shard::from_env(None, off).unwrap_err().contains("STEP"),
+                "id {id}, step {step}"
+            );
+        }
         assert_eq!(Shard::from_env(None, env(&[])), Ok(None));
         assert!(Shard::from_env(Some(2), env(&[])).is_err());
         let bad = env(&[

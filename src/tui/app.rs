@@ -428,6 +428,10 @@ impl App {
         if self.complete() {
             return;
         }
+        if k == 0 {
+            self.status = Some("no query to rank".into());
+            return;
+        }
         if n >= k {
             self.status = Some(format!("no row {} (the rows are 1-{k})", n + 1));
             return;
