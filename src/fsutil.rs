@@ -1,4 +1,5 @@
-//! File writes that never leave a half-written file behind.
+//! File writes that never leave a half-written file behind, and the checks that keep an output
+//! from replacing what a command reads.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
