@@ -269,3 +269,19 @@ fn a_terminal_too_small_takes_no_picks() {
         assert_eq!(app.picks, expected, "{w}×{h}");
     }
 }
+
+/// A skip teaches nothing, so the header does not count it as an answer; a resume counts the
+/// same from the file.
+#[test]
+fn skips_are_counted_apart_from_answers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "s.json", false, 11);
+    let (app, terminal, _) = run_script(&mut store, 100, 30, keys("x123456\n"), Drive::Sync);
+    assert_eq!((app.answers, app.skipped), (2, 1));
+    let header: String = (0..100)
+        .map(|x| terminal.backend().buffer()[(x, 0)].symbol().to_string())
+        .collect();
+    assert!(header.contains("1 answer, 1 skipped"), "{header}");
+    let (resumed, _, _) = run_script(&mut store, 100, 30, keys(""), Drive::Sync);
+    assert_eq!((resumed.answers, resumed.skipped), (2, 1));
+}

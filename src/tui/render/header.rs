@@ -31,9 +31,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     };
     let dataset = crate::text::escape_control(&app.info.dataset).into_owned();
     // A skip teaches nothing, so it is not counted as an answer.
+    let ranked = app.answers - app.skipped;
+    let plural = if ranked == 1 { "" } else { "s" };
     let answers = match app.skipped {
-        0 => format!("{} answers", app.answers),
-        s => format!("{} answers, {s} skipped", app.answers - s),
+        0 => format!("{ranked} answer{plural}"),
+        s => format!("{ranked} answer{plural}, {s} skipped"),
     };
     let sep = Span::styled(" · ", DIM);
     // Everything but the session path, which is cut to the room left (and left out below 4).
