@@ -170,7 +170,7 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     }
     let set = dataset::load(&args.set.dataset)?;
     if let Some(out) = &args.out {
-        refuse_writing_over_the_set("--out", out, &set)?;
+        refuse_writing_over_the_set("--out", out, &set.source)?;
     }
     let methods = distinct_methods(&args.methods)?;
     let learners = &args.modes;
@@ -253,12 +253,18 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Refuses an output file that is one of the files `set` was read from (its file, or a file
-/// in its folder).
-fn refuse_writing_over_the_set(flag: &str, out: &std::path::Path, set: &Dataset) -> Result<()> {
-    let files = mixrank::fsutil::set_files(&set.source);
-    let inputs: Vec<&std::path::Path> = files.iter().map(|p| p.as_path()).collect();
-    Ok(check_not_an_input(flag, out, &inputs)?)
+/// Refuses an output file that is one of the files the set at `source` is read from (the file,
+/// or a file in its folder).
+fn refuse_writing_over_the_set(
+    flag: &str,
+    out: &std::path::Path,
+    source: &std::path::Path,
+) -> Result<()> {
+    Ok(check_not_an_input(
+        flag,
+        out,
+        mixrank::fsutil::set_files(source),
+    )?)
 }
 
 /// The JSON of `simulate --out` (and of `merge` for simulation parts).
@@ -639,7 +645,7 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
             }
             let set = dataset::load(&name)?;
             if let Some(path) = &out {
-                refuse_writing_over_the_set("--out", path, &set)?;
+                refuse_writing_over_the_set("--out", path, &set.source)?;
             }
             let json = serde_json::to_vec_pretty(&set.to_json())?;
             match out {
@@ -843,8 +849,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
     use mixrank::session::{SessionEngines, SessionStore};
     if let Some(out) = &args.out {
         check_writable_file(out)?;
-        let inputs: Vec<&std::path::Path> = args.sessions.iter().map(|p| p.as_path()).collect();
-        check_not_an_input("--out", out, &inputs)?;
+        check_not_an_input("--out", out, &args.sessions)?;
     }
     // Each session is one annotator: the same file twice would count one person twice.
     let mut seen = std::collections::HashMap::new();
@@ -1061,9 +1066,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
                     out.display()
                 );
             }
-            let files = mixrank::fsutil::set_files(&args.dataset);
-            let inputs: Vec<&std::path::Path> = files.iter().map(|p| p.as_path()).collect();
-            check_not_an_input("--out", out, &inputs)?;
+            refuse_writing_over_the_set("--out", out, &args.dataset)?;
             let bytes = if out.extension().is_some_and(|e| e == "csv") {
                 table.to_csv().into_bytes()
             } else {
@@ -1117,7 +1120,7 @@ fn record_command(args: RecordArgs) -> Result<()> {
     }
     let set = Arc::new(dataset::load(&args.set.dataset)?);
     if let Some(out) = &args.out {
-        refuse_writing_over_the_set("--out", out, &set)?;
+        refuse_writing_over_the_set("--out", out, &set.source)?;
     }
     let loaded = std::time::Instant::now();
     let recorder = Recorder::new(set, args.cache_dir.clone())?;

@@ -110,14 +110,21 @@ pub fn resolved(path: &Path) -> PathBuf {
 
 /// Refuses an output file `out` (the flag `flag`) that is one of the command's own `inputs`:
 /// writing it would replace what was read.
-pub fn check_not_an_input(flag: &str, out: &Path, inputs: &[&Path]) -> Result<()> {
+pub fn check_not_an_input<P: AsRef<Path>>(
+    flag: &str,
+    out: &Path,
+    inputs: impl IntoIterator<Item = P>,
+) -> Result<()> {
     let target = resolved(out);
-    match inputs.iter().find(|input| resolved(input) == target) {
+    match inputs
+        .into_iter()
+        .find(|input| resolved(input.as_ref()) == target)
+    {
         Some(input) => Err(Error::data(
             out,
             format!(
                 "{flag} names the input {} itself, which writing would replace: choose another {flag}",
-                input.display()
+                input.as_ref().display()
             ),
         )),
         None => Ok(()),
@@ -226,12 +233,12 @@ mod tests {
             names.push(link.join("in.json"));
         }
         for out in names {
-            let err = check_not_an_input("--out", &out, &[&input]).unwrap_err();
+            let err = check_not_an_input("--out", &out, [&input]).unwrap_err();
             assert!(err.to_string().contains("names the input"), "{err}");
         }
         // A new file beside it, even in a folder not yet made, is fine.
-        check_not_an_input("--out", &dir.join("out.json"), &[&input]).unwrap();
-        check_not_an_input("--out", &dir.join("new").join("in.json"), &[&input]).unwrap();
+        check_not_an_input("--out", &dir.join("out.json"), [&input]).unwrap();
+        check_not_an_input("--out", &dir.join("new").join("in.json"), [&input]).unwrap();
         assert_eq!(set_files(&input), vec![input.clone()]);
         assert_eq!(set_files(&dir), vec![input.clone()]);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -339,7 +339,7 @@ fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
 pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
     if let Some(out) = &args.out {
         check_writable_file(out)?;
-        check_not_an_input("--out", out, &[&args.session])?;
+        check_not_an_input("--out", out, [&args.session])?;
     }
     let (store, set) = read_checked(&args.session)?;
     let value = session::export_json(&store, set)?;
@@ -370,7 +370,7 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
             );
         }
         check_writable_file(plot)?;
-        check_not_an_input("--plot", plot, &[&args.session])?;
+        check_not_an_input("--plot", plot, [&args.session])?;
     }
     let (mut store, set) = read_checked(&args.session)?;
     let file = store.file().clone();
