@@ -73,6 +73,14 @@ impl Shard {
                 })
                 .transpose()
         };
+        if lookup("SLURM_ARRAY_TASK_ID").is_some() && lookup("JOB_COMPLETION_INDEX").is_some() {
+            // Taking either one silently could run the wrong share of the runs.
+            return Err(
+                "both SLURM_ARRAY_TASK_ID (a Slurm job array) and JOB_COMPLETION_INDEX \
+                        (a Kubernetes Indexed Job) are set: say which shard with --shard I/N"
+                    .into(),
+            );
+        }
         if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
             let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
             let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
@@ -220,6 +228,16 @@ mod tests {
                 "id {id}, step {step}"
             );
         }
+        let both = env(&[
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("JOB_COMPLETION_INDEX", "2"),
+        ]);
+        let refused = Shard::from_env(Some(4), both).unwrap_err();
+        assert!(
+            refused.contains("SLURM_ARRAY_TASK_ID") && refused.contains("JOB_COMPLETION_INDEX"),
+            "{refused}"
+        );
         assert_eq!(Shard::from_env(None, env(&[])), Ok(None));
         assert!(Shard::from_env(Some(2), env(&[])).is_err());
         let bad = env(&[
