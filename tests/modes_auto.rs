@@ -240,6 +240,42 @@ fn simulate_reports_the_modes_posterior_of_auto_learners_only() {
     assert!(json["methods"]["random-m2"]
         .get("modes_posterior")
         .is_none());
+    // Which true mode gave each answer, for every learner; the table's grouping of the runs by
+    // the answers of the rarest true mode (of 2, the default) follows from it.
+    let true_modes = json["config"]["true_modes"].as_u64().unwrap() as usize;
+    assert_eq!(true_modes, 2);
+    let mut groups = [0usize; 3];
+    for method in ["random-auto", "random-m2"] {
+        let modes: Vec<Vec<usize>> =
+            serde_json::from_value(json["methods"][method]["answer_modes"].clone()).unwrap();
+        assert_eq!(modes.len(), 2, "{method}");
+        for run in &modes {
+            assert_eq!(run.len(), 3);
+            assert!(run.iter().all(|&m| m < true_modes), "{run:?}");
+            if method == "random-auto" {
+                let rarest = (0..true_modes)
+                    .map(|m| run.iter().filter(|&&a| a == m).count())
+                    .min()
+                    .unwrap();
+                groups[[0, 1, 1, 2][rarest.min(3)]] += 1;
+            }
+        }
+    }
+    let runs_of = |label: &str| -> usize {
+        let after =
+            &stdout[stdout.find(label).unwrap_or_else(|| panic!("{stdout}")) + label.len()..];
+        let fraction = after.trim_start().split([',', ')']).next().unwrap();
+        fraction.split('/').nth(1).unwrap().trim().parse().unwrap()
+    };
+    assert_eq!(
+        [
+            runs_of("rarest true mode: none"),
+            runs_of("one or two"),
+            runs_of("three or more")
+        ],
+        groups,
+        "{stdout}"
+    );
 }
 
 #[test]

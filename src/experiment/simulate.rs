@@ -213,6 +213,10 @@ pub struct MethodCurves {
     pub map: Vec<Vec<Option<Params>>>,
     /// Every answered query, `answers[run][t]`.
     pub answers: Vec<Vec<Answer>>,
+    /// The component of the run's truth (0-based) that gave each answer, `answer_modes[run][t]`:
+    /// how many answers each true mode gave, which bounds what any learner can find out about it.
+    #[serde(default)]
+    pub answer_modes: Vec<Vec<usize>>,
     /// Queries each run asked before the stopping rule ended it (`queries` without one).
     #[serde(default)]
     pub queries_asked: Vec<usize>,
@@ -247,6 +251,7 @@ struct RunCurves {
     info: Vec<Option<f64>>,
     map: Vec<Option<Params>>,
     answers: Vec<Answer>,
+    answer_modes: Vec<usize>,
 }
 
 /// The simulated truth Θ* of run `run` and its evaluation queries: both follow from the seed and
@@ -325,6 +330,7 @@ pub fn simulate_shard(
                 auc_ll_mean_of_logs,
                 map: runs.iter().map(|r| r.map.clone()).collect(),
                 answers: runs.iter().map(|r| r.answers.clone()).collect(),
+                answer_modes: runs.iter().map(|r| r.answer_modes.clone()).collect(),
                 queries_asked: runs.iter().map(|r| r.queries_asked).collect(),
                 modes_posterior: if arm.engine.auto_modes.is_some() {
                     runs.iter().map(|r| r.modes_posterior.clone()).collect()
@@ -365,6 +371,7 @@ fn simulate_run(
             info: Vec::with_capacity(config.queries),
             map: Vec::with_capacity(config.queries),
             answers: Vec::with_capacity(config.queries),
+            answer_modes: Vec::with_capacity(config.queries),
         };
         for t in 0..config.queries {
             let selection = engine.next_query(arm.method, &mut rng)?;
@@ -417,6 +424,7 @@ fn simulate_run(
             curves.map.push(map);
             curves.info.push(selection.information);
             curves.answers.push(answer);
+            curves.answer_modes.push(mode);
         }
         out.push(curves);
         progress();
@@ -545,6 +553,7 @@ impl MethodCurves {
                 .collect(),
             map: vec![self.map[at].clone()],
             answers: vec![self.answers[at].clone()],
+            answer_modes: self.answer_modes.get(at).cloned().into_iter().collect(),
             queries_asked: self.queries_asked.get(at).copied().into_iter().collect(),
             modes_posterior: self.modes_posterior.get(at).cloned().into_iter().collect(),
         }
@@ -561,6 +570,7 @@ impl MethodCurves {
             .append(&mut other.auc_ll_mean_of_logs);
         self.map.append(&mut other.map);
         self.answers.append(&mut other.answers);
+        self.answer_modes.append(&mut other.answer_modes);
         self.queries_asked.append(&mut other.queries_asked);
         self.modes_posterior.append(&mut other.modes_posterior);
     }
@@ -585,6 +595,34 @@ impl MethodCurves {
             .filter(|f| crate::inference::most_probable_modes(f) == truth)
             .count();
         Some((mean_posterior, right as f64 / finals.len() as f64))
+    }
+
+    /// With `--modes auto`: runs right (most probable number in use = `truth`) and runs, grouped
+    /// by how many answers the run's rarest true mode gave: none, one or two, three or more.
+    /// `None` without the posteriors or the answers' modes (files written before 2026-12-21).
+    pub fn modes_right_by_rarest(&self, truth: usize) -> Option<[(usize, usize); 3]> {
+        if self.modes_posterior.is_empty() || self.answer_modes.len() != self.modes_posterior.len()
+        {
+            return None;
+        }
+        let mut groups = [(0, 0); 3];
+        for (posterior, modes) in self.modes_posterior.iter().zip(&self.answer_modes) {
+            let final_posterior = posterior.last()?;
+            let rarest = (0..truth)
+                .map(|m| modes.iter().filter(|&&a| a == m).count())
+                .min()
+                .unwrap_or(0);
+            let group = &mut groups[match rarest {
+                0 => 0,
+                1 | 2 => 1,
+                _ => 2,
+            }];
+            group.1 += 1;
+            if crate::inference::most_probable_modes(final_posterior) == truth {
+                group.0 += 1;
+            }
+        }
+        Some(groups)
     }
 
     fn runs(&self) -> usize {
@@ -694,6 +732,7 @@ impl SimResults {
                     auc_ll_mean_of_logs: vec![],
                     map: vec![],
                     answers: vec![],
+                    answer_modes: vec![],
                     queries_asked: vec![],
                     modes_posterior: vec![],
                 };
@@ -892,7 +931,7 @@ impl SimResults {
                 .enumerate()
                 .map(|(m, p)| format!("{}: {p:.2}", m + 1))
                 .collect();
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "{} modes in use after query {} (mean posterior) {} · most probable = true M {} in {:.0}% of runs",
                 arm.name,
@@ -901,6 +940,19 @@ impl SimResults {
                 c.true_modes,
                 100.0 * right
             );
+            // Where the truth has several modes, how often its rarest one answered bounds
+            // what any learner could find: a mode that gave no answer is invisible.
+            match self.methods[&arm.name].modes_right_by_rarest(c.true_modes) {
+                Some([none, few, more]) if c.true_modes > 1 => {
+                    let _ = writeln!(
+                        s,
+                        " (by the answers of the rarest true mode: none {}/{}, one or two {}/{}, \
+                         three or more {}/{})",
+                        none.0, none.1, few.0, few.1, more.0, more.1
+                    );
+                }
+                _ => s.push('\n'),
+            }
         }
         if let Some(threshold) = c.stop_below {
             let _ = write!(
