@@ -706,6 +706,19 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
         }
     };
     let shard = shard_of(&args.sweep)?;
+    // Absolute, and fingerprinted, so that a merge elsewhere or later reads the same sessions.
+    let sessions = args
+        .sessions
+        .iter()
+        .map(|p| {
+            std::fs::canonicalize(p)
+                .with_context(|| format!("{}: cannot read session", p.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let session_hashes = sessions
+        .iter()
+        .map(|p| paper::session_file_hash(p))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
     // Every output folder is checked before the first run starts, not after the last.
     for experiment in &chosen {
         check_writable_folder(&out_of(experiment))?;
@@ -718,7 +731,8 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             seed: args.sweep.seed,
             out,
             quick: args.quick,
-            sessions: args.sessions.clone(),
+            sessions: sessions.clone(),
+            session_hashes: session_hashes.clone(),
         };
         let bar = progress_bar(experiment.ticks(&options, shard), experiment.name);
         let started = std::time::Instant::now();

@@ -25,4 +25,6 @@ pub use format::{
     DatasetRef, InstructionRecord, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION,
 };
 pub use protocol::{Role, StudyCurve, StudyResult};
-pub use store::{default_session_path, load_dataset_for, SessionLock, SessionStore};
+pub use store::{
+    default_session_path, load_dataset_for, stored_source, Rebased, SessionLock, SessionStore,
+};

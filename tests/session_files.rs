@@ -58,6 +58,30 @@ fn answer(store: &mut SessionStore, n: usize) {
     }
 }
 
+/// Skips the session's next query ("can't tell").
+fn skip(store: &mut SessionStore) {
+    let mut learner = SessionEngines::from_file(lunar(), store.file()).expect("learner");
+    let step = learner
+        .step(&|| false, &mut |_| {})
+        .expect("step")
+        .expect("a query");
+    let id = |i: &usize| lunar().trajectories[*i].id.clone();
+    store
+        .record(QueryRecord {
+            index: step.index,
+            role: step.role,
+            method: step.selection.method,
+            items: step.selection.query.iter().map(id).collect(),
+            instruction: step.instruction.clone(),
+            information: step.selection.information,
+            ranking: Vec::new(),
+            ties: Vec::new(),
+            seconds: 1.0,
+            timestamp: "2025-01-01T00:00:00+00:00".into(),
+        })
+        .expect("record");
+}
+
 fn mixrank() -> Command {
     Command::cargo_bin("mixrank").expect("binary")
 }
@@ -292,6 +316,7 @@ fn export_writes_the_model() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut store = new_session(dir.path(), "s.json", false, 4);
     answer(&mut store, 4);
+    skip(&mut store);
     let out = dir.path().join("model.json");
     mixrank()
         .args(["export", "--session"])
@@ -303,7 +328,9 @@ fn export_writes_the_model() {
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
     let model = &v["models"][0];
+    // A skipped query is no answer.
     assert_eq!(model["answers"], 4);
+    assert_eq!(model["skipped"], 1);
     let modes = model["map"]["modes"].as_array().expect("modes");
     assert_eq!(modes.len(), 2);
     assert!(modes[0]["omega"]["score"].is_number());
@@ -311,7 +338,8 @@ fn export_writes_the_model() {
         model["posterior_samples"].as_array().map(Vec::len),
         Some(100)
     );
-    assert_eq!(v["queries"].as_array().map(Vec::len), Some(4));
+    // Every query, the skipped one too.
+    assert_eq!(v["queries"].as_array().map(Vec::len), Some(5));
 }
 
 #[test]
@@ -424,6 +452,57 @@ fn study_protocol_and_report() {
         .stdout(predicate::str::contains(
             "| lunar_lander | study sessions (2) |",
         ));
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains(" --sessions /"), "{summary}");
+
+    // In shards, named by relative paths: the parts keep the sessions' absolute paths and
+    // fingerprints, so a merge run elsewhere reads the same files, and refuses a changed one.
+    let shards = dir.path().join("shards");
+    for i in 0..2 {
+        mixrank()
+            .current_dir(dir.path())
+            .args([
+                "experiment",
+                "unimodal-baseline",
+                "--runs",
+                "2",
+                "--queries",
+                "3",
+                "--sessions",
+                "study.json",
+                "study2.json",
+                "--shard",
+                &format!("{i}/2"),
+                "--out",
+            ])
+            .arg(&shards)
+            .assert()
+            .success();
+    }
+    let parts: Vec<_> = (0..2)
+        .map(|i| shards.join(format!("part-{i}-of-2.json")))
+        .collect();
+    let elsewhere = tempfile::tempdir().unwrap();
+    let merge = |into: &str| {
+        mixrank()
+            .current_dir(elsewhere.path())
+            .arg("merge")
+            .arg(dir.path().join(into))
+            .args(&parts)
+            .assert()
+    };
+    merge("merged").success();
+    assert_eq!(
+        std::fs::read(dir.path().join("merged/results.json")).unwrap(),
+        std::fs::read(out.join("results.json")).unwrap()
+    );
+    let mut changed = std::fs::read(second.path()).unwrap();
+    changed.push(b'\n');
+    std::fs::write(second.path(), changed).unwrap();
+    merge("merged-after")
+        .failure()
+        .stderr(predicate::str::contains("study2.json"))
+        .stderr(predicate::str::contains("changed since the experiment ran"));
 }
 
 #[test]
@@ -524,7 +603,7 @@ fn rebase_moves_a_session_onto_recomputed_features() {
         .assert()
         .success()
         .stdout(predicate::str::contains("moved onto the features of"))
-        .stdout(predicate::str::contains("1 answers kept"));
+        .stdout(predicate::str::contains("1 ranking kept"));
     let backups: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -542,6 +621,32 @@ fn rebase_moves_a_session_onto_recomputed_features() {
         .assert()
         .success()
         .stdout(predicate::str::contains("already on the features"));
+
+    // Moved onto new features somewhere else, then onto the same features found at a third
+    // place: each time the session finds its set there afterwards, without --dataset.
+    let stored_source = || SessionStore::read(&session).unwrap().dataset.source;
+    for (folder, features, says) in [
+        ("elsewhere", table(6), "moved onto the features of"),
+        ("again", table(6), "the set is now found at"),
+    ] {
+        let place = dir.path().join(folder);
+        std::fs::create_dir(&place).unwrap();
+        let new_set = place.join("own.csv");
+        std::fs::write(&new_set, &features).unwrap();
+        mixrank()
+            .args(["rebase", "--sessions"])
+            .arg(&session)
+            .arg("--dataset")
+            .arg(&new_set)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(says));
+        assert_eq!(
+            std::path::PathBuf::from(stored_source()),
+            new_set.canonicalize().unwrap()
+        );
+        export().success();
+    }
 
     // An answered id gone, or another set: refused, the session untouched.
     let fewer = dir.path().join("fewer.csv");
@@ -561,8 +666,37 @@ fn rebase_moves_a_session_onto_recomputed_features() {
     mixrank()
         .args(["rebase", "--sessions"])
         .arg(&session)
+        .arg("--dataset")
+        .arg(&set_path)
         .assert()
         .failure()
         .stderr(predicate::str::contains("item `t2` is not in set"));
     assert_eq!(std::fs::read(&session).unwrap(), now);
+}
+
+/// A session opened through a symbolic link is locked and written where it lives: a second
+/// mixrank on the real name is refused, and saving keeps the link a link.
+#[test]
+fn a_session_opened_through_a_link_is_the_real_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut store = new_session(dir.path(), "real.json", false, 1);
+    answer(&mut store, 1);
+    let real = store.path().to_path_buf();
+    drop(store);
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+
+    let mut through_link = SessionStore::open(&link, &lunar()).unwrap();
+    assert_eq!(
+        through_link.path().canonicalize().unwrap(),
+        real.canonicalize().unwrap()
+    );
+    let _lock = through_link.lock().unwrap();
+    let by_name = SessionStore::open(&real, &lunar()).unwrap();
+    let refused = by_name.lock().unwrap_err().to_string();
+    assert!(refused.contains("open in another mixrank"), "{refused}");
+
+    answer(&mut through_link, 1);
+    assert!(link.is_symlink());
+    assert_eq!(SessionStore::read(&real).unwrap().queries.len(), 2);
 }

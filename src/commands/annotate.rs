@@ -18,8 +18,8 @@ use mixrank::engine::EngineConfig;
 use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
 use mixrank::query::Method;
 use mixrank::session::{
-    self, default_session_path, load_dataset_for, report, Role, SessionConfig, SessionEngines,
-    SessionFile, SessionStore,
+    self, default_session_path, load_dataset_for, report, Rebased, Role, SessionConfig,
+    SessionEngines, SessionFile, SessionStore,
 };
 use mixrank::tui::terminal::{install_panic_hook, restore_stdout, Crossterm, TerminalGuard};
 use mixrank::tui::{self, App, ChannelEvents, Context, Event, NoReplay, Replay, VizReplay};
@@ -80,14 +80,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         seed,
         engine,
     };
-    // A bundled set is stored by name so the session resumes from any checkout.
-    let source = if dataset::bundled_names().contains(&spec) {
-        spec.clone()
-    } else {
-        std::fs::canonicalize(&spec)
-            .map(|p| p.to_string_lossy().into_owned())
-            .unwrap_or(spec.clone())
-    };
+    let source = session::stored_source(&spec);
     let path = match &args.session {
         Some(p) => p.clone(),
         None => default_session_path(&args.sessions_dir),
@@ -273,12 +266,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     drop(worker);
     signal_handle.close();
     result.context("the terminal interface failed")?;
-    let queries = &store.file().queries;
-    let skipped = queries.iter().filter(|q| q.ranking.is_empty()).count();
-    let held = match (queries.len() - skipped, skipped) {
-        (r, 0) => format!("{r} rankings"),
-        (r, s) => format!("{r} rankings, {s} skipped"),
-    };
+    let held = store.file().held();
     if app.unsaved {
         super::out!(
             "NOT saved: the last ranking (its save failed); {} holds the answers before it ({held})",
@@ -414,15 +402,25 @@ pub fn rebase_command(args: crate::cli::RebaseArgs) -> Result<()> {
     for path in &args.sessions {
         let file = SessionStore::read(path)?;
         let set = mixrank::session::load_dataset_for(&file, args.dataset.as_deref())?;
-        match SessionStore::rebase(path, &set)? {
-            Some(backup) => super::out!(
-                "{}: moved onto the features of {} ({} answers kept; the file before is {})",
+        // The set is found where --dataset says from now on.
+        let source = match &args.dataset {
+            Some(spec) => session::stored_source(spec),
+            None => file.dataset.source.clone(),
+        };
+        match SessionStore::rebase(path, &set, &source)? {
+            Rebased::Moved(backup) => super::out!(
+                "{}: moved onto the features of {} ({} kept; the file before is {})",
                 path.display(),
                 set.source.display(),
-                file.queries.len(),
+                file.held(),
                 backup.display()
             ),
-            None => super::out!(
+            Rebased::Relocated => super::out!(
+                "{}: already on these features; the set is now found at {}",
+                path.display(),
+                source
+            ),
+            Rebased::Unchanged => super::out!(
                 "{}: already on the features of {}",
                 path.display(),
                 set.source.display()

@@ -41,8 +41,22 @@ pub struct ExperimentOptions {
     pub out: PathBuf,
     /// Few runs, to finish in about a minute.
     pub quick: bool,
-    /// Study sessions for `unimodal-baseline`.
+    /// Study sessions for `unimodal-baseline` (absolute paths: a merge may run elsewhere).
     pub sessions: Vec<PathBuf>,
+    /// SHA-256 of each session's bytes when the experiment ran ([`session_file_hash`]), so a
+    /// session edited before a merge is refused instead of silently scored as it is now.
+    #[serde(default)]
+    pub session_hashes: Vec<String>,
+}
+
+/// SHA-256 (hex) of a session file's bytes.
+pub fn session_file_hash(path: &Path) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read session", e))?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// One experiment of the paper.
@@ -318,14 +332,24 @@ impl Experiment {
         let mut out = Output::new(&options.out);
         let _ = write!(
             out.summary,
-            "# {}\n\n{}\n\nCommand: `mixrank experiment {} --runs {} --queries {} --seed {}{}`\n\n",
+            "# {}\n\n{}\n\nCommand: `mixrank experiment {} --runs {} --queries {} --seed {}{}{}`\n\n",
             self.name,
             self.about,
             self.name,
             setup.runs,
             setup.queries,
             options.seed,
-            if options.quick { " --quick" } else { "" }
+            if options.quick { " --quick" } else { "" },
+            if options.sessions.is_empty() {
+                String::new()
+            } else {
+                let names: Vec<String> = options
+                    .sessions
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect();
+                format!(" --sessions {}", names.join(" "))
+            }
         );
         let mut json = Map::new();
         (self.report)(setup, computed, &mut out, &mut json)?;
@@ -615,7 +639,11 @@ fn unimodal_baseline_report(
         );
     }
     if !x.options.sessions.is_empty() {
-        let scored = study_sessions_baseline(&x.options.sessions, x.options.seed)?;
+        let scored = study_sessions_baseline(
+            &x.options.sessions,
+            &x.options.session_hashes,
+            x.options.seed,
+        )?;
         let mut sets: Vec<&str> = scored.iter().map(|s| s.0.as_str()).collect();
         sets.dedup();
         for set in sets {
@@ -686,11 +714,24 @@ fn simulated_baseline(features: &Features, results: &SimResults) -> Result<(Vec<
 /// App. K on annotation sessions of the study protocol (`mixrank annotate --study`): per session,
 /// the mean log-likelihood of its evaluation rankings under the baseline and under the mixture MAP,
 /// both learned from the session's random-query answers. Returns (set, baseline, mixture) rows.
-fn study_sessions_baseline(paths: &[PathBuf], seed: u64) -> Result<Vec<(String, f64, f64)>> {
+fn study_sessions_baseline(
+    paths: &[PathBuf],
+    hashes: &[String],
+    seed: u64,
+) -> Result<Vec<(String, f64, f64)>> {
     use crate::engine::Engine;
     use crate::session::{load_dataset_for, Role, SessionStore};
     let mut rows = Vec::new();
-    for path in paths {
+    for (i, path) in paths.iter().enumerate() {
+        if let Some(hash) = hashes.get(i) {
+            if session_file_hash(path)? != *hash {
+                return Err(Error::data(
+                    path,
+                    "the session changed since the experiment ran (its content hash differs); \
+                     run the experiment (or every shard) again",
+                ));
+            }
+        }
         let file = SessionStore::read(path)?;
         let set = load_dataset_for(&file, None)?;
         file.check_against(path, &set)?;

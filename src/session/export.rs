@@ -39,7 +39,8 @@ pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> Result<Value> {
         models.push(json!({
             "learner": role,
             "method": method,
-            "answers": engine.answers().len(),
+            "answers": engine.answers().iter().filter(|a| !a.ranking.is_empty()).count(),
+            "skipped": engine.answers().iter().filter(|a| a.ranking.is_empty()).count(),
             "map": map.as_ref().map(|(p, ln)| json!({
                 "ln_posterior": ln,
                 "modes": (0..p.modes()).map(|m| mode_json(p.alpha[m], p.omega(m))).collect::<Vec<_>>(),

@@ -110,6 +110,17 @@ pub struct QueryRecord {
 }
 
 impl SessionFile {
+    /// What the session holds, for messages: "6 rankings, 1 skipped" (skips are not answers).
+    pub fn held(&self) -> String {
+        let skipped = self.queries.iter().filter(|q| q.ranking.is_empty()).count();
+        let rankings = self.queries.len() - skipped;
+        let plural = if rankings == 1 { "" } else { "s" };
+        match skipped {
+            0 => format!("{rankings} ranking{plural}"),
+            s => format!("{rankings} ranking{plural}, {s} skipped"),
+        }
+    }
+
     /// Parses and checks a session file's bytes: truncated, corrupt, foreign and future-version
     /// files each get their own message naming `path`.
     pub fn parse(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
@@ -180,14 +191,20 @@ impl SessionFile {
                 path,
                 format!(
                     "the session was recorded on set `{}` (content hash {}…) but `{}` loaded \
-                     from {} has content hash {}…; refusing to mix sets (if the set's features \
-                     were recomputed since, by `mixrank features`, move the session onto them \
-                     with `mixrank rebase --sessions FILE`)",
+                     from {} has content hash {}…; refusing to mix sets{}",
                     self.dataset.name,
                     Dataset::short_hash(&self.dataset.content_hash),
                     dataset.name,
                     dataset.source.display(),
-                    Dataset::short_hash(&dataset.content_hash())
+                    Dataset::short_hash(&dataset.content_hash()),
+                    // Only a set of the same name can be the session's own with new features.
+                    if self.dataset.name == dataset.name {
+                        " (if the set's features were recomputed since, by `mixrank features`, \
+                         move the session onto them with `mixrank rebase --sessions FILE \
+                         [--dataset PATH]`)"
+                    } else {
+                        ""
+                    }
                 ),
             ));
         }

@@ -29,6 +29,40 @@ pub fn default_session_path(dir: &Path) -> PathBuf {
     path
 }
 
+/// How a session stores the set it was loaded from: a bundled set by name (so the session
+/// resumes from any checkout), anything else as an absolute path.
+pub fn stored_source(spec: &str) -> String {
+    if dataset::bundled_names().iter().any(|n| n == spec) {
+        spec.to_string()
+    } else {
+        std::fs::canonicalize(spec)
+            .map(|p| p.to_string_lossy().into_owned())
+            .unwrap_or_else(|_| spec.to_string())
+    }
+}
+
+/// The file a symbolic link names, so that a session opened through a link is locked and
+/// written where it lives (a save would otherwise replace the link by a copy, and a second
+/// mixrank on the real name would not see the first one's lock).
+fn through_links(path: &Path) -> PathBuf {
+    if path.is_symlink() {
+        std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// What [`SessionStore::rebase`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Rebased {
+    /// Moved onto new features; the file before is kept at this path.
+    Moved(PathBuf),
+    /// On these features already, but found at another place: only the stored source changed.
+    Relocated,
+    /// On these features already, and stored with this source: nothing written.
+    Unchanged,
+}
+
 /// The set a stored session refers to: `spec` when given, else the stored source.
 pub fn load_dataset_for(file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
     match spec {
@@ -90,6 +124,7 @@ impl SessionStore {
     /// Opens an existing session for resuming: parsed and checked against `dataset`. Nothing is
     /// written, so a bad file is never overwritten.
     pub fn open(path: &Path, dataset: &Dataset) -> Result<SessionStore> {
+        let path = &through_links(path);
         let file = Self::read(path)?;
         file.check_against(path, dataset)?;
         Ok(SessionStore {
@@ -100,16 +135,28 @@ impl SessionStore {
 
     /// Moves the session at `path` onto `dataset`, the same set with other features (after
     /// `mixrank features` recomputed them): its answers are over trajectory ids, so they carry
-    /// over, and a resumed learner refits them on the new features. Refused for another set
-    /// (a different name) or when an answered id is gone. The file before is kept beside it
-    /// (`NAME.features-<old hash>.json`) and the session is locked meanwhile. Returns the
-    /// backup, or `None` when the session is on these features already.
-    pub fn rebase(path: &Path, dataset: &Dataset) -> Result<Option<PathBuf>> {
+    /// over, and a resumed learner refits them on the new features. `source` (see
+    /// [`stored_source`]) is where the set is found from now on. Refused for another set (a
+    /// different name) or when an answered id is gone. The file before is kept beside it
+    /// (`NAME.features-<old hash>.json`) and the session is locked meanwhile. A stored study
+    /// result was computed on the old features, so it is dropped (`report` recomputes it).
+    pub fn rebase(path: &Path, dataset: &Dataset, source: &str) -> Result<Rebased> {
+        let path = &through_links(path);
         let before = std::fs::read(path).map_err(|e| Error::io(path, "cannot read session", e))?;
         let file = SessionFile::parse(path, &before)?;
         let hash = dataset.content_hash();
         if file.dataset.content_hash == hash {
-            return Ok(None);
+            if file.dataset.source == source {
+                return Ok(Rebased::Unchanged);
+            }
+            // The same features found elsewhere (the set's folder moved): only the source.
+            let mut relocated = file;
+            relocated.dataset.source = source.to_string();
+            relocated.check_against(path, dataset)?;
+            let store = SessionStore::from_parts(path.to_path_buf(), relocated);
+            let _lock = store.lock()?;
+            store.write()?;
+            return Ok(Rebased::Relocated);
         }
         if file.dataset.name != dataset.name {
             return Err(Error::data(
@@ -124,7 +171,9 @@ impl SessionStore {
         let old_hash = file.dataset.content_hash.clone();
         let mut moved = file;
         moved.dataset.content_hash = hash;
+        moved.dataset.source = source.to_string();
         moved.standardizer = dataset.standardizer();
+        moved.study_result = None;
         moved.check_against(path, dataset)?;
         let store = SessionStore::from_parts(path.to_path_buf(), moved);
         let _lock = store.lock()?;
@@ -137,7 +186,7 @@ impl SessionStore {
         ));
         write_atomic(&backup, &before)?;
         store.write()?;
-        Ok(Some(backup))
+        Ok(Rebased::Moved(backup))
     }
 
     /// Wraps an already checked file (for tests and tools).
