@@ -424,6 +424,10 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             ("next IG query", report.query_ms),
             ("total", report.total_ms),
         ] {
+            if what == "next IG query" && report.history == 0 {
+                out!("{what:<17} none: with no answers yet the first query is drawn at random");
+                continue;
+            }
             out!(
                 "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
                 t.median,
@@ -453,7 +457,7 @@ fn bench_command(args: BenchArgs) -> Result<()> {
                 "diagnostics       none: the allocation sweeps (--modes auto, --sampler \
                  allocations) keep no chain trace, and auto's components no fixed labels"
             ),
-            None => {}
+            None => out!("diagnostics       none: there is no answer yet (--history 0)"),
         }
     }
     Ok(())
@@ -500,7 +504,16 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         }
         (None, None) => bail!("name a --session or a --dataset"),
     };
-    let d = diagnose(&engine, &set.feature_names, &config, &mut rng)?;
+    let d = diagnose(&engine, &set.feature_names, &config, &mut rng).with_context(|| {
+        match &args.session {
+            // The settings come from the file, not from flags the user typed.
+            Some(path) => format!(
+                "{}: the session's learner, as stored in it, cannot be diagnosed",
+                path.display()
+            ),
+            None => "cannot diagnose this learner".to_string(),
+        }
+    })?;
     if args.json {
         out!("{}", serde_json::to_string(&d)?);
     } else {
@@ -866,9 +879,13 @@ fn fit_command(args: FitArgs) -> Result<()> {
         check_not_an_input("--out", out, &args.sessions)?;
     }
     // Each session is one annotator: the same file twice would count one person twice.
+    // A file is known by its device and inode, so hard links and symbolic links are caught.
     let mut seen = std::collections::HashMap::new();
     for p in &args.sessions {
-        let key = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        use std::os::unix::fs::MetadataExt;
+        let key = std::fs::metadata(p)
+            .map(|m| (m.dev(), m.ino(), std::path::PathBuf::new()))
+            .unwrap_or_else(|_| (0, 0, p.clone()));
         if let Some(earlier) = seen.insert(key, p) {
             bail!(
                 "{} and {} are the same session file: each session counts as one annotator",
@@ -913,6 +930,14 @@ fn fit_command(args: FitArgs) -> Result<()> {
             .collect::<mixrank::Result<Vec<_>>>()
             .with_context(|| format!("reading the answers of {}", path.display()))?;
         annotators.push(answers);
+    }
+    if annotators.iter().flatten().all(|a| a.ranking.is_empty()) {
+        let names: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
+        bail!(
+            "{}: {} no ranking to learn from (only skipped queries, or none)",
+            names.join(", "),
+            if names.len() == 1 { "holds" } else { "hold" }
+        );
     }
     let features = set.features(&first.standardizer);
     let model = match args.model {
@@ -1002,7 +1027,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
             .unwrap_or((0, 0.0));
         if *n == 0 {
             // Only skipped queries: the answers say nothing of this annotator's mode.
-            out!("{}: no rankings (only skips), no mode", path.display());
+            out!("{}: no rankings, no mode", path.display());
         } else {
             out!(
                 "{}: mode {} with p = {p:.2} ({n} ranking{})",

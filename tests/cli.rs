@@ -957,3 +957,46 @@ fn the_first_query_from_the_prior_changes_only_searching_learners() {
         .get("first_query")
         .is_none());
 }
+
+/// Experts who rank only their best k, or tie close rewards, change every number of the table,
+/// so the table names them, and the answers are what was asked for.
+#[test]
+fn simulate_names_how_the_experts_answer() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim.json");
+    let run = mixrank()
+        .args([
+            "simulate",
+            "--dataset",
+            "synthetic",
+            "--methods",
+            "random",
+            "--runs",
+            "2",
+            "--queries",
+            "3",
+            "--top-k",
+            "3",
+            "--tie-below",
+            "0.3",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8(run.get_output().stdout.clone()).unwrap();
+    assert!(
+        stdout.contains(
+            "experts: rank only their best 3 of each query · tie items whose rewards differ by \
+             less than 0.3"
+        ),
+        "{stdout}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let answers = json["methods"]["random"]["answers"].as_array().unwrap();
+    for answer in answers.iter().flat_map(|run| run.as_array().unwrap()) {
+        assert_eq!(answer["ranking"].as_array().unwrap().len(), 3, "{answer}");
+    }
+}

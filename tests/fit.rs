@@ -192,6 +192,17 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .assert()
         .failure()
         .stderr(predicates::str::contains("are the same session file"));
+    // So would a hard link to it.
+    let linked = dir.path().join("hard_link.json");
+    std::fs::hard_link(&lunar[0], &linked).unwrap();
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&lunar[0])
+        .arg(&linked)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("are the same session file"));
 }
 
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.

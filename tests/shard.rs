@@ -97,7 +97,8 @@ fn simulate_parts_merge_into_the_bytes_of_one_run() {
         .args([&parts[0], &other, &parts[2]])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("other.json").and(predicate::str::contains("differ")));
+        .stderr(predicate::str::contains("other.json").and(predicate::str::contains("differ")))
+        .stderr(predicate::str::contains("eval_queries: 5 against"));
     mixrank()
         .arg("merge")
         .arg(dir.path().join("m5.json"))

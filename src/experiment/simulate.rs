@@ -432,6 +432,35 @@ fn simulate_run(
     Ok((truth, out))
 }
 
+/// The first place where two JSON values differ, as "path: a against b" (for messages).
+fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Option<String> {
+    use serde_json::Value;
+    let here = || if at.is_empty() { "config" } else { at }.to_string();
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let null = Value::Null;
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                first_difference(x.get(k).unwrap_or(&null), y.get(k).unwrap_or(&null), &path)
+            })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
+        _ if a == b => None,
+        _ => Some(format!("{}: {a} against {b}", here())),
+    }
+}
+
 /// Mean ± standard error of a metric.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MeanSe {
@@ -661,10 +690,16 @@ impl SimResults {
                 ));
             }
             if part.config != config {
+                let which = first_difference(
+                    &serde_json::to_value(&part.config).unwrap_or_default(),
+                    &serde_json::to_value(config).unwrap_or_default(),
+                    "",
+                )
+                .map_or_else(String::new, |d| format!(" ({d})"));
                 return Err(Error::data(
                     &path,
                     format!(
-                        "its settings differ from those of {}: parts of one sweep share \
+                        "its settings differ from those of {}{which}: parts of one sweep share \
                          every flag but --shard",
                         first_path.display()
                     ),
@@ -867,6 +902,19 @@ impl SimResults {
         if !departures.is_empty() {
             let _ = writeln!(s, "learner: {}", departures.join(" · "));
         }
+        // How the simulated experts answer changes every number below, so it is named.
+        let mut experts = Vec::new();
+        if let Some(k) = c.top_k {
+            experts.push(format!("rank only their best {k} of each query"));
+        }
+        if let Some(delta) = c.tie_below {
+            experts.push(format!(
+                "tie items whose rewards differ by less than {delta}"
+            ));
+        }
+        if !experts.is_empty() {
+            let _ = writeln!(s, "experts: {}", experts.join(" · "));
+        }
         let summaries = self.summaries();
         let mean_estimate = c
             .arms
@@ -958,7 +1006,7 @@ impl SimResults {
             let _ = write!(
                 s,
                 "stopping below {threshold} nats (information-gain learners only; the others \
-                 ask every query): queries asked (mean of {})",
+                 ask every query): mean queries asked of {} per run",
                 c.queries
             );
             for arm in &c.arms {
