@@ -811,21 +811,23 @@ impl Recorder {
         });
         // A query's feature table has a row per feature: it gets the room to show them.
         let shares: Vec<f32> = match (rows.len(), ids.len()) {
-            (3, 1) => vec![3.0, 1.4, 1.4],
-            (3, _) => vec![3.0, 1.4, 1.8],
+            (3, 1) => vec![3.0, 1.4, 1.6],
+            (3, _) => vec![3.0, 1.4, 2.4],
             _ => vec![3.0, 1.0],
         };
         let time_panel = if self.motion.is_some() {
             TimePanel::new()
                 .with_timeline(TIMELINE)
+                .with_state(rerun::blueprint::components::PanelState::Collapsed)
                 .with_play_state(rerun::blueprint::components::PlayState::Playing)
                 .with_loop_mode(rerun::blueprint::components::LoopMode::All)
         } else {
             // Nothing moves: a time panel would only say there is no timeline.
             TimePanel::new().with_state(rerun::blueprint::components::PanelState::Hidden)
         };
-        let blueprint =
-            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel);
+        let blueprint = views_first(
+            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel),
+        );
         (blueprint, properties)
     }
 
@@ -975,10 +977,12 @@ impl Recorder {
         };
         let time_panel = TimePanel::new()
             .with_timeline(TIMELINE)
+            .with_state(rerun::blueprint::components::PanelState::Collapsed)
             .with_play_state(rerun::blueprint::components::PlayState::Playing)
             .with_loop_mode(rerun::blueprint::components::LoopMode::All);
-        let blueprint =
-            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel);
+        let blueprint = views_first(
+            Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel),
+        );
         (blueprint, properties)
     }
 
@@ -1084,6 +1088,17 @@ fn with_view_property(
         properties.push((format!("{}/{name}", v.blueprint_path()), property));
     }
     view
+}
+
+/// The views get the window: the blueprint and selection panels start collapsed and the time
+/// panel as its bar of play controls (each opens again with a click), since a replay is watched,
+/// not edited.
+fn views_first(blueprint: Blueprint) -> Blueprint {
+    use rerun::blueprint::components::PanelState;
+    use rerun::blueprint::{BlueprintPanel, SelectionPanel};
+    blueprint
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
 }
 
 /// Sends `blueprint` with `properties` logged into the same blueprint, then activates it. The

@@ -216,6 +216,14 @@ fn query_views_share_bounds_and_mark_endings() {
         .filter(|p| p.ends_with("/VisualBounds2D"))
         .collect();
     assert_eq!(bounds.len(), 2, "{:?}", summary.blueprint_paths);
+    // The side panels are set (collapsed), so the views get the window.
+    for panel in ["blueprint_panel", "selection_panel", "time_panel"] {
+        assert!(
+            summary.blueprint_paths.contains(panel),
+            "{panel}: {:?}",
+            summary.blueprint_paths
+        );
+    }
     let legends = summary
         .blueprint_paths
         .iter()

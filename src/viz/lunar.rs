@@ -29,6 +29,8 @@ const PAD: [u8; 4] = [230, 200, 60, 255];
 const CONTACT: [u8; 4] = [60, 220, 90, 255];
 const FLAME: [u8; 4] = [255, 140, 30, 255];
 const FRAME: [u8; 4] = [90, 90, 90, 255];
+/// Lighter than the frame, so the time limit's ring and note read on the dark background.
+const TIME_LIMIT: [u8; 4] = [190, 190, 190, 255];
 
 /// A point in hull coordinates (px) to the screen, for a hull at `(x, y)` turned by `angle`.
 fn hull_to_screen(x: f64, y: f64, angle: f64, (px, py): (f64, f64)) -> [f32; 2] {
@@ -169,13 +171,13 @@ pub fn log(
         .with_colors([FRAME])
         .with_radii([0.02]),
     )?;
-    // The name and, at the end, how it ended: in the sky, side by side, where nothing flies
-    // for long (labels are centred on their point).
+    // The name and, at the end, how it ended: in the sky, one above the other (labels are
+    // centred on their point, and side by side they overlapped in a query's small views).
     let [lo, hi] = bounds;
-    let at_width = |share: f32| lo[0] + share * (hi[0] - lo[0]);
+    let centre = lo[0] + 0.5 * (hi[0] - lo[0]);
     rec.log_static(
         format!("{prefix}/scene/name"),
-        &Points2D::new([[at_width(0.25), lo[1] + 1.0]])
+        &Points2D::new([[centre, lo[1] + 1.0]])
             .with_colors([color])
             .with_radii([0.15])
             .with_labels([label]),
@@ -231,7 +233,7 @@ pub fn log(
         let mark = match ending {
             Ending::LandedOnPad | Ending::LandedOffPad => CONTACT,
             Ending::Crashed | Ending::LeftScreen => FLAME,
-            Ending::TimeLimit => FRAME,
+            Ending::TimeLimit => TIME_LIMIT,
         };
         rec.log(
             format!("{prefix}/ended/ring"),
@@ -241,7 +243,7 @@ pub fn log(
         )?;
         rec.log(
             format!("{prefix}/ended/note"),
-            &Points2D::new([[at_width(0.72), lo[1] + 1.0]])
+            &Points2D::new([[centre, lo[1] + 2.8]])
                 .with_colors([mark])
                 .with_radii([0.15])
                 .with_labels([format!("ended: {} at {at:.1} s", ending.words())]),
