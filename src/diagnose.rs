@@ -270,8 +270,9 @@ pub fn diagnose<R: Rng + ?Sized>(
             .fold(f64::NAN, f64::max),
         min_ess: parameters.iter().map(|p| p.ess).fold(f64::NAN, f64::min),
         parameters,
+        // All four from the traced chains, so that the overall rate lies within the others.
         acceptance: Acceptance {
-            overall: posterior.acceptance,
+            overall: mean(&rates),
             min: rates.iter().copied().fold(f64::NAN, f64::min),
             median: quantile(&rates, 0.5),
             max: rates.iter().copied().fold(f64::NAN, f64::max),

@@ -652,14 +652,22 @@ fn unimodal_baseline_report(
             let mixture: Vec<f64> = rows.iter().map(|r| r.2).collect();
             let p = paired_t_test(&mixture, &baseline)
                 .map_or("n/a (needs 2 sessions)".to_string(), |t| format_p(t.p));
+            // One session has no spread to estimate.
+            let se = |xs: &[f64]| {
+                if xs.len() < 2 {
+                    "n/a".to_string()
+                } else {
+                    format!("{:.3}", std_err(xs))
+                }
+            };
             let _ = writeln!(
                 table,
-                "| {set} | study sessions ({}) | {:.3} ± {:.3} | {:.3} ± {:.3} | {p} |",
+                "| {set} | study sessions ({}) | {:.3} ± {} | {:.3} ± {} | {p} |",
                 rows.len(),
                 mean(&baseline),
-                std_err(&baseline),
+                se(&baseline),
                 mean(&mixture),
-                std_err(&mixture)
+                se(&mixture)
             );
         }
         json.insert(
