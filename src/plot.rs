@@ -67,6 +67,55 @@ pub fn line_chart_at(
     })
 }
 
+/// The corner of the plot that the fewest curve and band points fall in (the right ones first
+/// on a tie), so the legend covers as little of the curves as it can.
+fn emptiest_corner(
+    x_at: &[f64],
+    series: &[Series],
+    (x_lo, x_hi): (f64, f64),
+    (y_lo, y_hi): (f64, f64),
+) -> SeriesLabelPosition {
+    // The legend's box takes about this share of the plot's width and height.
+    const SHARE: f64 = 0.4;
+    let corners = [
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+        (SeriesLabelPosition::UpperLeft, false, true),
+    ];
+    let inside = |x: f64, y: f64, right: bool, upper: bool| {
+        let fx = (x - x_lo) / (x_hi - x_lo);
+        let fy = (y - y_lo) / (y_hi - y_lo);
+        let in_x = if right {
+            fx >= 1.0 - SHARE
+        } else {
+            fx <= SHARE
+        };
+        let in_y = if upper {
+            fy >= 1.0 - SHARE
+        } else {
+            fy <= SHARE
+        };
+        in_x && in_y
+    };
+    let count = |right: bool, upper: bool| {
+        series
+            .iter()
+            .flat_map(|s| [&s.center, &s.lower, &s.upper])
+            .flat_map(|values| x_at.iter().zip(values.iter()))
+            .filter(|&(&x, &y)| y.is_finite() && inside(x, y, right, upper))
+            .count()
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::LowerRight);
+    for (position, right, upper) in corners {
+        let n = count(right, upper);
+        if n < best.0 {
+            best = (n, position);
+        }
+    }
+    best.1
+}
+
 fn draw(
     path: &Path,
     title: &str,
@@ -138,22 +187,56 @@ fn draw(
             }
         });
     }
-    // Keep the legend off the curves: rising curves end top right, so put it bottom right.
-    let rising = series
-        .first()
-        .and_then(|s| Some(s.center.last()? > s.center.first()?))
-        .unwrap_or(false);
     chart
         .configure_series_labels()
         .label_font(("sans-serif", 18))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(if rising {
-            SeriesLabelPosition::LowerRight
-        } else {
-            SeriesLabelPosition::UpperRight
-        })
+        .position(emptiest_corner(
+            x_at,
+            series,
+            (x_lo, x_hi),
+            (lo - pad, hi + pad),
+        ))
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(values: &[f64]) -> Series {
+        Series {
+            label: "a".into(),
+            center: values.to_vec(),
+            lower: values.to_vec(),
+            upper: values.to_vec(),
+            dashed: false,
+            color: 0,
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        let xs: Vec<f64> = (1..=10).map(f64::from).collect();
+        let corner = |values: &[f64]| {
+            let s = [line(values)];
+            emptiest_corner(&xs, &s, (1.0, 10.0), (0.0, 10.0))
+        };
+        let rising: Vec<f64> = (1..=10).map(f64::from).collect();
+        let falling: Vec<f64> = rising.iter().rev().copied().collect();
+        assert!(matches!(corner(&rising), SeriesLabelPosition::LowerRight));
+        assert!(matches!(corner(&falling), SeriesLabelPosition::UpperRight));
+        // One curve high all along, one that ends low: the lower left is the free corner.
+        let both = [
+            line(&[9.0; 10]),
+            line(&[5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 1.0, 1.0, 1.0, 1.0]),
+        ];
+        assert!(matches!(
+            emptiest_corner(&xs, &both, (1.0, 10.0), (0.0, 10.0)),
+            SeriesLabelPosition::LowerLeft
+        ));
+    }
 }
