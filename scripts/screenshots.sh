@@ -10,7 +10,7 @@
 #
 # How: `rerun --headless` drives the viewer in an offscreen egui harness (no X server needed),
 # rendering with Mesa's lavapipe software Vulkan; `--screenshot-to` saves a PNG and quits.
-# mixrank's blueprint sets playback to playing/looping, so where the time cursor is at that
+# mixrank's blueprint sets playback to playing (once), so where the time cursor is at that
 # moment would depend on frame timing; instead we load a small extra blueprint into the same
 # blueprint store that pins the cursor to --time (a 1 ns loop selection plus a fast playback
 # speed: the first played frame overshoots and wraps to the selection's start, then stays).

@@ -19,8 +19,9 @@
 //!
 //! Every recording also holds the trajectory's features as a text document, so a file is
 //! readable alone. A query's trajectories share the timeline, each under `query/<i>/` in the
-//! order given (1-based), with a blueprint that lays them out side by side and starts playback
-//! looping: the "Sync". A single trajectory lives under `trajectory/`.
+//! order given (1-based), with a blueprint that lays them out side by side and plays them once
+//! together, holding the last frame where every ending shows: the "Sync". A single trajectory
+//! lives under `trajectory/`.
 //!
 //! Recordings are made on demand into a cache folder ([`default_cache_dir`]), keyed by the set's
 //! content, its motion file, the ids and [`RECORDING_FORMAT_VERSION`], so a changed set is never
@@ -54,7 +55,7 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 4;
+pub const RECORDING_FORMAT_VERSION: u32 = 5;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
 /// Entity of a query's feature comparison table.
@@ -702,7 +703,7 @@ impl Recorder {
     }
 
     /// The layout: one spatial view per trajectory side by side, the time series below, the
-    /// features below them; playback starts at once and loops. Also the view settings the
+    /// features below them; playback starts at once and stops on the last frame. Also the view settings the
     /// layout API cannot express, as (blueprint entity, archetype) pairs: the fixed 2D bounds
     /// shared by a query's LunarLander views, the fixed Fetch camera, the plot legends hidden
     /// (the colours are the views' colours, named in each view's corner).
@@ -816,11 +817,13 @@ impl Recorder {
             _ => vec![3.0, 1.0],
         };
         let time_panel = if self.motion.is_some() {
+            // Played once, it stops on the last frame, so how each trajectory ended stays on
+            // screen (looping showed the longest one's ending for an instant).
             TimePanel::new()
                 .with_timeline(TIMELINE)
                 .with_state(rerun::blueprint::components::PanelState::Collapsed)
                 .with_play_state(rerun::blueprint::components::PlayState::Playing)
-                .with_loop_mode(rerun::blueprint::components::LoopMode::All)
+                .with_loop_mode(rerun::blueprint::components::LoopMode::Off)
         } else {
             // Nothing moves: a time panel would only say there is no timeline.
             TimePanel::new().with_state(rerun::blueprint::components::PanelState::Hidden)
@@ -979,7 +982,7 @@ impl Recorder {
             .with_timeline(TIMELINE)
             .with_state(rerun::blueprint::components::PanelState::Collapsed)
             .with_play_state(rerun::blueprint::components::PlayState::Playing)
-            .with_loop_mode(rerun::blueprint::components::LoopMode::All);
+            .with_loop_mode(rerun::blueprint::components::LoopMode::Off);
         let blueprint = views_first(
             Blueprint::new(Vertical::new(rows).with_row_shares(shares)).with_time_panel(time_panel),
         );
