@@ -182,27 +182,20 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .stderr(predicates::str::contains("annotator_00.json"))
         .stderr(predicates::str::contains("set `fetch`"))
         .stderr(predicates::str::contains("one set"));
-    // The same file twice, once by another path, would count one annotator twice.
+    // The same file twice, by another path or a hard link, would count one annotator twice.
     let again = dir.path().join(".").join(lunar[0].file_name().unwrap());
-    mixrank()
-        .arg("fit")
-        .arg("--sessions")
-        .arg(&lunar[0])
-        .arg(&again)
-        .assert()
-        .failure()
-        .stderr(predicates::str::contains("are the same session file"));
-    // So would a hard link to it.
     let linked = dir.path().join("hard_link.json");
     std::fs::hard_link(&lunar[0], &linked).unwrap();
-    mixrank()
-        .arg("fit")
-        .arg("--sessions")
-        .arg(&lunar[0])
-        .arg(&linked)
-        .assert()
-        .failure()
-        .stderr(predicates::str::contains("are the same session file"));
+    for other in [&again, &linked] {
+        mixrank()
+            .arg("fit")
+            .arg("--sessions")
+            .arg(&lunar[0])
+            .arg(other)
+            .assert()
+            .failure()
+            .stderr(predicates::str::contains("are the same session file"));
+    }
 }
 
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.
