@@ -55,7 +55,7 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 5;
+pub const RECORDING_FORMAT_VERSION: u32 = 6;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
 /// Entity of a query's feature comparison table.
@@ -602,7 +602,14 @@ impl Recorder {
             .map(|i| generic_bounds[1][i] - generic_bounds[0][i])
             .fold(0.0f32, f32::max);
         let (blueprint, properties) = if self.motion_is_generic() {
-            self.generic_blueprint(&ids, &prefixes, &generic_motions, &scene, generic_bounds)
+            self.generic_blueprint(
+                &ids,
+                &prefixes,
+                &generic_motions,
+                &scene,
+                &dimension_names,
+                generic_bounds,
+            )
         } else {
             self.blueprint(&ids, &prefixes, lunar_bounds, fetch_bounds)
         };
@@ -840,14 +847,16 @@ impl Recorder {
 
     /// The layout of generic motion: per trajectory a spatial view (3D or 2D, one scale for
     /// the whole query) or, without spatial data, its first video; a single trajectory also
-    /// gets its other videos. Below: one time-series view per series (up to
-    /// [`MAX_SERIES_VIEWS`], the rest stay in the recording), then the features.
+    /// gets its other videos. Below: one time-series view per series, in a query one per
+    /// dimension of a series of up to [`generic::MAX_SPLIT_DIMS`] (up to [`MAX_SERIES_VIEWS`] views, the
+    /// rest stay in the recording), then the features.
     fn generic_blueprint(
         &self,
         ids: &[&str],
         prefixes: &[String],
         motions: &[&crate::dataset::generic::GenericMotion],
         scene: &crate::dataset::generic::Scene,
+        dimension_names: &std::collections::BTreeMap<String, Vec<String>>,
         bounds: [[f32; 3]; 2],
     ) -> (Blueprint, Vec<ViewProperty>) {
         let mut properties: Vec<ViewProperty> = Vec::new();
@@ -929,31 +938,47 @@ impl Recorder {
                 Grid::new(scenes).with_grid_columns(3).into()
             });
         }
-        let series = generic::series_names(motions.iter().copied());
-        if !series.is_empty() {
-            let views: Vec<ContainerLike> = series
+        // Each plot: its title, the part of the series' path it shows (a dimension, or all of
+        // them) and how many curves per trajectory it draws.
+        let mut plots: Vec<(String, String, usize)> = Vec::new();
+        for name in generic::series_names(motions.iter().copied()) {
+            let dims = motions
+                .iter()
+                .filter_map(|m| m.series.get(&name))
+                .map(|s| s.dims())
+                .max()
+                .unwrap_or(1);
+            let path = generic::part(&name);
+            // A query draws every trajectory in its own colour, so one dimension per plot keeps
+            // six trajectories' vx, vy and vz from being eighteen curves in shades of six.
+            if ids.len() > 1 && (2..=generic::MAX_SPLIT_DIMS).contains(&dims) {
+                for d in 0..dims {
+                    let dim = generic::dimension(dimension_names.get(&name), d, dims);
+                    let part = format!("{path}/{}", generic::part(&dim));
+                    plots.push((format!("{name} {dim}"), part, 1));
+                }
+            } else {
+                plots.push((name, format!("{path}/**"), dims));
+            }
+        }
+        if !plots.is_empty() {
+            let views: Vec<ContainerLike> = plots
                 .iter()
                 .take(MAX_SERIES_VIEWS)
-                .map(|name| {
+                .map(|(title, part, dims)| {
                     let contents: Vec<String> = prefixes
                         .iter()
-                        .map(|p| format!("+ /{p}/series/{}/**", generic::part(name)))
+                        .map(|p| format!("+ /{p}/series/{part}"))
                         .collect();
-                    let view: ContainerLike = TimeSeriesView::new(name.as_str())
+                    let view: ContainerLike = TimeSeriesView::new(title.as_str())
                         .with_origin("/")
                         .with_contents(contents)
                         .into();
                     // A query's curves are told apart by their view's colour: no legend over
                     // them. A single trajectory's few dimensions get their names, top right.
-                    let dims = motions
-                        .iter()
-                        .filter_map(|m| m.series.get(name))
-                        .map(|s| s.dims())
-                        .max()
-                        .unwrap_or(1);
                     // Beyond a handful of names the legend only covers the curves (hovering a
                     // curve names it).
-                    let legend = if ids.len() > 1 || dims > MAX_LEGEND_ENTRIES {
+                    let legend = if ids.len() > 1 || *dims > MAX_LEGEND_ENTRIES {
                         PlotLegend::new().with_visible(false)
                     } else {
                         PlotLegend::new()
@@ -1059,22 +1084,31 @@ const MAX_SERIES_VIEWS: usize = 4;
 /// A single trajectory's plot shows a legend up to this many dimensions.
 const MAX_LEGEND_ENTRIES: usize = 6;
 
-/// A fixed camera on the box of a generic query: from the front left and above, Z up.
+/// A fixed camera on the box of a generic query: from behind and to the left, above, Z up. With
+/// a robot's usual frame (x forward, y left, ROS REP 103) the robot's left shows on the left;
+/// seen from the front, as before 2026-12-21, the reach set's left cup showed on the right.
 fn generic_eye(
     bounds: [[f32; 3]; 2],
 ) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
+    let (position, centre) = generic_eye_at(bounds);
+    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
+        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
+        .with_position(position)
+        .with_look_target(centre)
+        .with_eye_up([0.0, 0.0, 1.0])
+}
+
+/// Where [`generic_eye`] stands and what it looks at.
+fn generic_eye_at(bounds: [[f32; 3]; 2]) -> ([f32; 3], [f32; 3]) {
     let [lo, hi] = bounds;
     let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
     let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
-    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
-        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
-        .with_position([
-            centre[0] + 0.7 * size,
-            centre[1] - 0.7 * size,
-            centre[2] + 0.5 * size,
-        ])
-        .with_look_target(centre)
-        .with_eye_up([0.0, 0.0, 1.0])
+    let position = [
+        centre[0] - 0.7 * size,
+        centre[1] + 0.7 * size,
+        centre[2] + 0.5 * size,
+    ];
+    (position, centre)
 }
 
 /// A view setting the layout API does not offer: its blueprint entity and its archetype.
@@ -1221,6 +1255,20 @@ mod tests {
             newest.exists() && kept.exists(),
             "under the limit nothing goes"
         );
+    }
+
+    /// Seen from the generic camera, a robot's left (+y, its x forward) is on the screen's left:
+    /// the reach set's left cup shows left of its right cup.
+    #[test]
+    fn the_generic_camera_keeps_the_robots_left_on_the_left() {
+        let (eye, target) = generic_eye_at([[0.0, -0.4, 0.0], [0.8, 0.4, 0.6]]);
+        let d = [0, 1, 2].map(|i| target[i] - eye[i]);
+        // The screen's left is up × view direction, with Z up.
+        let left = [-d[1], d[0], 0.0];
+        let (left_cup, right_cup) = ([0.55f32, 0.25, 0.12], [0.55f32, -0.25, 0.12]);
+        let across: f32 = (0..3).map(|i| (left_cup[i] - right_cup[i]) * left[i]).sum();
+        assert!(across > 0.0, "left cup {across} to the right");
+        assert!(eye[0] < target[0] && eye[2] > target[2], "behind and above");
     }
 
     #[test]

@@ -99,6 +99,11 @@ fn fetch_recording_has_scene_arm_banana_and_path() {
         ],
     );
     assert!(!summary.static_paths.contains("trajectory/banana"));
+    // Names float above their objects, apart from the boxes, so none covers the banana.
+    for label in ["meal_container", "toy_truck"] {
+        let path = format!("trajectory/scene/{label}/label");
+        assert!(summary.static_paths.contains(&path), "{path}");
+    }
     assert_span(&summary, duration(rec.dataset(), &id));
 }
 
@@ -240,6 +245,32 @@ fn query_views_share_bounds_and_mark_endings() {
             .count(),
         1
     );
+}
+
+/// A query's vector series of up to three dimensions gets one plot per dimension (six
+/// trajectories' vx, vy and vz in one plot were eighteen curves); one trajectory keeps one plot
+/// per series, its dimensions named in the legend.
+#[test]
+fn a_query_plots_each_dimension_of_a_short_vector_series_apart() {
+    let cache = tempfile::tempdir().unwrap();
+    let rec = recorder("reach", cache.path());
+    let ids: Vec<String> = rec
+        .dataset()
+        .trajectories
+        .iter()
+        .take(3)
+        .map(|t| t.id.clone())
+        .collect();
+    let plots = |summary: &viz::RecordingSummary| {
+        summary
+            .blueprint_paths
+            .iter()
+            .filter(|p| p.ends_with("/PlotLegend"))
+            .count()
+    };
+    // reach has `velocity` (vx, vy, vz) and `gripper_closed`.
+    assert_eq!(plots(&rec.summarize_trajectory(&ids[0]).unwrap()), 2);
+    assert_eq!(plots(&rec.summarize_query(&ids).unwrap()), 4);
 }
 
 #[test]

@@ -60,7 +60,13 @@ pub fn held_banana_rotation(r: &[[f64; 3]; 3]) -> Quaternion {
 
 /// The objects worth naming in the view (shelves, table and base explain themselves). The five
 /// fruits sit 11 cm apart, too close for five labels: the middle one names the row. The two toys
-/// sit as close, and their two labels overlapped: one names both.
+/// sit as close, and their two labels overlapped: one names both. Each name floats
+/// [`LABEL_LIFT`] above its object, not on it: there, the meal container's label covered the
+/// banana put down beside it.
+/// How far above an object's top its name floats: into the empty upper part of its shelf
+/// compartment (30 cm high), above anything put in front of the object.
+const LABEL_LIFT: f32 = 0.12;
+
 fn shown_name(name: &str) -> Option<String> {
     match name {
         "fruit_pear" => Some("fruit".into()),
@@ -151,13 +157,21 @@ pub fn log(
         } else {
             FillMode::Solid
         };
-        let mut boxes = Boxes3D::from_centers_and_half_sizes([f32x3(b.center)], [half(b)])
+        let boxes = Boxes3D::from_centers_and_half_sizes([f32x3(b.center)], [half(b)])
             .with_colors([box_color(&b.name)])
             .with_fill_mode(fill);
-        if let Some(name) = shown_name(&b.name) {
-            boxes = boxes.with_labels([name]);
-        }
         rec.log_static(format!("{prefix}/scene/{}", b.name), &boxes)?;
+        if let Some(name) = shown_name(&b.name) {
+            let [x, y, z] = f32x3(b.center);
+            let above = z + half(b)[2] + LABEL_LIFT;
+            rec.log_static(
+                format!("{prefix}/scene/{}/label", b.name),
+                &Points3D::new([[x, y, above]])
+                    .with_colors([box_color(&b.name)])
+                    .with_radii([0.004])
+                    .with_labels([name]),
+            )?;
+        }
     }
     // The name floats above the scene's centre.
     let [lo, hi] = bounds;

@@ -26,6 +26,11 @@ pub const MEDIA: &str = "media";
 /// Videos larger than this are not embedded in a recording (a note says so instead).
 pub const MAX_VIDEO_BYTES: u64 = 512 * 1024 * 1024;
 
+/// In a query, a series of up to this many dimensions (a position, a velocity) gets one plot
+/// per dimension, its curves in the trajectories' colours; a longer one (a whole joint state)
+/// stays one plot, each trajectory's dimensions in shades of its colour.
+pub const MAX_SPLIT_DIMS: usize = 3;
+
 /// Which spatial view a set's motion needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Space {
@@ -140,7 +145,7 @@ pub fn series_names<'a>(
 }
 
 /// The name of dimension `d` of a series: from the set's names, else its index.
-fn dimension(names: Option<&Vec<String>>, d: usize, dims: usize) -> String {
+pub fn dimension(names: Option<&Vec<String>>, d: usize, dims: usize) -> String {
     match names.and_then(|n| n.get(d)) {
         Some(n) => n.clone(),
         None if dims == 1 => "value".into(),
@@ -413,13 +418,14 @@ pub fn log(
 
 /// The colour of dimension `d` of `dims`: alone in its recording, a trajectory's dimensions
 /// get the palette's distinct colours (the legend names them); in a query, the trajectory's
-/// colour in shades from dark to light, so the colour still says which trajectory it is.
+/// colour (each dimension in its own plot, up to [`MAX_SPLIT_DIMS`]), or for longer series in
+/// shades from dark to light, so the colour still says which trajectory it is.
 fn series_color(color: [u8; 4], d: usize, dims: usize, alone: bool) -> Color {
     if alone && dims > 1 {
         let c = super::PALETTE[d % super::PALETTE.len()];
         return Color::from_unmultiplied_rgba(c[0], c[1], c[2], 255);
     }
-    if dims <= 1 {
+    if dims <= 1 || (!alone && dims <= MAX_SPLIT_DIMS) {
         return Color::from_unmultiplied_rgba(color[0], color[1], color[2], 255);
     }
     let f = 0.45 + 0.55 * d as f32 / (dims - 1) as f32;
