@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
-use mixrank::inference::{Estimate, Sampler, SparseModes, DEFAULT_MAX_MODES};
+use mixrank::inference::{Estimate, MhParams, Sampler, SparseModes, DEFAULT_MAX_MODES};
 use mixrank::query::{FirstQuery, Method};
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -474,6 +474,13 @@ pub struct SimulateArgs {
     /// (not the paper's scheme: the chains then run on from where they were).
     #[arg(long)]
     pub warm_start: bool,
+    /// Posterior samples N: the chains, each keeping its last state (paper: 100). The
+    /// information-gain search and the posterior mean use them all.
+    #[arg(long, default_value_t = MhParams::default().chains, value_parser = at_least_one)]
+    pub samples: usize,
+    /// Steps per chain H_MH (paper: 200; sweeps with --modes auto).
+    #[arg(long, default_value_t = MhParams::default().steps, value_parser = at_least_one)]
+    pub mh_steps: usize,
     /// The estimate whose error the MSE measures: `map` (the paper's) or `mean` (the
     /// posterior mean, each sample's modes matched to the MAP's).
     #[arg(long, value_enum, default_value_t = Estimate::Map)]

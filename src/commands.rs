@@ -197,6 +197,8 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
             engine.mh.sampler = args.sampler;
         }
         engine.mh.warm_start = args.warm_start;
+        engine.mh.chains = args.samples;
+        engine.mh.steps = args.mh_steps;
         engine.estimate = args.estimate;
         engine.first_query = args.first_query;
         for &method in &methods {

@@ -455,6 +455,35 @@ fn the_estimate_changes_only_the_mse() {
     assert!(map["config"]["arms"][0]["engine"].get("estimate").is_none());
 }
 
+/// `--samples` and `--mh-steps` set the chains: the table names them, the JSON stores them, and
+/// with the paper's values given explicitly the run is the default run.
+#[test]
+fn simulate_sets_the_chains_and_names_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_csv(dir.path(), 40);
+    let (table, short) = simulate_ig_random(
+        dir.path(),
+        &p,
+        "3",
+        &["--samples", "20", "--mh-steps", "30"],
+        "short",
+    );
+    assert!(table.contains("learner: 20 chains × 30 steps\n"), "{table}");
+    let mh = &short["config"]["arms"][0]["engine"]["mh"];
+    assert_eq!((mh["chains"].as_u64(), mh["steps"].as_u64()), (Some(20), Some(30)));
+    let (paper_table, paper) = simulate_ig_random(
+        dir.path(),
+        &p,
+        "3",
+        &["--samples", "100", "--mh-steps", "200"],
+        "paper",
+    );
+    let (_, default) = simulate_ig_random(dir.path(), &p, "3", &[], "default");
+    assert!(!paper_table.contains("learner:"), "{paper_table}");
+    assert_eq!(paper["methods"], default["methods"]);
+    assert_ne!(short["methods"]["ig"]["ll"], default["methods"]["ig"]["ll"]);
+}
+
 /// When no MSE can be shown (learner M ≠ true M), the table says that the estimate chosen has
 /// nothing to score; when one is shown, it does not.
 #[test]
