@@ -237,6 +237,25 @@ pub fn write_set(
     let mut motions = BTreeMap::new();
     let mut dropped_series: BTreeMap<String, usize> = BTreeMap::new();
     for mut episode in imported.episodes {
+        // Before the features, which pick dimensions by these names.
+        for (series, names) in &imported.dimension_names {
+            let Some(s) = episode.motion.series.get(series) else {
+                continue;
+            };
+            if s.dims() != names.len() && !s.is_empty() {
+                return Err(Error::data(
+                    &imported.source,
+                    format!(
+                        "episode `{}`: series `{series}` has {} values per frame, but the \
+                         dataset's metadata names {} dimensions for it ({})",
+                        episode.id,
+                        s.dims(),
+                        names.len(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
         let features = spec
             .row(
                 &episode.id,

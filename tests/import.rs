@@ -495,6 +495,31 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         "{e}"
     );
 
+    // Metadata that names more dimensions than the data hold: an error naming the source and
+    // the episode (it was a panic when a spec picked the dimension by name).
+    let wide = case("wide_names", Spoil::default());
+    let mut i = info("v3.0", true);
+    i["features"]["observation.state"] =
+        json!({"dtype": "float32", "shape": [4], "names": ["x", "y", "gripper", "wrist"]});
+    std::fs::write(wide.join("meta/info.json"), i.to_string()).unwrap();
+    let wrist = d.join("wrist.toml");
+    std::fs::write(
+        &wrist,
+        "[[feature]]\nname = \"wrist\"\nreducer = \"final\"\nof = \"observation.state\"\n\
+         dim = \"wrist\"\n",
+    )
+    .unwrap();
+    for spec in [&[][..], &["--spec", wrist.to_str().unwrap()][..]] {
+        let e = import_fails("lerobot", &wide, d, spec);
+        assert!(
+            e.contains("wide_names")
+                && e.contains("episode `0`")
+                && e.contains("`observation.state` has 3 values per frame")
+                && e.contains("names 4 dimensions"),
+            "{e}"
+        );
+    }
+
     let p = case(
         "no_action",
         Spoil {

@@ -89,6 +89,47 @@ fn other_kinds() {
     }
 }
 
+/// A set of many features (an import's default spec makes two per dimension) opens on a wide
+/// screen too: the pane beside the rows shows the features that fit and counts the rest, and so
+/// does the comparison (it once asked for one line per feature, 68 lines for 58 features).
+#[test]
+fn many_features_open_at_any_accepted_width() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = dir.path().join("wide.csv");
+    let mut text = String::from("id");
+    for f in 0..58 {
+        text.push_str(&format!(",f{f:02}"));
+    }
+    for i in 0..30 {
+        text.push_str(&format!("\nt{i:02}"));
+        for f in 0..58 {
+            text.push_str(&format!(",{}", ((i * 7 + f * 3) % 11) as f64 / 10.0));
+        }
+    }
+    std::fs::write(&csv, text).expect("write");
+    let set = Bundled::load(csv.to_str().expect("utf-8"));
+    for (w, h) in [(160, 45), (100, 24), (99, 24), (200, 60)] {
+        let mut store = set.new_session(dir.path(), &format!("s{w}x{h}.json"), 7);
+        let (mut app, mut terminal, _) =
+            run_script_on(&set, &mut store, w, h, keys(""), Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        assert!(!screen.contains("too small"), "{w}×{h}:\n{screen}");
+        let ids = app.query.as_ref().expect("a query").ids.clone();
+        for id in &ids {
+            assert!(screen.contains(id.as_str()), "{id} missing at {w}×{h}:\n{screen}");
+        }
+        if w >= 100 {
+            assert!(screen.contains("more (c: side by side)"), "{w}×{h}:\n{screen}");
+        }
+        app.compare = true;
+        terminal
+            .draw(|f| f.render_widget(&app, f.area()))
+            .expect("draw");
+        let compared = terminal.backend().to_string();
+        assert!(compared.contains("more features: a taller terminal"), "{compared}");
+    }
+}
+
 #[test]
 fn help_screen() {
     snapshot("help", "?", false);

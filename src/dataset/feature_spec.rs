@@ -525,16 +525,22 @@ fn signal(
         match d {
             Dim::Index(i) if *i < width => Ok(*i),
             Dim::Index(i) => Err(format!("{what} has {width} dimensions, no index {i}")),
-            Dim::Name(n) => names.iter().position(|x| x == n).ok_or_else(|| {
-                if names.is_empty() {
-                    format!("{what} has no dimension names: give `dim` as an index")
-                } else {
-                    format!(
-                        "{what} has no dimension `{n}` (it has {})",
-                        names.join(", ")
-                    )
-                }
-            }),
+            Dim::Name(n) => match names.iter().position(|x| x == n) {
+                Some(i) if i < width => Ok(i),
+                Some(i) => Err(format!(
+                    "{what} has {width} values per frame, fewer than its {} dimension names \
+                     (`{n}` is number {})",
+                    names.len(),
+                    i + 1
+                )),
+                None if names.is_empty() => Err(format!(
+                    "{what} has no dimension names: give `dim` as an index"
+                )),
+                None => Err(format!(
+                    "{what} has no dimension `{n}` (it has {})",
+                    names.join(", ")
+                )),
+            },
         }
     };
     let picked: Option<Vec<usize>> = match (&f.dim, &f.dims) {
@@ -549,8 +555,20 @@ fn signal(
     let rows: Vec<Vec<f64>> = match &picked {
         Some(idx) => rows
             .iter()
-            .map(|r| idx.iter().map(|&i| r[i]).collect())
-            .collect(),
+            .enumerate()
+            .map(|(k, r)| {
+                idx.iter()
+                    .map(|&i| {
+                        r.get(i).copied().ok_or_else(|| {
+                            format!(
+                                "{what} has {} values at frame {k} and {width} at frame 0",
+                                r.len()
+                            )
+                        })
+                    })
+                    .collect::<std::result::Result<Vec<f64>, String>>()
+            })
+            .collect::<std::result::Result<_, _>>()?,
         None => rows,
     };
     for (i, r) in rows.iter().enumerate() {

@@ -78,13 +78,21 @@ fn show_controls(buf: &mut Buffer, area: Rect) {
 }
 
 impl App {
-    /// The heights of the trajectory table and the detail pane at this width: a wide screen
-    /// shows the details beside the rows, a narrow one below them.
-    fn table_and_detail_heights(&self, width: u16) -> (u16, u16) {
+    /// The heights of the trajectory table and the detail pane at this size: a wide screen
+    /// shows the details beside the rows, one feature a line, as many as fit (the pane says how
+    /// many more there are); a narrow one below them. The rows always fit: only they set the
+    /// smallest height, so a set of many features still opens on a wide screen.
+    fn table_and_detail_heights(&self, width: u16, height: u16) -> (u16, u16) {
         let k = self.info.query_size as u16;
         let d = self.feature_names.len() as u16;
         if width >= WIDE {
-            ((k + 3).max(d + 2), 0)
+            let every_feature = (k + 3).max(d + 2);
+            if every_feature + 8 <= height {
+                (every_feature, 0)
+            } else {
+                // Not all fit: the ranking below keeps room for its K picks.
+                (height.saturating_sub(8 + k + 2).max(k + 3), 0)
+            }
         } else {
             (k + 3, 3)
         }
@@ -92,7 +100,7 @@ impl App {
 
     /// The fewest rows that show every trajectory row at this width (the layout's own need).
     fn min_height(&self, width: u16) -> u16 {
-        let (table_h, detail_h) = self.table_and_detail_heights(width);
+        let (table_h, detail_h) = self.table_and_detail_heights(width, 0);
         MIN_HEIGHT.max(table_h + detail_h + 8)
     }
 
@@ -106,13 +114,18 @@ impl App {
     fn draw(&self, area: Rect, buf: &mut Buffer) -> Option<Rect> {
         let k = self.info.query_size as u16;
         let wide = area.width >= WIDE;
-        let (table_h, detail_h) = self.table_and_detail_heights(area.width);
+        let (table_h, detail_h) = self.table_and_detail_heights(area.width, area.height);
         let min_height = self.min_height(area.width);
         if !self.fits(area.width, area.height) {
+            let need = if area.width < MIN_WIDTH {
+                format!("at least {MIN_WIDTH} columns")
+            } else {
+                format!("{min_height} lines at this width")
+            };
             Paragraph::new(vec![
                 Line::styled("terminal too small", BAD),
                 Line::raw(format!(
-                    "{}×{}, need {MIN_WIDTH}×{min_height} to show all {k} rows; q quits",
+                    "{}×{}, need {need} to show all {k} rows; q quits",
                     area.width, area.height
                 )),
             ])
@@ -126,7 +139,7 @@ impl App {
         }
         // A long status wraps into lines taken from the panels below the rows (4 lines at the
         // minimum height, of which 2 may go), never from the rows themselves.
-        let spare = area.height - min_height + 2;
+        let spare = area.height - (table_h + detail_h + 8).max(MIN_HEIGHT) + 2;
         let state_h = status::height(self, area.width).min(1 + spare);
         let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
             Constraint::Length(1),

@@ -79,8 +79,13 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             ]))
         })
         .collect();
+    // Rows beyond the screen (the header and a line for the count take two) are counted on
+    // the line below the table.
+    let room = inner.height.saturating_sub(2) as usize;
+    let more = rows.len().saturating_sub(room);
+    rows.truncate(room);
     let table_h = (rows.len() as u16 + 1).min(inner.height);
-    let [table_area, _, did_area] = Layout::vertical([
+    let [table_area, note_area, did_area] = Layout::vertical([
         Constraint::Length(table_h),
         Constraint::Length(1),
         Constraint::Min(0),
@@ -91,5 +96,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         table_area,
         buf,
     );
+    if more > 0 {
+        Paragraph::new(Line::styled(
+            format!("… {more} more features: a taller terminal shows them"),
+            DIM,
+        ))
+        .render(note_area, buf);
+    }
     Paragraph::new(did).render(did_area, buf);
 }

@@ -202,7 +202,15 @@ pub(super) fn render_detail_pane(app: &App, area: Rect, buf: &mut Buffer) {
     let block = Block::bordered().title(Span::styled(title, TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
-    Paragraph::new(feature_lines(app, inner.width as usize)).render(inner, buf);
+    let mut lines = feature_lines(app, inner.width as usize);
+    let room = inner.height as usize;
+    if lines.len() > room && room > 0 {
+        // The last line that fits says how many did not (`c` shows more, side by side).
+        let more = lines.len() - room + 1;
+        lines.truncate(room - 1);
+        lines.push(Line::styled(format!("… {more} more (c: side by side)"), DIM));
+    }
+    Paragraph::new(lines).render(inner, buf);
 }
 
 pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
