@@ -308,6 +308,9 @@ pub fn write_set(
         })
         .collect();
     let mut notes = imported.notes;
+    for name in feature_spec::settle_rounding_noise(&mut trajectories, &feature_names) {
+        notes.push(feature_spec::settled_note(&name));
+    }
     for (series, episodes) in &dropped_series {
         notes.push(format!(
             "series `{series}` holds values that are not numbers in {episodes} episode(s): \

@@ -400,12 +400,54 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
             .row(&t.id, motion, &dimension_names, extra.as_ref())
             .map_err(|m| Error::data(&motion_path, format!("trajectory `{}`: {m}", t.id)))?;
     }
+    for name in settle_rounding_noise(&mut out.trajectories, &out.feature_names) {
+        notes.push(settled_note(&name));
+    }
     super::load::validate(&out, spec_path)?;
     Ok(Recomputed {
         set: out,
         notes,
         previous_hash: set.content_hash(),
     })
+}
+
+/// The relative spread below which a feature column from motion is rounding, not a signal:
+/// LeRobot and Minari store float32 (about 6e-8 of a value), and a feature computed from such
+/// values keeps their rounding; a real feature varies far more.
+const ROUNDING_NOISE: f64 = 1e-6;
+
+/// Sets every feature column whose values differ by no more than [`ROUNDING_NOISE`] of their
+/// size to its first value, so that standardising does not blow the rounding up to a full-scale
+/// feature; returns the names of those columns.
+pub fn settle_rounding_noise(
+    trajectories: &mut [super::Trajectory],
+    names: &[String],
+) -> Vec<String> {
+    let mut settled = Vec::new();
+    for (f, name) in names.iter().enumerate() {
+        let column = || trajectories.iter().map(|t| t.features[f]);
+        let (lo, hi) = column().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+        let size = lo.abs().max(hi.abs());
+        if lo < hi && hi - lo <= ROUNDING_NOISE * size {
+            let first = trajectories[0].features[f];
+            for t in trajectories.iter_mut() {
+                t.features[f] = first;
+            }
+            settled.push(name.clone());
+        }
+    }
+    settled
+}
+
+/// What an import or `mixrank features` says of a column [`settle_rounding_noise`] settled.
+pub fn settled_note(name: &str) -> String {
+    format!(
+        "feature `{name}` varies across the trajectories only by rounding (less than a \
+         millionth of its size; float32 data): stored as the constant it is, so it does not \
+         count as a feature"
+    )
 }
 
 /// Columns a user adds by hand: a CSV `id,<column>,...` with a finite number in every cell.
@@ -779,6 +821,33 @@ pub fn default_spec(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A column that differs only by float32 rounding becomes the constant it is; a real
+    /// spread, however small next to 1, and an exact constant are left alone.
+    #[test]
+    fn rounding_noise_is_settled_and_signals_are_not() {
+        let rows = [
+            [0.09, 1e-9, 5.0],
+            [0.09 + 2.5e-9, 3e-9, 5.0],
+            [0.09 - 1e-9, 2e-9, 5.0],
+        ];
+        let mut ts: Vec<crate::dataset::Trajectory> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| crate::dataset::Trajectory {
+                id: i.to_string(),
+                features: r.to_vec(),
+                metadata: Default::default(),
+            })
+            .collect();
+        let names: Vec<String> = ["noise", "tiny", "constant"].map(String::from).to_vec();
+        assert_eq!(settle_rounding_noise(&mut ts, &names), ["noise"]);
+        assert!(ts.iter().all(|t| t.features[0] == 0.09));
+        assert_eq!(
+            ts.iter().map(|t| t.features[1]).collect::<Vec<_>>(),
+            [1e-9, 3e-9, 2e-9]
+        );
+    }
 
     fn motion() -> GenericMotion {
         let mut m = GenericMotion {
