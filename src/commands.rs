@@ -855,8 +855,8 @@ fn import_command(args: ImportArgs) -> Result<()> {
         started.elapsed().as_secs_f64(),
         read_s,
         summary.spec.display(),
-        dataset_arg(&summary.out),
-        dataset_arg(&summary.out),
+        mixrank::text::shell_word(&dataset_arg(&summary.out)),
+        mixrank::text::shell_word(&dataset_arg(&summary.out)),
     );
     Ok(())
 }
@@ -1088,6 +1088,12 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| args.dataset.join(dataset::feature_spec::SPEC_FILE));
     if !spec_path.is_file() {
+        if args.spec.is_some() {
+            bail!(
+                "{}: the feature spec given by --spec is not a file",
+                spec_path.display()
+            );
+        }
         bail!(
             "{}: no feature spec (pass --spec FILE; the README's \"Your own data\" documents the format)",
             spec_path.display()

@@ -99,13 +99,6 @@ impl EngineConfig {
     /// elliptical", "warm starts", "estimate: posterior mean"); empty for the paper's learner.
     pub fn departures(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let paper = MhParams::default();
-        if (self.mh.chains, self.mh.steps) != (paper.chains, paper.steps) {
-            out.push(format!(
-                "{} chains × {} steps",
-                self.mh.chains, self.mh.steps
-            ));
-        }
         if !self.mh.sampler.is_paper() {
             out.push(format!("sampler {}", self.mh.sampler.name()));
         }

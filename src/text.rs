@@ -26,6 +26,17 @@ pub fn escape_control(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// `s` as one word of a POSIX shell command line, so that a command printed for the user to
+/// paste runs as printed: as it is when every character is safe, else in single quotes (a `'`
+/// inside as `'\''`). Control characters are written out as by [`escape_control`].
+pub fn shell_word(s: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "_-./:@%+=,".contains(c);
+    if !s.is_empty() && s.chars().all(safe) {
+        return s.to_string();
+    }
+    format!("'{}'", escape_control(&s.replace('\'', "'\\''")))
+}
+
 /// [`escape_control`] for a whole block of output: line breaks and tabs stay as they are.
 pub fn escape_control_in_text(s: &str) -> Cow<'_, str> {
     let keep = |c: char| c == '\n' || c == '\t';
@@ -61,6 +72,15 @@ pub fn control_picture(c: char) -> Option<char> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shell_words_paste_back_as_one_argument() {
+        assert_eq!(shell_word("sets/pick_2.json"), "sets/pick_2.json");
+        assert_eq!(shell_word("sets/koch stack"), "'sets/koch stack'");
+        assert_eq!(shell_word("it's"), "'it'\\''s'");
+        assert_eq!(shell_word(""), "''");
+        assert_eq!(shell_word("a\x1bb"), "'a\\x1bb'");
+    }
 
     #[test]
     fn a_block_of_output_keeps_its_lines_and_tabs() {

@@ -470,7 +470,10 @@ fn simulate_sets_the_chains_and_names_them() {
     );
     assert!(table.contains("learner: 20 chains × 30 steps\n"), "{table}");
     let mh = &short["config"]["arms"][0]["engine"]["mh"];
-    assert_eq!((mh["chains"].as_u64(), mh["steps"].as_u64()), (Some(20), Some(30)));
+    assert_eq!(
+        (mh["chains"].as_u64(), mh["steps"].as_u64()),
+        (Some(20), Some(30))
+    );
     let (paper_table, paper) = simulate_ig_random(
         dir.path(),
         &p,

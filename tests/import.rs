@@ -863,8 +863,25 @@ fn features_are_recomputed_from_an_edited_spec() {
     let dir = tempfile::tempdir().unwrap();
     let src = dir.path().join("src");
     lerobot_v3(&src, Spoil::default());
-    let set_dir = dir.path().join("pick");
-    import("lerobot", &src, &set_dir, &[]).success();
+    // A folder name with a space: the commands printed to paste quote it.
+    let set_dir = dir.path().join("pick it");
+    let printed = import("lerobot", &src, &set_dir, &[]).success();
+    let stderr = String::from_utf8_lossy(&printed.get_output().stderr).into_owned();
+    assert!(stderr.contains("pick it'` to recompute"), "{stderr}");
+    assert!(
+        stderr.contains("next: mixrank annotate --dataset '"),
+        "{stderr}"
+    );
+    // A --spec that is not there is named as such (not as a missing spec).
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .args(["--spec", "missing.toml"])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(
+            "missing.toml: the feature spec given by --spec is not a file",
+        ));
     std::fs::write(
         set_dir.join("features.toml"),
         "headline = [\"reach\"]\n\n\

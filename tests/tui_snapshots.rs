@@ -116,17 +116,26 @@ fn many_features_open_at_any_accepted_width() {
         assert!(!screen.contains("too small"), "{w}×{h}:\n{screen}");
         let ids = app.query.as_ref().expect("a query").ids.clone();
         for id in &ids {
-            assert!(screen.contains(id.as_str()), "{id} missing at {w}×{h}:\n{screen}");
+            assert!(
+                screen.contains(id.as_str()),
+                "{id} missing at {w}×{h}:\n{screen}"
+            );
         }
         if w >= 100 {
-            assert!(screen.contains("more (c: side by side)"), "{w}×{h}:\n{screen}");
+            assert!(
+                screen.contains("more (c: side by side)"),
+                "{w}×{h}:\n{screen}"
+            );
         }
         app.compare = true;
         terminal
             .draw(|f| f.render_widget(&app, f.area()))
             .expect("draw");
         let compared = terminal.backend().to_string();
-        assert!(compared.contains("more features: a taller terminal"), "{compared}");
+        assert!(
+            compared.contains("more features: a taller terminal"),
+            "{compared}"
+        );
     }
 }
 

@@ -195,8 +195,8 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
                     "{} media file(s) missing; replay goes on without them \
                      (`mixrank record --dataset {} --id {}` names that trajectory's)",
                     files.len(),
-                    mixrank::text::escape_control(&super::dataset_arg(&set_for_replay.source)),
-                    mixrank::text::escape_control(id)
+                    mixrank::text::shell_word(&super::dataset_arg(&set_for_replay.source)),
+                    mixrank::text::shell_word(id)
                 ));
             }
         }
@@ -277,16 +277,16 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     }
     super::out!(
         "resume with:   mixrank annotate --session {}",
-        store.path().display()
+        shell_path(store.path())
     );
     super::out!(
         "export with:   mixrank export --session {}",
-        store.path().display()
+        shell_path(store.path())
     );
     if store.file().study_result.is_some() {
         super::out!(
             "study result:  mixrank report --session {}",
-            store.path().display()
+            shell_path(store.path())
         );
     }
     match caught.load(Ordering::SeqCst) {
@@ -379,7 +379,7 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
                      `mixrank annotate --session {}`",
                     args.session.display(),
                     file.queries.len(),
-                    args.session.display()
+                    shell_path(&args.session)
                 );
             }
             let r = learner
@@ -428,4 +428,9 @@ pub fn rebase_command(args: crate::cli::RebaseArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A path as a word of a command printed for the user to paste.
+fn shell_path(path: &std::path::Path) -> String {
+    mixrank::text::shell_word(&path.to_string_lossy())
 }

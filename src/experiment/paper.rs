@@ -346,7 +346,7 @@ impl Experiment {
                 let names: Vec<String> = options
                     .sessions
                     .iter()
-                    .map(|p| p.display().to_string())
+                    .map(|p| crate::text::shell_word(&p.to_string_lossy()))
                     .collect();
                 format!(" --sessions {}", names.join(" "))
             }

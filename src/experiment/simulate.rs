@@ -894,7 +894,15 @@ impl SimResults {
             c.seed
         );
         let mut departures: Vec<String> = Vec::new();
-        for departure in c.arms.iter().flat_map(|a| a.engine.departures()) {
+        // The chains' size is the bench's own setting there (`samples`), so it is named here.
+        let paper = crate::inference::MhParams::default();
+        let chains = c
+            .arms
+            .iter()
+            .map(|a| &a.engine.mh)
+            .filter(|mh| (mh.chains, mh.steps) != (paper.chains, paper.steps))
+            .map(|mh| format!("{} chains × {} steps", mh.chains, mh.steps));
+        for departure in chains.chain(c.arms.iter().flat_map(|a| a.engine.departures())) {
             if !departures.contains(&departure) {
                 departures.push(departure);
             }

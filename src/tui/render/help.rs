@@ -34,7 +34,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     lines.push(Line::styled(
         format!(
             "resume later: mixrank annotate --session {}",
-            app.info.session_path
+            crate::text::shell_word(&app.info.session_path)
         ),
         DIM,
     ));

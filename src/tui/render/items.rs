@@ -208,7 +208,10 @@ pub(super) fn render_detail_pane(app: &App, area: Rect, buf: &mut Buffer) {
         // The last line that fits says how many did not (`c` shows more, side by side).
         let more = lines.len() - room + 1;
         lines.truncate(room - 1);
-        lines.push(Line::styled(format!("… {more} more (c: side by side)"), DIM));
+        lines.push(Line::styled(
+            format!("… {more} more (c: side by side)"),
+            DIM,
+        ));
     }
     Paragraph::new(lines).render(inner, buf);
 }
