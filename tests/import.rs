@@ -38,6 +38,7 @@ fn write_parquet(path: &Path, batch: &RecordBatch) {
 struct Spoil {
     drop_action: bool,
     ragged_action: bool,
+    null_action: bool,
     nan_reward: bool,
     wrong_length: bool,
 }
@@ -90,6 +91,10 @@ fn data_batch(episodes: &[(usize, usize)], first_index: i64, spoil: Spoil) -> Re
             let mut a = a[k].clone();
             if spoil.ragged_action && e == 1 && k == 3 {
                 a.push(9.0);
+            }
+            if spoil.null_action && e == 1 && k == 2 {
+                action.append(false);
+                continue;
             }
             for v in a {
                 action.values().append_value(v);
@@ -443,6 +448,26 @@ fn lerobot_v21_imports_the_same_as_v3() {
     for (x, y) in a.trajectories.iter().zip(&b.trajectories) {
         assert_eq!(x.features, y.features, "{}", x.id);
     }
+    // Fetched without its videos (v2.x keeps one file an episode): one note for them all.
+    std::fs::write(
+        v2.join("meta/info.json"),
+        serde_json::to_vec_pretty(&info("v2.1", true)).unwrap(),
+    )
+    .unwrap();
+    let c = dir.path().join("c");
+    import("lerobot", &v2, &c, &[])
+        .success()
+        .stderr(predicates::str::contains(
+            "note: 5 video files are missing (episodes 0, 1, 2, 3, 4), the first \
+             videos/chunk-000/observation.images.top/episode_000000.mp4",
+        ));
+    let c = dataset::load(&c.to_string_lossy()).unwrap();
+    assert_eq!(
+        c.description.matches("missing").count(),
+        1,
+        "{}",
+        c.description
+    );
 }
 
 /// Runs an import that must fail; returns its message and checks nothing was written.
@@ -543,6 +568,19 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
     let e = import_fails("lerobot", &p, d, &[]);
     assert!(
         e.contains("file-000.parquet") && e.contains("ragged"),
+        "{e}"
+    );
+
+    let p = case(
+        "null",
+        Spoil {
+            null_action: true,
+            ..Default::default()
+        },
+    );
+    let e = import_fails("lerobot", &p, d, &[]);
+    assert!(
+        e.contains("file-000.parquet") && e.contains("`action`: row 8 is null"),
         "{e}"
     );
 
@@ -682,12 +720,18 @@ fn h5py_bool() -> hdf5_pure::Datatype {
 /// A Minari dataset as its HDF5 storage writes it: `episode_N` groups (12 of them, so name
 /// order differs from number order), N + 1 observations, chunked resizable datasets, booleans
 /// as h5py's int8 enum, an `infos` group whose reset row holds NaN, and `metadata.json` beside it.
+/// A Minari dataset of 12 episodes; `ragged`: episode 3 has an action short; `empty`: episode 1
+/// has no steps.
 fn minari(dir: &Path, dict_obs: bool, ragged: bool) -> PathBuf {
+    minari_with(dir, dict_obs, ragged, false)
+}
+
+fn minari_with(dir: &Path, dict_obs: bool, ragged: bool, empty: bool) -> PathBuf {
     let data = dir.join("data");
     std::fs::create_dir_all(&data).unwrap();
     let mut b = FileBuilder::new();
     for e in 0..12u64 {
-        let n = 4 + e as usize; // steps
+        let n = if empty && e == 1 { 0 } else { 4 + e as usize }; // steps
         let mut g = b.create_group(&format!("episode_{e}"));
         g.set_attr("id", AttrValue::I64(e as i64));
         g.set_attr("total_steps", AttrValue::I64(n as i64));
@@ -833,6 +877,14 @@ fn bad_minari_datasets_are_named() {
     let e = import_fails("minari", &ragged, d, &[]);
     assert!(
         e.contains("main_data.hdf5") && e.contains("episode_3") && e.contains("actions"),
+        "{e}"
+    );
+
+    let empty = d.join("empty_episode");
+    minari_with(&empty, false, false, true);
+    let e = import_fails("minari", &empty, d, &[]);
+    assert!(
+        e.contains("main_data.hdf5") && e.contains("episode_1: has no steps"),
         "{e}"
     );
 

@@ -237,14 +237,28 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         dir.display(),
         episodes.len()
     );
-    for (path, indices) in missing_videos {
-        let listed: Vec<String> = indices.iter().take(5).map(u64::to_string).collect();
+    // One note a file, up to a few; a dataset fetched without its videos (v2.x keeps one file
+    // an episode) gets one note for all of them.
+    let listed = |indices: &[u64]| {
+        let shown: Vec<String> = indices.iter().take(5).map(u64::to_string).collect();
         let more = if indices.len() > 5 { ", …" } else { "" };
+        let s = if indices.len() == 1 { "" } else { "s" };
+        format!("episode{s} {}{more}", shown.join(", "))
+    };
+    if missing_videos.len() > 3 {
+        let mut episodes: Vec<u64> = missing_videos.values().flatten().copied().collect();
+        episodes.sort_unstable();
+        episodes.dedup();
+        let first = missing_videos.keys().next().cloned().unwrap_or_default();
         notes.push(format!(
-            "video {path} is missing (episode{} {}{more})",
-            if indices.len() == 1 { "" } else { "s" },
-            listed.join(", ")
+            "{} video files are missing ({}), the first {first}: the replay goes on without them",
+            missing_videos.len(),
+            listed(&episodes)
         ));
+    } else {
+        for (path, indices) in &missing_videos {
+            notes.push(format!("video {path} is missing ({})", listed(indices)));
+        }
     }
     let rewards = ["next.reward"]
         .iter()
@@ -398,6 +412,8 @@ fn series(array: &dyn Array, path: &Path, name: &str) -> Result<Option<Series>> 
             ),
         )
     };
+    // A null list reads as an empty row: named as null, not as a short row.
+    let null_row = (0..array.len()).find(|&i| array.is_null(i));
     let vectors = |values: &dyn Array, offsets: Vec<(usize, usize)>| -> Result<Option<Series>> {
         if !is_numeric(values.data_type()) {
             return Ok(None);
@@ -407,6 +423,12 @@ fn series(array: &dyn Array, path: &Path, name: &str) -> Result<Option<Series>> 
         };
         let first = offsets.first().map_or(0, |(a, b)| b - a);
         let mut rows = Vec::with_capacity(offsets.len());
+        if let Some(row) = null_row {
+            return Err(Error::data(
+                path,
+                format!("column `{name}`: row {row} is null (no values)"),
+            ));
+        }
         for (row, (a, b)) in offsets.into_iter().enumerate() {
             if b - a != first {
                 return Err(ragged(row, b - a, first));

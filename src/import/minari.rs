@@ -127,6 +127,11 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
                     .ok_or_else(|| at("no total_steps attribute and no actions".into()))?
             }
         };
+        if steps == 0 {
+            return Err(at(
+                "has no steps (total_steps is 0): an episode needs at least one".into(),
+            ));
+        }
         let mut motion = GenericMotion {
             t: (0..=steps).map(|i| i as f64 / fps).collect(),
             ..Default::default()
