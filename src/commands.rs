@@ -848,7 +848,7 @@ fn import_command(args: ImportArgs) -> Result<()> {
     eprintln!(
         "wrote {} ({} trajectories, {} features) in {:.2} s (reading {:.2} s)\n\
          features from {}: edit it and run `mixrank features --dataset {}` to recompute\n\
-         next: mixrank annotate --dataset {}",
+         next: mixrank annotate --dataset {}{}",
         summary.out.display(),
         summary.trajectories,
         summary.feature_names.len(),
@@ -857,6 +857,12 @@ fn import_command(args: ImportArgs) -> Result<()> {
         summary.spec.display(),
         mixrank::text::shell_word(&dataset_arg(&summary.out)),
         mixrank::text::shell_word(&dataset_arg(&summary.out)),
+        // A query of the default 6 needs 6 trajectories.
+        if summary.trajectories < 6 {
+            format!(" --query-size {}", summary.trajectories)
+        } else {
+            String::new()
+        },
     );
     Ok(())
 }
@@ -901,6 +907,22 @@ fn fit_command(args: FitArgs) -> Result<()> {
         .iter()
         .map(|p| SessionStore::read(p).map(|f| (p.clone(), f)))
         .collect::<mixrank::Result<Vec<_>>>()?;
+    // A copied file is a second path to the same annotator: the same answers, query by query.
+    let mut answers_seen = std::collections::HashMap::new();
+    for (path, file) in &files {
+        if file.queries.is_empty() {
+            continue;
+        }
+        let answers = serde_json::to_string(&file.queries)?;
+        if let Some(earlier) = answers_seen.insert(answers, path) {
+            bail!(
+                "{} and {} hold the same answers, query by query (a copy of one session?): \
+                 each session counts as one annotator",
+                earlier.display(),
+                path.display()
+            );
+        }
+    }
     let (first_path, first) = &files[0];
     for (path, file) in &files[1..] {
         if file.dataset.name != first.dataset.name
@@ -1163,6 +1185,14 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
 fn record_command(args: RecordArgs) -> Result<()> {
     use mixrank::viz::{self, OpenOutcome, Recorder};
     if let Some(out) = &args.out {
+        // The viewer opens a recording by its name's ending.
+        if !out.extension().is_some_and(|e| e == "rrd") {
+            bail!(
+                "{}: --out writes a Rerun recording, which the viewer opens as FILE.rrd; name a \
+                 file ending in .rrd",
+                out.display()
+            );
+        }
         check_writable_file(out)?;
     }
     let set = Arc::new(dataset::load(&args.set.dataset)?);

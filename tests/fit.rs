@@ -161,7 +161,7 @@ fn study_sessions_are_pooled_too() {
 fn sessions_of_different_sets_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let (_, answers, _) = twelve_annotators(2);
-    let lunar = write_sessions(dir.path(), "lunar_lander", &answers[..1]);
+    let lunar = write_sessions(dir.path(), "lunar_lander", &answers[..2]);
     let other_dir = dir.path().join("fetch");
     std::fs::create_dir_all(&other_dir).unwrap();
     let fetch_set = dataset::load("fetch").unwrap();
@@ -196,6 +196,18 @@ fn sessions_of_different_sets_are_refused_by_name() {
             .failure()
             .stderr(predicates::str::contains("are the same session file"));
     }
+    // ...and so would a copy: another file, the same answers.
+    let copy = dir.path().join("copy.json");
+    std::fs::copy(&lunar[0], &copy).unwrap();
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&lunar[0])
+        .arg(&lunar[1])
+        .arg(&copy)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("copy.json hold the same answers"));
 }
 
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.

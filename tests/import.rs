@@ -920,8 +920,10 @@ fn features_are_recomputed_from_an_edited_spec() {
     let printed = import("lerobot", &src, &set_dir, &[]).success();
     let stderr = String::from_utf8_lossy(&printed.get_output().stderr).into_owned();
     assert!(stderr.contains("pick it'` to recompute"), "{stderr}");
+    // Five episodes: the suggested annotation asks queries of five.
     assert!(
-        stderr.contains("next: mixrank annotate --dataset '"),
+        stderr.contains("next: mixrank annotate --dataset '")
+            && stderr.contains("pick it' --query-size 5\n"),
         "{stderr}"
     );
     // A --spec that is not there is named as such (not as a missing spec).

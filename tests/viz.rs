@@ -535,4 +535,22 @@ fn record_command_writes_and_reports() {
         .args(["record", "--dataset", "synthetic"])
         .assert()
         .failure();
+    // The viewer opens recordings by their ending: another is refused before any work.
+    let txt = cache.path().join("copy.txt");
+    assert_cmd::Command::cargo_bin("mixrank")
+        .unwrap()
+        .env("MIXRANK_CACHE_DIR", cache.path())
+        .args([
+            "record",
+            "--dataset",
+            "synthetic",
+            "--id",
+            "g0_0003",
+            "--out",
+        ])
+        .arg(&txt)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("name a file ending in .rrd"));
+    assert!(!txt.exists());
 }

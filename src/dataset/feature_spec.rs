@@ -172,8 +172,15 @@ impl FeatureSpec {
             toml::from_str(&text)
                 .map_err(|e| Error::data(path, format!("invalid feature spec: {e}")))?
         } else {
-            serde_json::from_str(&text)
-                .map_err(|e| Error::data(path, format!("invalid feature spec: {e}")))?
+            serde_json::from_str(&text).map_err(|e| {
+                Error::data(
+                    path,
+                    format!(
+                        "invalid feature spec, read as JSON since the name does not end in \
+                         .toml: {e}"
+                    ),
+                )
+            })?
         };
         spec.check().map_err(|m| Error::data(path, m))?;
         Ok(spec)
