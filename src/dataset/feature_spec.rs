@@ -240,6 +240,21 @@ impl FeatureSpec {
                 if f.within.is_some() && f.point.is_none() {
                     return Err(format!("{what}: `within` needs `point`"));
                 }
+            } else if let Some(field) =
+                [("below", f.below), ("above", f.above), ("within", f.within)]
+                    .iter()
+                    .find_map(|(name, v)| v.map(|_| name))
+            {
+                // Read by no other reducer: a field that does nothing is likely a mistake.
+                return Err(format!(
+                    "{what}: `{field}` is read by `time_until` only, not by this reducer"
+                ));
+            }
+            if f.point.is_some() && !f.reducer.needs_point() && f.within.is_none() {
+                return Err(format!(
+                    "{what}: `point` is read by the distance reducers and `time_until` with \
+                     `within` only"
+                ));
             }
             for x in [f.below, f.above, f.within].into_iter().flatten() {
                 if !x.is_finite() {
@@ -951,6 +966,11 @@ mod tests {
         assert!(e("reducer = \"time_until\"\nof = \"reward\"").contains("exactly one of"));
         assert!(e("reducer = \"final\"").contains("needs `of`"));
         assert!(e("reducer = \"final\"\nof = \"reward\"\ncolour = 1").contains("unknown field"));
+        // Fields the reducer does not read are refused, not silently ignored.
+        assert!(e("reducer = \"final\"\nof = \"reward\"\nabove = 3.0")
+            .contains("`above` is read by `time_until` only"));
+        assert!(e("reducer = \"max\"\nof = \"reward\"\npoint = [1.0]")
+            .contains("`point` is read by the distance reducers"));
     }
 
     #[test]
