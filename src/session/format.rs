@@ -89,7 +89,9 @@ pub struct QueryRecord {
     pub index: usize,
     /// What the query was for.
     pub role: Role,
-    /// How it was chosen (random until there was data).
+    /// The method the query was asked for. Before any answer, `ig` and `volume` draw their
+    /// query at random unless the session chooses its first query from the prior; such a query
+    /// has no `information`.
     pub method: Method,
     /// Trajectory ids in display order.
     pub items: Vec<String>,

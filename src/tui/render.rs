@@ -257,9 +257,11 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
 }
 
 /// Cuts a feature name to at most `n` characters. A path-like name (`.` or `/` in it), such as
-/// `observation.state.shoulder_pan.final` beside `action.shoulder_pan.change`, loses its
-/// middle, since such names differ at both ends (a third of the room for the head, two thirds
-/// for the tail); a plain name (`distance_to_goal`) keeps its head, which reads best.
+/// `observation.state.shoulder_pan.final` beside `action.shoulder_pan.change`, first shortens
+/// its parts around the dimension to their initials (`o.s.shoulder_pan.f`, then
+/// `o.shoulder_pan.f`), since the dimension is what tells an import's features apart; if even
+/// that is too long it loses its middle (a third of the room for the head, two thirds for the
+/// tail). A plain name (`distance_to_goal`) keeps its head, which reads best.
 pub(crate) fn cut_middle(s: &str, n: usize) -> String {
     let len = s.chars().count();
     if len <= n {
@@ -267,6 +269,36 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
     }
     if n < 5 || !s.contains(['.', '/']) {
         return cut(s, n);
+    }
+    let sep = if s.contains('.') { '.' } else { '/' };
+    let parts: Vec<&str> = s.split(sep).collect();
+    if parts.len() >= 3 && parts.iter().all(|p| !p.is_empty()) {
+        let initial = |p: &str| p.chars().next().map(String::from).unwrap_or_default();
+        let (dim, last) = (parts[parts.len() - 2], parts[parts.len() - 1]);
+        let lead: Vec<String> = parts[..parts.len() - 2]
+            .iter()
+            .map(|p| initial(p))
+            .collect();
+        let join = |lead: &[String], last: &str| {
+            let mut words: Vec<&str> = lead.iter().map(String::as_str).collect();
+            words.extend([dim, last]);
+            words.join(&sep.to_string())
+        };
+        for candidate in [
+            join(&lead, last),
+            join(&lead, &initial(last)),
+            join(&lead[..1], &initial(last)),
+        ] {
+            if candidate.chars().count() <= n {
+                return candidate;
+            }
+        }
+        // The same shape with the dimension cut.
+        let (first, end) = (initial(parts[0]), initial(last));
+        let room = n.saturating_sub(first.chars().count() + end.chars().count() + 2);
+        if room >= 2 {
+            return format!("{first}{sep}{}{sep}{end}", cut(dim, room));
+        }
     }
     let head = (n - 1) / 3;
     let tail = n - 1 - head;
@@ -305,9 +337,15 @@ mod tests {
         let cut: Vec<String> = names.iter().map(|n| cut_middle(n, 16)).collect();
         assert_eq!(
             cut,
-            ["obser…_pan.final", "obser…lift.final", "actio…pan.change"]
+            ["o.shoulder_pan.f", "o.shoulder_li….f", "a.shoulder_pan.c"]
         );
-        assert!(cut.iter().all(|c| c.chars().count() == 16));
+        assert!(cut.iter().all(|c| c.chars().count() <= 16));
+        // The parts around the dimension shrink first, then the dimension itself.
+        let long = "observation.state.shoulder_pan.final";
+        assert_eq!(cut_middle(long, 22), "o.s.shoulder_pan.final");
+        assert_eq!(cut_middle(long, 8), "o.sho….f");
+        // Two parts, or a name too short to shape: both ends, as before.
+        assert_eq!(cut_middle("observations/achieved_goal", 12), "obs…ved_goal");
         // Plain names keep their head; short ones stay whole.
         assert_eq!(cut_middle("distance_to_goal", 12), "distance_to…");
         assert_eq!(cut_middle("score", 12), "score");
