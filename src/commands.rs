@@ -1186,7 +1186,7 @@ fn record_command(args: RecordArgs) -> Result<()> {
     use mixrank::viz::{self, OpenOutcome, Recorder};
     if let Some(out) = &args.out {
         // The viewer opens a recording by its name's ending.
-        if !out.extension().is_some_and(|e| e == "rrd") {
+        if out.extension().is_none_or(|e| e != "rrd") {
             bail!(
                 "{}: --out writes a Rerun recording, which the viewer opens as FILE.rrd; name a \
                  file ending in .rrd",
