@@ -630,12 +630,18 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
                 "items",
                 "features"
             );
+            // The name to type is the folder's; a copied folder keeps its manifest's name.
             for name in names {
                 let set = dataset::load_bundled(&name)?;
                 let first_line = set.description.lines().next().unwrap_or("");
+                let manifest = if set.name == name {
+                    String::new()
+                } else {
+                    format!("(its manifest names it `{}`) ", set.name)
+                };
                 out!(
-                    "{:<14} {:>6} {:>9}  {}",
-                    set.name,
+                    "{:<14} {:>6} {:>9}  {manifest}{}",
+                    name,
                     set.len(),
                     set.dim(),
                     first_line

@@ -405,6 +405,37 @@ fn trajectories_are_described_in_a_few_words() {
     assert!(describe(&synthetic).unwrap().iter().all(Option::is_none));
 }
 
+/// `datasets` lists the name to type (the folder's), and says so when a copied folder's manifest
+/// still carries another name (both copies listed as `reach` before).
+#[test]
+fn the_listing_names_sets_as_they_are_typed() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = copy_set("reach", dir.path());
+    std::fs::rename(&copy, dir.path().join("reach2")).unwrap();
+    copy_set("reach", dir.path());
+    let listed = mixrank()
+        .env("MIXRANK_TRAJECTORIES", dir.path())
+        .arg("datasets")
+        .assert()
+        .success();
+    let out = String::from_utf8_lossy(&listed.get_output().stdout).into_owned();
+    let line = |name: &str| {
+        out.lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap_or("")
+    };
+    assert!(
+        line("reach2").contains("(its manifest names it `reach`)"),
+        "{out}"
+    );
+    assert!(!line("reach").contains("manifest"), "{out}");
+    mixrank()
+        .env("MIXRANK_TRAJECTORIES", dir.path())
+        .args(["datasets", "show", "reach2"])
+        .assert()
+        .success();
+}
+
 /// A folder here named like a bundled set is never silently replaced by the bundled one: the
 /// bare name is refused, naming both, `./name` loads the folder, and `features` (which rewrites
 /// a set's table) refuses the bare name too instead of writing the bundled set's rows into it.
