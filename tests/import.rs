@@ -1327,6 +1327,17 @@ fn extra_columns_join_by_id() {
         .stderr(predicates::str::contains(
             "labels.csv: 1 row(s) for ids the set does not have, left out: `40`",
         ));
+    // A column named twice, in the CSV or as one of the spec's features, is named there.
+    recompute_with("id,success,success\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n")
+        .failure()
+        .stderr(predicates::str::contains(
+            "labels.csv: the header names column `success` twice",
+        ));
+    recompute_with("id,success,duration\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n")
+        .failure()
+        .stderr(predicates::str::contains(
+            "labels.csv: column `duration` is also a feature of the spec",
+        ));
 }
 
 /// `simulate` and `experiment` need nothing special for an imported set; a trajectory whose

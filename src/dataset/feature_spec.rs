@@ -279,10 +279,24 @@ impl FeatureSpec {
 
     /// Reads the extra columns, if the spec names a CSV (relative to `spec_dir`).
     pub fn extra(&self, spec_dir: &Path) -> Result<Option<ExtraColumns>> {
-        self.extra_columns
+        let extra = self
+            .extra_columns
             .as_ref()
             .map(|p| ExtraColumns::read(&super::generic::media_path(spec_dir, p)))
-            .transpose()
+            .transpose()?;
+        // Every column of the table needs its own name.
+        if let Some(x) = &extra {
+            if let Some(f) = self.features.iter().find(|f| x.names.contains(&f.name)) {
+                return Err(Error::data(
+                    &x.path,
+                    format!(
+                        "column `{}` is also a feature of the spec: rename one of them",
+                        f.name
+                    ),
+                ));
+            }
+        }
+        Ok(extra)
     }
 
     /// One trajectory's feature row. The message names the feature and the problem.
@@ -499,6 +513,16 @@ impl ExtraColumns {
             ));
         }
         let names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
+        if let Some(twice) = names
+            .iter()
+            .enumerate()
+            .find_map(|(i, n)| names[..i].contains(n).then_some(n))
+        {
+            return Err(Error::data(
+                path,
+                format!("the header names column `{twice}` twice"),
+            ));
+        }
         let mut rows = BTreeMap::new();
         for (line, record) in reader.records().enumerate() {
             let record = record.map_err(|e| Error::data(path, format!("row {}: {e}", line + 1)))?;
