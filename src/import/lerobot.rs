@@ -234,7 +234,8 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
     let robot = info["robot_type"].as_str().unwrap_or("unknown robot");
     let description = format!(
         "Imported from the LeRobot dataset {} ({version}, {robot}, {fps} fps): {} episodes.",
-        dir.display(),
+        // Where it came from, whatever the directory the import ran in.
+        crate::fsutil::resolved(dir).display(),
         episodes.len()
     );
     // One note a file, up to a few; a dataset fetched without its videos (v2.x keeps one file

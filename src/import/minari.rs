@@ -196,7 +196,7 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
         .unwrap_or_else(|| "unknown id".into());
     let mut description = format!(
         "Imported from the Minari dataset {id} ({}): {} episodes; t counts steps at {fps} per second.",
-        hdf5.display(),
+        crate::fsutil::resolved(&hdf5).display(),
         episodes.len()
     );
     if let Some(d) = meta["description"].as_str() {
