@@ -913,20 +913,25 @@ fn fit_command(args: FitArgs) -> Result<()> {
         .iter()
         .map(|p| SessionStore::read(p).map(|f| (p.clone(), f)))
         .collect::<mixrank::Result<Vec<_>>>()?;
-    // A copied file is a second path to the same annotator: the same answers, query by query.
-    let mut answers_seen = std::collections::HashMap::new();
-    for (path, file) in &files {
-        if file.queries.is_empty() {
-            continue;
-        }
-        let answers = serde_json::to_string(&file.queries)?;
-        if let Some(earlier) = answers_seen.insert(answers, path) {
-            bail!(
-                "{} and {} hold the same answers, query by query (a copy of one session?): \
-                 each session counts as one annotator",
-                earlier.display(),
-                path.display()
-            );
+    // A copy of a session, resumed or not, is a second path to the same annotator: created at
+    // the same moment with the same seed, and the same answers as far as both go.
+    for (i, (a_path, a)) in files.iter().enumerate() {
+        for (b_path, b) in &files[i + 1..] {
+            let shared = a.queries.len().min(b.queries.len());
+            if shared > 0
+                && (&a.created, a.config.seed) == (&b.created, b.config.seed)
+                && a.queries[..shared] == b.queries[..shared]
+            {
+                bail!(
+                    "{} and {} hold the same answers, query by query, as far as both go, and \
+                     began as one session (created {}, seed {}): a copy of one session counts \
+                     one annotator twice",
+                    a_path.display(),
+                    b_path.display(),
+                    a.created,
+                    a.config.seed
+                );
+            }
         }
     }
     let (first_path, first) = &files[0];

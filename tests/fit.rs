@@ -208,6 +208,21 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .assert()
         .failure()
         .stderr(predicates::str::contains("copy.json hold the same answers"));
+    // A copy that one of the two went on from (here: the earlier state, one answer short) is
+    // the same annotator too.
+    let mut short: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&lunar[0]).unwrap()).unwrap();
+    short["queries"].as_array_mut().unwrap().pop();
+    let earlier = dir.path().join("earlier.json");
+    std::fs::write(&earlier, serde_json::to_vec(&short).unwrap()).unwrap();
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&earlier)
+        .arg(&lunar[0])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("began as one session"));
 }
 
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use assert_cmd::Command;
-use common::{lunar, new_session};
+use common::{lunar, new_session, new_session_with};
 use mixrank::dataset;
 use mixrank::model::Answer;
 use mixrank::session::{QueryRecord, SessionEngines, SessionStore};
@@ -213,6 +213,77 @@ fn conflicting_flags_on_resume_are_named() {
         .stderr(predicate::str::contains(
             "--query-size 5 (the session uses 6)",
         ));
+}
+
+/// The settings of `--modes auto` are compared one by one on resume, each named; given to a
+/// session of a fixed M they are refused, not silently dropped.
+#[test]
+fn auto_mode_settings_on_resume_are_named() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let engine = mixrank::engine::EngineConfig::auto_modes(5);
+    let auto = new_session_with(dir.path(), "auto.json", false, 3, engine);
+    let fixed = new_session(dir.path(), "fixed.json", false, 3);
+    let resume = |path: &Path, flags: &[&str]| {
+        mixrank()
+            .arg("annotate")
+            .args(flags)
+            .arg("--session")
+            .arg(path)
+            .assert()
+            .failure()
+    };
+    resume(auto.path(), &["--modes", "auto", "--max-modes", "3"]).stderr(
+        predicate::str::contains("--max-modes 3 (the session uses 5)")
+            .and(predicate::str::contains("--modes auto (").not()),
+    );
+    resume(auto.path(), &["--modes-concentration", "0.5"]).stderr(predicate::str::contains(
+        "--modes-concentration 0.5 (the session uses 0.05)",
+    ));
+    resume(fixed.path(), &["--max-modes", "3"]).stderr(predicate::str::contains(
+        "--max-modes 3 (a setting of --modes auto; the session learns M = 2)",
+    ));
+}
+
+/// Flags that a new session could not use are refused before the terminal is asked for: the
+/// stopping rule of a study or of random queries, a method beside --study, the settings of
+/// --modes auto without it.
+#[test]
+fn flags_a_session_would_not_use_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let new = dir.path().join("new.json");
+    for (flags, message) in [
+        (
+            &["--study", "--stop-below", "1"][..],
+            "a study asks all of its queries",
+        ),
+        (
+            &["--method", "random", "--stop-below", "1"][..],
+            "this session's queries are random",
+        ),
+        (&["--study", "--method", "volume"][..], "drop --method"),
+        (
+            &["--max-modes", "3"][..],
+            "--max-modes is a setting of --modes auto",
+        ),
+    ] {
+        mixrank()
+            .arg("annotate")
+            .args(flags)
+            .arg("--session")
+            .arg(&new)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(message));
+        assert!(!new.exists());
+    }
+    // ...and a resumed study or random session is not stopped early either.
+    let study = new_session(dir.path(), "study.json", true, 3);
+    mixrank()
+        .args(["annotate", "--stop-below", "1", "--session"])
+        .arg(study.path())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("a study asks all of its queries"));
 }
 
 #[test]

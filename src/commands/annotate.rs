@@ -29,9 +29,12 @@ use mixrank::worker::Worker;
 /// Opens (resumes or creates) the session the flags name, without touching the terminal.
 pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)> {
     let method = args.method;
+    refuse_method_with_study(args)?;
     if let Some(path) = args.session.as_ref().filter(|p| p.exists()) {
         let file = SessionStore::read(path)?;
         check_flags(path, &file, args, method)?;
+        check_stop_below(args, file.config.study, file.config.method)
+            .with_context(|| format!("cannot resume {}", path.display()))?;
         let set = load_dataset_for(&file, args.dataset.as_deref()).with_context(|| {
             format!(
                 "cannot load the set of session {} (stored source `{}`; pass --dataset)",
@@ -61,9 +64,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
     if args.modes == Some(Modes::Auto) {
         super::refuse_sampler_with_auto_modes(engine.mh.sampler)?;
     }
-    if let Some(Modes::Fixed(_)) = args.modes {
-        args.auto.check_used(false).map_err(anyhow::Error::msg)?;
-    }
+    check_new_session_flags(args)?;
     engine.mh.warm_start = args.warm_start;
     engine.first_query = args.first_query.unwrap_or_default();
     for warning in engine.validate(set.len())? {
@@ -89,6 +90,47 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
     Ok((store, Arc::new(set)))
 }
 
+/// The checks of a new session's flags that need neither the set nor a terminal, so that a
+/// mistake is named before the terminal is asked for.
+fn check_new_session_flags(args: &AnnotateArgs) -> Result<()> {
+    refuse_method_with_study(args)?;
+    if args.modes != Some(Modes::Auto) {
+        args.auto.check_used(false).map_err(anyhow::Error::msg)?;
+    }
+    check_stop_below(args, args.study, args.method.unwrap_or(Method::InfoGain))
+}
+
+/// A study's queries follow the paper's protocol (information gain and random, shuffled), so a
+/// method given beside `--study` would be stored without being used.
+fn refuse_method_with_study(args: &AnnotateArgs) -> Result<()> {
+    if args.study && args.method.is_some() {
+        bail!(
+            "--study asks information-gain and random queries by the paper's protocol: drop \
+             --method"
+        );
+    }
+    Ok(())
+}
+
+/// `--stop-below` ends a session whose information-gain search finds too little to ask: a study
+/// asks its queries by protocol, and random and volume-removal queries are not chosen for their
+/// information, so for them it is refused rather than stopping them early.
+fn check_stop_below(args: &AnnotateArgs, study: bool, method: Method) -> Result<()> {
+    let Some(t) = args.stop_below else {
+        return Ok(());
+    };
+    if study {
+        bail!("--stop-below {t}: a study asks all of its queries by the paper's protocol");
+    }
+    if method != Method::InfoGain {
+        bail!(
+            "--stop-below {t}: the stopping rule follows the information of the best query \
+             that information gain finds, and this session's queries are {method}"
+        );
+    }
+    Ok(())
+}
+
 /// On resume the stored configuration wins; a flag that disagrees with it is an error.
 fn check_flags(
     path: &Path,
@@ -104,12 +146,65 @@ fn check_flags(
     if args.study && !c.study {
         conflicts.push("--study (the session is not a study session)".to_string());
     }
+    // The settings of --modes auto are compared one by one, so the message names the one
+    // that differs.
+    let (auto, defaults) = (&args.auto, mixrank::inference::SparseModes::default());
+    let given = [
+        (
+            "--max-modes",
+            auto.max_modes != mixrank::inference::DEFAULT_MAX_MODES,
+            auto.max_modes.to_string(),
+            c.engine.modes.to_string(),
+            auto.max_modes != c.engine.modes,
+        ),
+        (
+            "--modes-concentration",
+            auto.modes_concentration != defaults.concentration,
+            auto.modes_concentration.to_string(),
+            c.engine
+                .auto_modes
+                .map_or(String::new(), |s| s.concentration.to_string()),
+            c.engine
+                .auto_modes
+                .is_none_or(|s| s.concentration != auto.modes_concentration),
+        ),
+        (
+            "--modes-threshold",
+            auto.modes_threshold != defaults.threshold,
+            auto.modes_threshold.to_string(),
+            c.engine
+                .auto_modes
+                .map_or(String::new(), |s| s.threshold.to_string()),
+            c.engine
+                .auto_modes
+                .is_none_or(|s| s.threshold != auto.modes_threshold),
+        ),
+    ];
+    for (flag, typed, value, stored, differs) in given {
+        if typed && differs {
+            conflicts.push(match c.engine.auto_modes {
+                Some(_) => format!("{flag} {value} (the session uses {stored})"),
+                None => format!(
+                    "{flag} {value} (a setting of --modes auto; the session learns M = {})",
+                    c.engine.modes
+                ),
+            });
+        }
+    }
     if let Some(m) = args.modes {
         let wanted = EngineConfig {
             query_size: c.engine.query_size,
             ..m.engine_config(&args.auto)
         };
-        if (wanted.modes, wanted.auto_modes) != (c.engine.modes, c.engine.auto_modes) {
+        let stored_auto = c.engine.auto_modes.is_some();
+        let differs = match m {
+            // Its settings were compared above.
+            Modes::Auto => !stored_auto,
+            Modes::Fixed(_) => {
+                (wanted.modes, wanted.auto_modes) != (c.engine.modes, c.engine.auto_modes)
+            }
+        };
+        if differs {
             conflicts.push(format!(
                 "--modes {m} (the session uses {})",
                 c.engine.modes_label()
@@ -162,6 +257,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     // so a bad file is reported as such (reading it writes nothing).
     let resuming = args.session.as_ref().is_some_and(|p| p.exists());
     if !resuming {
+        check_new_session_flags(&args)?;
         require_terminal()?;
     }
     let (mut store, set) = open_session(&args)?;

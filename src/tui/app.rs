@@ -520,10 +520,12 @@ impl App {
         self.worker = WorkerState::Busy(Stage::Sampling);
         self.submitted_at = Some(now);
         self.unsaved = false;
+        // Rankings are counted apart from skips, as the header counts them.
+        let ranking = self.answers - self.skipped;
         self.status = Some(match picked {
             0 => format!("saved query {} as skipped", self.answers),
-            k if k < rows => format!("saved ranking {} (top {k})", self.answers),
-            _ => format!("saved ranking {}", self.answers),
+            k if k < rows => format!("saved ranking {ranking} (top {k})"),
+            _ => format!("saved ranking {ranking}"),
         });
     }
 
