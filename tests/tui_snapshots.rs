@@ -139,6 +139,47 @@ fn many_features_open_at_any_accepted_width() {
     }
 }
 
+/// Where the help does not fit (Fetch's long task at 80×24), ↑ and ↓ scroll it, to its last
+/// line and no further; any other key closes it without acting; the main screen cuts the task
+/// and says where the rest is.
+#[test]
+fn a_long_help_scrolls() {
+    let set = Bundled::load("fetch");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = set.new_session(dir.path(), "s.json", 7);
+    let screen_after = |script: &str| {
+        let mut store = set.new_session(dir.path(), &format!("{}.json", script.len()), 7);
+        let (mut app, mut terminal, _) =
+            run_script_on(&set, &mut store, 80, 24, keys(script), Drive::Sync);
+        stable_screen(&mut app, &mut terminal)
+    };
+    let (mut app, mut terminal, _) = run_script_on(&set, &mut store, 80, 24, keys(""), Drive::Sync);
+    let main = stable_screen(&mut app, &mut terminal);
+    assert!(main.contains("(? shows it all)"), "{main}");
+    let top = screen_after("?");
+    assert!(
+        top.contains("↑↓ scroll (lines 1–22 of") && top.contains("Bottom: The"),
+        "{top}"
+    );
+    assert!(!top.contains("q/Ctrl-C"), "{top}");
+    let end = screen_after(&format!("?{}", "^".repeat(40)));
+    assert!(
+        end.contains("q/Ctrl-C") && end.contains("resume later"),
+        "{end}"
+    );
+    let back = screen_after(&format!("?{}~", "^".repeat(40)));
+    assert!(
+        !back.contains("resume later"),
+        "one line up from the end:\n{back}"
+    );
+    // `x` closes the help; it does not skip the query.
+    let closed = screen_after("?x");
+    assert!(
+        closed.contains("0 answers") && !closed.contains("Help"),
+        "{closed}"
+    );
+}
+
 #[test]
 fn help_screen() {
     snapshot("help", "?", false);

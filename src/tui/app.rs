@@ -99,6 +99,10 @@ pub struct App {
     pub pending_open: bool,
     /// The help screen is shown.
     pub help: bool,
+    /// Lines the help is scrolled down by (↑ and ↓ move it; it may not fit a small screen).
+    pub help_scroll: u16,
+    /// The furthest the help can scroll at the size it was last drawn (the drawing sets it).
+    pub help_scroll_max: std::cell::Cell<u16>,
     /// The worker's state.
     pub worker: WorkerState,
     /// The generation of the newest request; other results are stale.
@@ -195,6 +199,8 @@ impl App {
             highlight: 0,
             pending_open: false,
             help: false,
+            help_scroll: 0,
+            help_scroll_max: std::cell::Cell::new(0),
             worker: WorkerState::Starting,
             generation: 0,
             latency_ms: None,
@@ -295,8 +301,17 @@ impl App {
         }
         self.quit_asked = false;
         if self.help {
-            // Any key closes the help; `?` too.
-            self.help = false;
+            // ↑ and ↓ scroll it; any other key closes the help, `?` too.
+            match action {
+                Action::Down => {
+                    self.help_scroll = (self.help_scroll + 1).min(self.help_scroll_max.get());
+                }
+                Action::Up => self.help_scroll = self.help_scroll.saturating_sub(1),
+                _ => {
+                    self.help = false;
+                    self.help_scroll = 0;
+                }
+            }
             return Effect::None;
         }
         let action = match (self.pending_open, action) {

@@ -13,7 +13,7 @@ mod status;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
-use ratatui::text::Line;
+use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::app::App;
@@ -139,11 +139,19 @@ impl App {
         }
         // A long status wraps into lines taken from the panels below the rows (4 lines at the
         // minimum height, of which 2 may go), never from the rows themselves.
-        let spare = area.height - (table_h + detail_h + 8).max(MIN_HEIGHT) + 2;
+        let base = (table_h + detail_h + 8).max(MIN_HEIGHT);
+        let spare = area.height - base + 2;
         let state_h = status::height(self, area.width).min(1 + spare);
+        // A long task wraps into the lines the screen has beyond the layout's need (what the
+        // status left of them), as long as the ranking below keeps a line for each of its K
+        // picks; what does not fit is in the help (`?`).
+        let left = (area.height - base).saturating_sub((state_h - 1).saturating_sub(2));
+        let ranking_needs = (k + 2).saturating_sub(4);
+        let task_lines = wrap_words(header::task_line(self), area.width).len() as u16;
+        let task_h = task_lines.clamp(1, 1 + left.saturating_sub(ranking_needs));
         let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
             Constraint::Length(1),
-            Constraint::Length(1),
+            Constraint::Length(task_h),
             Constraint::Length(table_h),
             Constraint::Length(detail_h),
             Constraint::Min(2),
@@ -243,6 +251,47 @@ pub(crate) fn bar(z: f64) -> (&'static str, Style) {
         DIM
     };
     (LEVELS[t.min(7)], style)
+}
+
+/// `line` in lines of at most `width` characters, styles kept, broken between words (at
+/// spaces; a word longer than a line, such as a path, is broken where the line ends). Exact, so
+/// the count of lines is the height the text needs.
+pub(crate) fn wrap_words(line: Line<'static>, width: u16) -> Vec<Line<'static>> {
+    let width = usize::from(width.max(1));
+    let mut lines = vec![Line::default()];
+    let mut used = 0;
+    for span in line.spans {
+        for word in span.content.split_inclusive(' ') {
+            // A word that does not fit starts a new line; its trailing space may overhang.
+            let shown = word.trim_end_matches(' ').chars().count();
+            if used > 0 && used + shown > width {
+                lines.push(Line::default());
+                used = 0;
+            }
+            let mut rest: Vec<char> = word.chars().collect();
+            while rest.len() > width - used && rest[..width - used].len() < shown_len(&rest) {
+                let piece: String = rest.drain(..width - used).collect();
+                if let Some(last) = lines.last_mut() {
+                    last.spans.push(Span::styled(piece, span.style));
+                }
+                lines.push(Line::default());
+                used = 0;
+            }
+            used = (used + rest.len()).min(width);
+            if let Some(last) = lines.last_mut() {
+                last.spans.push(Span::styled(
+                    rest.into_iter().collect::<String>(),
+                    span.style,
+                ));
+            }
+        }
+    }
+    lines
+}
+
+/// Characters of `word` before its trailing spaces.
+fn shown_len(word: &[char]) -> usize {
+    word.len() - word.iter().rev().take_while(|c| **c == ' ').count()
 }
 
 /// Cuts `s` to at most `n` characters.

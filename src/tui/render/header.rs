@@ -62,8 +62,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     Paragraph::new(line).render(area, buf);
 }
 
-pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
-    let line = match app.query.as_ref().and_then(|q| q.step.instruction.as_ref()) {
+/// The task line: the instruction drawn for this query, or the plain one.
+pub(super) fn task_line(app: &App) -> Line<'static> {
+    match app.query.as_ref().and_then(|q| q.step.instruction.as_ref()) {
         Some(i) => Line::from(vec![
             Span::raw(" Task: "),
             Span::styled(crate::text::escape_control(&i.text).into_owned(), TASK),
@@ -73,6 +74,24 @@ pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             Line::styled(" Task: rank the trajectories best first", TASK)
         }
         None => Line::raw(""),
-    };
-    Paragraph::new(line).render(area, buf);
+    }
+}
+
+/// The task, wrapped between words into the lines the layout gave it (a long instruction, such
+/// as Fetch's three shelves, needs several).
+pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
+    let mut lines = super::wrap_words(task_line(app), area.width);
+    let room = usize::from(area.height.max(1));
+    if lines.len() > room {
+        // The last line shown says where the rest is.
+        const MORE: &str = " … (? shows it all)";
+        lines.truncate(room);
+        if let Some(last) = lines.last_mut() {
+            let keep = usize::from(area.width).saturating_sub(MORE.chars().count());
+            let mut text: String = last.spans.iter().map(|s| s.content.as_ref()).collect();
+            text = text.chars().take(keep).collect();
+            *last = Line::from(vec![Span::styled(text, TASK), Span::styled(MORE, DIM)]);
+        }
+    }
+    Paragraph::new(lines).render(area, buf);
 }

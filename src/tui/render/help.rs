@@ -3,21 +3,32 @@
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Block, Paragraph, Widget};
 
 use super::{DIM, KEY, TITLE};
 use crate::tui::app::App;
 use crate::tui::keymap;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    let block = Block::bordered().title(Span::styled(" Help · any key closes ", TITLE));
-    let inner = block.inner(area);
-    block.render(area, buf);
-    let mut lines = vec![
-        Line::raw("Rank the trajectories best first for the task shown. Pick them one by one;"),
-        Line::raw("the last is implied. The session is saved after every submitted ranking."),
-        Line::raw(""),
-    ];
+    let inner = Block::bordered().inner(area);
+    // The task in full (the main screen may have cut a long one), then the keys.
+    let task = super::header::task_line(app);
+    let mut lines = if task.spans.is_empty() {
+        Vec::new()
+    } else {
+        let mut t = super::wrap_words(task, inner.width);
+        t.push(Line::raw(""));
+        t
+    };
+    let keys_and_resume = keymap::help_lines(app.info.query_size).len() + 2;
+    // The introduction only where everything else fits too.
+    if lines.len() + keys_and_resume + 3 <= usize::from(inner.height) {
+        lines.extend([
+            Line::raw("Rank the trajectories best first for the task shown. Pick them one by one;"),
+            Line::raw("the last is implied. The session is saved after every submitted ranking."),
+            Line::raw(""),
+        ]);
+    }
     let lines_k = keymap::help_lines(app.info.query_size);
     let w = lines_k
         .iter()
@@ -38,7 +49,27 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ),
         DIM,
     ));
-    Paragraph::new(lines)
-        .wrap(Wrap { trim: false })
-        .render(inner, buf);
+    // Wrapped here, so the count of lines is exact (scrolling stops at the end).
+    let lines: Vec<Line> = lines
+        .into_iter()
+        .flat_map(|l| super::wrap_words(l, inner.width))
+        .collect();
+    let total = lines.len() as u16;
+    let text = Paragraph::new(lines);
+    let last_top = total.saturating_sub(inner.height);
+    app.help_scroll_max.set(last_top);
+    let top = app.help_scroll.min(last_top);
+    let title = if last_top == 0 {
+        " Help · any key closes ".to_string()
+    } else {
+        format!(
+            " Help · ↑↓ scroll (lines {}–{} of {total}) · any other key closes ",
+            top + 1,
+            (top + inner.height).min(total)
+        )
+    };
+    Block::bordered()
+        .title(Span::styled(title, TITLE))
+        .render(area, buf);
+    text.scroll((top, 0)).render(inner, buf);
 }

@@ -16,34 +16,11 @@ const MAX_LINES: u16 = 3;
 
 /// How many lines the status needs at `width` (1 to [`MAX_LINES`]).
 pub(super) fn height(app: &App, width: u16) -> u16 {
-    (wrapped(status_line(app), width).len() as u16).clamp(1, MAX_LINES)
+    (super::wrap_words(status_line(app), width).len() as u16).clamp(1, MAX_LINES)
 }
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    Paragraph::new(wrapped(status_line(app), area.width)).render(area, buf);
-}
-
-/// `line` cut into lines of exactly `width` characters (the last one shorter), styles kept: a
-/// path has no spaces to wrap at, so this breaks anywhere and its line count is exact.
-fn wrapped(line: Line<'static>, width: u16) -> Vec<Line<'static>> {
-    let width = usize::from(width.max(1));
-    let mut lines = vec![Line::default()];
-    let mut used = 0;
-    for span in line.spans {
-        let mut chars = span.content.chars().peekable();
-        while chars.peek().is_some() {
-            if used == width {
-                lines.push(Line::default());
-                used = 0;
-            }
-            let piece: String = chars.by_ref().take(width - used).collect();
-            used += piece.chars().count();
-            if let Some(last) = lines.last_mut() {
-                last.spans.push(Span::styled(piece, span.style));
-            }
-        }
-    }
-    lines
+    Paragraph::new(super::wrap_words(status_line(app), area.width)).render(area, buf);
 }
 
 fn status_line(app: &App) -> Line<'static> {
