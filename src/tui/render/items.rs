@@ -46,7 +46,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 .picks
                 .iter()
                 .position(|&p| p == r)
-                .map_or(String::new(), |p| format!("{}", p + 1));
+                // As in the ranking panel: a place tied with the one before shows `=`.
+                .map_or(String::new(), |p| {
+                    if app.ties.contains(&p) {
+                        "=".to_string()
+                    } else {
+                        format!("{}", p + 1)
+                    }
+                });
             let bars: Vec<Span> = q.z[r]
                 .iter()
                 .flat_map(|&z| {
