@@ -204,6 +204,16 @@ fn stopping_rule_ends_the_session_on_an_uninformative_query() {
         .as_deref()
         .unwrap_or("")
         .contains("below --stop-below 0.5"));
+    // The reason stays on screen after a key replaces the status.
+    stops.update(Action::Down);
+    let mut t =
+        ratatui::Terminal::new(ratatui::backend::TestBackend::new(100, 30)).expect("terminal");
+    t.draw(|f| f.render_widget(&stops, f.area())).expect("draw");
+    let screen = t.backend().to_string();
+    assert!(
+        screen.contains("Stopped: the next query carries 0.30 nats, below --stop-below"),
+        "{screen}"
+    );
 
     let mut goes_on = base.clone();
     goes_on.stop_below = Some(0.2);

@@ -101,6 +101,9 @@ pub struct App {
     pub help: bool,
     /// Lines the help is scrolled down by (↑ and ↓ move it; it may not fit a small screen).
     pub help_scroll: u16,
+    /// Why the session stopped asking, when the stopping rule ended it (kept on screen after
+    /// the status moves on).
+    pub stopped: Option<String>,
     /// The furthest the help can scroll at the size it was last drawn (the drawing sets it).
     pub help_scroll_max: std::cell::Cell<u16>,
     /// The worker's state.
@@ -200,6 +203,7 @@ impl App {
             pending_open: false,
             help: false,
             help_scroll: 0,
+            stopped: None,
             help_scroll_max: std::cell::Cell::new(0),
             worker: WorkerState::Starting,
             generation: 0,
@@ -565,10 +569,14 @@ impl App {
                     // The stopping rule: more queries would pay too little.
                     self.query = None;
                     self.worker = WorkerState::Done;
-                    self.status = Some(format!(
+                    let why = format!(
                         "the next query carries {information:.2} nats, below --stop-below \
-                         {threshold}: done. q quits; resume with a lower threshold to go on"
+                         {threshold}"
+                    );
+                    self.status = Some(format!(
+                        "{why}: done. q quits; resume with a lower threshold to go on"
                     ));
+                    self.stopped = Some(why);
                     return Effect::None;
                 }
                 self.show(*step, now);

@@ -153,7 +153,18 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
                 .lines()
                 .map(|l| Line::raw(l.to_string()))
                 .collect(),
-            None => vec![Line::raw("Session complete. Press q to quit.")],
+            None => match &app.stopped {
+                Some(why) => vec![
+                    Line::raw(format!(
+                        "Stopped: {why}, so more queries would teach little."
+                    )),
+                    Line::raw(
+                        "Every answer is saved. Press q to quit; resume with a lower \
+                         --stop-below, or without it, to go on.",
+                    ),
+                ],
+                None => vec![Line::raw("Session complete. Press q to quit.")],
+            },
         },
         WorkerState::Failed(m) => vec![Line::styled(format!("error: {m}"), super::BAD)],
         _ => vec![Line::raw(format!("{spin} choosing the next query …"))],
