@@ -1022,8 +1022,9 @@ fn fit_command(args: FitArgs) -> Result<()> {
     };
     let result = fit(&features, &annotators, &config)?;
     out!(
-        "{} sessions of `{}`, {} rankings, M = {}, {}: fitted in {:.2} s",
+        "{} session{} of `{}`, {} rankings, M = {}, {}: fitted in {:.2} s",
         files.len(),
+        if files.len() == 1 { "" } else { "s" },
         set.name,
         result.rankings.iter().sum::<usize>(),
         modes,
