@@ -471,6 +471,8 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         ..DiagnoseConfig::default()
     };
     let mut rng = mixrank::rng::seeded(args.seed);
+    // Which learner of a study session is checked, for the heading.
+    let mut learner = String::new();
     let (set, engine) = match (&args.session, &args.dataset) {
         (Some(path), _) => {
             use mixrank::session::{load_dataset_for, SessionEngines, SessionStore};
@@ -479,12 +481,18 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
             file.check_against(path, &set)?;
             let set = Arc::new(set);
             let engines = SessionEngines::from_file(set.clone(), &file)?;
-            let engine = engines
+            let (method, engine) = engines
                 .engines()
                 .find(|(_, method, e)| *method == Method::InfoGain && !e.answers().is_empty())
                 .or_else(|| engines.engines().find(|(_, _, e)| !e.answers().is_empty()))
-                .map(|(_, _, e)| e.clone())
+                .map(|(_, method, e)| (method, e.clone()))
                 .with_context(|| format!("{}: no answered query to diagnose", path.display()))?;
+            if file.config.study {
+                learner = format!(
+                    " · the study's {method} learner (its own answers, of {} in the session)",
+                    file.held()
+                );
+            }
             (set, engine)
         }
         (None, Some(name)) => {
@@ -520,7 +528,7 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         out!("{}", serde_json::to_string(&d)?);
     } else {
         out!(
-            "{}: {} answers · N = {} chains × {} steps",
+            "{}: {} answers{learner} · N = {} chains × {} steps",
             set.name,
             d.answers,
             d.chains,

@@ -489,6 +489,15 @@ fn study_protocol_and_report() {
     assert!(std::fs::metadata(&png)
         .map(|m| m.len() > 1000)
         .unwrap_or(false));
+    // diagnose says which of the study's learners it checked.
+    mixrank()
+        .args(["diagnose", "--session"])
+        .arg(store.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "15 answers · the study's ig learner (its own answers, of 40 rankings in the session)",
+        ));
     // The result was stored in the session.
     let stored = SessionStore::read(store.path()).expect("read");
     let result = stored.study_result.expect("stored result");
