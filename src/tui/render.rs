@@ -317,6 +317,17 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
         return s.to_string();
     }
     if n < 5 || !s.contains(['.', '/']) {
+        // In a tight space a snake_case name keeps its last word, its others as initials, so
+        // `total_angle` and `total_rotation` do not both become `total_…`.
+        let words: Vec<&str> = s.split('_').collect();
+        if n <= 8 && words.len() >= 2 && words.iter().all(|w| !w.is_empty()) {
+            let mut short: Vec<String> = words[..words.len() - 1]
+                .iter()
+                .map(|w| w.chars().take(1).collect())
+                .collect();
+            short.push(words[words.len() - 1].to_string());
+            return cut(&short.join("_"), n);
+        }
         return cut(s, n);
     }
     let sep = if s.contains('.') { '.' } else { '/' };
@@ -395,8 +406,11 @@ mod tests {
         assert_eq!(cut_middle(long, 8), "o.sho….f");
         // Two parts, or a name too short to shape: both ends, as before.
         assert_eq!(cut_middle("observations/achieved_goal", 12), "obs…ved_goal");
-        // Plain names keep their head; short ones stay whole.
+        // Plain names keep their head; short ones stay whole; in a tight space, snake_case
+        // words but the last become initials.
         assert_eq!(cut_middle("distance_to_goal", 12), "distance_to…");
+        assert_eq!(cut_middle("total_angle", 7), "t_angle");
+        assert_eq!(cut_middle("total_rotation", 7), "t_rota…");
         assert_eq!(cut_middle("score", 12), "score");
     }
 
