@@ -29,6 +29,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .max()
         .unwrap_or(0) as u16;
     let name_w = inner_w.saturating_sub(k * (COLUMN + 1)).min(longest).max(6);
+    // Room the names leave goes to the columns, up to the longest id (Fetch's ids are 20
+    // characters: cut to 10, they hid which shelf and speed each column is).
+    let longest_id = q.ids.iter().map(|id| id.chars().count()).max().unwrap_or(0) as u16;
+    let spare = inner_w.saturating_sub(name_w + k * (COLUMN + 1)) / k.max(1);
+    let column = (COLUMN + spare).min(longest_id.max(COLUMN));
     let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
     let mut header = vec![Cell::from("")];
     header.extend((0..q.ids.len()).map(|r| {
@@ -39,7 +44,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         std::iter::once(Cell::from(Span::styled("id", DIM))).chain(
             q.ids
                 .iter()
-                .map(|id| Cell::from(cut(&crate::text::escape_control(id), COLUMN as usize))),
+                .map(|id| Cell::from(cut(&crate::text::escape_control(id), column as usize))),
         ),
     )];
     for (f, name) in app.feature_names.iter().enumerate() {
@@ -62,7 +67,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         rows.push(Row::new(cells));
     }
     let widths: Vec<Constraint> = std::iter::once(Constraint::Length(name_w))
-        .chain((0..k).map(|_| Constraint::Length(COLUMN)))
+        .chain((0..k).map(|_| Constraint::Length(column)))
         .collect();
     let inner = block.inner(area);
     block.render(area, buf);
