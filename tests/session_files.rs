@@ -152,6 +152,15 @@ fn bad_files_get_clear_errors_and_are_never_overwritten() {
     v["queries"][1]["ranking"][0] = v["queries"][1]["ranking"][1].clone();
     std::fs::write(&bad_ranking, serde_json::to_vec(&v).expect("json")).expect("write");
     refuses(&bad_ranking, "queries[1]");
+    // An id that is not in the query is named.
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["queries"][1]["ranking"][0] = json!("p0_r000_typo");
+    let stranger = dir.path().join("stranger.json");
+    std::fs::write(&stranger, serde_json::to_vec(&v).expect("json")).expect("write");
+    refuses(
+        &stranger,
+        "the ranking names `p0_r000_typo`, which is not one of the query's items",
+    );
 }
 
 #[test]

@@ -281,6 +281,11 @@ impl SessionFile {
                 return Err(at("the query lists an item twice".into()));
             }
             // All K items; or the best k, in order (top-k); or none (skipped).
+            if let Some(bad) = q.ranking.iter().find(|id| a.binary_search(id).is_err()) {
+                return Err(at(format!(
+                    "the ranking names `{bad}`, which is not one of the query's items"
+                )));
+            }
             let mut b = q.ranking.clone();
             b.sort();
             b.dedup();
