@@ -101,7 +101,9 @@ fn transitions() {
         // Help swallows the next key.
         (vec![Help], Pick(0), vec![], Kind::None),
         (vec![Help], Quit, vec![], Kind::Quit),
-        (vec![Pick(0)], Quit, vec![0], Kind::Quit),
+        // With picks not yet submitted, the first `q` asks and the second quits.
+        (vec![Pick(0)], Quit, vec![0], Kind::None),
+        (vec![Pick(0), Quit], Quit, vec![0], Kind::Quit),
     ];
     for (before, action, picks, effect) in table {
         let mut app = base.clone();
@@ -178,6 +180,28 @@ fn quitting_with_an_unsaved_ranking_asks_first() {
     let second = app.update(Action::Quit);
     assert_eq!(kind(&app, &second), Kind::Quit);
     assert!(app.quit);
+}
+
+/// Picks not yet submitted are not dropped by one `q`: it says so, and a second quits.
+#[test]
+fn quitting_with_picks_in_progress_asks_first() {
+    let mut app = ready_app();
+    app.quit = false;
+    app.update(Action::Pick(2));
+    app.update(Action::Pick(0));
+    let first = app.update(Action::Quit);
+    assert_eq!(kind(&app, &first), Kind::None);
+    assert!(
+        app.status
+            .as_deref()
+            .unwrap_or("")
+            .contains("2 picks of this query not submitted"),
+        "{:?}",
+        app.status
+    );
+    assert_eq!(app.picks, [2, 0], "asking keeps the picks");
+    let second = app.update(Action::Quit);
+    assert_eq!(kind(&app, &second), Kind::Quit);
 }
 
 /// `annotate --stop-below`: a next query whose estimated information is below the threshold

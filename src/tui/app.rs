@@ -300,6 +300,17 @@ impl App {
                 );
                 return Effect::None;
             }
+            if !self.picks.is_empty() && !self.quit_asked && self.query.is_some() {
+                // Picks are saved only when submitted: say so once before dropping them.
+                self.quit_asked = true;
+                let n = self.picks.len();
+                self.status = Some(format!(
+                    "{n} pick{} of this query not submitted: q again quits without them, Enter \
+                     or t submits",
+                    if n == 1 { "" } else { "s" }
+                ));
+                return Effect::None;
+            }
             self.quit = true;
             return Effect::Quit;
         }
