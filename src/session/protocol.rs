@@ -61,6 +61,10 @@ pub struct StudyCurve {
     pub method: Method,
     /// Mean log-likelihood of the evaluation rankings after 1..=15 of the method's queries.
     pub ln_likelihood: Vec<f64>,
+    /// Which of those queries (1-based) the annotator skipped: the learner got nothing there,
+    /// so such a point differs from the one before by sampling alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<usize>,
 }
 
 /// The study's result (the paper's Fig. 6 for one annotator).

@@ -48,6 +48,19 @@ pub fn table(result: &StudyResult) -> String {
         }
         let _ = writeln!(s);
     }
+    for c in &result.curves {
+        if !c.skipped.is_empty() {
+            let listed: Vec<String> = c.skipped.iter().map(usize::to_string).collect();
+            let _ = writeln!(
+                s,
+                "{}: queries {} of its {} were skipped (no answer, so those rows differ from \
+                 the row before by sampling alone)",
+                c.method.name(),
+                listed.join(", "),
+                c.ln_likelihood.len()
+            );
+        }
+    }
     s
 }
 
@@ -97,6 +110,7 @@ mod tests {
             curves: vec![StudyCurve {
                 method: Method::InfoGain,
                 ln_likelihood: vec![0.0; 15],
+                skipped: Vec::new(),
             }],
         };
         let text = table(&result);
@@ -108,5 +122,24 @@ mod tests {
         let path = std::env::temp_dir().join(format!("mixrank-no-eval-{}.png", std::process::id()));
         assert!(plot(&result, &path).is_err());
         assert!(!path.exists());
+    }
+
+    /// Skipped learning queries are named under the table: their rows carry no answer.
+    #[test]
+    fn skipped_learning_queries_are_named() {
+        let result = StudyResult {
+            eval_queries: 10,
+            samples: 100,
+            curves: vec![StudyCurve {
+                method: Method::InfoGain,
+                ln_likelihood: vec![-7.0; 15],
+                skipped: vec![1, 2, 5],
+            }],
+        };
+        let text = table(&result);
+        assert!(
+            text.contains("ig: queries 1, 2, 5 of its 15 were skipped"),
+            "{text}"
+        );
     }
 }

@@ -37,6 +37,12 @@ pub fn evaluate(
             .collect();
         let mut engine = Engine::new(features.clone(), config.engine.clone())?;
         let mut curve = Vec::new();
+        let skipped: Vec<usize> = own
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.ranking.is_empty())
+            .map(|(t, _)| t + 1)
+            .collect();
         for (t, answer) in own.iter().enumerate() {
             if cancelled() {
                 return Ok(None);
@@ -59,6 +65,7 @@ pub fn evaluate(
         curves.push(StudyCurve {
             method,
             ln_likelihood: curve,
+            skipped,
         });
     }
     Ok(Some(StudyResult {
