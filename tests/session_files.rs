@@ -152,6 +152,12 @@ fn bad_files_get_clear_errors_and_are_never_overwritten() {
     v["queries"][1]["ranking"][0] = v["queries"][1]["ranking"][1].clone();
     std::fs::write(&bad_ranking, serde_json::to_vec(&v).expect("json")).expect("write");
     refuses(&bad_ranking, "queries[1]");
+    // A field of the wrong type is placed by line and column.
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["queries"][1]["seconds"] = json!("x");
+    let typed = dir.path().join("typed.json");
+    std::fs::write(&typed, serde_json::to_vec_pretty(&v).expect("json")).expect("write");
+    refuses(&typed, "expected f64 at line ");
     // An id that is not in the query is named.
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
     v["queries"][1]["ranking"][0] = json!("p0_r000_typo");

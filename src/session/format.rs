@@ -177,7 +177,9 @@ impl SessionFile {
                 ))
             }
         }
-        serde_json::from_value(value).map_err(|e| {
+        // Read again from the bytes, so that an error says where: "at line 57 column 20".
+        drop(value);
+        serde_json::from_slice(bytes).map_err(|e| {
             Error::data(
                 path,
                 format!("the session file has an invalid field: {e}; it was left untouched"),
