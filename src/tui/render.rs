@@ -269,7 +269,8 @@ pub(crate) fn wrap_words(line: Line<'static>, width: u16) -> Vec<Line<'static>> 
                 used = 0;
             }
             let mut rest: Vec<char> = word.chars().collect();
-            while rest.len() > width - used && rest[..width - used].len() < shown_len(&rest) {
+            // Only a word longer than the room is broken; a trailing space never breaks a line.
+            while rest.len() > width - used && width - used < shown_len(&rest) {
                 let piece: String = rest.drain(..width - used).collect();
                 if let Some(last) = lines.last_mut() {
                     last.spans.push(Span::styled(piece, span.style));
@@ -386,6 +387,30 @@ pub(crate) fn compact(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn words_wrap_between_words_and_long_ones_break() {
+        let text = |lines: Vec<Line>| -> Vec<String> {
+            lines
+                .iter()
+                .map(|l| l.spans.iter().map(|s| s.content.as_ref()).collect())
+                .collect()
+        };
+        assert_eq!(text(wrap_words(Line::raw("aa bb cc"), 5)), ["aa bb ", "cc"]);
+        assert_eq!(
+            text(wrap_words(Line::raw("abcdefghij"), 4)),
+            ["abcd", "efgh", "ij"]
+        );
+        assert_eq!(
+            text(wrap_words(Line::raw("ab abcdefg"), 4)),
+            ["ab ", "abcd", "efg"]
+        );
+        // Styles carry over, span by span.
+        let styled = Line::from(vec![Span::raw("one "), Span::styled("two three", BAD)]);
+        let lines = wrap_words(styled, 8);
+        assert_eq!(text(lines.clone()), ["one two ", "three"]);
+        assert_eq!(lines[1].spans[0].style, BAD);
+    }
 
     #[test]
     fn path_like_names_keep_both_ends() {
