@@ -77,8 +77,18 @@ impl AutoArgs {
     /// Refuses these settings given with no `--modes auto` learner to use them (they would be
     /// ignored without a word). A value equal to the default cannot be told from none.
     pub fn check_used(&self, auto: bool) -> Result<(), String> {
+        match self.given().iter().find(|(_, g)| *g) {
+            Some((flag, _)) if !auto => Err(format!(
+                "{flag} is a setting of --modes auto, and no learner here learns its modes"
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Each flag, and whether it was given (holds other than its default).
+    pub fn given(&self) -> [(&'static str, bool); 3] {
         let defaults = SparseModes::default();
-        let given = [
+        [
             ("--max-modes", self.max_modes != DEFAULT_MAX_MODES),
             (
                 "--modes-concentration",
@@ -88,13 +98,7 @@ impl AutoArgs {
                 "--modes-threshold",
                 self.modes_threshold != defaults.threshold,
             ),
-        ];
-        match given.iter().find(|(_, g)| *g) {
-            Some((flag, _)) if !auto => Err(format!(
-                "{flag} is a setting of --modes auto, and no learner here learns its modes"
-            )),
-            _ => Ok(()),
-        }
+        ]
     }
 
     /// The sparse prior and threshold these name.

@@ -238,23 +238,20 @@ pub fn write_set(
     let mut dropped_series: BTreeMap<String, usize> = BTreeMap::new();
     for mut episode in imported.episodes {
         // Before the features, which pick dimensions by these names.
-        for (series, names) in &imported.dimension_names {
-            let Some(s) = episode.motion.series.get(series) else {
-                continue;
-            };
-            if s.dims() != names.len() && !s.is_empty() {
-                return Err(Error::data(
-                    &imported.source,
-                    format!(
-                        "episode `{}`: series `{series}` has {} values per frame, but the \
-                         dataset's metadata names {} dimensions for it ({})",
-                        episode.id,
-                        s.dims(),
-                        names.len(),
-                        names.join(", ")
-                    ),
-                ));
-            }
+        if let Some((series, dims, names)) = crate::dataset::generic::miscounted_dimensions(
+            &imported.dimension_names,
+            &episode.motion,
+        ) {
+            return Err(Error::data(
+                &imported.source,
+                format!(
+                    "episode `{}`: series `{series}` has {dims} values per frame, but the \
+                     dataset's metadata names {} dimensions for it ({})",
+                    episode.id,
+                    names.len(),
+                    names.join(", ")
+                ),
+            ));
         }
         let features = spec
             .row(

@@ -886,7 +886,7 @@ impl Recorder {
                         .with_origin(origin.clone())
                         .with_contents(spatial_contents)
                         .into();
-                    let eye = Box::new(generic_eye(bounds));
+                    let eye = Box::new(fixed_eye(bounds, GENERIC_EYE));
                     scenes.push(with_view_property(
                         &mut properties,
                         view,
@@ -1084,31 +1084,32 @@ const MAX_SERIES_VIEWS: usize = 4;
 /// A single trajectory's plot shows a legend up to this many dimensions.
 const MAX_LEGEND_ENTRIES: usize = 6;
 
-/// A fixed camera on the box of a generic query: from behind and to the left, above, Z up. With
-/// a robot's usual frame (x forward, y left, ROS REP 103) the robot's left shows on the left;
-/// seen from the front, as before 2026-12-21, the reach set's left cup showed on the right.
-fn generic_eye(
+/// Where the generic camera stands, in sizes of the query's box from its centre: behind (−x),
+/// to the left (+y) and above. With a robot's usual frame (x forward, y left, ROS REP 103) the
+/// robot's left shows on the left; seen from the front, as before 2026-12-21, the reach set's
+/// left cup showed on the right.
+const GENERIC_EYE: [f32; 3] = [-0.7, 0.7, 0.5];
+
+/// Where a camera `offset` box sizes from the centre of `bounds` stands, and what it looks at
+/// (the centre).
+pub(crate) fn eye_at(bounds: [[f32; 3]; 2], offset: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+    let [lo, hi] = bounds;
+    let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
+    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
+    ([0, 1, 2].map(|i| centre[i] + offset[i] * size), centre)
+}
+
+/// A fixed orbital camera, Z up, at [`eye_at`] of `bounds` and `offset`.
+pub(crate) fn fixed_eye(
     bounds: [[f32; 3]; 2],
+    offset: [f32; 3],
 ) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
-    let (position, centre) = generic_eye_at(bounds);
+    let (position, centre) = eye_at(bounds, offset);
     rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
         .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
         .with_position(position)
         .with_look_target(centre)
         .with_eye_up([0.0, 0.0, 1.0])
-}
-
-/// Where [`generic_eye`] stands and what it looks at.
-fn generic_eye_at(bounds: [[f32; 3]; 2]) -> ([f32; 3], [f32; 3]) {
-    let [lo, hi] = bounds;
-    let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
-    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
-    let position = [
-        centre[0] - 0.7 * size,
-        centre[1] + 0.7 * size,
-        centre[2] + 0.5 * size,
-    ];
-    (position, centre)
 }
 
 /// A view setting the layout API does not offer: its blueprint entity and its archetype.
@@ -1261,7 +1262,7 @@ mod tests {
     /// the reach set's left cup shows left of its right cup.
     #[test]
     fn the_generic_camera_keeps_the_robots_left_on_the_left() {
-        let (eye, target) = generic_eye_at([[0.0, -0.4, 0.0], [0.8, 0.4, 0.6]]);
+        let (eye, target) = eye_at([[0.0, -0.4, 0.0], [0.8, 0.4, 0.6]], GENERIC_EYE);
         let d = [0, 1, 2].map(|i| target[i] - eye[i]);
         // The screen's left is up × view direction, with Z up.
         let left = [-d[1], d[0], 0.0];

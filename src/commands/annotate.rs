@@ -147,40 +147,25 @@ fn check_flags(
         conflicts.push("--study (the session is not a study session)".to_string());
     }
     // The settings of --modes auto are compared one by one, so the message names the one
-    // that differs.
-    let (auto, defaults) = (&args.auto, mixrank::inference::SparseModes::default());
-    let given = [
+    // that differs: (value given, value stored, whether they differ).
+    let (auto, stored) = (&args.auto, c.engine.auto_modes);
+    let sparse = |value: f64, of: fn(&mixrank::inference::SparseModes) -> f64| {
         (
-            "--max-modes",
-            auto.max_modes != mixrank::inference::DEFAULT_MAX_MODES,
+            value.to_string(),
+            stored.map_or(String::new(), |s| of(&s).to_string()),
+            stored.is_none_or(|s| of(&s) != value),
+        )
+    };
+    let compared = [
+        (
             auto.max_modes.to_string(),
             c.engine.modes.to_string(),
             auto.max_modes != c.engine.modes,
         ),
-        (
-            "--modes-concentration",
-            auto.modes_concentration != defaults.concentration,
-            auto.modes_concentration.to_string(),
-            c.engine
-                .auto_modes
-                .map_or(String::new(), |s| s.concentration.to_string()),
-            c.engine
-                .auto_modes
-                .is_none_or(|s| s.concentration != auto.modes_concentration),
-        ),
-        (
-            "--modes-threshold",
-            auto.modes_threshold != defaults.threshold,
-            auto.modes_threshold.to_string(),
-            c.engine
-                .auto_modes
-                .map_or(String::new(), |s| s.threshold.to_string()),
-            c.engine
-                .auto_modes
-                .is_none_or(|s| s.threshold != auto.modes_threshold),
-        ),
+        sparse(auto.modes_concentration, |s| s.concentration),
+        sparse(auto.modes_threshold, |s| s.threshold),
     ];
-    for (flag, typed, value, stored, differs) in given {
+    for ((flag, typed), (value, stored, differs)) in auto.given().into_iter().zip(compared) {
         if typed && differs {
             conflicts.push(match c.engine.auto_modes {
                 Some(_) => format!("{flag} {value} (the session uses {stored})"),

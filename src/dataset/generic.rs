@@ -351,6 +351,22 @@ impl GenericMotion {
     }
 }
 
+/// The first series of `motion` whose dimensions `dimension_names` miscounts: the series, its
+/// dimensions and the names given for it.
+pub fn miscounted_dimensions<'a>(
+    dimension_names: &'a BTreeMap<String, Vec<String>>,
+    motion: &GenericMotion,
+) -> Option<(&'a str, usize, &'a [String])> {
+    dimension_names.iter().find_map(|(series, names)| {
+        let s = motion.series.get(series)?;
+        (s.dims() != names.len() && !s.is_empty()).then_some((
+            series.as_str(),
+            s.dims(),
+            &names[..],
+        ))
+    })
+}
+
 /// Checks the set-wide parts of a generic motion file: dimension names and the scene.
 pub fn check_set(
     dimension_names: &BTreeMap<String, Vec<String>>,
@@ -363,18 +379,13 @@ pub fn check_set(
             "trajectory `{id}` has no frames (its `t` is empty)"
         ));
     }
-    for (series, names) in dimension_names {
-        for (id, m) in motions {
-            if let Some(s) = m.series.get(series) {
-                if s.dims() != names.len() {
-                    return Err(format!(
-                        "dimension_names of `{series}` has {} names, but trajectory `{id}`'s \
-                         series has {} dimensions",
-                        names.len(),
-                        s.dims()
-                    ));
-                }
-            }
+    for (id, m) in motions {
+        if let Some((series, dims, names)) = miscounted_dimensions(dimension_names, m) {
+            return Err(format!(
+                "dimension_names of `{series}` has {} names, but trajectory `{id}`'s series has \
+                 {dims} dimensions",
+                names.len()
+            ));
         }
     }
     for b in &scene.boxes {

@@ -114,19 +114,7 @@ pub fn bounds<'a>(motions: impl IntoIterator<Item = &'a FetchMotion>) -> [[f32; 
 pub fn eye(
     bounds: [[f32; 3]; 2],
 ) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
-    let [lo, hi] = bounds;
-    let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
-    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
-    let position = [
-        centre[0] - 0.75 * size,
-        centre[1] + 0.6 * size,
-        centre[2] + 0.5 * size,
-    ];
-    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
-        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
-        .with_position(position)
-        .with_look_target(centre)
-        .with_eye_up([0.0, 0.0, 1.0])
+    super::fixed_eye(bounds, [-0.75, 0.6, 0.5])
 }
 
 /// Logs one motion under `prefix`: static scene, then one frame per stored state at
