@@ -238,6 +238,18 @@ fn stopping_rule_ends_the_session_on_an_uninformative_query() {
         screen.contains("Stopped: the next query carries 0.30 nats, below --stop-below"),
         "{screen}"
     );
+    // The header numbers no query, and the footer offers only the keys that still work.
+    let lines: Vec<&str> = screen.lines().collect();
+    assert!(lines[0].contains("· stopped ·"), "{}", lines[0]);
+    let footer = lines[lines.len() - 1];
+    assert!(
+        footer.contains("? help") && footer.contains("q quit"),
+        "{footer}"
+    );
+    assert!(
+        !footer.contains("rank") && !footer.contains("skip"),
+        "{footer}"
+    );
 
     let mut goes_on = base.clone();
     goes_on.stop_below = Some(0.2);

@@ -6,10 +6,14 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
 use super::{cut, DIM, TASK, TITLE};
-use crate::tui::app::App;
+use crate::tui::app::{App, WorkerState};
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let finished = app.query.is_none() && matches!(app.worker, WorkerState::Done);
     let query = match (app.query.as_ref(), app.info.total) {
+        // No query is coming: say so instead of numbering one.
+        _ if finished && app.stopped.is_some() => "stopped".to_string(),
+        _ if finished => "finished".to_string(),
         (Some(q), Some(t)) => format!("query {}/{t}", q.step.index + 1),
         (Some(q), None) => format!("query {}", q.step.index + 1),
         (None, Some(t)) => format!("query {}/{t}", (app.answers + 1).min(t)),

@@ -63,6 +63,10 @@ const DROPPED_FIRST: [&str; 9] = [
 /// The footer; `preview` says whether the motion preview is on screen (else `p` is not hinted).
 pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer, preview: bool) {
     let mut hints = keymap::hints(app.info.query_size);
+    if app.query.is_none() && matches!(app.worker, WorkerState::Done | WorkerState::Failed(_)) {
+        // Nothing is left to rank: only the keys that still do something.
+        hints.retain(|(_, w)| matches!(*w, "help" | "quit"));
+    }
     if !preview {
         hints.retain(|(_, w)| *w != "play");
     }
