@@ -1043,7 +1043,28 @@ fn fit_command(args: FitArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     let names = &set.feature_names;
+    let with_rankings = result.rankings.iter().filter(|&&n| n > 0).count();
+    if model == PoolModel::PerAnnotator && with_rankings < modes {
+        // One mode per annotator: fewer annotators than modes leave modes empty.
+        out!(
+            "note: {with_rankings} session{} with rankings can fill at most {with_rankings} of \
+             the M = {modes} modes when each annotator has one mode; --modes {} fits just those, \
+             --model ranking lets each ranking draw its mode",
+            if with_rankings == 1 { "" } else { "s" },
+            with_rankings.max(1)
+        );
+    }
     for m in 0..result.params.modes() {
+        // The sessions' share of this mode: none means its weights are only the prior's.
+        let share: f64 = result.responsibilities.iter().map(|r| r[m]).sum();
+        if share < 0.005 && result.params.alpha[m] < 0.005 {
+            out!(
+                "mode {}: α = {:.2}; empty, no session's rankings come from it",
+                m + 1,
+                result.params.alpha[m]
+            );
+            continue;
+        }
         let omega = result.params.omega(m);
         let mut order: Vec<usize> = (0..omega.len()).collect();
         order.sort_by(|&a, &b| omega[b].abs().total_cmp(&omega[a].abs()));

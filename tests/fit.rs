@@ -225,6 +225,31 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .stderr(predicates::str::contains("began as one session"));
 }
 
+/// One annotator cannot fill two modes when each annotator has one: the empty mode is named
+/// as such (not shown with the prior's zero weights as if they were learned), and a note says
+/// what to pass instead.
+#[test]
+fn one_session_leaves_the_second_mode_empty_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, answers, _) = twelve_annotators(3);
+    let one = write_sessions(dir.path(), "lunar_lander", &answers[..1]);
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&one[0])
+        .assert()
+        .success()
+        .stdout(predicates::str::contains(
+            "note: 1 session with rankings can fill at most 1 of the M = 2 modes",
+        ))
+        .stdout(predicates::str::contains(
+            "mode 2: α = 0.00; empty, no session's rankings come from it",
+        ))
+        .stdout(predicates::str::contains(
+            "mode 1: α = 1.00; strongest weights",
+        ));
+}
+
 /// A few seeds in the fast suite; the 50 of the target run with `--ignored`.
 fn mean_accuracy(seeds: std::ops::Range<u64>) -> f64 {
     let n = seeds.end - seeds.start;
