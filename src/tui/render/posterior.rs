@@ -90,7 +90,12 @@ fn information_label(information: &[f64], width: usize) -> String {
                 "information per query (nats), last {last:.2} = {share:.0}% of the first \
                  queries' {first_mean:.2}, max {peak:.2}"
             ),
-            format!("information (nats): last {last:.2} = {share:.0}% of the first, max {peak:.2}"),
+            // The first queries' value matters more than the peak, so it goes last.
+            format!(
+                "information (nats): last {last:.2} = {share:.0}% of the first queries' \
+                 {first_mean:.2}"
+            ),
+            format!("last {last:.2} nats = {share:.0}% of the first queries' {first_mean:.2}"),
             format!("last {last:.2} nats = {share:.0}% of the first"),
             format!("last {last:.2} nats ({share:.0}%)"),
         ]
@@ -183,6 +188,10 @@ mod tests {
         assert_eq!(
             wide,
             "information per query (nats), last 1.10 = 50% of the first queries' 2.20, max 2.40"
+        );
+        assert_eq!(
+            information_label(&info, 60),
+            "last 1.10 nats = 50% of the first queries' 2.20"
         );
         assert_eq!(
             information_label(&info, 40),
