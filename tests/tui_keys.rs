@@ -50,8 +50,11 @@ fn transitions() {
         (vec![Pick(3), Pick(1)], SubmitTop, vec![3, 1], Kind::Submit),
         // Nothing picked: top-k only says how it works.
         (vec![], SubmitTop, vec![], Kind::None),
-        // Skip drops the picks and submits an empty ranking.
-        (vec![Pick(4)], Skip, vec![], Kind::Submit),
+        // Skip submits an empty ranking; with picks, the first `x` asks, the second drops them.
+        (vec![], Skip, vec![], Kind::Submit),
+        (vec![Pick(4)], Skip, vec![4], Kind::None),
+        (vec![Pick(4), Skip], Skip, vec![], Kind::Submit),
+        (vec![Pick(4), Skip, Down], Skip, vec![4], Kind::None),
         (vec![Pick(2)], Pick(2), vec![2], Kind::None),
         (vec![], Pick(6), vec![], Kind::None),
         (
@@ -195,13 +198,59 @@ fn quitting_with_picks_in_progress_asks_first() {
         app.status
             .as_deref()
             .unwrap_or("")
-            .contains("2 picks of this query not submitted"),
+            .contains("2 picks not submitted: q again quits without them, t submits them"),
         "{:?}",
         app.status
     );
     assert_eq!(app.picks, [2, 0], "asking keeps the picks");
     let second = app.update(Action::Quit);
     assert_eq!(kind(&app, &second), Kind::Quit);
+
+    // Another key answers the question: the prompt goes, and the next `q` asks afresh.
+    let mut app = ready_app();
+    app.update(Action::Pick(2));
+    app.update(Action::Quit);
+    app.update(Action::Down);
+    assert_eq!(app.status, None);
+    // A complete ranking is submitted by Enter, and the prompt says so.
+    for p in [0, 1, 3, 4] {
+        app.update(Action::Pick(p));
+    }
+    assert!(app.complete());
+    app.update(Action::Quit);
+    assert!(
+        app.status
+            .as_deref()
+            .unwrap_or("")
+            .ends_with("Enter submits"),
+        "{:?}",
+        app.status
+    );
+}
+
+/// `=` on a complete ranking ties the implied last place with the one before (the two worst
+/// are equally bad); again unties; undo takes the tie back with its places.
+#[test]
+fn the_implied_last_place_can_tie() {
+    let mut app = ready_app();
+    for p in [0, 1, 2, 3, 5] {
+        app.update(Action::Pick(p));
+    }
+    assert!(app.complete());
+    app.update(Action::Tie);
+    assert_eq!(app.ties, [5]);
+    assert_eq!(app.status.as_deref(), Some("places 5 and 6 tie"));
+    let Effect::Submit(s) = app.clone().update(Action::Confirm) else {
+        panic!("a complete ranking submits");
+    };
+    assert_eq!(s.answer.ties, [5]);
+    app.update(Action::Tie);
+    assert!(app.ties.is_empty());
+    app.update(Action::Tie);
+    app.update(Action::Undo);
+    assert_eq!(app.picks, [0, 1, 2, 3]);
+    assert!(app.ties.is_empty());
+    assert_eq!(app.status, None, "the tie's message goes with it");
 }
 
 /// `annotate --stop-below`: a next query whose estimated information is below the threshold

@@ -15,6 +15,10 @@ use super::action::{Action, Effect, Submission};
 const TIE_PROMPT: &str = "the next pick ties with place ";
 /// The status line after a second `=`.
 const NO_TIE: &str = "no tie";
+/// The start of the question `q` asks when picks would be lost.
+const QUIT_PROMPT: &str = "quit? ";
+/// The start of the question `x` asks when picks would be lost.
+const SKIP_PROMPT: &str = "skip? ";
 
 /// What the header shows about the session.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,6 +142,8 @@ pub struct App {
     pub unsaved: bool,
     /// `q` was pressed once with an unsaved ranking: a second `q` quits without it.
     quit_asked: bool,
+    /// `x` was pressed once with picks: a second `x` skips without them.
+    skip_asked: bool,
     /// The comparison view (`c`) replaces the rows and the panels below them.
     pub compare: bool,
     /// Rows of the query last submitted (to word the saved message).
@@ -221,6 +227,7 @@ impl App {
             quit: false,
             unsaved: false,
             quit_asked: false,
+            skip_asked: false,
             compare: false,
             rows_of_last: 0,
             stop_below: None,
@@ -304,9 +311,13 @@ impl App {
                 // Picks are saved only when submitted: say so once before dropping them.
                 self.quit_asked = true;
                 let n = self.picks.len();
+                let submit = if self.complete() {
+                    "Enter submits"
+                } else {
+                    "t submits them as the best"
+                };
                 self.status = Some(format!(
-                    "{n} pick{} of this query not submitted: q again quits without them, Enter \
-                     or t submits",
+                    "{QUIT_PROMPT}{n} pick{} not submitted: q again quits without them, {submit}",
                     if n == 1 { "" } else { "s" }
                 ));
                 return Effect::None;
@@ -314,7 +325,24 @@ impl App {
             self.quit = true;
             return Effect::Quit;
         }
-        self.quit_asked = false;
+        if std::mem::take(&mut self.quit_asked)
+            && self
+                .status
+                .as_deref()
+                .is_some_and(|s| s.starts_with(QUIT_PROMPT))
+        {
+            // Another key answered the question: it no longer stands.
+            self.status = None;
+        }
+        let skip_asked = std::mem::take(&mut self.skip_asked);
+        if skip_asked
+            && self
+                .status
+                .as_deref()
+                .is_some_and(|s| s.starts_with(SKIP_PROMPT))
+        {
+            self.status = None;
+        }
         if self.help {
             // ↑ and ↓ scroll it; any other key closes the help, `?` too.
             match action {
@@ -389,6 +417,16 @@ impl App {
                 if self.query.is_none() {
                     return Effect::None;
                 }
+                if !self.picks.is_empty() && !skip_asked {
+                    // A skip drops the picks: ask once, as quitting does.
+                    self.skip_asked = true;
+                    let n = self.picks.len();
+                    self.status = Some(format!(
+                        "{SKIP_PROMPT}x again skips this query and drops {n} pick{}",
+                        if n == 1 { "" } else { "s" }
+                    ));
+                    return Effect::None;
+                }
                 self.picks.clear();
                 self.ties.clear();
                 self.tie_next = false;
@@ -402,9 +440,19 @@ impl App {
                 if self.query.is_none() {
                     return Effect::None;
                 }
-                if self.picks.is_empty() || self.complete() {
+                if self.picks.is_empty() {
                     self.status =
                         Some("= ties the next pick with the previous one: pick one first".into());
+                } else if self.complete() {
+                    // The last place is implied: `=` ties it with the one before (or unties).
+                    let last = self.picks.len() - 1;
+                    if let Some(at) = self.ties.iter().position(|&p| p == last) {
+                        self.ties.remove(at);
+                        self.status = Some(NO_TIE.into());
+                    } else {
+                        self.ties.push(last);
+                        self.status = Some(format!("places {last} and {} tie", last + 1));
+                    }
                 } else {
                     self.tie_next = !self.tie_next;
                     self.status = Some(if self.tie_next {
@@ -503,11 +551,11 @@ impl App {
 
     /// Drops the status line of `=` once the tie it announced is used or undone.
     fn clear_tie_prompt(&mut self) {
-        if self
-            .status
-            .as_deref()
-            .is_some_and(|s| s.starts_with(TIE_PROMPT) || s == NO_TIE)
-        {
+        if self.status.as_deref().is_some_and(|s| {
+            s.starts_with(TIE_PROMPT)
+                || s == NO_TIE
+                || (s.starts_with("places ") && s.ends_with(" tie"))
+        }) {
             self.status = None;
         }
     }

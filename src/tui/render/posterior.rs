@@ -1,6 +1,7 @@
 //! The learner's view: per mode the MAP α̂ and its weights (every feature as a signed bar when the
 //! panel is tall, else the three strongest with their sign), and a sparkline of the estimated
-//! information of each query asked so far against the first queries'.
+//! information of each query asked so far (the one on screen included) against the first
+//! queries'.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -48,14 +49,22 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ])
     .areas(inner);
     Paragraph::new(lines).render(text, buf);
+    // The query on screen counts too: its information is known once it is chosen.
+    let mut information = app.information.clone();
+    if let Some(i) = app
+        .query
+        .as_ref()
+        .and_then(|q| q.step.selection.information)
+    {
+        information.push(i.max(0.0));
+    }
     Paragraph::new(Line::styled(
-        information_label(&app.information, label.width as usize),
+        information_label(&information, label.width as usize),
         DIM,
     ))
     .render(label, buf);
     // Sparkline data are integers: millinats. Show the newest that fit.
-    let data: Vec<u64> = app
-        .information
+    let data: Vec<u64> = information
         .iter()
         .map(|v| (v * 1000.0).round().max(0.0) as u64)
         .collect();
