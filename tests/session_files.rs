@@ -192,6 +192,36 @@ fn a_crash_mid_write_loses_nothing_submitted() {
     );
 }
 
+/// A read-only session (one kept as it is on purpose) is not resumed: resuming would replace
+/// it at the first answer. Any file that mixrank does replace keeps its permissions.
+#[cfg(unix)]
+#[test]
+fn a_read_only_session_is_refused_and_replaced_files_keep_their_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = new_session(dir.path(), "kept.json", false, 3);
+    answer(&mut store, 2);
+    let path = store.path().to_path_buf();
+    let before = std::fs::read(&path).expect("read");
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o444)).expect("chmod");
+    mixrank()
+        .args(["annotate", "--session"])
+        .arg(&path)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("kept.json"))
+        .stderr(predicate::str::contains("the session file is read-only"));
+    assert_eq!(std::fs::read(&path).expect("read"), before);
+    let mode = |p: &Path| std::fs::metadata(p).expect("stat").permissions().mode() & 0o777;
+    assert_eq!(mode(&path), 0o444);
+
+    let shared = dir.path().join("shared.json");
+    std::fs::write(&shared, b"{}").expect("write");
+    std::fs::set_permissions(&shared, std::fs::Permissions::from_mode(0o640)).expect("chmod");
+    mixrank::fsutil::write_atomic(&shared, b"{\"a\": 1}").expect("write");
+    assert_eq!(mode(&shared), 0o640);
+}
+
 #[test]
 fn conflicting_flags_on_resume_are_named() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -32,6 +32,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
     refuse_method_with_study(args)?;
     if let Some(path) = args.session.as_ref().filter(|p| p.exists()) {
         let file = SessionStore::read(path)?;
+        refuse_read_only(path)?;
         check_flags(path, &file, args, method)?;
         check_stop_below(args, file.config.study, file.config.method)
             .with_context(|| format!("cannot resume {}", path.display()))?;
@@ -392,6 +393,21 @@ fn require_terminal() -> Result<()> {
 }
 
 /// Reads a session and the set it refers to, checked.
+/// A session file without write permission was made read-only on purpose (a finished
+/// session kept as it is): resuming would replace it with every new answer, so it is refused.
+fn refuse_read_only(path: &Path) -> Result<()> {
+    let meta = std::fs::metadata(path)
+        .with_context(|| format!("{}: cannot read session", path.display()))?;
+    if meta.permissions().readonly() {
+        bail!(
+            "{}: the session file is read-only, and resuming writes every answer into it; make \
+             it writable (chmod u+w) to go on, or resume a copy",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
     let file = SessionStore::read(path)?;
     let set = load_dataset_for(&file, None).with_context(|| {
