@@ -312,6 +312,17 @@ fn stopping_rule_ends_the_session_on_an_uninformative_query() {
 fn play_starts_and_stops_the_motion_preview() {
     let mut app = ready_app();
     assert!(!app.animating());
+    // Drawn at 80 × 24 there is no preview to play in: `p` says where it shows instead.
+    app.update(Action::Play);
+    assert!(!app.animating());
+    assert!(
+        app.status.as_deref().unwrap_or("").contains("120 × 36"),
+        "{:?}",
+        app.status
+    );
+    let mut t =
+        ratatui::Terminal::new(ratatui::backend::TestBackend::new(120, 36)).expect("terminal");
+    t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
     let first = app.preview().expect("the LunarLander set has motion");
     assert_eq!(app.update(Action::Play), Effect::None);
     assert!(app.animating());

@@ -432,7 +432,13 @@ fn viewer_that_exits_at_once_is_reported_without_blocking() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("x.rrd");
     std::fs::write(&file, b"").unwrap();
-    let bad = script(dir.path(), "rerun", "echo 'no display found' >&2; exit 1");
+    // A viewer without a display takes a moment to fail (0.17 s here when idle, more under
+    // load): still "at once", not "opened".
+    let bad = script(
+        dir.path(),
+        "rerun",
+        "sleep 0.4; echo 'no display found' >&2; exit 1",
+    );
     let outcome = viz::open_in_viewer_with(&bad, &file);
     let OpenOutcome::NoViewer { message } = outcome else {
         panic!("expected NoViewer, got {outcome:?}");

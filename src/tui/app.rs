@@ -110,6 +110,8 @@ pub struct App {
     pub stopped: Option<String>,
     /// The furthest the help can scroll at the size it was last drawn (the drawing sets it).
     pub help_scroll_max: std::cell::Cell<u16>,
+    /// Whether the last drawing had room for the motion preview (the drawing sets it).
+    pub preview_shown: std::cell::Cell<bool>,
     /// The worker's state.
     pub worker: WorkerState,
     /// The generation of the newest request; other results are stale.
@@ -211,6 +213,7 @@ impl App {
             help_scroll: 0,
             stopped: None,
             help_scroll_max: std::cell::Cell::new(0),
+            preview_shown: std::cell::Cell::new(false),
             worker: WorkerState::Starting,
             generation: 0,
             latency_ms: None,
@@ -378,6 +381,14 @@ impl App {
             }
             Action::Play => {
                 self.playing = match (self.playing, self.has_motion()) {
+                    (None, true) if !self.preview_shown.get() => {
+                        self.status = Some(
+                            "the motion preview shows in windows of 120 × 36 and up; o then a \
+                             digit replays a row in Rerun"
+                                .into(),
+                        );
+                        None
+                    }
                     (None, true) => Some(Instant::now()),
                     (None, false) => {
                         self.status = Some("this set has no motion to play".into());
@@ -714,6 +725,10 @@ impl App {
         self.ties.clear();
         self.tie_next = false;
         self.highlight = 0;
+        if self.playing.is_some() {
+            // A playback goes on with the new rows, from their start.
+            self.playing = Some(now);
+        }
     }
 
     /// Sets the recording links of the current rows.

@@ -215,6 +215,7 @@ impl App {
         };
         let preview_shown =
             self.has_motion() && area.width >= PREVIEW_WIDTH && bottom.height >= PREVIEW_HEIGHT;
+        self.preview_shown.set(preview_shown);
         if preview_shown {
             // Room for the motion: ranking, the highlighted row's preview, the posterior.
             let [rank, motion, post] = Layout::horizontal([

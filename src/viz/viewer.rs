@@ -8,8 +8,11 @@ use std::time::{Duration, Instant};
 /// How to get the viewer: the Python package whose version matches the SDK that writes the files.
 pub const VIEWER_INSTALL: &str = "pip install rerun-sdk==0.36.3";
 
-/// How long [`open_in_viewer`] watches a fresh viewer for an immediate exit.
-const EARLY_EXIT_WINDOW: Duration = Duration::from_millis(200);
+/// How long [`open_in_viewer`] watches a fresh viewer for an immediate exit. Without a display
+/// the viewer fails after 0.17 s on an idle 2-core machine and later under load, so 200 ms
+/// reported failures as "opened"; the TUI waits in a background thread, so a second costs
+/// nothing there.
+const EARLY_EXIT_WINDOW: Duration = Duration::from_millis(1000);
 
 /// What [`open_in_viewer`] did.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -23,7 +26,7 @@ pub enum OpenOutcome {
     /// with success (Rerun's "Another viewer is already running, streaming data to it").
     SentToRunningViewer,
     /// No viewer is running: none is on `PATH`, it could not be started, or it exited within
-    /// 200 ms (e.g. no display). The message says which, names the file and how to get or run
+    /// a second (e.g. no display). The message says which, names the file and how to get or run
     /// the viewer.
     NoViewer {
         /// One paragraph for the user.
@@ -68,7 +71,7 @@ pub fn open_in_viewer(path: &Path) -> OpenOutcome {
 }
 
 /// Starts `viewer FILE` in the background with no terminal input and output, so it can never
-/// take over the caller's terminal, and returns after at most ~200 ms. A viewer that exits
+/// take over the caller's terminal, and returns after at most about a second. A viewer that exits
 /// with success within that time handed the file to a viewer already running
 /// ([`OpenOutcome::SentToRunningViewer`]); one that fails is reported as
 /// [`OpenOutcome::NoViewer`] with the end of its error output (kept in `FILE.viewer.log`). A background thread reaps the process when it ends.

@@ -5,7 +5,7 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
-use super::{cut, DIM, TASK, TITLE};
+use super::{DIM, TASK, TITLE};
 use crate::tui::app::{App, WorkerState};
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
@@ -52,7 +52,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let mut spans = vec![Span::styled(" mixrank ", TITLE), Span::raw(dataset)];
     if room >= 4 {
         let path = crate::text::escape_control(&app.info.session_path);
-        spans.extend([sep.clone(), Span::styled(cut(&path, room), DIM)]);
+        spans.extend([sep.clone(), Span::styled(cut_front(&path, room), DIM)]);
     }
     spans.extend([
         sep.clone(),
@@ -64,6 +64,16 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ]);
     let line = Line::from(spans);
     Paragraph::new(line).render(area, buf);
+}
+
+/// A path cut to `n` characters from the front, so the file name stays.
+fn cut_front(path: &str, n: usize) -> String {
+    let len = path.chars().count();
+    if len <= n {
+        return path.to_string();
+    }
+    let tail: String = path.chars().skip(len + 1 - n.max(1)).collect();
+    format!("…{tail}")
 }
 
 /// The task line: the instruction drawn for this query, or the plain one.
