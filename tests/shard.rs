@@ -89,6 +89,46 @@ fn simulate_parts_merge_into_the_bytes_of_one_run() {
         .stderr(
             predicate::str::contains("given twice").and(predicate::str::contains("part1.json")),
         );
+    // A part edited out of shape (a run's values, or a whole method, gone): refused by name,
+    // not a panic.
+    let part: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&parts[1]).unwrap()).unwrap();
+    let edits: [(&str, fn(&mut serde_json::Value), &str); 3] = [
+        (
+            "fewer_runs.json",
+            |d| {
+                d["methods"]["ig"]["mse"].as_array_mut().unwrap().pop();
+            },
+            "method `ig`: `mse` holds",
+        ),
+        (
+            "short_curve.json",
+            |d| {
+                d["methods"]["ig"]["ll"][0].as_array_mut().unwrap().pop();
+            },
+            "`ll` of its run 1 holds",
+        ),
+        (
+            "no_method.json",
+            |d| {
+                d["methods"].as_object_mut().unwrap().remove("random");
+            },
+            "method `random` is missing",
+        ),
+    ];
+    for (name, edit, says) in edits {
+        let mut bad = part.clone();
+        edit(&mut bad);
+        let path = dir.path().join(name);
+        std::fs::write(&path, serde_json::to_vec(&bad).unwrap()).unwrap();
+        mixrank()
+            .arg("merge")
+            .arg(dir.path().join("m_bad.json"))
+            .args([&parts[0], &path, &parts[2]])
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(name).and(predicate::str::contains(says)));
+    }
     let other = dir.path().join("other.json");
     simulate_to(&other, &["--shard", "1/3", "--eval-queries", "5"]).success();
     mixrank()

@@ -657,6 +657,45 @@ impl MethodCurves {
     fn runs(&self) -> usize {
         self.ll.len()
     }
+
+    /// What does not fit `runs` runs of `queries` queries each, as a simulation writes them
+    /// (a field that older files lack may be empty); `None` when everything fits.
+    fn shape_error(&self, runs: usize, queries: usize) -> Option<String> {
+        let per_run: [(&str, usize, bool); 12] = [
+            ("mse", self.mse.len(), false),
+            ("ll", self.ll.len(), false),
+            ("info", self.info.len(), false),
+            ("auc_mse", self.auc_mse.len(), false),
+            ("auc_ll", self.auc_ll.len(), false),
+            ("map", self.map.len(), false),
+            ("answers", self.answers.len(), false),
+            ("ll_mean_of_logs", self.ll_mean_of_logs.len(), true),
+            ("auc_ll_mean_of_logs", self.auc_ll_mean_of_logs.len(), true),
+            ("answer_modes", self.answer_modes.len(), true),
+            ("queries_asked", self.queries_asked.len(), true),
+            ("modes_posterior", self.modes_posterior.len(), true),
+        ];
+        for (field, len, optional) in per_run {
+            if len != runs && !(optional && len == 0) {
+                return Some(format!("`{field}` holds {len} runs, not {runs}"));
+            }
+        }
+        let per_query: [(&str, Vec<usize>); 4] = [
+            ("mse", self.mse.iter().map(Vec::len).collect()),
+            ("ll", self.ll.iter().map(Vec::len).collect()),
+            ("info", self.info.iter().map(Vec::len).collect()),
+            ("map", self.map.iter().map(Vec::len).collect()),
+        ];
+        for (field, lens) in per_query {
+            if let Some((run, len)) = lens.iter().enumerate().find(|(_, &l)| l != queries) {
+                return Some(format!(
+                    "`{field}` of its run {} holds {len} values, not one per query ({queries})",
+                    run + 1
+                ));
+            }
+        }
+        None
+    }
 }
 
 impl SimResults {
@@ -715,6 +754,16 @@ impl SimResults {
                     ),
                 ));
             }
+            if let Some(arm) = config
+                .arms
+                .iter()
+                .find(|a| !part.methods.contains_key(&a.name))
+            {
+                return Err(Error::data(
+                    &path,
+                    format!("not a whole part: method `{}` is missing", arm.name),
+                ));
+            }
             let expected = shard.runs(config.runs).len();
             let held = part.truths.len();
             if held != expected
@@ -730,6 +779,14 @@ impl SimResults {
                         config.runs
                     ),
                 ));
+            }
+            for (name, curves) in &part.methods {
+                if let Some(wrong) = curves.shape_error(expected, config.queries) {
+                    return Err(Error::data(
+                        &path,
+                        format!("not a whole part: method `{name}`: {wrong}"),
+                    ));
+                }
             }
             if let Some((other, _)) = by_index.get(&shard.index) {
                 return Err(Error::data(
