@@ -579,6 +579,44 @@ fn study_protocol_and_report() {
         ));
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(summary.contains(" --sessions /"), "{summary}");
+    // Ties in the learning rankings are learnt from: the same session with every random
+    // query's ranking tied into pairs scores otherwise.
+    let mut tied: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(store.path()).unwrap()).unwrap();
+    for q in tied["queries"].as_array_mut().unwrap() {
+        if q["role"] == "random" {
+            q["ties"] = serde_json::json!([1, 3, 5]);
+        }
+    }
+    let tied_dir = dir.path().join("tied");
+    std::fs::create_dir_all(&tied_dir).unwrap();
+    let tied_path = tied_dir.join("study.json");
+    std::fs::write(&tied_path, serde_json::to_vec(&tied).unwrap()).unwrap();
+    let row = |session: &Path, to: &str| {
+        let output = mixrank()
+            .args([
+                "experiment",
+                "unimodal-baseline",
+                "--runs",
+                "2",
+                "--queries",
+                "3",
+            ])
+            .arg("--out")
+            .arg(dir.path().join(to))
+            .arg("--sessions")
+            .arg(session)
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{output:?}");
+        String::from_utf8(output.stdout)
+            .unwrap()
+            .lines()
+            .find(|l| l.contains("study sessions (1)"))
+            .map(str::to_string)
+            .expect("a row of the sessions")
+    };
+    assert_ne!(row(store.path(), "plain"), row(&tied_path, "with_ties"));
 
     // In shards, named by relative paths: the parts keep the sessions' absolute paths and
     // fingerprints, so a merge run elsewhere reads the same files, and refuses a changed one.

@@ -10,9 +10,12 @@ use crate::model::{Answer, Features, Params};
 pub fn top_choice_estimate(features: &Features, answers: &[Answer]) -> Params {
     let mut sum = vec![0.0; features.d()];
     for answer in answers {
-        if let Some(&top) = answer.ranking.first() {
-            for (s, x) in sum.iter_mut().zip(features.row(top)) {
-                *s += x;
+        // Trajectories tied for first share the top choice.
+        let tier = 1 + (1..).take_while(|p| answer.ties.contains(p)).count();
+        let top = &answer.ranking[..tier.min(answer.ranking.len())];
+        for &item in top {
+            for (s, x) in sum.iter_mut().zip(features.row(item)) {
+                *s += x / top.len() as f64;
             }
         }
     }
@@ -56,5 +59,14 @@ mod tests {
         assert_eq!(p.omega, vec![1.0 / norm, 3.0 / norm]);
         assert_eq!(p.alpha, vec![1.0]);
         assert_eq!(top_choice_estimate(&features, &[]).omega, vec![0.0, 0.0]);
+        // Tied for first: both count half.
+        let tied = [Answer {
+            query: vec![0, 1, 2],
+            ranking: vec![1, 0, 2],
+            ties: vec![1],
+        }];
+        let p = top_choice_estimate(&features, &tied);
+        let norm = (0.25f64 + 2.25).sqrt();
+        assert_eq!(p.omega, vec![0.5 / norm, 1.5 / norm]);
     }
 }

@@ -744,24 +744,28 @@ fn study_sessions_baseline(
         let set = load_dataset_for(&file, None)?;
         file.check_against(path, &set)?;
         let features = Arc::new(set.features(&set.standardizer()));
-        let answer = |items: &[String], ranking: &[String]| -> Result<Answer> {
+        let answer = |q: &crate::session::QueryRecord| -> Result<Answer> {
             let index = |id: &String| {
                 set.index_of(id)
                     .ok_or_else(|| Error::data(path, format!("unknown trajectory id `{id}`")))
             };
             Ok(Answer {
-                query: items.iter().map(index).collect::<Result<_>>()?,
-                ranking: ranking.iter().map(index).collect::<Result<_>>()?,
-                ties: Vec::new(),
+                query: q.items.iter().map(index).collect::<Result<_>>()?,
+                ranking: q.ranking.iter().map(index).collect::<Result<_>>()?,
+                ties: q.ties.clone(),
             })
         };
-        // Skipped queries teach nothing; the evaluation scores whole rankings only.
+        // Skipped queries teach nothing. The learners learn from ties as given; the evaluation
+        // scores whole rankings of one order only (an answer with ties or a top-k one is not
+        // a single ranking to score).
         let of_role = |role: Role| -> Result<Vec<Answer>> {
             file.queries
                 .iter()
                 .filter(|q| q.role == role && !q.ranking.is_empty())
-                .filter(|q| role != Role::Eval || q.ranking.len() == q.items.len())
-                .map(|q| answer(&q.items, &q.ranking))
+                .filter(|q| {
+                    role != Role::Eval || (q.ranking.len() == q.items.len() && q.ties.is_empty())
+                })
+                .map(answer)
                 .collect()
         };
         let train = of_role(Role::Random)?;
