@@ -545,6 +545,22 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         );
     }
 
+    // Names that disagree with the shape itself (2 names, shape [3], 3 values): refused at
+    // info.json, where before the names were dropped without a word.
+    let short = case("short_names", Spoil::default());
+    let mut i = info("v3.0", true);
+    i["features"]["observation.state"] =
+        json!({"dtype": "float32", "shape": [3], "names": ["x", "y"]});
+    std::fs::write(short.join("meta/info.json"), i.to_string()).unwrap();
+    let e = import_fails("lerobot", &short, d, &[]);
+    assert!(
+        e.contains("info.json")
+            && e.contains(
+                "feature `observation.state` names 2 dimensions (x, y) but its shape is [3]"
+            ),
+        "{e}"
+    );
+
     let p = case(
         "no_action",
         Spoil {

@@ -302,7 +302,25 @@ fn feature_infos(features: &Value, path: &Path) -> Result<BTreeMap<String, Featu
         let width = f["shape"]
             .as_array()
             .and_then(|s| (s.len() == 1).then(|| s[0].as_u64()).flatten());
-        let names = dimension_names(&f["names"]).filter(|n| Some(n.len() as u64) == width);
+        let names = dimension_names(&f["names"]);
+        let numeric = !matches!(dtype.as_str(), "video" | "image");
+        let names = match (names, width) {
+            (Some(n), Some(w)) if numeric && n.len() as u64 != w => {
+                // Names that miscount the dimensions would label the wrong ones, or none.
+                return Err(Error::data(
+                    path,
+                    format!(
+                        "feature `{key}` names {} dimension{} ({}) but its shape is [{w}]",
+                        n.len(),
+                        if n.len() == 1 { "" } else { "s" },
+                        n.join(", ")
+                    ),
+                ));
+            }
+            (n, Some(_)) => n,
+            // An image's names are its axes, not dimensions of a vector.
+            (_, None) => None,
+        };
         out.insert(key.clone(), FeatureInfo { dtype, names });
     }
     Ok(out)
