@@ -98,6 +98,15 @@ pub fn simulated_engine(
     history: usize,
     seed: u64,
 ) -> Result<(Engine, rng::Rng)> {
+    if history > crate::experiment::simulate::MAX_QUERIES {
+        return Err(crate::Error::param(
+            "history",
+            format!(
+                "{history} is more than the {} answers a simulated learner holds",
+                crate::experiment::simulate::MAX_QUERIES
+            ),
+        ));
+    }
     let mut rng = rng::seeded(seed);
     let truth = engine_config
         .prior

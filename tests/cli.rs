@@ -287,6 +287,23 @@ fn bad_parameters() {
         "invalid value 'dqn' for '--methods",
     );
     simulate_fails(&p, &["--methods", "ig,ig"], "method `ig` is listed twice");
+    // Counts too large to allocate are refused, not an aborted allocation.
+    for (flag, says) in [
+        ("--runs", "invalid runs: 100000000000 is more than"),
+        ("--queries", "invalid queries"),
+        ("--samples", "invalid mh chains"),
+    ] {
+        mixrank()
+            .args(["simulate", "--dataset", &p, flag, "100000000000"])
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(says));
+    }
+    mixrank()
+        .args(["bench", "--dataset", &p, "--history", "100000000000"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("invalid history"));
     // A thread count far beyond the cores is refused before any thread starts.
     simulate_fails(&p, &["--threads", "10000"], "must be 1 to 256");
     simulate_fails(&p, &["--threads", "0"], "must be 1 to 256");

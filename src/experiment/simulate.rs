@@ -88,6 +88,11 @@ pub struct SimConfig {
     pub tie_below: Option<f64>,
 }
 
+/// The most runs one simulation holds (`--shard` splits a larger sweep into simulations).
+pub const MAX_RUNS: usize = 1_000_000;
+/// The most queries per run, and evaluation queries.
+pub const MAX_QUERIES: usize = 100_000;
+
 impl SimConfig {
     /// Checks the settings against a set of `n_items`; returns warnings.
     pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
@@ -96,6 +101,20 @@ impl SimConfig {
         }
         if self.queries == 0 {
             return Err(Error::param("queries", "must be at least 1"));
+        }
+        // Far beyond any sweep, and small enough that the curves' memory can be allocated
+        // (a larger count aborted with a failed allocation).
+        for (count, name, most) in [
+            (self.runs, "runs", MAX_RUNS),
+            (self.queries, "queries", MAX_QUERIES),
+            (self.eval_queries, "eval queries", MAX_QUERIES),
+        ] {
+            if count > most {
+                return Err(Error::param(
+                    name,
+                    format!("{count} is more than the {most} one simulation holds"),
+                ));
+            }
         }
         if self.arms.is_empty() {
             return Err(Error::param("methods", "name at least one method"));

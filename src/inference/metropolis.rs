@@ -78,6 +78,9 @@ impl Default for MhParams {
     }
 }
 
+/// The most chains (posterior samples) one posterior holds.
+pub const MAX_CHAINS: usize = 1_000_000;
+
 impl MhParams {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
@@ -86,6 +89,16 @@ impl MhParams {
         }
         if self.steps == 0 {
             return Err(Error::param("mh steps", "must be at least 1"));
+        }
+        // Each chain keeps a sample in memory: beyond this, the allocation itself fails.
+        if self.chains > MAX_CHAINS {
+            return Err(Error::param(
+                "mh chains",
+                format!(
+                    "{} is more than the {MAX_CHAINS} the sampler holds",
+                    self.chains
+                ),
+            ));
         }
         if !(self.step_size.is_finite() && self.step_size > 0.0) {
             return Err(Error::param("mh step_size", "must be positive and finite"));
