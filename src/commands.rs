@@ -171,6 +171,13 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
     let set = dataset::load(&args.set.dataset)?;
     if let Some(out) = &args.out {
         refuse_writing_over_the_set("--out", out, &set.source)?;
+        // The results are JSON, and `merge` reads its parts by that name.
+        if out.extension().is_none_or(|e| e != "json") {
+            bail!(
+                "{}: --out writes the results as JSON; name a file ending in .json",
+                out.display()
+            );
+        }
     }
     let methods = distinct_methods(&args.methods)?;
     let learners = &args.modes;

@@ -299,6 +299,14 @@ fn bad_parameters() {
             .failure()
             .stderr(predicate::str::contains(says));
     }
+    // The results are JSON whatever --out is named: a name that says otherwise is refused.
+    mixrank()
+        .args(["simulate", "--dataset", &p, "--out", "results.csv"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "results.csv: --out writes the results as JSON",
+        ));
     mixrank()
         .args(["bench", "--dataset", &p, "--history", "100000000000"])
         .assert()
