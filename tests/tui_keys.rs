@@ -391,3 +391,28 @@ fn skips_are_counted_apart_from_answers() {
     let (resumed, _, _) = run_script(&mut store, 100, 30, keys(""), Drive::Sync);
     assert_eq!((resumed.answers, resumed.skipped), (2, 1));
 }
+
+/// A short ranking panel still shows the best pick: the hint moves into its border, and the
+/// picks go into two columns when one is too short (before, it scrolled place 1 away just when
+/// the person checks the ranking before submitting).
+#[test]
+fn a_short_ranking_panel_keeps_every_pick_in_view() {
+    let mut app = ready_app();
+    for p in [2, 0, 4, 1, 3] {
+        app.update(Action::Pick(p));
+    }
+    assert!(app.complete());
+    for height in [20, 21, 22, 24] {
+        let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(80, height))
+            .expect("terminal");
+        t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+        let screen = t.backend().to_string();
+        for place in 1..=6 {
+            assert!(
+                screen.contains(&format!("{place}. [")),
+                "80×{height}:\n{screen}"
+            );
+        }
+        assert!(screen.contains("Enter submits"), "80×{height}:\n{screen}");
+    }
+}
