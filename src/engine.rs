@@ -183,7 +183,8 @@ fn auto_identifiability_warning(max_modes: usize, query_size: usize) -> Option<S
         format!(
             "warning: --modes auto may use up to {max_modes} modes, but with queries of \
              {query_size} items a mixture is identifiable only up to M <= floor((K-2)/2)! = \
-             {bound}; a count above {bound} may not be identifiable"
+             {h}! = {bound}; a count above {bound} may not be identifiable",
+            h = query_size.saturating_sub(2) / 2
         )
     })
 }
@@ -194,8 +195,9 @@ pub fn identifiability_warning(modes: usize, query_size: usize) -> Option<String
     (modes > bound).then(|| {
         format!(
             "warning: {modes} modes with queries of {query_size} items is beyond the \
-             identifiability bound M <= floor((K-2)/2)! = {bound}; the mixture may not be \
-             identifiable"
+             identifiability bound M <= floor((K-2)/2)! = {h}! = {bound}; the mixture may not \
+             be identifiable",
+            h = query_size.saturating_sub(2) / 2
         )
     })
 }

@@ -399,7 +399,9 @@ fn beyond_identifiability_warns_but_runs() {
         .args(["--methods", "random", "--eval-queries", "2"])
         .assert()
         .success()
-        .stderr(predicate::str::contains("beyond the identifiability bound"));
+        .stderr(predicate::str::contains(
+            "beyond the identifiability bound M <= floor((K-2)/2)! = 2! = 2",
+        ));
 }
 
 /// `simulate` on `dataset` with ig and random, two runs, three evaluation queries and seed 5,

@@ -284,6 +284,11 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         }
         Err(e) => app.status = Some(format!("replay is off: {e}")),
     }
+    if app.status.is_none() {
+        // Printed before the screen took over, where nobody sees it: say it here too.
+        let config = &store.file().config.engine;
+        app.status = config.validate(set_for_replay.len())?.into_iter().next();
+    }
     let (tx, rx) = mpsc::channel();
     // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is
     // already saved, the terminal is restored, and the exit status is 128 + the signal.
