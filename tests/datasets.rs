@@ -376,7 +376,7 @@ fn trajectories_are_described_in_a_few_words() {
     let at = fetch.index_of("top_s0_g0_p00").unwrap();
     assert_eq!(
         words[at].as_deref(),
-        Some("top shelf, slow, end grasp: placed")
+        Some("placed, top shelf, slow, end grasp")
     );
     assert!(words.iter().all(Option::is_some));
     let lunar = dataset::load("lunar_lander").unwrap();

@@ -1,6 +1,6 @@
 //! One line of what each trajectory did, for the annotator's rows: from the motion for
-//! LunarLander ("lands on pad, 5.2 s"), from the generator's record for Fetch ("top
-//! shelf, fast, middle grasp: dropped"); for generic motion, the duration and the spec's
+//! LunarLander ("lands on pad, 5.2 s"), from the generator's record for Fetch ("dropped,
+//! top shelf, fast, middle grasp"); for generic motion, the duration and the spec's
 //! headline columns ("4.2 s, return 12.5"); nothing for sets that carry none of these.
 
 use serde_json::Value;
@@ -73,7 +73,7 @@ fn short(x: f64) -> String {
     }
 }
 
-/// "top shelf, fast, middle grasp: dropped" from a Fetch trajectory's record.
+/// "dropped, top shelf, fast, middle grasp" from a Fetch trajectory's record.
 fn fetch_words(meta: &serde_json::Map<String, Value>) -> Option<String> {
     let shelf = meta.get("shelf")?.as_str()?;
     let level = |key: &str, words: [&'static str; 3]| -> Option<&'static str> {
@@ -82,10 +82,11 @@ fn fetch_words(meta: &serde_json::Map<String, Value>) -> Option<String> {
     };
     let speed = level("speed", ["slow", "medium", "fast"])?;
     let grasp = level("grasp", ["end", "middle", "other end"])?;
+    // The outcome first, as LunarLander's "crashes, 1.6 s": a narrow column keeps it.
     let outcome = match meta.get("success").and_then(Value::as_bool) {
-        Some(true) => ": placed",
-        Some(false) => ": dropped",
+        Some(true) => "placed, ",
+        Some(false) => "dropped, ",
         None => "",
     };
-    Some(format!("{shelf} shelf, {speed}, {grasp} grasp{outcome}"))
+    Some(format!("{outcome}{shelf} shelf, {speed}, {grasp} grasp"))
 }

@@ -37,6 +37,25 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
     heads.push(Cell::from("replay"));
     let header = Row::new(heads).style(DIM);
+    let d = app.feature_names.len();
+    // The id column as wide as the longest id (up to 20), the rest for what the trajectory did.
+    let id_w = q
+        .ids
+        .iter()
+        .map(|id| crate::text::escape_control(id).chars().count())
+        .max()
+        .unwrap_or(2)
+        .clamp(2, 20);
+    let link_w = LINK_TEXT.chars().count();
+    // Inside the border, less one space between columns.
+    let inner = usize::from(area.width).saturating_sub(2 + if did { 5 } else { 4 });
+    let fixed = 3 + 2 + id_w + link_w;
+    // A bar and a space per feature; where that leaves too little room, bars side by side, so
+    // no feature's bar is dropped.
+    let spaced = (2 * d).max(8);
+    let tight = inner < fixed + spaced + if did { 8 } else { 0 };
+    let bars_w = if tight { d.max(8) } else { spaced };
+    let did_w = inner.saturating_sub(fixed + bars_w);
     let rows: Vec<Row> = q
         .ids
         .iter()
@@ -58,7 +77,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 .iter()
                 .flat_map(|&z| {
                     let (c, s) = bar(z);
-                    [Span::styled(c, s), Span::raw(" ")]
+                    [Span::styled(c, s), Span::raw(if tight { "" } else { " " })]
                 })
                 .collect();
             let link = if q.links.get(r).is_some_and(Option::is_some) {
@@ -75,7 +94,8 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             ];
             if did {
                 let words = q.did.get(r).cloned().flatten().unwrap_or_default();
-                cells.push(Cell::from(crate::text::escape_control(&words).into_owned()));
+                let words = crate::text::escape_control(&words).into_owned();
+                cells.push(Cell::from(super::cut(&words, did_w.max(1))));
             }
             cells.push(Cell::from(link));
             let row = Row::new(cells);
@@ -87,27 +107,18 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             }
         })
         .collect();
-    let d = app.feature_names.len() as u16;
-    // The id column as wide as the longest id (up to 20), the rest for what the trajectory did.
-    let id_w = q
-        .ids
-        .iter()
-        .map(|id| crate::text::escape_control(id).chars().count())
-        .max()
-        .unwrap_or(2)
-        .clamp(2, 20) as u16;
     let mut widths = vec![
         Constraint::Length(3),
         Constraint::Length(2),
-        Constraint::Length(id_w),
-        Constraint::Length((2 * d).max(8)),
+        Constraint::Length(id_w as u16),
+        Constraint::Length(bars_w as u16),
     ];
     if did {
         widths.push(Constraint::Min(8));
     } else {
-        widths[2] = Constraint::Min(id_w);
+        widths[2] = Constraint::Min(id_w as u16);
     }
-    widths.push(Constraint::Length(LINK_TEXT.chars().count() as u16));
+    widths.push(Constraint::Length(link_w as u16));
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
 }
@@ -237,7 +248,7 @@ pub(super) fn render_detail_pane(app: &App, area: Rect, buf: &mut Buffer) {
 pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
     let Some(q) = &app.query else { return };
     let r = app.highlight.min(q.ids.len().saturating_sub(1));
-    let mut spans = vec![Span::styled(
+    let spans = vec![Span::styled(
         format!(
             " [{}] {}: ",
             r + 1,
@@ -245,13 +256,51 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
         ),
         KEY,
     )];
-    // Narrow screens: names and raw values only (the bars above show the z-scores).
-    for (f, name) in app.feature_names.iter().enumerate() {
-        let raw = q.raw_value(r, f);
-        spans.push(Span::styled(format!("{name}="), DIM));
-        spans.push(Span::raw(format!("{} ", compact(raw))));
+    // Narrow screens: names and raw values only (the bars above show the z-scores), packed
+    // into the lines there are; what does not fit is counted, never dropped in silence.
+    let width = usize::from(area.width);
+    let rows = usize::from(area.height).max(1);
+    let items: Vec<(String, String)> = app
+        .feature_names
+        .iter()
+        .enumerate()
+        .map(|(f, name)| {
+            (
+                format!("{name}="),
+                format!("{} ", compact(q.raw_value(r, f))),
+            )
+        })
+        .collect();
+    let more = |n: usize| format!("… {n} more (c)");
+    let mut lines: Vec<Vec<Span>> = vec![spans];
+    let mut used = lines[0]
+        .iter()
+        .map(|s| s.content.chars().count())
+        .sum::<usize>();
+    for (i, (name, value)) in items.iter().enumerate() {
+        let w = name.chars().count() + value.chars().count();
+        let last_line = lines.len() == rows;
+        // On the last line, keep room to say how many are left after this one.
+        let reserve = if last_line && i + 1 < items.len() {
+            more(items.len() - i - 1).chars().count()
+        } else {
+            0
+        };
+        if used + w + reserve > width && used > 0 {
+            if last_line {
+                lines
+                    .last_mut()
+                    .expect("a line")
+                    .push(Span::styled(more(items.len() - i), DIM));
+                break;
+            }
+            lines.push(Vec::new());
+            used = 0;
+        }
+        let line = lines.last_mut().expect("a line");
+        line.push(Span::styled(name.clone(), DIM));
+        line.push(Span::raw(value.clone()));
+        used += w;
     }
-    Paragraph::new(Line::from(spans))
-        .wrap(Wrap { trim: true })
-        .render(area, buf);
+    Paragraph::new(lines.into_iter().map(Line::from).collect::<Vec<_>>()).render(area, buf);
 }
