@@ -416,3 +416,30 @@ fn a_short_ranking_panel_keeps_every_pick_in_view() {
         assert!(screen.contains("Enter submits"), "80×{height}:\n{screen}");
     }
 }
+
+/// While the next query is computed, the panel and the status name the same stage, the motion
+/// panel blames no row, and the footer offers only the keys that do something.
+#[test]
+fn the_waiting_screen_agrees_with_itself() {
+    let mut app = ready_app();
+    for p in [0, 1, 2, 3, 4] {
+        app.update(Action::Pick(p));
+    }
+    assert_eq!(
+        kind(&app, &app.clone().update(Action::Confirm)),
+        Kind::Submit
+    );
+    app.submitted(app.generation + 1, std::time::Instant::now());
+    let mut t =
+        ratatui::Terminal::new(ratatui::backend::TestBackend::new(120, 36)).expect("terminal");
+    t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+    let screen = t.backend().to_string();
+    assert!(screen.contains("updating the posterior"), "{screen}");
+    assert!(screen.contains("sampling"), "{screen}");
+    assert!(!screen.contains("no motion for this row"), "{screen}");
+    let footer = screen.lines().last().expect("a footer");
+    assert!(
+        footer.contains("? help") && !footer.contains("rank"),
+        "{footer}"
+    );
+}

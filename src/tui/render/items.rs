@@ -178,6 +178,13 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
             },
         },
         WorkerState::Failed(m) => vec![Line::styled(format!("error: {m}"), super::BAD)],
+        // The same stage as the status line names.
+        WorkerState::Busy(crate::session::Stage::Sampling) | WorkerState::Starting => {
+            vec![Line::raw(format!("{spin} updating the posterior …"))]
+        }
+        WorkerState::Busy(crate::session::Stage::Evaluating) => {
+            vec![Line::raw(format!("{spin} evaluating the study …"))]
+        }
         _ => vec![Line::raw(format!("{spin} choosing the next query …"))],
     };
     Paragraph::new(lines)

@@ -23,7 +23,10 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         let block = Block::bordered().title(Span::styled(" Motion ", TITLE));
         let inner = block.inner(area);
         block.render(area, buf);
-        Paragraph::new(Span::styled("no motion for this row", DIM)).render(inner, buf);
+        // Without a query there is no row to show, which is not the row's fault.
+        if app.query.is_some() {
+            Paragraph::new(Span::styled("no motion for this row", DIM)).render(inner, buf);
+        }
         return;
     };
     let duration = preview.duration();

@@ -63,8 +63,8 @@ const DROPPED_FIRST: [&str; 9] = [
 /// The footer; `preview` says whether the motion preview is on screen (else `p` is not hinted).
 pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer, preview: bool) {
     let mut hints = keymap::hints(app.info.query_size);
-    if app.query.is_none() && matches!(app.worker, WorkerState::Done | WorkerState::Failed(_)) {
-        // Nothing is left to rank: only the keys that still do something.
+    if app.query.is_none() {
+        // No query on screen (one is coming, or none will): only the keys that do something.
         hints.retain(|(_, w)| matches!(*w, "help" | "quit"));
     }
     if !preview {
