@@ -129,6 +129,12 @@ fn draw(
     });
     let x_lo = x_at.first().copied().unwrap_or(1.0);
     let x_hi = x_at.last().copied().unwrap_or(2.0).max(x_lo + 1.0);
+    // One point (one query, one checkpoint) sits in the middle of the axis, not on its edge.
+    let (x_lo, x_hi) = if x_at.len() == 1 {
+        (x_lo - 1.0, x_lo + 1.0)
+    } else {
+        (x_lo, x_hi)
+    };
     let values = series
         .iter()
         .flat_map(|s| s.center.iter().chain(&s.lower).chain(&s.upper))
@@ -168,8 +174,18 @@ fn draw(
             band.extend(lower.into_iter().rev());
             chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18))))?;
         }
-        let points: Vec<(f64, f64)> = xs.zip(s.center.iter().copied()).collect();
+        let points: Vec<(f64, f64)> = xs.clone().zip(s.center.iter().copied()).collect();
         let style = color.stroke_width(3);
+        if let [(x, y)] = points[..] {
+            // A line of one point draws nothing: a marker, with its band as an error bar.
+            chart.draw_series(std::iter::once(Circle::new((x, y), 6, color.filled())))?;
+            if let (Some(&l), Some(&u)) = (s.lower.first(), s.upper.first()) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(x, l), (x, u)],
+                    color.stroke_width(2),
+                )))?;
+            }
+        }
         let drawn = if s.dashed {
             chart.draw_series(DashedLineSeries::new(points, 10, 6, style))?
         } else {

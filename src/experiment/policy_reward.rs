@@ -59,19 +59,19 @@ impl PolicyRewardConfig {
     }
 }
 
-/// The checkpoints (the paper's 5, 10, 15 queries) that a budget of `queries` reaches; a budget
-/// below the first is its own only checkpoint, so no row is labelled with queries never asked.
+/// The checkpoints (the paper's 5, 10, 15 queries) that a budget of `queries` reaches, and the
+/// budget itself where it is not one of them: no row is labelled with queries never asked, and
+/// the last queries asked are always scored (7 gives 5 and 7; 20 gives 5, 10, 15 and 20).
 pub fn checkpoints_within(checkpoints: &[usize], queries: usize) -> Vec<usize> {
-    let within: Vec<usize> = checkpoints
+    let mut within: Vec<usize> = checkpoints
         .iter()
         .copied()
         .filter(|&c| c <= queries)
         .collect();
-    if within.is_empty() {
-        vec![queries]
-    } else {
-        within
+    if within.last() != Some(&queries) {
+        within.push(queries);
     }
+    within
 }
 
 /// Progress ticks of [`evaluate`] for `runs` runs of `queries` queries: 2 arms × 2 modes × the
@@ -397,8 +397,10 @@ mod tests {
     fn checkpoints_stay_within_the_budget_and_the_ticks_follow() {
         let paper = [5, 10, 15];
         assert_eq!(checkpoints_within(&paper, 3), [3]);
-        assert_eq!(checkpoints_within(&paper, 12), [5, 10]);
-        assert_eq!(checkpoints_within(&paper, 20), [5, 10, 15]);
+        assert_eq!(checkpoints_within(&paper, 7), [5, 7]);
+        assert_eq!(checkpoints_within(&paper, 12), [5, 10, 12]);
+        assert_eq!(checkpoints_within(&paper, 15), [5, 10, 15]);
+        assert_eq!(checkpoints_within(&paper, 20), [5, 10, 15, 20]);
         // 2 arms × 2 modes per checkpoint, and the oracle's 2 searches, per run.
         assert_eq!(ticks(4, 3), 4 * (4 + 2));
         assert_eq!(ticks(4, 15), 4 * (12 + 2));
