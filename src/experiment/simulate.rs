@@ -487,6 +487,9 @@ pub struct MeanSe {
     pub mean: f64,
     /// Standard error of the mean.
     pub se: f64,
+    /// Values it is of (one has no standard error).
+    #[serde(skip)]
+    pub values: usize,
 }
 
 impl MeanSe {
@@ -494,13 +497,19 @@ impl MeanSe {
         MeanSe {
             mean: mean(xs),
             se: std_err(xs),
+            values: xs.len(),
         }
     }
 }
 
 impl std::fmt::Display for MeanSe {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:.3} ± {:.3}", self.mean, self.se)
+        // + 0.0 prints −0.0 (a sum of negative zeros) as 0.000.
+        if self.values < 2 {
+            write!(f, "{:.3} ± n/a", self.mean + 0.0)
+        } else {
+            write!(f, "{:.3} ± {:.3}", self.mean + 0.0, self.se)
+        }
     }
 }
 
