@@ -1171,8 +1171,8 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
     }
     let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
     let table = recomputed.set;
-    for note in recomputed.notes {
-        eprintln!("note: {}", mixrank::text::escape_control(&note));
+    for note in &recomputed.notes {
+        eprintln!("note: {}", mixrank::text::escape_control(note));
     }
     match &args.out {
         Some(out) => {
@@ -1201,7 +1201,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             );
         }
         None => {
-            dataset::bundle::write_table(&args.dataset, &table)?;
+            dataset::bundle::write_table(&args.dataset, &table, &recomputed.notes)?;
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \

@@ -314,15 +314,10 @@ pub fn write_set(
              left out of the replay"
         ));
     }
-    if trajectories.len() <= feature_names.len() {
-        notes.push(format!(
-            "{} trajectories and {} features: rankings can inform at most {} directions of \
-             the reward; fewer features (edit {SPEC_FILE}) or more episodes fix that",
-            trajectories.len(),
-            feature_names.len(),
-            trajectories.len() - 1
-        ));
-    }
+    notes.extend(feature_spec::directions_note(
+        trajectories.len(),
+        feature_names.len(),
+    ));
     let mut description = imported.description;
     for note in &notes {
         description.push_str(&format!("\nnote: {note}"));

@@ -936,6 +936,14 @@ fn features_are_recomputed_from_an_edited_spec() {
     let printed = import("lerobot", &src, &set_dir, &[]).success();
     let stderr = String::from_utf8_lossy(&printed.get_output().stderr).into_owned();
     assert!(stderr.contains("pick it'` to recompute"), "{stderr}");
+    // Five episodes of many features: the description notes the blind directions.
+    let blind = "features: rankings can inform at most 4 directions";
+    let imported = dataset::load(&set_dir.to_string_lossy()).unwrap();
+    assert!(
+        imported.description.contains(blind),
+        "{}",
+        imported.description
+    );
     // Five episodes: the suggested annotation asks queries of five.
     assert!(
         stderr.contains("next: mixrank annotate --dataset '")
@@ -970,6 +978,12 @@ fn features_are_recomputed_from_an_edited_spec() {
         .stderr(predicates::str::contains(changed));
     let set = dataset::load(&set_dir.to_string_lossy()).unwrap();
     assert_eq!(set.feature_names, ["reach", "time to grip"]);
+    // Two features of five episodes leave no direction blind: the old note is gone, the rest
+    // of the description stays.
+    assert!(!set.description.contains(blind), "{}", set.description);
+    assert!(set
+        .description
+        .starts_with("Imported from the LeRobot dataset"));
     // The same spec again changes nothing, and says nothing of sessions.
     mixrank()
         .args(["features", "--dataset"])

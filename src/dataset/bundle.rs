@@ -234,7 +234,9 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
 
 /// Rewrites the feature table of the set folder `dir` (`trajectories.json`, then the manifest's
 /// feature names), each file atomically; the motion and everything else stay.
-pub fn write_table(dir: &Path, set: &Dataset) -> Result<()> {
+/// `notes` are the recomputation's notes about the features: they replace the description's
+/// old ones (an import's), so the manifest never describes features the set no longer has.
+pub fn write_table(dir: &Path, set: &Dataset, notes: &[String]) -> Result<()> {
     let manifest_path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&manifest_path)
         .map_err(|e| Error::io(&manifest_path, "cannot read", e))?;
@@ -257,6 +259,25 @@ pub fn write_table(dir: &Path, set: &Dataset) -> Result<()> {
     });
     write_atomic(&dir.join(&table_name), &to_json_lines(&table)?)?;
     manifest["feature_names"] = json!(set.feature_names);
+    if let Some(description) = manifest["description"].as_str() {
+        use super::feature_spec::{directions_note, is_feature_note};
+        let mut lines: Vec<String> = description
+            .lines()
+            .filter(|l| !is_feature_note(l))
+            .map(str::to_string)
+            .collect();
+        let directions = directions_note(set.len(), set.dim());
+        // The recomputation's own feature notes, then the directions note for the new count.
+        lines.extend(
+            notes
+                .iter()
+                .map(|n| format!("note: {n}"))
+                .filter(|n| is_feature_note(n))
+                .filter(|n| !directions.as_ref().is_some_and(|d| n.ends_with(d.as_str()))),
+        );
+        lines.extend(directions.map(|n| format!("note: {n}")));
+        manifest["description"] = json!(lines.join("\n"));
+    }
     let mut text = serde_json::to_vec_pretty(&manifest).map_err(Error::encode("the manifest"))?;
     text.push(b'\n');
     write_atomic(&manifest_path, &text)

@@ -478,6 +478,29 @@ pub fn settle_rounding_noise(
 }
 
 /// What an import or `mixrank features` says of a column [`settle_rounding_noise`] settled.
+/// The note for a set of no more trajectories than features, if it is one: rankings then
+/// inform fewer directions of the reward than there are features.
+pub fn directions_note(trajectories: usize, features: usize) -> Option<String> {
+    (trajectories <= features).then(|| {
+        format!(
+            "{trajectories} trajectories and {features} features: rankings can inform at most \
+             {} direction{} of the reward; fewer features (edit {SPEC_FILE}) or more episodes \
+             fix that",
+            trajectories.saturating_sub(1),
+            if trajectories == 2 { "" } else { "s" }
+        )
+    })
+}
+
+/// Whether a line of a set's description is a note about its features ([`settled_note`],
+/// [`directions_note`]), which a recomputation of the features replaces.
+pub fn is_feature_note(line: &str) -> bool {
+    line.strip_prefix("note: ").is_some_and(|n| {
+        (n.starts_with("feature `") && n.contains("only by rounding"))
+            || n.contains(" features: rankings can inform at most ")
+    })
+}
+
 pub fn settled_note(name: &str) -> String {
     format!(
         "feature `{name}` varies across the trajectories only by rounding (less than a \
