@@ -180,6 +180,15 @@ fn simulate_command(args: SimulateArgs) -> Result<()> {
         }
     }
     let methods = distinct_methods(&args.methods)?;
+    if methods.iter().all(|&m| m == Method::Random) {
+        // Random queries are drawn, not chosen: these settings of the choice would be ignored.
+        if args.first_query == mixrank::query::FirstQuery::Prior {
+            bail!("--first-query prior: random queries are not chosen, so it changes nothing");
+        }
+        if args.fresh_answers {
+            bail!("--fresh-answers: random queries are not searched for, so it changes nothing");
+        }
+    }
     let learners = &args.modes;
     let mut named: Vec<String> = learners.iter().map(Modes::to_string).collect();
     named.sort();

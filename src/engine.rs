@@ -111,6 +111,9 @@ impl EngineConfig {
         if self.first_query == FirstQuery::Prior {
             out.push("first query from the prior".into());
         }
+        if !self.anneal.common_random_numbers {
+            out.push("fresh answers per annealing move".into());
+        }
         out
     }
 

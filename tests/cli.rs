@@ -299,6 +299,17 @@ fn bad_parameters() {
             .failure()
             .stderr(predicate::str::contains(says));
     }
+    // Settings of how queries are chosen, with only random queries: refused, not ignored.
+    simulate_fails(
+        &p,
+        &["--methods", "random", "--first-query", "prior"],
+        "--first-query prior: random queries are not chosen",
+    );
+    simulate_fails(
+        &p,
+        &["--methods", "random", "--fresh-answers"],
+        "--fresh-answers: random queries are not searched for",
+    );
     // The results are JSON whatever --out is named: a name that says otherwise is refused.
     mixrank()
         .args(["simulate", "--dataset", &p, "--out", "results.csv"])
