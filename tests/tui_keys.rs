@@ -443,3 +443,33 @@ fn the_waiting_screen_agrees_with_itself() {
         "{footer}"
     );
 }
+
+/// A tier of more than 6 trajectories (at K = 9) stands for more orders than the likelihood
+/// sums over: `=` says so instead of building an answer that the session could not read back.
+#[test]
+fn a_tie_beyond_six_in_one_tier_is_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let engine = mixrank::engine::EngineConfig {
+        query_size: 9,
+        ..Default::default()
+    };
+    let mut store = common::new_session_with(dir.path(), "k9.json", false, 5, engine);
+    let (mut app, _, _) = run_script(&mut store, 120, 36, keys(""), Drive::Sync);
+    assert_eq!(app.rows(), 9);
+    app.update(Action::Pick(0));
+    for p in 1..6 {
+        app.update(Action::Tie);
+        app.update(Action::Pick(p));
+    }
+    assert_eq!(app.ties, [1, 2, 3, 4, 5], "a tier of six is fine");
+    app.update(Action::Tie);
+    assert!(!app.tie_next);
+    assert!(
+        app.status
+            .as_deref()
+            .unwrap_or("")
+            .contains("no tie: ties stand for 5040 orders"),
+        "{:?}",
+        app.status
+    );
+}

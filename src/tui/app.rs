@@ -460,17 +460,23 @@ impl App {
                     if let Some(at) = self.ties.iter().position(|&p| p == last) {
                         self.ties.remove(at);
                         self.status = Some(NO_TIE.into());
+                    } else if let Some(why) = self.tie_refused(last) {
+                        self.status = Some(why);
                     } else {
                         self.ties.push(last);
                         self.status = Some(format!("places {last} and {} tie", last + 1));
                     }
+                } else if !self.tie_next {
+                    if let Some(why) = self.tie_refused(self.picks.len()) {
+                        self.status = Some(why);
+                        return Effect::None;
+                    }
+                    self.tie_next = true;
+                    self.status = Some(format!("{TIE_PROMPT}{}", self.picks.len()));
                 } else {
-                    self.tie_next = !self.tie_next;
-                    self.status = Some(if self.tie_next {
-                        format!("{TIE_PROMPT}{}", self.picks.len())
-                    } else {
-                        NO_TIE.into()
-                    });
+                    // A second `=` takes the tie back.
+                    self.tie_next = false;
+                    self.status = Some(NO_TIE.into());
                 }
                 Effect::None
             }
@@ -543,6 +549,24 @@ impl App {
         if let Some(next) = (0..k).find(|r| !self.picks.contains(r)) {
             self.highlight = next;
         }
+    }
+
+    /// Why place `at` (0-based) may not tie with the place before, if it may not: the
+    /// likelihood sums over every order within the tiers, up to [`MAX_TIED_ORDERS`] of them.
+    ///
+    /// [`MAX_TIED_ORDERS`]: crate::model::MAX_TIED_ORDERS
+    fn tie_refused(&self, at: usize) -> Option<String> {
+        let places: Vec<usize> = (0..=at.max(1)).collect();
+        let mut ties = self.ties.clone();
+        ties.push(at);
+        let probe = Answer {
+            query: places.clone(),
+            ranking: places,
+            ties,
+        };
+        probe.check_ties().err().map(|why| {
+            format!("no tie: {why} (a tier of up to 6 trajectories; rank the rest in order)")
+        })
     }
 
     fn undo(&mut self) {
