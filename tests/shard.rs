@@ -93,7 +93,8 @@ fn simulate_parts_merge_into_the_bytes_of_one_run() {
     // not a panic.
     let part: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&parts[1]).unwrap()).unwrap();
-    let edits: [(&str, fn(&mut serde_json::Value), &str); 3] = [
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit, &str); 3] = [
         (
             "fewer_runs.json",
             |d| {
