@@ -69,6 +69,17 @@ pub fn control_picture(c: char) -> Option<char> {
     }
 }
 
+/// `n` and a noun in the number `n` asks for: "1 run", "2 runs", "1 query", "15 queries".
+pub fn count(n: usize, singular: &str) -> String {
+    if n == 1 {
+        return format!("1 {singular}");
+    }
+    match singular.strip_suffix('y') {
+        Some(stem) => format!("{n} {stem}ies"),
+        None => format!("{n} {singular}s"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,6 +114,14 @@ mod tests {
             "a\\x1b]2;title\\x07b\\x0dc\\x9b"
         );
         assert_eq!(escape_control("tab\there"), "tab\\x09here");
+    }
+
+    #[test]
+    fn counts_agree_with_their_number() {
+        assert_eq!(count(1, "run"), "1 run");
+        assert_eq!(count(75, "run"), "75 runs");
+        assert_eq!(count(1, "query"), "1 query");
+        assert_eq!(count(15, "query"), "15 queries");
     }
 
     #[test]

@@ -161,6 +161,13 @@ fn perform(effect: Effect, app: &mut App, ctx: &mut Context<'_>) {
         }
         Effect::OpenQuery(ids) => replay_in_background(app, ctx, move |r| r.open_query(&ids)),
         Effect::StoreStudy(result) => match ctx.store.set_study_result(result) {
+            Ok(()) if app.study.as_ref().is_some_and(|s| s.eval_queries == 0) => {
+                app.status = Some(
+                    "study complete; every evaluation query was skipped, so nothing could be \
+                     scored (q quits)"
+                        .into(),
+                )
+            }
             Ok(()) => app.status = Some("study complete; result saved (q quits)".into()),
             Err(e) => app.status = Some(format!("NOT SAVED: {e}")),
         },

@@ -222,6 +222,32 @@ fn a_read_only_session_is_refused_and_replaced_files_keep_their_mode() {
     assert_eq!(mode(&shared), 0o640);
 }
 
+/// A session path under a file (`a.json/s.json`) is named as such, not as a folder that could
+/// not be made.
+#[test]
+fn a_session_path_under_a_file_says_so() {
+    use mixrank::engine::EngineConfig;
+    use mixrank::query::Method;
+    use mixrank::session::SessionConfig;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("a.json");
+    std::fs::write(&file, b"{}").expect("write");
+    let config = SessionConfig {
+        method: Method::InfoGain,
+        study: false,
+        seed: 1,
+        engine: EngineConfig::default(),
+    };
+    let err = SessionStore::create(&file.join("s.json"), &lunar(), "lunar_lander", config)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("a.json is a file, so it cannot hold the session"),
+        "{err}"
+    );
+}
+
 #[test]
 fn conflicting_flags_on_resume_are_named() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -444,6 +444,15 @@ fn the_waiting_screen_agrees_with_itself() {
     );
 }
 
+/// `u` with nothing picked says so (an old status such as "opened …" stayed on screen).
+#[test]
+fn undo_with_nothing_to_undo_says_so() {
+    let mut app = ready_app();
+    app.status = Some("opened p1 in Rerun".into());
+    app.update(Action::Undo);
+    assert_eq!(app.status.as_deref(), Some("nothing to undo: no pick yet"));
+}
+
 /// A tier of more than 6 trajectories (at K = 9) stands for more orders than the likelihood
 /// sums over: `=` says so instead of building an answer that the session could not read back.
 #[test]

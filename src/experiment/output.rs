@@ -143,7 +143,7 @@ impl Output {
     pub fn curves_table(&mut self, results: &SimResults, efficiency: bool) {
         let s = &mut self.summary;
         let c = &results.config;
-        let _ = writeln!(s, "Set `{}`, {} runs, {} queries, K = {}, true M = {}, seed {}. Mean ± s.e. over runs; AUC is the trapezoidal area over queries 1..{}.\n", c.dataset, c.runs, c.queries, c.query_size, c.true_modes, c.seed, c.queries);
+        let _ = writeln!(s, "Set `{}`, {}, {}, K = {}, true M = {}, seed {}. Mean ± s.e. over runs; AUC is the trapezoidal area over queries 1..{}.\n", c.dataset, crate::text::count(c.runs, "run"), crate::text::count(c.queries, "query"), c.query_size, c.true_modes, c.seed, c.queries);
         let _ = writeln!(s, "LL is the paper's log-likelihood (ln of the posterior-mean probability of the evaluation answers); LL m.o.l. the companion code's (the posterior mean of the log-probability).\n");
         let _ = writeln!(s, "| arm | learner M | final MSE | final LL | final LL m.o.l. | AUC MSE | AUC LL | AUC LL m.o.l. |\n| --- | --- | --- | --- | --- | --- | --- | --- |");
         let na = || "n/a".to_string();

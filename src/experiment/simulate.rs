@@ -961,13 +961,13 @@ impl SimResults {
         // A shard's table covers its own runs.
         let runs = match self.shard {
             Some(shard) => format!("{} of {} runs", shard.runs(c.runs).len(), c.runs),
-            None => format!("{} runs", c.runs),
+            None => crate::text::count(c.runs, "run"),
         };
         let _ = writeln!(
             s,
-            "dataset {} · {runs} · {} queries · K = {} · learner M = {} · true M = {} · seed {}",
+            "dataset {} · {runs} · {} · K = {} · learner M = {} · true M = {} · seed {}",
             c.dataset,
-            c.queries,
+            crate::text::count(c.queries, "query"),
             c.query_size,
             {
                 let mut modes: Vec<String> =

@@ -91,6 +91,15 @@ impl SessionStore {
             ));
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+                return Err(Error::data(
+                    path,
+                    format!(
+                        "{} is a file, so it cannot hold the session: give a path in a folder",
+                        file.display()
+                    ),
+                ));
+            }
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
         }
         let file = SessionFile {

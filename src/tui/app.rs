@@ -444,7 +444,11 @@ impl App {
                 self.submit()
             }
             Action::Undo => {
-                self.undo();
+                if self.picks.is_empty() && self.query.is_some() {
+                    self.status = Some("nothing to undo: no pick yet".into());
+                } else {
+                    self.undo();
+                }
                 Effect::None
             }
             Action::Tie => {
