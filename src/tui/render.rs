@@ -184,11 +184,12 @@ impl App {
             return None;
         }
         let list = if wide {
-            // Rows that say what each trajectory did need the room more than the pane does.
-            let pane_w = if self.has_descriptions() && area.width < 140 {
-                34
-            } else {
-                44
+            // Rows that say what each trajectory did need the room more than the pane does;
+            // what they leave goes to the pane, so its names are not cut beside empty columns.
+            let pane_w = match items::wanted_width(self) {
+                Some(rows_w) => area.width.saturating_sub(rows_w).clamp(34, 60),
+                None if self.has_descriptions() && area.width < 140 => 34,
+                None => 44,
             };
             let [list, pane] =
                 Layout::horizontal([Constraint::Min(50), Constraint::Length(pane_w)]).areas(rows);

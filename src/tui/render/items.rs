@@ -123,6 +123,29 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     Widget::render(table, area, buf);
 }
 
+/// The width the rows take to show every row's whole description (border included); without
+/// a query or descriptions, `None`.
+pub(super) fn wanted_width(app: &App) -> Option<u16> {
+    let q = app.query.as_ref()?;
+    let did = q
+        .did
+        .iter()
+        .flatten()
+        .map(|w| crate::text::escape_control(w).chars().count())
+        .max()?;
+    let id_w = q
+        .ids
+        .iter()
+        .map(|id| crate::text::escape_control(id).chars().count())
+        .max()
+        .unwrap_or(2)
+        .clamp(2, 20);
+    let bars = (2 * app.feature_names.len()).max(8);
+    // Border, five spaces between the six columns, key, rank, id, bars, words, link.
+    let width = 2 + 5 + 3 + 2 + id_w + bars + did + LINK_TEXT.chars().count();
+    Some(width.min(usize::from(u16::MAX)) as u16)
+}
+
 /// Rewrites each row's link text as an OSC 8 hyperlink. The text is written two characters per
 /// cell (ratatui's hyperlink recipe) because the escape sequence has no width of its own.
 pub(crate) fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
