@@ -40,12 +40,26 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         let rank = rank_of(r).map_or(String::new(), |p| format!(" #{}", p + 1));
         Cell::from(Span::styled(format!("[{}]{rank}", r + 1), KEY))
     }));
+    // Ids cut to the column; where that leaves two alike (Fetch's `middle_s0…`), they keep
+    // both ends instead, which is where such ids differ.
+    let ids: Vec<String> = q
+        .ids
+        .iter()
+        .map(|id| crate::text::escape_control(id).into_owned())
+        .collect();
+    let mut shown: Vec<String> = ids.iter().map(|id| cut(id, column as usize)).collect();
+    let mut distinct = shown.clone();
+    distinct.sort();
+    distinct.dedup();
+    if distinct.len() < shown.len() {
+        shown = ids
+            .iter()
+            .map(|id| keep_ends(id, column as usize))
+            .collect();
+    }
     let mut rows = vec![Row::new(
-        std::iter::once(Cell::from(Span::styled("id", DIM))).chain(
-            q.ids
-                .iter()
-                .map(|id| Cell::from(cut(&crate::text::escape_control(id), column as usize))),
-        ),
+        std::iter::once(Cell::from(Span::styled("id", DIM)))
+            .chain(shown.into_iter().map(Cell::from)),
     )];
     for (f, name) in app.feature_names.iter().enumerate() {
         let values: Vec<f64> = (0..q.ids.len()).map(|r| q.raw_value(r, f)).collect();
@@ -109,4 +123,34 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .render(note_area, buf);
     }
     Paragraph::new(did).render(did_area, buf);
+}
+
+/// `s` in at most `n` characters, its middle replaced by "…": a third of the room for the head,
+/// the rest for the tail.
+fn keep_ends(s: &str, n: usize) -> String {
+    let len = s.chars().count();
+    if len <= n || n < 3 {
+        return cut(s, n);
+    }
+    let head = (n - 1) / 3;
+    let tail = n - 1 - head;
+    let start: String = s.chars().take(head).collect();
+    let end: String = s.chars().skip(len - tail).collect();
+    format!("{start}…{end}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fetch's ids differ at their ends: cut from the end, four of them read `middle_s0…`.
+    #[test]
+    fn ids_keep_both_ends() {
+        assert_eq!(keep_ends("middle_s0_g0.5_p06", 10), "mid….5_p06");
+        assert_eq!(keep_ends("middle_s0_g1_p03", 10), "mid…g1_p03");
+        assert_eq!(keep_ends("short", 10), "short");
+        for n in 3..20 {
+            assert!(keep_ends("middle_s0_g0.5_p06", n).chars().count() <= n);
+        }
+    }
 }
