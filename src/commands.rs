@@ -1270,11 +1270,14 @@ fn record_command(args: RecordArgs) -> Result<()> {
             )
         }
         (None, Some(ids)) => {
-            let ids: Vec<String> = ids
-                .iter()
-                .map(|s| s.trim().to_string())
-                .filter(|s| !s.is_empty())
-                .collect();
+            let ids: Vec<String> = ids.iter().map(|s| s.trim().to_string()).collect();
+            if ids.iter().any(String::is_empty) {
+                // `a,,b` is a typo, not a query of two.
+                bail!(
+                    "--query {}: an id is empty; give ids separated by single commas",
+                    ids.join(",")
+                );
+            }
             let cached = recorder.query_cache_path(&ids)?.is_file();
             let what = format!("query of {} ({})", ids.len(), ids.join(", "));
             (recorder.record_query(&ids)?, cached, what)

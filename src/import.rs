@@ -87,6 +87,16 @@ impl std::str::FromStr for EpisodeRange {
             if range.is_empty() {
                 return Err(format!("`{part}` names no episode"));
             }
+            // A typo more likely than a wish: say so rather than import it once.
+            if let Some(e) = ranges
+                .iter()
+                .find(|r: &&std::ops::RangeInclusive<u64>| {
+                    r.start() <= range.end() && range.start() <= r.end()
+                })
+                .map(|r| (*r.start()).max(*range.start()))
+            {
+                return Err(format!("episode {e} is named twice"));
+            }
             ranges.push(range);
         }
         Ok(EpisodeRange(ranges))
@@ -412,6 +422,10 @@ mod tests {
         let picked: Vec<u64> = (0..15).filter(|i| r.contains(*i)).collect();
         assert_eq!(picked, [0, 1, 2, 7, 10, 11]);
         assert!("3..3".parse::<EpisodeRange>().is_err());
+        for twice in ["1,1,2", "0..5, 3", "2..=4, 0..=2"] {
+            let e = twice.parse::<EpisodeRange>().unwrap_err();
+            assert!(e.contains("is named twice"), "{twice}: {e}");
+        }
         assert!("a..b"
             .parse::<EpisodeRange>()
             .unwrap_err()

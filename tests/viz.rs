@@ -541,6 +541,20 @@ fn record_command_writes_and_reports() {
         .args(["record", "--dataset", "synthetic"])
         .assert()
         .failure();
+    // An empty id in a query (`a,,b`) is a typo, refused rather than dropped.
+    assert_cmd::Command::cargo_bin("mixrank")
+        .unwrap()
+        .env("MIXRANK_CACHE_DIR", cache.path())
+        .args([
+            "record",
+            "--dataset",
+            "synthetic",
+            "--query",
+            "g0_0003,,g0_0004",
+        ])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("an id is empty"));
     // The viewer opens recordings by their ending: another is refused before any work.
     let txt = cache.path().join("copy.txt");
     assert_cmd::Command::cargo_bin("mixrank")
