@@ -69,7 +69,7 @@ pub const KEYMAP: &[Binding] = &[
     Binding {
         keys: &[Keys::Char('=')],
         does: Does::Fixed(Action::Tie),
-        help: "the next pick is as good as the previous one (a tie: joins its tier)",
+        help: "tie the next pick with the previous one (on a full ranking: the last two)",
         hint: Some("tie"),
     },
     Binding {
@@ -81,7 +81,7 @@ pub const KEYMAP: &[Binding] = &[
     Binding {
         keys: &[Keys::Char('x')],
         does: Does::Fixed(Action::Skip),
-        help: "can't tell: skip this query (stored as skipped, never asked again)",
+        help: "can't tell: skip this query, never asked again (asks first if picked)",
         hint: Some("skip"),
     },
     Binding {
