@@ -312,6 +312,20 @@ fn broken_sets_get_clear_errors() {
         .to_string();
     assert!(err.contains("format_version 99 is newer"), "{err}");
 
+    // A set without a name: sessions could not say which set they belong to.
+    std::fs::write(
+        set.join("manifest.json"),
+        text.replace("\"name\": \"synthetic\"", "\"name\": \"\""),
+    )
+    .unwrap();
+    let err = dataset::load(&set.to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("manifest.json") && err.contains("`name` is empty"),
+        "{err}"
+    );
+
     // Fewer than two items.
     let one = dir.path().join("one.csv");
     std::fs::write(&one, "id,a\nx,1\n").unwrap();

@@ -238,10 +238,11 @@ fn a_session_path_under_a_file_says_so() {
         seed: 1,
         engine: EngineConfig::default(),
     };
-    let err = SessionStore::create(&file.join("s.json"), &lunar(), "lunar_lander", config)
-        .err()
-        .expect("refused")
-        .to_string();
+    let Err(err) = SessionStore::create(&file.join("s.json"), &lunar(), "lunar_lander", config)
+    else {
+        panic!("a session under a file is refused");
+    };
+    let err = err.to_string();
     assert!(
         err.contains("a.json is a file, so it cannot hold the session"),
         "{err}"

@@ -149,6 +149,13 @@ fn load_dir(dir: &Path) -> Result<Dataset> {
             ),
         ));
     }
+    if manifest.name.trim().is_empty() {
+        // Sessions and recordings name their set by it.
+        return Err(Error::data(
+            &manifest_path,
+            "`name` is empty: give the set a name (sessions and recordings refer to it)",
+        ));
+    }
     let table_path = dir.join(&manifest.features);
     let table = load_file(&table_path)?;
     if table.feature_names != manifest.feature_names {
