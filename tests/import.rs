@@ -404,7 +404,7 @@ fn lerobot_v3_becomes_a_set_with_named_series_tasks_and_videos() {
     let ids: Vec<&str> = set.trajectories.iter().map(|t| t.id.as_str()).collect();
     assert_eq!(ids, ["1", "2"]);
     // Episodes the dataset lacks are refused by number, not silently dropped.
-    let e = import_fails("lerobot", &src, dir.path(), &["--episodes", "1,99,4..200"]);
+    let e = import_fails("lerobot", &src, dir.path(), &["--episodes", "1,99,4..9"]);
     assert!(
         e.contains("this dataset lacks: 5, 6, 7, 8, 99, … (it has 5 episodes, 0 to 4)"),
         "{e}"
