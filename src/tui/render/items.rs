@@ -38,14 +38,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     heads.push(Cell::from("replay"));
     let header = Row::new(heads).style(DIM);
     let d = app.feature_names.len();
-    // The id column as wide as the longest id (up to 20), the rest for what the trajectory did.
-    let id_w = q
-        .ids
-        .iter()
-        .map(|id| crate::text::escape_control(id).chars().count())
-        .max()
-        .unwrap_or(2)
-        .clamp(2, 20);
+    let id_w = id_width(q);
     let link_w = LINK_TEXT.chars().count();
     // Inside the border, less one space between columns.
     let inner = usize::from(area.width).saturating_sub(2 + if did { 5 } else { 4 });
@@ -123,6 +116,16 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     Widget::render(table, area, buf);
 }
 
+/// The id column: as wide as the longest id (up to 20); the rest goes to what each did.
+fn id_width(q: &crate::tui::app::Shown) -> usize {
+    q.ids
+        .iter()
+        .map(|id| crate::text::escape_control(id).chars().count())
+        .max()
+        .unwrap_or(2)
+        .clamp(2, 20)
+}
+
 /// The width the rows take to show every row's whole description (border included); without
 /// a query or descriptions, `None`.
 pub(super) fn wanted_width(app: &App) -> Option<u16> {
@@ -133,13 +136,7 @@ pub(super) fn wanted_width(app: &App) -> Option<u16> {
         .flatten()
         .map(|w| crate::text::escape_control(w).chars().count())
         .max()?;
-    let id_w = q
-        .ids
-        .iter()
-        .map(|id| crate::text::escape_control(id).chars().count())
-        .max()
-        .unwrap_or(2)
-        .clamp(2, 20);
+    let id_w = id_width(q);
     let bars = (2 * app.feature_names.len()).max(8);
     // Border, five spaces between the six columns, key, rank, id, bars, words, link.
     let width = 2 + 5 + 3 + 2 + id_w + bars + did + LINK_TEXT.chars().count();
