@@ -99,6 +99,10 @@ struct Group {
     annotator: usize,
 }
 
+/// Why sessions without an informative answer are refused.
+const NOTHING_TO_LEARN: &str =
+    "hold no ranking to learn from: no answer, or only answers that tie every trajectory shown";
+
 /// Fits the pooled mixture to `annotators` (each a list of answers over `features`).
 pub fn fit(features: &Features, annotators: &[Vec<Answer>], config: &FitConfig) -> Result<Fit> {
     config.prior.validate()?;
@@ -117,7 +121,7 @@ pub fn fit(features: &Features, annotators: &[Vec<Answer>], config: &FitConfig) 
         .map(|a| a.iter().filter(useful).count())
         .collect();
     if rankings.iter().sum::<usize>() == 0 {
-        return Err(Error::param("sessions", "hold no ranking to learn from"));
+        return Err(Error::param("sessions", NOTHING_TO_LEARN));
     }
     let groups: Vec<Group> = match config.model {
         PoolModel::PerAnnotator => annotators
@@ -233,7 +237,7 @@ pub fn modes_posterior(
         .flat_map(|a| a.iter().filter(|x| x.factors() > 0).cloned())
         .collect();
     if answers.is_empty() {
-        return Err(Error::param("sessions", "hold no ranking to learn from"));
+        return Err(Error::param("sessions", NOTHING_TO_LEARN));
     }
     let mut units = Vec::new();
     let mut first = 0;

@@ -56,7 +56,7 @@ fn write_sessions_as(
                         instruction: None,
                         information: None,
                         ranking: answer.ranking.iter().map(id).collect(),
-                        ties: Vec::new(),
+                        ties: answer.ties.clone(),
                         seconds: 3.0,
                         timestamp: "2026-12-18T00:00:00+00:00".into(),
                     })
@@ -65,6 +65,37 @@ fn write_sessions_as(
             path
         })
         .collect()
+}
+
+/// Answers that tie every trajectory shown say nothing: `fit` refuses sessions of only those
+/// at once (each once cost all 720 orders of its tier, 99 s for two sessions of 40).
+#[test]
+fn sessions_of_only_full_ties_are_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let tied: Vec<Vec<Answer>> = (0..2)
+        .map(|a| {
+            (0..40)
+                .map(|t| {
+                    let query: Vec<usize> = (0..6).map(|i| (a * 400 + t * 6 + i) % 1000).collect();
+                    Answer {
+                        ranking: query.clone(),
+                        query,
+                        ties: vec![1, 2, 3, 4, 5],
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let paths = write_sessions(dir.path(), "lunar_lander", &tied);
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .args(&paths)
+        .timeout(std::time::Duration::from_secs(60))
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("no ranking to learn from"))
+        .stderr(predicates::str::contains("tie every trajectory shown"));
 }
 
 /// 12 annotators from 2 modes, 15 rankings each, on the bundled LunarLander set.

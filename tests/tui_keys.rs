@@ -481,4 +481,19 @@ fn a_tie_beyond_six_in_one_tier_is_refused() {
         "{:?}",
         app.status
     );
+
+    // A last tier holding every item left costs no orders, whatever its size: the last seven
+    // of nine equally bad.
+    let (mut app, _, _) = run_script(&mut store, 120, 36, keys(""), Drive::Sync);
+    app.update(Action::Pick(0));
+    app.update(Action::Pick(1));
+    app.update(Action::Pick(2));
+    for p in 3..8 {
+        app.update(Action::Tie);
+        app.update(Action::Pick(p));
+    }
+    assert!(app.complete());
+    app.update(Action::Tie);
+    assert_eq!(app.ties, [3, 4, 5, 6, 7, 8], "{:?}", app.status);
+    assert_eq!(app.status.as_deref(), Some("places 8 and 9 tie"));
 }

@@ -418,7 +418,13 @@ fn simulate_run(
                 ranking.truncate(k);
             }
             let ties = match config.tie_below {
-                Some(delta) => tie_close_neighbours(features, truth.omega(mode), &ranking, delta),
+                Some(delta) => tie_close_neighbours(
+                    features,
+                    truth.omega(mode),
+                    &selection.query,
+                    &ranking,
+                    delta,
+                ),
                 None => Vec::new(),
             };
             let answer = Answer {
@@ -1133,12 +1139,13 @@ impl SimResults {
     }
 }
 
-/// The ties of a simulated expert: each neighbour of `ranking` whose reward under `omega` is
-/// within `delta` of the one before joins its tier, while the answer stays within
+/// The ties of a simulated expert's `ranking` of `query`: each neighbour whose reward under
+/// `omega` is within `delta` of the one before joins its tier, while the answer stays within
 /// [`crate::model::MAX_TIED_ORDERS`] orders.
 pub fn tie_close_neighbours(
     features: &Features,
     omega: &[f64],
+    query: &[usize],
     ranking: &[usize],
     delta: f64,
 ) -> Vec<usize> {
@@ -1148,7 +1155,7 @@ pub fn tie_close_neighbours(
         if (rewards[p] - rewards[p - 1]).abs() < delta {
             ties.push(p);
             let probe = Answer {
-                query: ranking.to_vec(),
+                query: query.to_vec(),
                 ranking: ranking.to_vec(),
                 ties: ties.clone(),
             };

@@ -150,9 +150,21 @@ impl Answer {
         items
     }
 
-    /// How many Plackett–Luce factors the answer contributes (the last place carries none).
+    /// How many Plackett–Luce factors the answer contributes (the last place carries none, and
+    /// neither does a last tier that holds every item left: see [`Self::closing_tier`]).
     pub fn factors(&self) -> usize {
-        self.ranking.len().min(self.query.len().saturating_sub(1))
+        let ranked = self.ranking.len().min(self.query.len().saturating_sub(1));
+        self.closing_tier()
+            .map_or(ranked, |start| ranked.min(start))
+    }
+
+    /// The first position of a tied last tier that holds every item not placed before it. Its
+    /// orders' probabilities sum to 1 (some order of what is left always follows), so such an
+    /// answer is the top-k answer of the places before that tier: exact, and a fully tied
+    /// answer costs one order instead of K!.
+    pub fn closing_tier(&self) -> Option<usize> {
+        let &(start, len) = self.tiers().last()?;
+        (len > 1 && start + len == self.query.len()).then_some(start)
     }
 
     /// The tiers of the ranking as (start, length) runs of positions.
@@ -168,11 +180,17 @@ impl Answer {
     }
 
     /// Every strict order of the items this answer stands for, as [`Self::ordered_items`] lists:
-    /// one for a strict answer, the product of the tiers' factorials for a tied one.
+    /// one for a strict answer, the product of the tiers' factorials for a tied one (leaving
+    /// out a [`Self::closing_tier`], whose factors [`Self::factors`] drops).
     pub fn orders(&self) -> Vec<Vec<usize>> {
         let base = self.ordered_items();
         let mut orders = vec![base];
-        for (start, len) in self.tiers().into_iter().filter(|t| t.1 > 1) {
+        let closing = self.closing_tier();
+        for (start, len) in self
+            .tiers()
+            .into_iter()
+            .filter(|&(start, len)| len > 1 && Some(start) != closing)
+        {
             let mut next = Vec::new();
             for order in &orders {
                 for perm in permutations(&order[start..start + len]) {
@@ -187,7 +205,7 @@ impl Answer {
     }
 
     /// Checks `ties`: positions within the ranking, after the first, each once, and few enough
-    /// orders to enumerate.
+    /// orders to enumerate (a [`Self::closing_tier`] needs none).
     pub fn check_ties(&self) -> std::result::Result<(), String> {
         for (i, &p) in self.ties.iter().enumerate() {
             if p == 0 || p >= self.ranking.len() {
@@ -203,9 +221,11 @@ impl Answer {
                 return Err(format!("tie position {p} is listed twice"));
             }
         }
+        let closing = self.closing_tier();
         let orders: usize = self
             .tiers()
             .iter()
+            .filter(|&&(start, _)| Some(start) != closing)
             .map(|&(_, len)| (1..=len).product::<usize>())
             .product();
         if orders > MAX_TIED_ORDERS {
@@ -255,6 +275,33 @@ mod tests {
         for (got, want) in blind[0].iter().zip([third, third, third, 0.0]) {
             assert!((got - want).abs() < 1e-9, "{:?}", blind[0]);
         }
+    }
+
+    #[test]
+    fn a_closing_tier_is_not_enumerated() {
+        let tied = |ranking: Vec<usize>, ties: Vec<usize>| Answer {
+            query: (0..6).collect(),
+            ranking,
+            ties,
+        };
+        let all = tied(vec![3, 1, 4, 0, 5, 2], vec![1, 2, 3, 4, 5]);
+        assert_eq!((all.factors(), all.orders().len()), (0, 1));
+        // 3 = 1, then 4, then the last three tied: 2 orders of a top-3 answer.
+        let tail = tied(vec![3, 1, 4, 0, 5, 2], vec![1, 4, 5]);
+        assert_eq!((tail.closing_tier(), tail.factors()), (Some(3), 3));
+        assert_eq!(tail.orders().len(), 2);
+        // The sixth place implied, so the tied fourth and fifth still come before it.
+        let open = tied(vec![2, 4, 1, 3, 0], vec![4]);
+        assert_eq!(
+            (open.closing_tier(), open.factors(), open.orders().len()),
+            (None, 5, 2)
+        );
+        // A top-3 answer's tied places come before the unranked rest.
+        let top = tied(vec![5, 0, 1], vec![1, 2]);
+        assert_eq!(
+            (top.closing_tier(), top.factors(), top.orders().len()),
+            (None, 3, 6)
+        );
     }
 
     #[test]

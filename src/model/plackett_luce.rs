@@ -525,10 +525,13 @@ mod tests {
         };
         let query: Vec<usize> = (0..6).collect();
         for (ranking, ties) in [
-            (vec![3, 1, 4, 0, 5, 2], vec![1]),       // 3 = 1, then strict
-            (vec![3, 1, 4, 0, 5, 2], vec![1, 2, 4]), // 3 = 1 = 4, 0 = 5, 2
-            (vec![5, 0, 1], vec![1, 2]),             // top-3, all tied, the rest unranked
-            (vec![2, 4, 1, 3, 0], vec![4]),          // the last explicit place tied
+            (vec![3, 1, 4, 0, 5, 2], vec![1]),             // 3 = 1, then strict
+            (vec![3, 1, 4, 0, 5, 2], vec![1, 2, 4]),       // 3 = 1 = 4, 0 = 5, 2
+            (vec![5, 0, 1], vec![1, 2]),                   // top-3, all tied, the rest unranked
+            (vec![2, 4, 1, 3, 0], vec![4]),                // the last explicit place tied
+            (vec![3, 1, 4, 0, 5, 2], vec![5]),             // the last two tied: a top-4 answer
+            (vec![3, 1, 4, 0, 5, 2], vec![1, 3, 4, 5]),    // 3 = 1, then the last four tied
+            (vec![3, 1, 4, 0, 5, 2], vec![1, 2, 3, 4, 5]), // all six tied: probability 1
         ] {
             let answer = Answer {
                 query: query.clone(),

@@ -560,12 +560,13 @@ impl App {
     ///
     /// [`MAX_TIED_ORDERS`]: crate::model::MAX_TIED_ORDERS
     fn tie_refused(&self, at: usize) -> Option<String> {
-        let places: Vec<usize> = (0..=at.max(1)).collect();
         let mut ties = self.ties.clone();
         ties.push(at);
+        // The query's real size: a last tier is free only when it holds every item left.
+        let placed = at.max(1) + 1;
         let probe = Answer {
-            query: places.clone(),
-            ranking: places,
+            query: (0..self.rows().max(placed)).collect(),
+            ranking: (0..placed).collect(),
             ties,
         };
         probe.check_ties().err().map(|why| {
