@@ -72,8 +72,9 @@ pub struct BenchReport {
     pub learner: Vec<String>,
     /// The posterior update.
     pub posterior_ms: Timing,
-    /// The next information-gain query.
-    pub query_ms: Timing,
+    /// The next information-gain query; `None` with no answers and `--first-query random`,
+    /// where the first query is drawn, not searched.
+    pub query_ms: Option<Timing>,
     /// Both, per repetition.
     pub total_ms: Timing,
     /// From raising the cancel flag (as quitting the TUI does) to the posterior update
@@ -182,7 +183,9 @@ pub fn run(
         threads: rayon::current_num_threads(),
         learner: config.engine.departures(),
         posterior_ms: Timing::of(&post),
-        query_ms: Timing::of(&query),
+        query_ms: (!engine.answers().is_empty()
+            || c.first_query == crate::query::FirstQuery::Prior)
+            .then(|| Timing::of(&query)),
         total_ms: Timing::of(&total),
         cancel_posterior_ms: (!cancel_posterior.is_empty()).then(|| Timing::of(&cancel_posterior)),
         cancel_query_ms: (!cancel_query.is_empty()).then(|| Timing::of(&cancel_query)),

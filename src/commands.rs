@@ -438,14 +438,14 @@ fn bench_command(args: BenchArgs) -> Result<()> {
             out!("learner: {}", report.learner.join(" · "));
         }
         for (what, t) in [
-            ("posterior update", report.posterior_ms),
+            ("posterior update", Some(report.posterior_ms)),
             ("next IG query", report.query_ms),
-            ("total", report.total_ms),
+            ("total", Some(report.total_ms)),
         ] {
-            if what == "next IG query" && report.history == 0 {
+            let Some(t) = t else {
                 out!("{what:<17} none: with no answers yet the first query is drawn at random");
                 continue;
-            }
+            };
             out!(
                 "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
                 t.median,

@@ -610,6 +610,28 @@ fn bench_prints_json() {
     assert_eq!(v["samples"], 20);
     assert_eq!(v["modes_label"], "2");
     assert_eq!(v["learner"], serde_json::json!([]));
+    // With no answers the first query is drawn, not searched: no IG time in either output.
+    let none = |json: bool| {
+        let mut cmd = mixrank();
+        cmd.args([
+            "bench",
+            "--dataset",
+            "synthetic",
+            "--repeats",
+            "2",
+            "--history",
+            "0",
+        ]);
+        if json {
+            cmd.arg("--json");
+        }
+        cmd.assert().success().get_output().stdout.clone()
+    };
+    let v: serde_json::Value = serde_json::from_slice(&none(true)).unwrap();
+    assert!(v["query_ms"].is_null(), "{}", v["query_ms"]);
+    assert!(v["posterior_ms"]["median"].as_f64().unwrap() > 0.0);
+    let text = String::from_utf8(none(false)).unwrap();
+    assert!(text.contains("next IG query     none: "), "{text}");
     // A learner other than the paper's is named with its timings.
     mixrank()
         .args([
