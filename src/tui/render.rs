@@ -147,7 +147,7 @@ impl App {
         // picks; what does not fit is in the help (`?`).
         let left = (area.height - base).saturating_sub((state_h - 1).saturating_sub(2));
         let ranking_needs = (k + 2).saturating_sub(4);
-        let task_lines = wrap_words(header::task_line(self), area.width).len() as u16;
+        let task_lines = header::task_lines(self, area.width).len() as u16;
         let task_h = task_lines.clamp(1, 1 + left.saturating_sub(ranking_needs));
         let [head, task, rows, detail, bottom, state, footer] = Layout::vertical([
             Constraint::Length(1),
@@ -259,16 +259,36 @@ pub(crate) fn bar(z: f64) -> (&'static str, Style) {
 /// spaces; a word longer than a line, such as a path, is broken where the line ends). Exact, so
 /// the count of lines is the height the text needs.
 pub(crate) fn wrap_words(line: Line<'static>, width: u16) -> Vec<Line<'static>> {
+    wrap_words_hanging(line, width, 0)
+}
+
+/// [`wrap_words`] with every line after the first indented by `indent` spaces (none where the
+/// width leaves less than twice that), so a label's continuation lines stand under its text.
+pub(crate) fn wrap_words_hanging(
+    line: Line<'static>,
+    width: u16,
+    indent: usize,
+) -> Vec<Line<'static>> {
     let width = usize::from(width.max(1));
+    let indent = if 2 * indent < width { indent } else { 0 };
+    let continuation = || {
+        if indent == 0 {
+            Line::default()
+        } else {
+            Line::from(Span::raw(" ".repeat(indent)))
+        }
+    };
     let mut lines = vec![Line::default()];
     let mut used = 0;
     for span in line.spans {
         for word in span.content.split_inclusive(' ') {
             // A word that does not fit starts a new line; its trailing space may overhang.
             let shown = word.trim_end_matches(' ').chars().count();
-            if used > 0 && used + shown > width {
-                lines.push(Line::default());
-                used = 0;
+            // Where the current line's text starts: after the indent but on the first line.
+            let start = if lines.len() > 1 { indent } else { 0 };
+            if used > start && used + shown > width {
+                lines.push(continuation());
+                used = indent;
             }
             let mut rest: Vec<char> = word.chars().collect();
             // Only a word longer than the room is broken; a trailing space never breaks a line.
@@ -277,8 +297,8 @@ pub(crate) fn wrap_words(line: Line<'static>, width: u16) -> Vec<Line<'static>> 
                 if let Some(last) = lines.last_mut() {
                     last.spans.push(Span::styled(piece, span.style));
                 }
-                lines.push(Line::default());
-                used = 0;
+                lines.push(continuation());
+                used = indent;
             }
             used = (used + rest.len()).min(width);
             if let Some(last) = lines.last_mut() {
@@ -412,6 +432,24 @@ mod tests {
         let lines = wrap_words(styled, 8);
         assert_eq!(text(lines.clone()), ["one two ", "three"]);
         assert_eq!(lines[1].spans[0].style, BAD);
+        // A hanging indent: continuation lines stand under the text after the label.
+        let hung = wrap_words_hanging(Line::raw("Task: put it on the top shelf"), 14, 6);
+        assert_eq!(
+            text(hung),
+            [
+                "Task: put it ",
+                "      on the ",
+                "      top ",
+                "      shelf"
+            ]
+        );
+        let long = wrap_words_hanging(Line::raw("Task: abcdefghijkl"), 14, 6);
+        assert_eq!(text(long), ["Task: ", "      abcdefgh", "      ijkl"]);
+        // Too narrow for the indent: none.
+        assert_eq!(
+            text(wrap_words_hanging(Line::raw("Task: it"), 10, 6)),
+            ["Task: it"]
+        );
     }
 
     #[test]

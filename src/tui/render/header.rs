@@ -76,11 +76,13 @@ fn cut_front(path: &str, n: usize) -> String {
     format!("…{tail}")
 }
 
+const TASK_LABEL: &str = " Task: ";
+
 /// The task line: the instruction drawn for this query, or the plain one.
 pub(super) fn task_line(app: &App) -> Line<'static> {
     match app.query.as_ref().and_then(|q| q.step.instruction.as_ref()) {
         Some(i) => Line::from(vec![
-            Span::raw(" Task: "),
+            Span::raw(TASK_LABEL),
             Span::styled(crate::text::escape_control(&i.text).into_owned(), TASK),
             Span::styled(format!("  (drawn with p = {:.2})", i.probability), DIM),
         ]),
@@ -91,10 +93,15 @@ pub(super) fn task_line(app: &App) -> Line<'static> {
     }
 }
 
+/// The task line wrapped to `width`, its continuation lines under the text after "Task:".
+pub(super) fn task_lines(app: &App, width: u16) -> Vec<Line<'static>> {
+    super::wrap_words_hanging(task_line(app), width, TASK_LABEL.chars().count())
+}
+
 /// The task, wrapped between words into the lines the layout gave it (a long instruction, such
 /// as Fetch's three shelves, needs several).
 pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
-    let mut lines = super::wrap_words(task_line(app), area.width);
+    let mut lines = task_lines(app, area.width);
     let room = usize::from(area.height.max(1));
     if lines.len() > room {
         // The last line shown says where the rest is.

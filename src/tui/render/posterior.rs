@@ -1,5 +1,6 @@
 //! The learner's view: per mode the MAP α̂ and its weights (every feature as a signed bar when the
-//! panel is tall, else the three strongest with their sign), and a sparkline of the estimated
+//! panel is tall, the strongest one per line when it is less so, else the three strongest on
+//! one line with their sign), and a sparkline of the estimated
 //! information of each query asked so far (the one on screen included) against the first
 //! queries'.
 
@@ -24,8 +25,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let d = map.omega(0).len();
             // A tall panel shows every weight as a signed bar; a short one the strongest three.
             let extra = usize::from(app.modes_in_use.is_some());
-            if inner.height as usize >= map.modes() * (d + 1) + 4 + extra {
+            // Rows per mode, after the information label and a few lines of sparkline.
+            let per_mode = (inner.height as usize).saturating_sub(4 + extra) / map.modes();
+            if per_mode > d {
                 full_weights(app, map, inner.width as usize)
+            } else if per_mode > TOP {
+                strongest_stacked(app, map, per_mode - 1, inner.width as usize)
             } else {
                 strongest(app, map, inner.width as usize)
             }
@@ -114,22 +119,40 @@ fn information_label(information: &[f64], width: usize) -> String {
         .unwrap_or_else(|| cut(wordings.last().expect("wordings"), width))
 }
 
-/// Per mode: α̂ and the three most strongly weighted features with their sign.
+/// The features of mode `m` by decreasing |ω|.
+fn by_strength(map: &crate::model::Params, m: usize) -> Vec<usize> {
+    let w = map.omega(m);
+    let mut order: Vec<usize> = (0..w.len()).collect();
+    order.sort_by(|&a, &b| w[b].abs().total_cmp(&w[a].abs()));
+    order
+}
+
+fn sign_style(w: f64) -> (&'static str, ratatui::style::Style) {
+    if w >= 0.0 {
+        ("+", GOOD)
+    } else {
+        ("−", BAD)
+    }
+}
+
+/// Per mode on one line: α̂ and the three most strongly weighted features with their sign,
+/// the names sharing the width (a short name leaves its room to the long ones).
 fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'static>> {
     (0..map.modes())
         .map(|m| {
             let w = map.omega(m);
-            let mut order: Vec<usize> = (0..w.len()).collect();
-            order.sort_by(|&a, &b| w[b].abs().total_cmp(&w[a].abs()));
-            let name_w = (width.saturating_sub(12) / TOP).clamp(4, 18) - 2;
-            let mut spans = vec![Span::raw(format!("α̂{} {:.2} ", m + 1, map.alpha[m]))];
-            for &f in order.iter().take(TOP) {
-                let (sign, style) = if w[f] >= 0.0 {
-                    ("+", GOOD)
-                } else {
-                    ("−", BAD)
-                };
-                let name = app.feature_names.get(f).map_or("?", String::as_str);
+            let head = format!("α̂{} {:.2} ", m + 1, map.alpha[m]);
+            let top: Vec<usize> = by_strength(map, m).into_iter().take(TOP).collect();
+            let names: Vec<&str> = top
+                .iter()
+                .map(|&f| app.feature_names.get(f).map_or("?", String::as_str))
+                .collect();
+            // Each name takes its sign and a space besides.
+            let budget = width.saturating_sub(head.chars().count() + 2 * top.len());
+            let widths = share_width(&names, budget);
+            let mut spans = vec![Span::raw(head)];
+            for ((&f, name), name_w) in top.iter().zip(&names).zip(widths) {
+                let (sign, style) = sign_style(w[f]);
                 spans.push(Span::styled(
                     format!("{sign}{} ", cut_middle(name, name_w)),
                     style,
@@ -138,6 +161,59 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
             Line::from(spans)
         })
         .collect()
+}
+
+/// Per mode: α̂, then its `rows` most strongly weighted features one per line with their
+/// weights, for a panel too short for every feature's bar but with room for whole names.
+fn strongest_stacked(
+    app: &App,
+    map: &crate::model::Params,
+    rows: usize,
+    width: usize,
+) -> Vec<Line<'static>> {
+    let mut lines = Vec::new();
+    for m in 0..map.modes() {
+        let w = map.omega(m);
+        let order = by_strength(map, m);
+        let shown = rows.min(order.len());
+        let title = if shown < order.len() {
+            format!(
+                "mode {}  α̂ {:.2} · strongest {shown} of {}",
+                m + 1,
+                map.alpha[m],
+                w.len()
+            )
+        } else {
+            format!("mode {}  α̂ {:.2}", m + 1, map.alpha[m])
+        };
+        lines.push(Line::styled(cut(&title, width), TITLE));
+        for &f in &order[..shown] {
+            let (_, style) = sign_style(w[f]);
+            let name = app.feature_names.get(f).map_or("?", String::as_str);
+            let value = format!(" {:+.2} ", w[f]);
+            let room = width.saturating_sub(value.chars().count());
+            lines.push(Line::from(vec![
+                Span::styled(value, style),
+                Span::raw(cut_middle(name, room)),
+            ]));
+        }
+    }
+    lines
+}
+
+/// Widths for `names` that add up to at most `budget`: every name whole if they fit, else the
+/// shorter ones whole and the room left shared evenly among the longer (at least 4 each).
+fn share_width(names: &[&str], budget: usize) -> Vec<usize> {
+    let mut by_length: Vec<usize> = (0..names.len()).collect();
+    by_length.sort_by_key(|&i| names[i].chars().count());
+    let mut widths = vec![0; names.len()];
+    let mut left = budget;
+    for (done, &i) in by_length.iter().enumerate() {
+        let fair = left / (names.len() - done);
+        widths[i] = names[i].chars().count().min(fair).max(4);
+        left = left.saturating_sub(widths[i]);
+    }
+    widths
 }
 
 /// Per mode: α̂ as a bar, then every feature's weight as a bar growing right (+) or left (−)
@@ -209,5 +285,15 @@ mod tests {
         for width in [10, 25, 40, 60, 90] {
             assert!(information_label(&info, width).chars().count() <= width);
         }
+    }
+
+    /// Short names stay whole and leave their room to the long ones.
+    #[test]
+    fn names_share_the_width() {
+        let names = ["final_vertical_velocity", "path_length", "score"];
+        assert_eq!(share_width(&names, 60), [23, 11, 5], "all whole");
+        assert_eq!(share_width(&names, 30), [14, 11, 5]);
+        assert_eq!(share_width(&names, 21), [8, 8, 5]);
+        assert_eq!(share_width(&names, 6), [4, 4, 4], "at least 4 each");
     }
 }

@@ -32,9 +32,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let duration = preview.duration();
     let now = app.playback_secs(duration);
     let frame = preview.frame_at(now.unwrap_or(duration));
-    let clock = match now {
-        Some(t) => format!("{:.1}/{duration:.1} s, p stops", t.min(duration)),
-        None => format!("{duration:.1} s, p plays"),
+    let (clock, key) = match now {
+        Some(t) => (format!("{:.1}/{duration:.1} s", t.min(duration)), "p stops"),
+        None => (format!("{duration:.1} s"), "p plays"),
     };
     // The row's key as the table shows it, then its id (ids are often numbers too).
     let id = app
@@ -43,8 +43,19 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .and_then(|q| q.ids.get(app.highlight))
         .map(|id| format!(" {}", crate::text::escape_control(id)))
         .unwrap_or_default();
-    let title = format!(" Motion of [{row}]{id} · {clock} ");
-    let block = Block::bordered().title(Span::styled(cut(&title, area.width as usize - 2), TITLE));
+    // The longest wording that fits: the key's hint goes first, then the words.
+    let room = (area.width as usize).saturating_sub(2);
+    let wordings = [
+        format!(" Motion of [{row}]{id} · {clock}, {key} "),
+        format!(" Motion of [{row}]{id} · {clock} "),
+        format!(" [{row}]{id} · {clock} "),
+    ];
+    let title = wordings
+        .iter()
+        .find(|w| w.chars().count() <= room)
+        .cloned()
+        .unwrap_or_else(|| cut(&wordings[2], room));
+    let block = Block::bordered().title(Span::styled(title, TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
     let n = preview.projections.len().max(1) as u16;
