@@ -282,8 +282,11 @@ pub struct FitArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FitModel {
     /// All of one annotator's rankings come from one mode.
+    // The aliases are the names the JSON output gives the models.
+    #[value(alias = "per_annotator", alias = "per-annotator")]
     Annotator,
     /// Each ranking draws its mode.
+    #[value(alias = "per_ranking", alias = "per-ranking")]
     Ranking,
 }
 

@@ -1179,6 +1179,15 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
         );
     }
     let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    let spec = dataset::feature_spec::FeatureSpec::read(&spec_path)?;
+    let spec_dir = spec_path.parent().unwrap_or(std::path::Path::new("."));
+    // What the table was computed from: the spec and the CSV of extra columns it names.
+    let mut inputs = vec![spec_path.clone()];
+    inputs.extend(
+        spec.extra_columns
+            .as_ref()
+            .map(|p| dataset::generic::media_path(spec_dir, p)),
+    );
     let table = recomputed.set;
     for note in &recomputed.notes {
         eprintln!("note: {}", mixrank::text::escape_control(note));
@@ -1193,6 +1202,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
                 );
             }
             refuse_writing_over_the_set("--out", out, &args.dataset)?;
+            check_not_an_input("--out", out, &inputs)?;
             let bytes = if out.extension().is_some_and(|e| e == "csv") {
                 table.to_csv().into_bytes()
             } else {
@@ -1210,6 +1220,15 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             );
         }
         None => {
+            // The set's own spec is the one its table came from: settled (its CSV copied
+            // beside the set, which may refuse) before anything of the set is replaced.
+            let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
+            let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
+            let settled = if same {
+                None
+            } else {
+                Some(spec.settle_into(spec_dir, &args.dataset)?)
+            };
             dataset::bundle::write_table(&args.dataset, &table, &recomputed.notes)?;
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
@@ -1218,13 +1237,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
                      --sessions FILE...`"
                 );
             }
-            // The set's own spec is the one its table came from.
-            let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
-            let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
-            if !same {
-                let spec = dataset::feature_spec::FeatureSpec::read(&spec_path)?;
-                let spec_dir = spec_path.parent().unwrap_or(std::path::Path::new("."));
-                let settled = spec.settle_into(spec_dir, &args.dataset)?;
+            if let Some(settled) = settled {
                 write_atomic(&own, settled.to_toml()?.as_bytes())?;
             }
             eprintln!(

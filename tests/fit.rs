@@ -150,12 +150,25 @@ fn fit_assigns_session_files_to_their_modes() {
     );
     assert_eq!(doc["modes"].as_array().unwrap().len(), 2);
 
-    // The per-ranking model runs on the same files.
+    // The per-ranking model runs on the same files, and the name its output gives it is
+    // accepted back on the command line.
+    let out = dir.path().join("per_ranking.json");
     mixrank()
         .arg("fit")
         .arg("--model")
         .arg("ranking")
         .arg("--sessions")
+        .args(&paths[..4])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let name = doc["model"].as_str().unwrap().to_string();
+    assert_eq!(name, "per_ranking");
+    mixrank()
+        .args(["fit", "--model", &name, "--sessions"])
         .args(&paths[..4])
         .assert()
         .success();

@@ -1368,6 +1368,76 @@ fn extra_columns_join_by_id() {
         .stderr(predicates::str::contains(
             "labels.csv: column `duration` is also a feature of the spec",
         ));
+
+    // A CSV named like one of the set's own files is refused before anything is replaced:
+    // copied beside the set, it would have overwritten the motion (or the manifest).
+    recompute_with(
+        "id,success,smoothness rating
+0,1,4
+1,0,2
+2,1,5
+3,1,3
+4,0,1
+",
+    )
+    .success();
+    let before: Vec<(std::path::PathBuf, Vec<u8>)> = mixrank::fsutil::set_files(&set_dir)
+        .into_iter()
+        .map(|p| (p.clone(), std::fs::read(&p).unwrap()))
+        .collect();
+    let other = dir.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    for name in ["motion.json.gz", "manifest.json"] {
+        std::fs::copy(dir.path().join("labels.csv"), other.join(name)).unwrap();
+        let bad = other.join("spec.toml");
+        std::fs::write(
+            &bad,
+            format!("extra_columns = \"{name}\"\n\n[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n"),
+        )
+        .unwrap();
+        mixrank()
+            .args(["features", "--dataset"])
+            .arg(&set_dir)
+            .arg("--spec")
+            .arg(&bad)
+            .assert()
+            .failure()
+            .stderr(predicates::str::contains(format!("other/{name}")))
+            .stderr(predicates::str::contains(
+                "would replace the set's own file",
+            ));
+        for (path, bytes) in &before {
+            assert!(
+                std::fs::read(path).unwrap() == *bytes,
+                "{} changed",
+                path.display()
+            );
+        }
+    }
+    // `--out` never writes over what the table is computed from: the spec or its CSV.
+    let spec_json = dir.path().join("spec.json");
+    std::fs::write(
+        &spec_json,
+        r#"{"extra_columns": "labels.csv", "feature": [{"name": "duration", "reducer": "duration"}]}"#,
+    )
+    .unwrap();
+    for (spec_arg, out) in [
+        (&spec, dir.path().join("labels.csv")),
+        (&spec_json, spec_json.clone()),
+    ] {
+        let kept = std::fs::read(&out).unwrap();
+        mixrank()
+            .args(["features", "--dataset"])
+            .arg(&set_dir)
+            .arg("--spec")
+            .arg(spec_arg)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .failure()
+            .stderr(predicates::str::contains("--out names the input"));
+        assert_eq!(std::fs::read(&out).unwrap(), kept, "{}", out.display());
+    }
 }
 
 /// `simulate` and `experiment` need nothing special for an imported set; a trajectory whose

@@ -157,6 +157,14 @@ pub struct FeatureSpec {
 /// The file name importers write the default spec under, beside the set.
 pub const SPEC_FILE: &str = "features.toml";
 
+/// The files a set folder that mixrank writes is made of (besides media a set may name).
+const SET_FILE_NAMES: [&str; 4] = [
+    "manifest.json",
+    "trajectories.json",
+    "motion.json.gz",
+    SPEC_FILE,
+];
+
 /// A signal resolved for one trajectory: its values per frame (the dimensions asked for).
 struct Signal {
     what: String,
@@ -342,6 +350,28 @@ impl FeatureSpec {
                 .ok_or_else(|| Error::data(&from, "extra_columns must name a file"))?;
             let to = set_dir.join(&name);
             let same = std::fs::canonicalize(&from).ok() == std::fs::canonicalize(&to).ok();
+            // The copy may replace only the CSV the set's own spec already names, never a
+            // file the set is made of.
+            let kept = FeatureSpec::read(&set_dir.join(SPEC_FILE))
+                .ok()
+                .and_then(|s| s.extra_columns)
+                .and_then(|p| {
+                    Path::new(&p)
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                });
+            let taken = SET_FILE_NAMES.contains(&name.as_str())
+                || (!same && to.exists() && kept.as_deref() != Some(name.as_str()));
+            if taken {
+                return Err(Error::data(
+                    &from,
+                    format!(
+                        "the extra-columns CSV is copied beside the set as `{name}`, which would \
+                         replace the set's own file {}: rename the CSV",
+                        to.display()
+                    ),
+                ));
+            }
             if !same {
                 let bytes = std::fs::read(&from).map_err(|e| Error::io(&from, "cannot read", e))?;
                 crate::fsutil::write_atomic(&to, &bytes)?;
