@@ -107,7 +107,12 @@ pub fn run<B: Backend>(
                 // A terminal too small to show the query takes no key but quitting.
                 Some(action) if action != Action::Quit && !fits(app, terminal)? => Effect::None,
                 Some(action) => app.update(action),
-                None => Effect::None,
+                None => {
+                    if fits(app, terminal)? {
+                        app.unbound_key(key.code);
+                    }
+                    Effect::None
+                }
             },
             Some(Event::Resize) => Effect::None,
             Some(Event::Worker(e)) => {

@@ -336,7 +336,8 @@ fn play_starts_and_stops_the_motion_preview() {
 }
 
 /// A pick that cannot be taken says why; the tie prompt of `=` goes once its tie is used or
-/// undone, so it never describes a tie that no longer exists.
+/// undone, so it never describes a tie that no longer exists; a message goes once another key
+/// changes the ranking; a key without a binding says so.
 #[test]
 fn refused_picks_say_why_and_the_tie_prompt_does_not_outlive_its_tie() {
     let mut app = ready_app();
@@ -352,15 +353,57 @@ fn refused_picks_say_why_and_the_tie_prompt_does_not_outlive_its_tie() {
         app.status.as_deref(),
         Some("the next pick ties with place 1")
     );
+    // Undo takes back the last thing asked for: the pending tie, then the pick.
     app.update(Action::Undo);
-    assert_eq!(app.status, None, "undone: no tie is pending");
-    assert!(app.picks.is_empty() && !app.tie_next);
+    assert_eq!(app.status.as_deref(), Some("no tie"));
+    assert!(!app.tie_next);
+    assert_eq!(app.picks, vec![2]);
+    app.update(Action::Undo);
+    assert_eq!(app.status, None, "undone: nothing is pending");
+    assert!(app.picks.is_empty());
 
     app.update(Action::Pick(0));
     app.update(Action::Tie);
+    // Moving the highlight keeps the pending tie in view.
+    app.update(Action::Down);
+    assert_eq!(
+        app.status.as_deref(),
+        Some("the next pick ties with place 1")
+    );
     app.update(Action::Pick(1));
     assert_eq!(app.status, None, "the tie is used");
     assert_eq!((app.picks.clone(), app.ties.clone()), (vec![0, 1], vec![1]));
+
+    // "nothing to undo" no longer stands once picks are made.
+    app.update(Action::Undo);
+    app.update(Action::Undo);
+    app.update(Action::Undo);
+    assert_eq!(app.status.as_deref(), Some("nothing to undo: no pick yet"));
+    app.update(Action::Pick(3));
+    assert_eq!(app.status, None);
+    // A refusal stays until something changes.
+    app.update(Action::Pick(3));
+    assert_eq!(app.status.as_deref(), Some("row 4 is ranked already"));
+    app.update(Action::Down);
+    assert_eq!(app.status, None, "the highlight moved");
+    app.unbound_key(ratatui::crossterm::event::KeyCode::Char('z'));
+    assert_eq!(
+        app.status.as_deref(),
+        Some("`z` does nothing here: ? lists the keys")
+    );
+    // On a complete ranking a digit says what is left to do.
+    for r in [0, 1, 2, 4] {
+        app.update(Action::Pick(r));
+    }
+    assert!(app.complete());
+    app.update(Action::Pick(5));
+    assert!(
+        app.status
+            .as_deref()
+            .is_some_and(|s| s.starts_with("the ranking is complete (row 6 last, implied)")),
+        "{:?}",
+        app.status
+    );
 }
 
 /// While the terminal is too small to show the query, digits pick nothing (the annotator could

@@ -71,6 +71,30 @@ fn comparison_view() {
     snapshot("compare", "31c", false);
 }
 
+/// The comparison marks a tied place as the ranking panel does, and where the lines of what
+/// each row did do not fit (Fetch at 80×24), it counts the ones left out.
+#[test]
+fn comparison_shows_ties_and_counts_what_does_not_fit() {
+    let set = Bundled::load("fetch");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut store = set.new_session(dir.path(), "s.json", 7);
+    let (mut app, mut terminal, _) =
+        run_script_on(&set, &mut store, 80, 24, keys("1=2c"), Drive::Sync);
+    let screen = stable_screen(&mut app, &mut terminal);
+    assert!(
+        screen.contains("[1] #1") && screen.contains("[2] =#2"),
+        "{screen}"
+    );
+    assert!(
+        screen.contains("more did: a taller terminal shows it"),
+        "{screen}"
+    );
+    let (mut app, mut terminal, _) =
+        run_script_on(&set, &mut store, 120, 50, keys("c"), Drive::Sync);
+    let tall = stable_screen(&mut app, &mut terminal);
+    assert!(!tall.contains("more did"), "{tall}");
+}
+
 /// The other bundled kinds: Fetch (its gripper path from the side and from above) and the
 /// generic `reach` set (what imported data looks like: headline features, the track's
 /// projections with the scene), and the synthetic set (no motion: no preview panel).
@@ -158,7 +182,7 @@ fn a_long_help_scrolls() {
     assert!(main.contains("(? shows it all)"), "{main}");
     let top = screen_after("?");
     assert!(
-        top.contains("↑↓ scroll (lines 1–22 of") && top.contains("Bottom: The"),
+        top.contains("↑↓ PgUp PgDn scroll (lines 1–22 of") && top.contains("Bottom: The"),
         "{top}"
     );
     assert!(!top.contains("q/Ctrl-C"), "{top}");

@@ -3,6 +3,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use ratatui::crossterm::event::KeyCode;
+
 use crate::dataset::{Dataset, MotionSet};
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
@@ -19,6 +21,8 @@ const NO_TIE: &str = "no tie";
 const QUIT_PROMPT: &str = "quit? ";
 /// The start of the question `x` asks when picks would be lost.
 const SKIP_PROMPT: &str = "skip? ";
+/// A pick while no query is on screen; gone once the next one shows.
+const NO_QUERY_YET: &str = "no query on screen yet: the next one is being computed";
 
 /// What the header shows about the session.
 #[derive(Debug, Clone, PartialEq)]
@@ -370,6 +374,72 @@ impl App {
             _ => action,
         };
         self.pending_open = false;
+        // A key's message answers that key: once another key changes the ranking or the
+        // view without a word of its own, the old message no longer describes the screen.
+        let before = (
+            self.picks.clone(),
+            self.ties.clone(),
+            self.tie_next,
+            self.highlight,
+            self.compare,
+        );
+        let said = self.status.clone();
+        let effect = self.act(action, skip_asked);
+        let changed = before
+            != (
+                self.picks.clone(),
+                self.ties.clone(),
+                self.tie_next,
+                self.highlight,
+                self.compare,
+            );
+        if changed && self.status == said && !self.status_is_sticky() {
+            self.status = None;
+        }
+        if self.tie_next && self.status.is_none() {
+            // The pending tie stays in view until a pick uses it.
+            self.status = Some(format!("{TIE_PROMPT}{}", self.picks.len()));
+        }
+        effect
+    }
+
+    /// Whether the status line says something that no key answers: an unsaved ranking, a
+    /// stop, a finished study.
+    fn status_is_sticky(&self) -> bool {
+        self.unsaved || self.stopped.is_some() || self.worker == WorkerState::Done
+    }
+
+    /// A key no binding has: the help closes (or scrolls, for the paging keys); otherwise the
+    /// status line says the key does nothing, so a stray key is not mistaken for a pick.
+    pub fn unbound_key(&mut self, code: KeyCode) {
+        if self.help {
+            let page = 10;
+            let max = self.help_scroll_max.get();
+            match code {
+                KeyCode::PageDown => self.help_scroll = (self.help_scroll + page).min(max),
+                KeyCode::PageUp => self.help_scroll = self.help_scroll.saturating_sub(page),
+                KeyCode::Home => self.help_scroll = 0,
+                KeyCode::End => self.help_scroll = max,
+                _ => {
+                    self.help = false;
+                    self.help_scroll = 0;
+                }
+            }
+            return;
+        }
+        let key = match code {
+            KeyCode::Char(' ') => "Space".to_string(),
+            KeyCode::Char(c) => format!("`{c}`"),
+            other => format!("{other:?}"),
+        };
+        if matches!(code, KeyCode::Modifier(_) | KeyCode::Null) {
+            return;
+        }
+        self.status = Some(format!("{key} does nothing here: ? lists the keys"));
+    }
+
+    /// The action itself; `skip_asked` says whether `x` was asked about just before.
+    fn act(&mut self, action: Action, skip_asked: bool) -> Effect {
         match action {
             Action::Help => {
                 self.help = true;
@@ -444,7 +514,11 @@ impl App {
                 self.submit()
             }
             Action::Undo => {
-                if self.picks.is_empty() && self.query.is_some() {
+                if self.tie_next {
+                    // A pending tie is the last thing asked for: undo takes back that first.
+                    self.tie_next = false;
+                    self.status = Some(NO_TIE.into());
+                } else if self.picks.is_empty() && self.query.is_some() {
                     self.status = Some("nothing to undo: no pick yet".into());
                 } else {
                     self.undo();
@@ -525,10 +599,19 @@ impl App {
     fn pick(&mut self, n: usize) {
         let k = self.rows();
         if self.complete() {
+            let last = self.picks.last().map_or(k, |r| r + 1);
+            self.status = Some(format!(
+                "the ranking is complete (row {last} last, implied): Enter submits, u takes \
+                 back the last pick"
+            ));
             return;
         }
         if k == 0 {
-            self.status = Some("no query to rank".into());
+            self.status = Some(if self.worker == WorkerState::Done {
+                "no query: this session asks no more (q quits)".into()
+            } else {
+                NO_QUERY_YET.into()
+            });
             return;
         }
         if n >= k {
@@ -754,6 +837,9 @@ impl App {
         self.ties.clear();
         self.tie_next = false;
         self.highlight = 0;
+        if self.status.as_deref() == Some(NO_QUERY_YET) {
+            self.status = None;
+        }
         if self.playing.is_some() {
             // A playback goes on with the new rows, from their start.
             self.playing = Some(now);

@@ -112,24 +112,34 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
         match child.try_wait() {
             Ok(Some(status)) if status.success() => return OpenOutcome::SentToRunningViewer,
             Ok(Some(status)) => {
-                let tail = std::fs::read_to_string(&log_path)
-                    .map(|s| complaint(&s))
-                    .unwrap_or_default();
-                let said = if tail.is_empty() {
-                    String::new()
+                let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+                let tail = complaint(&log);
+                // The usual case over ssh or in a container: say that, not the stack of
+                // windowing errors (the status line has room for a sentence or two).
+                let message = if lacks_display(&log) {
+                    format!(
+                        "the viewer exited at once: no display here (DISPLAY and \
+                         WAYLAND_DISPLAY are unset). The recording is {}; open it on a machine \
+                         with a display: `rerun {}`.",
+                        path.display(),
+                        path.display()
+                    )
                 } else {
-                    format!(" It said: {tail}")
-                };
-                return OpenOutcome::NoViewer {
-                    message: format!(
+                    let said = if tail.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" It said: {tail}")
+                    };
+                    format!(
                         "the viewer {} exited at once ({status}).{said} The recording is {}; \
                          open it on a machine with a display (`rerun {}`), or reinstall the \
                          viewer with `{VIEWER_INSTALL}`.",
                         viewer.display(),
                         path.display(),
                         path.display()
-                    ),
+                    )
                 };
+                return OpenOutcome::NoViewer { message };
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(20)),
             Err(_) => break,
@@ -143,7 +153,16 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
     OpenOutcome::Spawned { pid }
 }
 
-/// The viewer's last error line (else its last line), without colour codes, at most 300 chars.
+/// Whether the viewer failed for want of a display: its log says so (winit names the
+/// variables it looked for), or, on Linux, neither variable is set.
+fn lacks_display(log: &str) -> bool {
+    let unset = |v: &str| std::env::var_os(v).is_none_or(|x| x.is_empty());
+    let said = log.contains("WAYLAND_DISPLAY") || log.contains("no display");
+    said || (cfg!(target_os = "linux") && unset("DISPLAY") && unset("WAYLAND_DISPLAY"))
+}
+
+/// The viewer's last error line (else its last line), without colour codes or the source
+/// locations a Rust panic or error names (`at /…/src/file.rs:12:5`), at most 300 chars.
 fn complaint(log: &str) -> String {
     let plain = strip_ansi(log);
     let lines: Vec<&str> = plain
@@ -158,7 +177,16 @@ fn complaint(log: &str) -> String {
         .or(lines.last())
         .copied()
         .unwrap_or("");
-    pick.chars().take(300).collect()
+    let words: Vec<&str> = pick.split(' ').collect();
+    let mut kept: Vec<&str> = Vec::new();
+    for (i, w) in words.iter().enumerate() {
+        let location = w.starts_with('/') && w.contains(".rs");
+        if location || (*w == "at" && words.get(i + 1).is_some_and(|n| n.starts_with('/'))) {
+            continue;
+        }
+        kept.push(w);
+    }
+    kept.join(" ").chars().take(300).collect()
 }
 
 /// Removes ANSI CSI escape sequences (`ESC [ ... letter`).
@@ -215,5 +243,15 @@ mod tests {
         let log = "\x1b[2mINFO\x1b[0m started\nError: no display\nbye\n";
         assert_eq!(complaint(log), "Error: no display");
         assert_eq!(complaint("a\n\nb\n"), "b");
+        // Source locations go; the reason stays.
+        let winit = "Error: winit EventLoopError: os error at \
+                     /usr/local/cargo/registry/src/winit-0.30.13/src/platform_impl/linux/mod.rs:\
+                     764:9: neither WAYLAND_DISPLAY nor WAYLAND_SOCKET nor DISPLAY is set\n";
+        assert_eq!(
+            complaint(winit),
+            "Error: winit EventLoopError: os error neither WAYLAND_DISPLAY nor WAYLAND_SOCKET \
+             nor DISPLAY is set"
+        );
+        assert!(lacks_display(winit));
     }
 }

@@ -37,7 +37,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
     let mut header = vec![Cell::from("")];
     header.extend((0..q.ids.len()).map(|r| {
-        let rank = rank_of(r).map_or(String::new(), |p| format!(" #{}", p + 1));
+        // A place tied with the one before is marked as the ranking panel marks it.
+        let rank = rank_of(r).map_or(String::new(), |p| {
+            let tie = if app.ties.contains(&p) { "=" } else { "" };
+            format!(" {tie}#{}", p + 1)
+        });
         Cell::from(Span::styled(format!("[{}]{rank}", r + 1), KEY))
     }));
     // Ids cut to the column; where that leaves two alike (Fetch's `middle_s0…`), they keep
@@ -85,8 +89,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .collect();
     let inner = block.inner(area);
     block.render(area, buf);
-    // What each did, one line each below the table (too long for a column).
-    let did: Vec<Line> = q
+    // What each did, one line each below the table (too long for a column), cut with "…".
+    let did_w = (inner_w as usize).saturating_sub(4);
+    let mut did: Vec<Line> = q
         .did
         .iter()
         .enumerate()
@@ -94,7 +99,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let d = d.as_deref()?;
             Some(Line::from(vec![
                 Span::styled(format!("[{}] ", r + 1), KEY),
-                Span::raw(crate::text::escape_control(d).into_owned()),
+                Span::raw(cut(&crate::text::escape_control(d), did_w)),
             ]))
         })
         .collect();
@@ -121,6 +126,16 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             DIM,
         ))
         .render(note_area, buf);
+    }
+    // Rows' lines that do not fit are counted, not dropped without a word.
+    let room = did_area.height as usize;
+    if did.len() > room && room > 0 {
+        let hidden = did.len() - (room - 1);
+        did.truncate(room - 1);
+        did.push(Line::styled(
+            format!("… what {hidden} more did: a taller terminal shows it"),
+            DIM,
+        ));
     }
     Paragraph::new(did).render(did_area, buf);
 }

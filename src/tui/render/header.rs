@@ -43,12 +43,25 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     };
     let sep = Span::styled(" · ", DIM);
     // Everything but the session path, which is cut to the room left (and left out below 4).
-    let fixed = [" mixrank ", &dataset, &query, &method, &answers]
-        .iter()
-        .map(|s| s.chars().count())
-        .sum::<usize>()
-        + 3 * sep.content.chars().count();
-    let room = (area.width as usize).saturating_sub(fixed + sep.content.chars().count());
+    let fixed = |method: &str| {
+        [" mixrank ", &dataset, &query, method, &answers]
+            .iter()
+            .map(|s| s.chars().count())
+            .sum::<usize>()
+            + 4 * sep.content.chars().count()
+    };
+    let width = area.width as usize;
+    // The session's file name matters more than why the first query is random.
+    let file_name = std::path::Path::new(&app.info.session_path)
+        .file_name()
+        .map_or(0, |n| n.to_string_lossy().chars().count());
+    let random_note = !app.info.study && method != app.info.method.to_string();
+    let method = if random_note && width.saturating_sub(fixed(&method)) < (file_name + 1).min(24) {
+        app.info.method.to_string()
+    } else {
+        method
+    };
+    let room = width.saturating_sub(fixed(&method));
     let mut spans = vec![Span::styled(" mixrank ", TITLE), Span::raw(dataset)];
     if room >= 4 {
         let path = crate::text::escape_control(&app.info.session_path);
@@ -62,7 +75,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         sep,
         Span::raw(answers),
     ]);
-    let line = Line::from(spans);
+    let mut line = Line::from(spans);
+    if line.width() > width {
+        // Too narrow for it all: cut where it ends, and say so.
+        let text: String = line.spans.iter().map(|s| s.content.as_ref()).collect();
+        line = Line::raw(super::cut(&text, width));
+    }
     Paragraph::new(line).render(area, buf);
 }
 

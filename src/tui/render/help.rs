@@ -35,11 +35,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|(k, _)| k.chars().count())
         .max()
         .unwrap_or(0);
+    // Each key's line wraps under its description, not under the keys.
+    let mut key_lines = Vec::new();
     for (keys, help) in lines_k {
-        lines.push(Line::from(vec![
+        let line = Line::from(vec![
             Span::styled(format!("  {keys:<w$}  "), KEY),
             Span::raw(help),
-        ]));
+        ]);
+        key_lines.extend(super::wrap_words_hanging(line, inner.width, w + 4));
     }
     lines.push(Line::raw(""));
     lines.push(Line::styled(
@@ -50,10 +53,17 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         DIM,
     ));
     // Wrapped here, so the count of lines is exact (scrolling stops at the end).
-    let lines: Vec<Line> = lines
+    let resume = lines.split_off(lines.len() - 2);
+    let mut lines: Vec<Line> = lines
         .into_iter()
         .flat_map(|l| super::wrap_words(l, inner.width))
         .collect();
+    lines.extend(key_lines);
+    lines.extend(
+        resume
+            .into_iter()
+            .flat_map(|l| super::wrap_words(l, inner.width)),
+    );
     let total = lines.len() as u16;
     let text = Paragraph::new(lines);
     let last_top = total.saturating_sub(inner.height);
@@ -63,7 +73,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         " Help · any key closes ".to_string()
     } else {
         format!(
-            " Help · ↑↓ scroll (lines {}–{} of {total}) · any other key closes ",
+            " Help · ↑↓ PgUp PgDn scroll (lines {}–{} of {total}) · other keys close ",
             top + 1,
             (top + inner.height).min(total)
         )

@@ -110,8 +110,10 @@ fn information_label(information: &[f64], width: usize) -> String {
                  {first_mean:.2}"
             ),
             format!("last {last:.2} nats = {share:.0}% of the first queries' {first_mean:.2}"),
-            format!("last {last:.2} nats = {share:.0}% of the first"),
-            format!("last {last:.2} nats ({share:.0}%)"),
+            // Short, but never "of the first", which reads as the first query alone.
+            format!("last {last:.2} = {share:.0}% of first 3 ({first_mean:.2})"),
+            format!("last {last:.2} ({share:.0}% of first 3)"),
+            format!("last {last:.2} nats"),
         ]
     };
     let fits = wordings.iter().find(|w| w.chars().count() <= width);
@@ -280,8 +282,10 @@ mod tests {
         );
         assert_eq!(
             information_label(&info, 40),
-            "last 1.10 nats = 50% of the first"
+            "last 1.10 = 50% of first 3 (2.20)"
         );
+        assert_eq!(information_label(&info, 26), "last 1.10 (50% of first 3)");
+        assert_eq!(information_label(&info, 20), "last 1.10 nats");
         for width in [10, 25, 40, 60, 90] {
             assert!(information_label(&info, width).chars().count() <= width);
         }
