@@ -646,7 +646,11 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
         None | Some(DatasetsAction::List) => {
             let names = dataset::bundled_names();
             if names.is_empty() {
-                out!("no bundled sets under {}", dataset::bundled_dir().display());
+                let dirs: Vec<String> = dataset::bundled_dirs()
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect();
+                out!("no bundled sets under {}", dirs.join(", "));
             }
             out!(
                 "{:<14} {:>6} {:>9}  description",
@@ -655,8 +659,17 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
                 "features"
             );
             // The name to type is the folder's; a copied folder keeps its manifest's name.
+            let mut unreadable = 0;
             for name in names {
-                let set = dataset::load_bundled(&name)?;
+                // One broken set is flagged in its row; the others are still listed.
+                let set = match dataset::load_bundled(&name) {
+                    Ok(set) => set,
+                    Err(e) => {
+                        unreadable += 1;
+                        out!("{name:<14} {:>6} {:>9}  cannot be read: {e}", "-", "-");
+                        continue;
+                    }
+                };
                 let first_line = set.description.lines().next().unwrap_or("");
                 let manifest = if set.name == name {
                     String::new()
@@ -670,6 +683,9 @@ fn datasets_command(args: DatasetsArgs) -> Result<()> {
                     set.dim(),
                     first_line
                 );
+            }
+            if unreadable > 0 {
+                bail!("{unreadable} of the sets listed cannot be read (see their rows)");
             }
             Ok(())
         }

@@ -27,8 +27,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 pub use load::{
-    bundled_dir, bundled_folder, bundled_names, bundled_set_named, load, load_bundled, load_file,
-    load_path,
+    bundled_dir, bundled_dirs, bundled_folder, bundled_names, bundled_set_named, load,
+    load_bundled, load_file, load_path,
 };
 pub use motion::{MissingMedia, Motion, MotionSet};
 pub use standardize::Standardizer;

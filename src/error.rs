@@ -41,9 +41,13 @@ pub enum Error {
     /// A broken internal invariant: a bug in mixrank, not bad input.
     #[error("internal error (please report it): {0}")]
     Invariant(String),
-    /// A dataset name that is neither bundled nor an existing file.
-    #[error("unknown dataset `{0}`: not a bundled set (see `mixrank datasets`) and no such file")]
-    UnknownDataset(String),
+    /// A dataset name that is neither bundled nor an existing file; `searched` lists the
+    /// folders of bundled sets that were looked in.
+    #[error(
+        "unknown dataset `{name}`: not a bundled set (looked in {searched}; see `mixrank \
+         datasets`) and no such file"
+    )]
+    UnknownDataset { name: String, searched: String },
     /// A trajectory id that the set does not have.
     #[error("set `{set}` has no trajectory `{id}`")]
     UnknownTrajectory { set: String, id: String },

@@ -448,6 +448,45 @@ fn the_listing_names_sets_as_they_are_typed() {
         .args(["datasets", "show", "reach2"])
         .assert()
         .success();
+    // The shipped sets stay available by name beside the folder's own, so the experiments
+    // and sessions that name them still run.
+    assert!(line("lunar_lander").contains("1000"), "{out}");
+    mixrank()
+        .env("MIXRANK_TRAJECTORIES", dir.path())
+        .args(["datasets", "show", "fetch"])
+        .assert()
+        .success();
+    // A set that cannot be read is flagged in its row; the others are still listed.
+    let broken = dir.path().join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::write(broken.join("manifest.json"), "{ not json").unwrap();
+    let listed = mixrank()
+        .env("MIXRANK_TRAJECTORIES", dir.path())
+        .arg("datasets")
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "1 of the sets listed cannot be read",
+        ));
+    let out = String::from_utf8_lossy(&listed.get_output().stdout).into_owned();
+    assert!(
+        out.contains("reach2") && out.contains("lunar_lander"),
+        "{out}"
+    );
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("broken ") && l.contains("cannot be read:")),
+        "{out}"
+    );
+    // An unknown name says where it was looked for.
+    mixrank()
+        .env("MIXRANK_TRAJECTORIES", dir.path())
+        .args(["datasets", "show", "no_such_set"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            dir.path().to_string_lossy().as_ref(),
+        ));
 }
 
 /// A folder here named like a bundled set is never silently replaced by the bundled one: the

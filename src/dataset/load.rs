@@ -12,23 +12,51 @@ use crate::{Error, Result};
 /// The version of the manifest format this build reads and writes.
 pub const FORMAT_VERSION: u64 = 1;
 
-/// The folder of bundled sets: `$MIXRANK_TRAJECTORIES`, else `trajectories/` of this checkout.
-pub fn bundled_dir() -> PathBuf {
-    std::env::var_os("MIXRANK_TRAJECTORIES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("trajectories"))
+/// The folders bundled names are looked up in, the first that has a name first: the folders
+/// of `$MIXRANK_TRAJECTORIES` (separated like `PATH`), then `trajectories/` of this checkout,
+/// whose shipped sets the experiments, the defaults and sessions name.
+pub fn bundled_dirs() -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::env::var_os("MIXRANK_TRAJECTORIES")
+        .map(|v| {
+            std::env::split_paths(&v)
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("trajectories"));
+    dirs
 }
 
-/// Names of the bundled sets (folders with a manifest), sorted.
+/// Where `generate` writes a set by default: the first of [`bundled_dirs`].
+pub fn bundled_dir() -> PathBuf {
+    bundled_dirs().swap_remove(0)
+}
+
+/// The folders of [`bundled_dirs`] as an error message lists them.
+fn searched() -> String {
+    bundled_dirs()
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Names of the bundled sets (folders with a manifest) in every folder of [`bundled_dirs`],
+/// sorted; a name in two folders once (the first folder's set is the one it loads).
 pub fn bundled_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(bundled_dir())
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.path().join("manifest.json").is_file())
-        .filter_map(|e| e.file_name().into_string().ok())
+    let mut names: Vec<String> = bundled_dirs()
+        .iter()
+        .flat_map(|dir| {
+            std::fs::read_dir(dir)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .filter(|e| e.path().join("manifest.json").is_file())
+                .filter_map(|e| e.file_name().into_string().ok())
+        })
         .collect();
     names.sort();
+    names.dedup();
     names
 }
 
@@ -57,7 +85,10 @@ pub fn load(spec: &str) -> Result<Dataset> {
     if spec.ends_with(".json") || spec.ends_with(".csv") || spec.contains(['/', '\\']) {
         return Err(Error::data(path, "no such file"));
     }
-    Err(Error::UnknownDataset(spec.to_string()))
+    Err(Error::UnknownDataset {
+        name: spec.to_string(),
+        searched: searched(),
+    })
 }
 
 /// Loads the bundled set `name` whatever is in the working directory: for the names mixrank
@@ -67,7 +98,10 @@ pub fn load_bundled(name: &str) -> Result<Dataset> {
     match bundled_set_named(name) {
         Some(dir) => load_dir(&dir),
         None if name == "synthetic" => Ok(synthetic::generate(synthetic::DEFAULT_SEED)),
-        None => Err(Error::UnknownDataset(name.to_string())),
+        None => Err(Error::UnknownDataset {
+            name: name.to_string(),
+            searched: searched(),
+        }),
     }
 }
 
@@ -99,8 +133,10 @@ pub fn bundled_set_named(spec: &str) -> Option<PathBuf> {
     if spec.is_empty() || spec.contains(['/', '\\']) {
         return None;
     }
-    let bundled = bundled_dir().join(spec);
-    bundled.join("manifest.json").is_file().then_some(bundled)
+    bundled_dirs()
+        .into_iter()
+        .map(|dir| dir.join(spec))
+        .find(|set| set.join("manifest.json").is_file())
 }
 
 /// Loads the set at `path` exactly: a set folder, or a single-file JSON or CSV set (no bundled
