@@ -224,6 +224,7 @@ pub enum Command {
     /// Print a study session's result table (and optionally plot it).
     Report(ReportArgs),
     /// Simulated experts answer queries; compare query methods (paper Sec. 5).
+    #[command(mut_arg("runs", |a| a.help("Independent runs (simulated experts) [default: 75]")))]
     Simulate(SimulateArgs),
     /// Time one learning step (posterior update + next IG query) and print medians.
     Bench(BenchArgs),
@@ -232,6 +233,9 @@ pub enum Command {
     /// Regenerate a bundled trajectory set with mixrank's own simulators.
     Generate(GenerateArgs),
     /// Run one of the paper's experiments (`list` names them, `all` runs every one).
+    #[command(mut_arg("runs", |a| a.help(
+        "Independent runs (simulated experts) [default: the paper's count, or a few with --quick]"
+    )))]
     Experiment(ExperimentArgs),
     /// Write a Rerun recording of one trajectory, or of a query's trajectories on one timeline.
     Record(RecordArgs),

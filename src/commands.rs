@@ -293,6 +293,15 @@ fn write_simulation(results: &SimResults, out: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
+/// Whether `path` holds what `simulate --out` or `merge` writes (a JSON object with the run's
+/// `config` and its `methods`), so merging may replace it.
+fn is_simulation_result(path: &std::path::Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v.get("config").is_some() && v.get("methods").is_some())
+}
+
 fn merge_command(args: MergeArgs) -> Result<()> {
     // Writing over a part would lose it (and a second merge would read the merge as a part).
     let out = std::fs::canonicalize(&args.out).ok();
@@ -318,6 +327,20 @@ fn merge_command(args: MergeArgs) -> Result<()> {
         bail!("the parts mix `simulate` and `experiment` parts: merge each kind on its own");
     }
     if !simulations.is_empty() {
+        // As `simulate --out`: a results JSON, written over an earlier one at most.
+        if args.out.extension().is_none_or(|e| e != "json") {
+            bail!(
+                "{}: OUT of `simulate` parts is a results JSON; name a file ending in .json",
+                args.out.display()
+            );
+        }
+        if args.out.is_file() && !is_simulation_result(&args.out) {
+            bail!(
+                "{}: exists and is not a `simulate` or `merge` result, which merging would \
+                 replace; name a new file",
+                args.out.display()
+            );
+        }
         check_writable_file(&args.out)?;
         let results = SimResults::merge(simulations)?;
         out_text!("{}", results.table());
@@ -329,6 +352,13 @@ fn merge_command(args: MergeArgs) -> Result<()> {
         .collect();
     names.sort();
     names.dedup();
+    if args.out.is_file() || args.out.join("manifest.json").is_file() {
+        bail!(
+            "{}: OUT of `experiment` parts is a folder of results, and this is a file or a \
+             trajectory set; name a new folder",
+            args.out.display()
+        );
+    }
     // Every experiment is merged into a staging folder beside OUT first, so a part missing
     // from any of them leaves OUT untouched (not half merged, nor created empty).
     check_writable_folder(folder_of(&args.out))?;

@@ -157,6 +157,35 @@ fn simulate_parts_merge_into_the_bytes_of_one_run() {
         .failure()
         .stderr(predicate::str::contains("OUT is one of the parts"));
     assert_eq!(std::fs::read(&parts[0]).unwrap(), before);
+    // OUT is some other file (a set, a session, a spec): refused, left as it was. An
+    // earlier result may be replaced.
+    for (name, text) in [
+        ("set.csv", "id,a\nx,1\n"),
+        (
+            "session.json",
+            r#"{"format": "mixrank-session", "queries": []}"#,
+        ),
+        ("spec.toml", "[[feature]]\n"),
+    ] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        mixrank()
+            .arg("merge")
+            .arg(&path)
+            .args(&parts)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(name));
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text, "{name}");
+    }
+    for _ in 0..2 {
+        mixrank()
+            .arg("merge")
+            .arg(dir.path().join("again.json"))
+            .args(&parts)
+            .assert()
+            .success();
+    }
 }
 
 /// Parts computed on different data (the same set name, its features changed between them)
