@@ -907,6 +907,8 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
 fn import_command(args: ImportArgs) -> Result<()> {
     use mixrank::import;
     let started = std::time::Instant::now();
+    // Before the reading, which can take a while.
+    mixrank::fsutil::check_names_a_folder(&args.out)?;
     let imported = match args.format {
         ImportFormat::Lerobot => {
             if args.fps.is_some() {
@@ -1234,7 +1236,10 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             .as_ref()
             .map(|p| dataset::generic::media_path(spec_dir, p)),
     );
-    let table = recomputed.set;
+    let mut table = recomputed.set;
+    // The import's notes about the features described the old table.
+    table.description =
+        dataset::bundle::refreshed_description(&table.description, &table, &recomputed.notes);
     for note in &recomputed.notes {
         eprintln!("note: {}", mixrank::text::escape_control(note));
     }

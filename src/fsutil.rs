@@ -169,6 +169,7 @@ pub fn check_replaceable_set(out: &Path, force: bool) -> Result<()> {
 /// `out` (moved aside, then removed), so `out` never mixes old and new files and a failed
 /// `write` leaves it as it was.
 pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    check_names_a_folder(out)?;
     let parent = folder_of(out);
     let name = out
         .file_name()
@@ -178,7 +179,14 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
     let tmp = parent.join(format!(".{name}.new-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let result = (|| {
-        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
+        // The folder is written beside `out` first, so a failure there is about `out`.
+        std::fs::create_dir_all(&tmp).map_err(|e| {
+            Error::io(
+                out,
+                "cannot be written (its new contents are made beside it first)",
+                e,
+            )
+        })?;
         write(&tmp)?;
         if out.exists() {
             let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
@@ -194,6 +202,24 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
         let _ = std::fs::remove_dir_all(&tmp);
     }
     result
+}
+
+/// Refuses a folder path that ends in `.` or `..`: it names a folder only by where it is
+/// reached from, and replacing it would move the folder the path walks through.
+pub fn check_names_a_folder(out: &Path) -> Result<()> {
+    let text = out.to_string_lossy();
+    let last = text
+        .trim_end_matches(['/', '\\'])
+        .rsplit(['/', '\\'])
+        .next()
+        .unwrap_or("");
+    if last == "." || last == ".." || text.is_empty() {
+        return Err(Error::data(
+            out,
+            "names a folder only as `.` or `..`: give the folder's own name",
+        ));
+    }
+    Ok(())
 }
 
 /// The files a set is read from: the file itself, or every file in its folder.

@@ -190,6 +190,7 @@ pub fn write_set(
     out: &Path,
     force: bool,
 ) -> Result<ImportSummary> {
+    crate::fsutil::check_names_a_folder(out)?;
     let name = out
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -235,6 +235,13 @@ fn nan_and_inf_in_csv() {
     simulate_fails(&p, &[], "column `b`: inf is not finite");
     let p = write(dir.path(), "text.csv", "id,a,b\nx,1,2\ny,3,fast\n");
     simulate_fails(&p, &[], "`fast` is not a number");
+    // Finite but too large to standardise (its squares overflow to inf).
+    let p = write(dir.path(), "huge.csv", "id,a,b\nx,1,2\ny,3,-1e308\n");
+    simulate_fails(
+        &p,
+        &[],
+        "line 3 (id `y`): feature `b` is -1e308, beyond ±1e100",
+    );
 }
 
 #[test]

@@ -519,6 +519,31 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         e.contains("info.json") && e.contains("`v1.6` is not supported"),
         "{e}"
     );
+    // meta/info.json a folder: said so, not "there is no meta/info.json".
+    let folder_info = case("folder_info", Spoil::default());
+    std::fs::remove_file(folder_info.join("meta/info.json")).unwrap();
+    std::fs::create_dir_all(folder_info.join("meta/info.json")).unwrap();
+    let e = import_fails("lerobot", &folder_info, d, &[]);
+    assert!(e.contains("info.json: is a folder"), "{e}");
+    // --out reached through `..` or `.` is refused before anything is read or moved.
+    let good = case("good_for_out", Spoil::default());
+    for out in [d.join("x").join(".."), d.join("y").join(".")] {
+        let e = import("lerobot", &good, &out, &[])
+            .failure()
+            .get_output()
+            .clone();
+        let e = String::from_utf8_lossy(&e.stderr).into_owned();
+        assert!(e.contains("give the folder's own name"), "{e}");
+    }
+    // A number where the version string goes, and no version at all, are named as such.
+    i["codebase_version"] = json!(2.1);
+    std::fs::write(old.join("meta/info.json"), i.to_string()).unwrap();
+    let e = import_fails("lerobot", &old, d, &[]);
+    assert!(e.contains("codebase_version is 2.1, not a string"), "{e}");
+    i.as_object_mut().unwrap().remove("codebase_version");
+    std::fs::write(old.join("meta/info.json"), i.to_string()).unwrap();
+    let e = import_fails("lerobot", &old, d, &[]);
+    assert!(e.contains("has no codebase_version"), "{e}");
 
     // Metadata that names more dimensions than the data hold: an error naming the source and
     // the episode (it was a panic when a spec picked the dimension by name).
@@ -968,6 +993,21 @@ fn features_are_recomputed_from_an_edited_spec() {
          dim = \"gripper\"\nabove = 0.5\n",
     )
     .unwrap();
+    // A table written elsewhere describes its own features, not the import's.
+    let table = dir.path().join("two.json");
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--out")
+        .arg(&table)
+        .assert()
+        .success();
+    let two = dataset::load(&table.to_string_lossy()).unwrap();
+    assert_eq!(two.dim(), 2);
+    assert!(!two.description.contains(blind), "{}", two.description);
+    assert!(two
+        .description
+        .starts_with("Imported from the LeRobot dataset"));
     // Changed features: sessions of the old table will be refused, and the user is told.
     let changed = "the features changed, so sessions recorded on this set before";
     mixrank()

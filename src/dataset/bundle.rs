@@ -260,27 +260,33 @@ pub fn write_table(dir: &Path, set: &Dataset, notes: &[String]) -> Result<()> {
     write_atomic(&dir.join(&table_name), &to_json_lines(&table)?)?;
     manifest["feature_names"] = json!(set.feature_names);
     if let Some(description) = manifest["description"].as_str() {
-        use super::feature_spec::{directions_note, is_feature_note};
-        let mut lines: Vec<String> = description
-            .lines()
-            .filter(|l| !is_feature_note(l))
-            .map(str::to_string)
-            .collect();
-        let directions = directions_note(set.len(), set.dim());
-        // The recomputation's own feature notes, then the directions note for the new count.
-        lines.extend(
-            notes
-                .iter()
-                .map(|n| format!("note: {n}"))
-                .filter(|n| is_feature_note(n))
-                .filter(|n| !directions.as_ref().is_some_and(|d| n.ends_with(d.as_str()))),
-        );
-        lines.extend(directions.map(|n| format!("note: {n}")));
-        manifest["description"] = json!(lines.join("\n"));
+        manifest["description"] = json!(refreshed_description(description, set, notes));
     }
     let mut text = serde_json::to_vec_pretty(&manifest).map_err(Error::encode("the manifest"))?;
     text.push(b'\n');
     write_atomic(&manifest_path, &text)
+}
+
+/// `description` with its notes about the features (see
+/// [`super::feature_spec::is_feature_note`]) replaced by those of a recomputation that made
+/// `set`'s table: the recomputation's own `notes`, then the directions note for the new count.
+pub fn refreshed_description(description: &str, set: &Dataset, notes: &[String]) -> String {
+    use super::feature_spec::{directions_note, is_feature_note};
+    let mut lines: Vec<String> = description
+        .lines()
+        .filter(|l| !is_feature_note(l))
+        .map(str::to_string)
+        .collect();
+    let directions = directions_note(set.len(), set.dim());
+    lines.extend(
+        notes
+            .iter()
+            .map(|n| format!("note: {n}"))
+            .filter(|n| is_feature_note(n))
+            .filter(|n| !directions.as_ref().is_some_and(|d| n.ends_with(d.as_str()))),
+    );
+    lines.extend(directions.map(|n| format!("note: {n}")));
+    lines.join("\n")
 }
 
 /// JSON with one trajectory per line, so diffs of a regenerated set stay readable.

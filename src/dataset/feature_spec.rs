@@ -534,7 +534,7 @@ pub fn is_feature_note(line: &str) -> bool {
 pub fn settled_note(name: &str) -> String {
     format!(
         "feature `{name}` varies across the trajectories only by rounding (less than a \
-         millionth of its size; float32 data): stored as the constant it is, so it does not \
+         millionth of its size, as float32 rounding leaves): stored as the constant it is, so it does not \
          count as a feature"
     )
 }
@@ -553,6 +553,12 @@ pub struct ExtraColumns {
 impl ExtraColumns {
     /// Reads and checks the CSV.
     pub fn read(path: &Path) -> Result<Self> {
+        if path.is_dir() {
+            return Err(Error::data(
+                path,
+                "is a folder; extra_columns names a CSV file `id,<column>,...`",
+            ));
+        }
         let mut reader = csv::Reader::from_path(path)
             .map_err(|e| Error::data(path, format!("cannot read the extra columns: {e}")))?;
         let header = reader

@@ -56,6 +56,12 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         return Err(Error::data(dir, "no such folder"));
     }
     let info_path = dir.join("meta").join("info.json");
+    if info_path.is_dir() {
+        return Err(Error::data(
+            &info_path,
+            "is a folder; a LeRobot dataset's meta/info.json is a JSON file",
+        ));
+    }
     if !info_path.is_file() {
         return Err(Error::data(
             dir,
@@ -63,17 +69,34 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
         ));
     }
     let info = read_json(&info_path)?;
-    let version = info["codebase_version"]
-        .as_str()
-        .unwrap_or_default()
-        .to_string();
+    let version = match &info["codebase_version"] {
+        Value::String(v) => v.clone(),
+        Value::Null => String::new(),
+        other => {
+            return Err(Error::data(
+                &info_path,
+                format!(
+                    "codebase_version is {other}, not a string such as \"v2.1\" (mixrank \
+                     reads {})",
+                    SUPPORTED.join(", ")
+                ),
+            ))
+        }
+    };
     if !SUPPORTED.contains(&version.as_str()) {
         return Err(Error::data(
             &info_path,
-            format!(
-                "codebase_version `{version}` is not supported (mixrank reads {})",
-                SUPPORTED.join(", ")
-            ),
+            if version.is_empty() {
+                format!(
+                    "has no codebase_version (mixrank reads {})",
+                    SUPPORTED.join(", ")
+                )
+            } else {
+                format!(
+                    "codebase_version `{version}` is not supported (mixrank reads {})",
+                    SUPPORTED.join(", ")
+                )
+            },
         ));
     }
     let field = |key: &str| -> Result<&Value> {
