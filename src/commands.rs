@@ -19,7 +19,7 @@ use mixrank::engine::EngineConfig;
 use mixrank::experiment::paper::{self, ExperimentOptions, ExperimentPart, EXPERIMENTS};
 use mixrank::experiment::part::{read_part, Part};
 use mixrank::experiment::shard::ShardSource;
-use mixrank::experiment::stats::{mean, quantile, std_dev};
+use mixrank::experiment::stats::quantile;
 use mixrank::experiment::{simulate_shard, Arm, Shard, SimConfig, SimResults};
 use mixrank::fsutil::{
     check_not_an_input, check_writable_file, check_writable_folder, folder_of, write_atomic,
@@ -1394,6 +1394,17 @@ fn record_command(args: RecordArgs) -> Result<()> {
     Ok(())
 }
 
+/// A statistic in an 11-character column: four decimals, or scientific notation where that
+/// would not fit.
+fn table_number(v: f64) -> String {
+    let fixed = format!("{v:.4}");
+    if fixed.len() <= 11 {
+        fixed
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
 /// The text of `mixrank datasets show`.
 pub fn describe(set: &Dataset) -> String {
     use std::fmt::Write as _;
@@ -1429,18 +1440,23 @@ pub fn describe(set: &Dataset) -> String {
         "\n{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",
         "feature", "mean", "std", "min", "median", "max"
     );
+    // The model's own statistics, which stay finite for values near the largest double; the
+    // table gives the sample standard deviation (the model z-scores by the population one).
+    let stats = set.standardizer();
+    let n = set.len() as f64;
+    let sample = if n > 1.0 { (n / (n - 1.0)).sqrt() } else { 0.0 };
     for (f, name) in set.feature_names.iter().enumerate() {
         let col: Vec<f64> = set.trajectories.iter().map(|t| t.features[f]).collect();
         let name = mixrank::text::escape_control(name);
         let _ = writeln!(
             s,
-            "{:<width$} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>11.4}",
+            "{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",
             name,
-            mean(&col),
-            std_dev(&col),
-            quantile(&col, 0.0),
-            quantile(&col, 0.5),
-            quantile(&col, 1.0)
+            table_number(stats.mean[f]),
+            table_number(stats.std[f] * sample),
+            table_number(quantile(&col, 0.0)),
+            table_number(quantile(&col, 0.5)),
+            table_number(quantile(&col, 1.0))
         );
     }
     let motion = match &set.motion_path {

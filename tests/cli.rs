@@ -235,13 +235,30 @@ fn nan_and_inf_in_csv() {
     simulate_fails(&p, &[], "column `b`: inf is not finite");
     let p = write(dir.path(), "text.csv", "id,a,b\nx,1,2\ny,3,fast\n");
     simulate_fails(&p, &[], "`fast` is not a number");
-    // Finite but too large to standardise (its squares overflow to inf).
-    let p = write(dir.path(), "huge.csv", "id,a,b\nx,1,2\ny,3,-1e308\n");
-    simulate_fails(
-        &p,
-        &[],
-        "line 3 (id `y`): feature `b` is -1e308, beyond ±1e100",
+}
+
+/// Finite values near the largest double: the table's statistics stay finite and fit their
+/// columns (it printed `inf` and 300-digit numbers).
+#[test]
+fn huge_features_are_described_in_scientific_notation() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "huge.csv",
+        "id,a,b\nx,1,2\ny,3,-1e308\nz,2,1e308\n",
     );
+    let shown = mixrank()
+        .args(["datasets", "show"])
+        .arg(&p)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let shown = String::from_utf8(shown).unwrap();
+    let b = shown.lines().find(|l| l.starts_with("b ")).expect("row b");
+    assert!(b.contains("1.0000e308") && b.contains("-1.0000e308"), "{b}");
+    assert!(!b.contains("inf") && b.len() < 100, "{b}");
 }
 
 #[test]

@@ -376,10 +376,6 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
     })
 }
 
-/// The largest |feature| a set may hold: the standardisation sums squares, which overflow
-/// near 1e154 (and far below any real measurement's size).
-const MAX_FEATURE_MAGNITUDE: f64 = 1e100;
-
 /// The checks every set passes, whatever its source.
 pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
     let d = dataset.feature_names.len();
@@ -446,23 +442,6 @@ pub(crate) fn validate(dataset: &Dataset, path: &Path) -> Result<()> {
                     at(row),
                     t.id,
                     dataset.feature_names[f]
-                ),
-            ));
-        }
-        if let Some(f) = t
-            .features
-            .iter()
-            .position(|x| x.abs() > MAX_FEATURE_MAGNITUDE)
-        {
-            return Err(Error::data(
-                path,
-                format!(
-                    "{} (id `{}`): feature `{}` is {:e}, beyond ±{MAX_FEATURE_MAGNITUDE:e}: a \
-                     column that large cannot be standardised (its squares overflow); rescale it",
-                    at(row),
-                    t.id,
-                    dataset.feature_names[f],
-                    t.features[f]
                 ),
             ));
         }
