@@ -362,6 +362,14 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     } else {
         super::out!("session saved: {} ({held})", store.path().display());
     }
+    if !app.unsaved && !app.picks.is_empty() && app.query.is_some() {
+        // Quit, or a signal, with picks of the query on screen: only submitted ones are kept.
+        let n = app.picks.len();
+        super::out!(
+            "not kept: {n} pick{} of the query on screen, never submitted",
+            if n == 1 { "" } else { "s" }
+        );
+    }
     super::out!(
         "resume with:   mixrank annotate --session {}",
         shell_path(store.path())
@@ -377,6 +385,11 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         );
     }
     match caught.load(Ordering::SeqCst) {
+        // A lost ranking is a failure a script can see.
+        0 if app.unsaved => bail!(
+            "the last ranking is not in {}: its save failed (see above)",
+            store.path().display()
+        ),
         0 => Ok(()),
         signal => {
             drop(lock);
