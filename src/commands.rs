@@ -924,12 +924,12 @@ fn import_command(args: ImportArgs) -> Result<()> {
         eprintln!("note: {}", mixrank::text::escape_control(note));
     }
     eprintln!(
-        "wrote {} ({} trajectories, {} features) in {:.2} s (reading {:.2} s)\n\
+        "wrote {} ({} trajectories, {}) in {:.2} s (reading {:.2} s)\n\
          features from {}: edit it and run `mixrank features --dataset {}` to recompute\n\
          next: mixrank annotate --dataset {}{}",
         summary.out.display(),
         summary.trajectories,
-        summary.feature_names.len(),
+        mixrank::text::count(summary.feature_names.len(), "feature"),
         started.elapsed().as_secs_f64(),
         read_s,
         summary.spec.display(),
@@ -1264,10 +1264,10 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             check_writable_file(out)?;
             write_atomic(out, &bytes)?;
             eprintln!(
-                "wrote {} ({} trajectories, {} features)",
+                "wrote {} ({} trajectories, {})",
                 out.display(),
                 table.len(),
-                table.dim()
+                mixrank::text::count(table.dim(), "feature")
             );
         }
         None => {
@@ -1292,10 +1292,10 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
                 write_atomic(&own, settled.to_toml()?.as_bytes())?;
             }
             eprintln!(
-                "updated {} ({} trajectories, {} features from {})",
+                "updated {} ({} trajectories, {} from {})",
                 args.dataset.display(),
                 table.len(),
-                table.dim(),
+                mixrank::text::count(table.dim(), "feature"),
                 spec_path.display()
             );
         }
@@ -1411,10 +1411,10 @@ pub fn describe(set: &Dataset) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} ({} items, {} features)",
+        "{} ({} items, {})",
         set.name,
         set.len(),
-        set.dim()
+        mixrank::text::count(set.dim(), "feature")
     );
     let _ = writeln!(s, "source: {}", set.source.display());
     if !set.description.is_empty() {
