@@ -285,6 +285,16 @@ fn conflicting_flags_on_resume_are_named() {
         .stderr(predicate::str::contains(
             "--query-size 5 (the session uses 6)",
         ));
+    // A study session follows its protocol: the message says so, not "uses ig".
+    let study = new_session(dir.path(), "study.json", true, 3);
+    mixrank()
+        .args(["annotate", "--method", "random", "--session"])
+        .arg(study.path())
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "--method random (a study session asks ig and random queries by its protocol)",
+        ));
 }
 
 /// The settings of `--modes auto` are compared one by one on resume, each named; given to a

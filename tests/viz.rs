@@ -444,7 +444,7 @@ fn viewer_that_exits_at_once_is_reported_without_blocking() {
         panic!("expected NoViewer, got {outcome:?}");
     };
     assert!(
-        message.contains("exited at once") && message.contains("no display"),
+        message.contains("no display here, so no viewer"),
         "{message}"
     );
     assert!(message.contains("x.rrd"), "{message}");

@@ -142,7 +142,12 @@ fn check_flags(
     let c = &file.config;
     let mut conflicts = Vec::new();
     if let Some(m) = method.filter(|m| *m != c.method) {
-        conflicts.push(format!("--method {m} (the session uses {})", c.method));
+        conflicts.push(if c.study {
+            // A study's learners follow its protocol: saying "uses ig" would misdescribe it.
+            format!("--method {m} (a study session asks ig and random queries by its protocol)")
+        } else {
+            format!("--method {m} (the session uses {})", c.method)
+        });
     }
     if args.study && !c.study {
         conflicts.push("--study (the session is not a study session)".to_string());

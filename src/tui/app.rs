@@ -430,9 +430,11 @@ impl App {
         let key = match code {
             KeyCode::Char(' ') => "Space".to_string(),
             KeyCode::Char(c) => format!("`{c}`"),
+            KeyCode::F(n) => format!("F{n}"),
             other => format!("{other:?}"),
         };
-        if matches!(code, KeyCode::Modifier(_) | KeyCode::Null) {
+        // Nothing to say for a bare modifier, and an unsaved ranking's warning stays.
+        if matches!(code, KeyCode::Modifier(_) | KeyCode::Null) || self.status_is_sticky() {
             return;
         }
         self.status = Some(format!("{key} does nothing here: ? lists the keys"));

@@ -117,11 +117,9 @@ pub fn open_in_viewer_with(viewer: &Path, path: &Path) -> OpenOutcome {
                 // The usual case over ssh or in a container: say that, not the stack of
                 // windowing errors (the status line has room for a sentence or two).
                 let message = if lacks_display(&log) {
+                    // Short and the path once: the status line shows all of it.
                     format!(
-                        "the viewer exited at once: no display here (DISPLAY and \
-                         WAYLAND_DISPLAY are unset). The recording is {}; open it on a machine \
-                         with a display: `rerun {}`.",
-                        path.display(),
+                        "no display here, so no viewer: open {} with `rerun` where there is one",
                         path.display()
                     )
                 } else {

@@ -12,11 +12,10 @@ use crate::tui::keymap;
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let inner = Block::bordered().inner(area);
     // The task in full (the main screen may have cut a long one), then the keys.
-    let task = super::header::task_line(app);
-    let mut lines = if task.spans.is_empty() {
+    let mut lines = if super::header::task_line(app).spans.is_empty() {
         Vec::new()
     } else {
-        let mut t = super::wrap_words(task, inner.width);
+        let mut t = super::header::task_lines(app, inner.width);
         t.push(Line::raw(""));
         t
     };

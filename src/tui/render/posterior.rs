@@ -144,7 +144,10 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
         .map(|m| {
             let w = map.omega(m);
             let head = format!("α̂{} {:.2} ", m + 1, map.alpha[m]);
-            let top: Vec<usize> = by_strength(map, m).into_iter().take(TOP).collect();
+            // As many of the strongest as get 4 characters of name each.
+            let room = width.saturating_sub(head.chars().count());
+            let fit = (room / 6).clamp(1, TOP);
+            let top: Vec<usize> = by_strength(map, m).into_iter().take(fit).collect();
             let names: Vec<&str> = top
                 .iter()
                 .map(|&f| app.feature_names.get(f).map_or("?", String::as_str))
@@ -190,9 +193,9 @@ fn strongest_stacked(
         };
         lines.push(Line::styled(cut(&title, width), TITLE));
         for &f in &order[..shown] {
-            let (_, style) = sign_style(w[f]);
+            let (sign, style) = sign_style(w[f]);
             let name = app.feature_names.get(f).map_or("?", String::as_str);
-            let value = format!(" {:+.2} ", w[f]);
+            let value = format!(" {sign}{:.2} ", w[f].abs());
             let room = width.saturating_sub(value.chars().count());
             lines.push(Line::from(vec![
                 Span::styled(value, style),
