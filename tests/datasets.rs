@@ -170,6 +170,34 @@ fn fetch_synthetic_and_reach_regenerate_exactly() {
     }
 }
 
+/// A shipped set with a feature spec recomputes to itself: `mixrank features` with the spec
+/// unchanged rewrites nothing, so the sessions recorded on it stay valid (the reach table
+/// was rounded to six decimals, and a recompute changed its content hash).
+#[test]
+fn recomputing_a_shipped_set_from_its_own_spec_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = copy_set("reach", dir.path());
+    let before: Vec<(std::ffi::OsString, Vec<u8>)> = std::fs::read_dir(&copy)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name(), std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&copy)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("the features changed").not());
+    for (name, bytes) in before {
+        assert!(
+            std::fs::read(copy.join(&name)).unwrap() == bytes,
+            "{name:?} changed"
+        );
+    }
+}
+
 #[test]
 fn fetch_features_follow_the_paper() {
     let set = dataset::load("fetch").unwrap();

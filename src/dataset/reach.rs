@@ -192,12 +192,10 @@ pub fn generate(
         };
         let motion = reach.motion(rng.gen_range(0.0..std::f64::consts::TAU));
         let id = format!("r{i:02}");
+        // Exactly what its spec computes, so `mixrank features` on the set changes nothing.
         let features = spec
             .row(&id, &motion, &names, None)
-            .expect("the reach spec reads only what the generator writes")
-            .into_iter()
-            .map(|x| round_to(x, 6))
-            .collect();
+            .expect("the reach spec reads only what the generator writes");
         let mut metadata = Map::new();
         metadata.insert("cup".into(), json!(CUPS[reach.cup].0));
         metadata.insert("duration_s".into(), json!(reach.duration));
