@@ -30,14 +30,31 @@ pub struct Series {
     pub color: usize,
 }
 
-const PALETTE: [RGBColor; 6] = [
+/// The first three are the query methods' own ([`method_color`]); the rest are for other arms.
+const PALETTE: [RGBColor; 9] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
 ];
+
+/// The colour of the arm named `name`, the `index`-th of its figure: IG, random and volume
+/// removal keep one colour in every figure (blue, red, green); any other arm (a learner variant,
+/// such as Fig. 3's unimodal and bimodal or Fig. 10's M) takes the other colours in turn, so it
+/// never reads as one of those methods.
+pub fn method_color(name: &str, index: usize) -> usize {
+    match name {
+        "ig" => 0,
+        "random" => 1,
+        "volume" => 2,
+        _ => 3 + index % (PALETTE.len() - 3),
+    }
+}
 
 /// Draws `series` against x = 1..=n into a PNG at `path`.
 pub fn line_chart(
@@ -165,17 +182,26 @@ fn draw(
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()?;
+    // Every band first, so no band tints a line drawn before it.
+    for s in series.iter().filter(|s| !s.dashed) {
+        let color = PALETTE[s.color % PALETTE.len()];
+        let xs = x_at.iter().copied().take(s.center.len());
+        let mut band: Vec<(f64, f64)> = xs.clone().zip(s.upper.iter().copied()).collect();
+        let lower: Vec<(f64, f64)> = xs.clone().zip(s.lower.iter().copied()).collect();
+        band.extend(lower.into_iter().rev());
+        chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18))))?;
+    }
+    // Points that are not every x (checkpoints such as 5, 10, 15) are marked, so the lines
+    // between them do not read as measured.
+    let sparse = x_at.len() <= 5 || x_at.windows(2).any(|w| w[1] - w[0] > 1.0);
     for s in series {
         let color = PALETTE[s.color % PALETTE.len()];
         let xs = x_at.iter().copied().take(s.center.len());
-        if !s.dashed {
-            let mut band: Vec<(f64, f64)> = xs.clone().zip(s.upper.iter().copied()).collect();
-            let lower: Vec<(f64, f64)> = xs.clone().zip(s.lower.iter().copied()).collect();
-            band.extend(lower.into_iter().rev());
-            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18))))?;
-        }
         let points: Vec<(f64, f64)> = xs.clone().zip(s.center.iter().copied()).collect();
         let style = color.stroke_width(3);
+        if sparse && points.len() > 1 {
+            chart.draw_series(points.iter().map(|&p| Circle::new(p, 5, color.filled())))?;
+        }
         if let [(x, y)] = points[..] {
             // A line of one point draws nothing: a marker, with its band as an error bar.
             chart.draw_series(std::iter::once(Circle::new((x, y), 6, color.filled())))?;
@@ -202,6 +228,17 @@ fn draw(
                 EmptyElement::at((0, 0)) + dash(0, 12) + dash(12, 24)
             }
         });
+    }
+    // The first series is the reference (the paper's learner, the correctly specified M): drawn
+    // again on top, so curves that coincide with it do not hide it.
+    if let Some(first) = series.first().filter(|s| !s.dashed && series.len() > 1) {
+        let color = PALETTE[first.color % PALETTE.len()];
+        let points: Vec<(f64, f64)> = x_at
+            .iter()
+            .copied()
+            .zip(first.center.iter().copied())
+            .collect();
+        chart.draw_series(LineSeries::new(points, color.stroke_width(3)))?;
     }
     chart
         .configure_series_labels()

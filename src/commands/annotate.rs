@@ -375,10 +375,13 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
             if n == 1 { "" } else { "s" }
         );
     }
-    super::out!(
-        "resume with:   mixrank annotate --session {}",
-        shell_path(store.path())
-    );
+    // A finished study asks nothing more: no resume to offer.
+    if store.file().study_result.is_none() {
+        super::out!(
+            "resume with:   mixrank annotate --session {}",
+            shell_path(store.path())
+        );
+    }
     super::out!(
         "export with:   mixrank export --session {}",
         shell_path(store.path())

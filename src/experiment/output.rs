@@ -84,7 +84,7 @@ impl Output {
                     upper: m.iter().zip(&se).map(|(a, b)| a + b).collect(),
                     center: m,
                     dashed: false,
-                    color: i,
+                    color: crate::plot::method_color(&arm.name, i),
                 }
             })
             .collect();
@@ -124,7 +124,7 @@ impl Output {
                 lower: cols.iter().map(|v| quantile(v, 0.25)).collect(),
                 upper: cols.iter().map(|v| quantile(v, 0.75)).collect(),
                 dashed: false,
-                color: i,
+                color: crate::plot::method_color(&arm.name, i),
             });
             let m: Vec<f64> = cols.iter().map(|v| mean(v)).collect();
             series.push(Series {
@@ -133,7 +133,7 @@ impl Output {
                 upper: m.clone(),
                 center: m,
                 dashed: true,
-                color: i,
+                color: crate::plot::method_color(&arm.name, i),
             });
         }
         self.figure(series, file, title, "MSE")

@@ -382,7 +382,7 @@ impl PolicyRewards {
                     upper: m.iter().zip(&se).map(|(a, b)| a + b).collect(),
                     center: m,
                     dashed: false,
-                    color: i,
+                    color: crate::plot::method_color(name, i),
                 }
             })
             .collect()

@@ -83,7 +83,7 @@ pub fn plot(result: &StudyResult, path: &Path) -> Result<()> {
             lower: c.ln_likelihood.clone(),
             upper: c.ln_likelihood.clone(),
             dashed: false,
-            color: i,
+            color: crate::plot::method_color(c.method.name(), i),
         })
         .collect();
     line_chart(

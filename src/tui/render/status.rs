@@ -16,11 +16,16 @@ const MAX_LINES: u16 = 3;
 
 /// How many lines the status needs at `width` (1 to [`MAX_LINES`]).
 pub(super) fn height(app: &App, width: u16) -> u16 {
-    (super::wrap_words(status_line(app), width).len() as u16).clamp(1, MAX_LINES)
+    (status_lines(app, width).len() as u16).clamp(1, MAX_LINES)
 }
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    Paragraph::new(super::wrap_words(status_line(app), area.width)).render(area, buf);
+    Paragraph::new(status_lines(app, area.width)).render(area, buf);
+}
+
+/// The status wrapped to `width`, its continuation lines under the text after the state's dot.
+fn status_lines(app: &App, width: u16) -> Vec<Line<'static>> {
+    super::wrap_words_hanging(status_line(app), width, 3)
 }
 
 fn status_line(app: &App) -> Line<'static> {
