@@ -1227,7 +1227,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
         );
     }
     let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
-    let spec = dataset::feature_spec::FeatureSpec::read(&spec_path)?;
+    let spec = &recomputed.spec;
     let spec_dir = spec_path.parent().unwrap_or(std::path::Path::new("."));
     // What the table was computed from: the spec and the CSV of extra columns it names.
     let mut inputs = vec![spec_path.clone()];
@@ -1236,10 +1236,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             .as_ref()
             .map(|p| dataset::generic::media_path(spec_dir, p)),
     );
-    let mut table = recomputed.set;
-    // The import's notes about the features described the old table.
-    table.description =
-        dataset::bundle::refreshed_description(&table.description, &table, &recomputed.notes);
+    let table = &recomputed.set;
     for note in &recomputed.notes {
         eprintln!("note: {}", mixrank::text::escape_control(note));
     }
@@ -1280,7 +1277,7 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             } else {
                 Some(spec.settle_into(spec_dir, &args.dataset)?)
             };
-            dataset::bundle::write_table(&args.dataset, &table, &recomputed.notes)?;
+            dataset::bundle::write_table(&args.dataset, table, &recomputed.notes)?;
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \

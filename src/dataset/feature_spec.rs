@@ -399,10 +399,13 @@ pub struct Recomputed {
     pub notes: Vec<String>,
     /// [`super::Dataset::content_hash`] of the set before, so a caller can tell a change.
     pub previous_hash: String,
+    /// The spec it was computed with.
+    pub spec: FeatureSpec,
 }
 
 /// The set in folder `dir` with its features recomputed from its generic motion by the spec
-/// at `spec_path`. Errors name the file, the id and the feature.
+/// at `spec_path`, its description's feature notes refreshed. Errors name the file, the id
+/// and the feature.
 pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
     let spec = FeatureSpec::read(spec_path)?;
     let extra = spec.extra(spec_path.parent().unwrap_or(Path::new(".")))?;
@@ -470,10 +473,13 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
         notes.push(settled_note(&name));
     }
     super::load::validate(&out, spec_path)?;
+    // The description's notes about the features described the old table.
+    out.description = super::bundle::refreshed_description(&out.description, &out, &notes);
     Ok(Recomputed {
         set: out,
         notes,
         previous_hash: set.content_hash(),
+        spec,
     })
 }
 

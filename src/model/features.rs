@@ -167,6 +167,16 @@ impl Answer {
         (len > 1 && start + len == self.query.len()).then_some(start)
     }
 
+    /// The tied tiers whose orders the likelihood sums over: every tier of two or more but a
+    /// [`Self::closing_tier`].
+    fn enumerated_tiers(&self) -> Vec<(usize, usize)> {
+        let closing = self.closing_tier();
+        self.tiers()
+            .into_iter()
+            .filter(|&(start, len)| len > 1 && Some(start) != closing)
+            .collect()
+    }
+
     /// The tiers of the ranking as (start, length) runs of positions.
     pub fn tiers(&self) -> Vec<(usize, usize)> {
         let mut tiers: Vec<(usize, usize)> = Vec::new();
@@ -185,12 +195,7 @@ impl Answer {
     pub fn orders(&self) -> Vec<Vec<usize>> {
         let base = self.ordered_items();
         let mut orders = vec![base];
-        let closing = self.closing_tier();
-        for (start, len) in self
-            .tiers()
-            .into_iter()
-            .filter(|&(start, len)| len > 1 && Some(start) != closing)
-        {
+        for (start, len) in self.enumerated_tiers() {
             let mut next = Vec::new();
             for order in &orders {
                 for perm in permutations(&order[start..start + len]) {
@@ -221,11 +226,9 @@ impl Answer {
                 return Err(format!("tie position {p} is listed twice"));
             }
         }
-        let closing = self.closing_tier();
         let orders: usize = self
-            .tiers()
+            .enumerated_tiers()
             .iter()
-            .filter(|&&(start, _)| Some(start) != closing)
             .map(|&(_, len)| (1..=len).product::<usize>())
             .product();
         if orders > MAX_TIED_ORDERS {

@@ -19,19 +19,19 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         (None, Some(t)) => format!("query {}/{t}", (app.answers + 1).min(t)),
         (None, None) => format!("query {}", app.answers + 1),
     };
+    // The first queries are random until there is data, as in the paper.
+    let random_first = !app.info.study
+        && app.info.method != crate::query::Method::Random
+        && app
+            .query
+            .as_ref()
+            .is_some_and(|q| q.step.selection.information.is_none());
     let method = if app.info.study {
         "study (ig+random)".to_string()
+    } else if random_first {
+        format!("{} (random: no data yet)", app.info.method)
     } else {
-        match app.query.as_ref() {
-            // The first queries are random until there is data, as in the paper.
-            Some(q)
-                if app.info.method != crate::query::Method::Random
-                    && q.step.selection.information.is_none() =>
-            {
-                format!("{} (random: no data yet)", app.info.method)
-            }
-            _ => app.info.method.to_string(),
-        }
+        app.info.method.to_string()
     };
     let dataset = crate::text::escape_control(&app.info.dataset).into_owned();
     // A skip teaches nothing, so it is not counted as an answer.
@@ -55,8 +55,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let file_name = std::path::Path::new(&app.info.session_path)
         .file_name()
         .map_or(0, |n| n.to_string_lossy().chars().count());
-    let random_note = !app.info.study && method != app.info.method.to_string();
-    let method = if random_note && width.saturating_sub(fixed(&method)) < (file_name + 1).min(24) {
+    let method = if random_first && width.saturating_sub(fixed(&method)) < (file_name + 1).min(24) {
         app.info.method.to_string()
     } else {
         method
