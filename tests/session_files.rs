@@ -410,13 +410,29 @@ fn a_session_is_locked_while_open() {
     // A lock ends with its holder (the kernel drops it for a killed process too). A child that
     // another test spawns in these moments shares the lock's file until its exec closes it,
     // so the second lock may take a few tries.
+    let lock_file = dir.path().join(".s.json.lock");
+    assert!(lock_file.exists());
     drop(held);
+    // A clean release leaves no lock file behind.
+    assert!(!lock_file.exists());
     let mut tries = 0;
-    while let Err(e) = other.lock() {
-        tries += 1;
-        assert!(tries < 200, "lock after release: {e}");
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+    let again = loop {
+        match other.lock() {
+            Ok(lock) => break lock,
+            Err(e) => {
+                tries += 1;
+                assert!(tries < 200, "lock after release: {e}");
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+        }
+    };
+    assert!(lock_file.exists());
+    drop(again);
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("s.json")]);
 }
 
 #[test]

@@ -206,7 +206,8 @@ impl SessionStore {
     /// Takes the exclusive lock of this session (an advisory lock on `.NAME.lock` beside it,
     /// holding the owner's process id), so a second mixrank cannot open the same session and
     /// overwrite its answers. The kernel drops the lock when its process ends, so a killed
-    /// process never leaves a stale lock. Held until the returned value is dropped.
+    /// process never leaves a stale lock; a clean release also removes the file. Held until the
+    /// returned value is dropped.
     pub fn lock(&self) -> Result<SessionLock> {
         use std::io::{Read, Seek, Write};
         let name = self
@@ -214,41 +215,59 @@ impl SessionStore {
             .file_name()
             .map_or_else(|| "session".into(), |n| n.to_string_lossy().into_owned());
         let lock_path = self.path.with_file_name(format!(".{name}.lock"));
-        let mut file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&lock_path)
-            .map_err(|e| Error::io(&lock_path, "cannot open the session's lock file", e))?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = file.read_to_string(&mut holder);
-                let holder = holder.trim();
-                let who = if holder.is_empty() {
-                    "another process".to_string()
-                } else {
-                    format!("process {holder}")
-                };
+        // A holder removes the file as it lets go, so the file locked here may have been
+        // removed between opening and locking it: then it locks nothing, and we open anew.
+        let mut tries = 0;
+        let mut file = loop {
+            let mut file = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&lock_path)
+                .map_err(|e| Error::io(&lock_path, "cannot open the session's lock file", e))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let mut holder = String::new();
+                    let _ = file.read_to_string(&mut holder);
+                    let holder = holder.trim();
+                    let who = if holder.is_empty() {
+                        "another process".to_string()
+                    } else {
+                        format!("process {holder}")
+                    };
+                    return Err(Error::data(
+                        &self.path,
+                        format!(
+                            "this session is open in another mixrank ({who}); close that one \
+                             first (two writers would overwrite each other's answers)"
+                        ),
+                    ));
+                }
+                Err(std::fs::TryLockError::Error(e)) => {
+                    return Err(Error::io(&lock_path, "cannot lock", e))
+                }
+            }
+            if still_at(&file, &lock_path) {
+                break file;
+            }
+            tries += 1;
+            if tries == LOCK_TRIES {
                 return Err(Error::data(
-                    &self.path,
-                    format!(
-                        "this session is open in another mixrank ({who}); close that one first \
-                         (two writers would overwrite each other's answers)"
-                    ),
+                    &lock_path,
+                    "cannot lock: the lock file was removed each time it was locked",
                 ));
             }
-            Err(std::fs::TryLockError::Error(e)) => {
-                return Err(Error::io(&lock_path, "cannot lock", e))
-            }
-        }
+        };
         let _ = file.set_len(0);
         let _ = file.rewind();
         let _ = write!(file, "{}", std::process::id());
         let _ = file.sync_all();
-        Ok(SessionLock { _file: file })
+        Ok(SessionLock {
+            _file: file,
+            path: lock_path,
+        })
     }
 
     /// Removes the temporary files that a save killed mid-way left beside the session (see
@@ -294,8 +313,38 @@ impl SessionStore {
     }
 }
 
+/// How often [`SessionStore::lock`] opens the lock file again when a releasing holder removed
+/// the one it had locked.
+const LOCK_TRIES: usize = 8;
+
+/// Whether `path` still names the open `file` (a lock on a removed file guards nothing).
+fn still_at(file: &std::fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::metadata(path)) {
+            (Ok(open), Ok(named)) => open.dev() == named.dev() && open.ino() == named.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (file, path);
+        true
+    }
+}
+
 /// The exclusive lock of an open session ([`SessionStore::lock`]); released when dropped.
 #[derive(Debug)]
 pub struct SessionLock {
     _file: std::fs::File,
+    path: PathBuf,
+}
+
+impl Drop for SessionLock {
+    fn drop(&mut self) {
+        // Removed while still held, so that the next `lock` never takes a file that is gone;
+        // the lock itself ends when the file closes just after.
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
