@@ -27,6 +27,8 @@ pub enum WorkerEvent {
         map: crate::model::Params,
         /// With `--modes auto`: the most probable number of modes in use and its probability.
         modes_in_use: Option<(usize, f64)>,
+        /// Whose estimate it is: in a study, the information-gain or the random learner.
+        role: crate::session::Role,
     },
     /// No query is left: a study is complete (with its evaluation).
     Complete {
@@ -182,6 +184,7 @@ fn run_jobs(
                             generation,
                             map,
                             modes_in_use,
+                            role,
                         });
                     }
                 }

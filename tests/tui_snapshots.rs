@@ -214,6 +214,28 @@ fn study_first_query() {
     snapshot("study_first_query", "", true);
 }
 
+/// A study has two learners: the posterior panel says whose estimate it shows, that of the
+/// learner of the query on screen.
+#[test]
+fn study_after_answers_names_its_learner() {
+    for (w, h) in SIZES {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = new_session(dir.path(), "s.json", true, 7);
+        let script = keys("12345\n65432\n21436\n");
+        let (mut app, mut terminal, _) = run_script(&mut store, w, h, script, Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        let role = store.file().queries.len();
+        assert_eq!(role, 3, "three answers stored");
+        let learner = match app.map_role {
+            mixrank::session::Role::Ig => "IG",
+            mixrank::session::Role::Random => "random",
+            other => panic!("a study query's map is of a learner, not {other:?}"),
+        };
+        assert!(screen.contains(&format!("{learner} learner")), "{screen}");
+        insta::assert_snapshot!(format!("study_after_answers_{w}x{h}"), screen);
+    }
+}
+
 #[test]
 fn no_panic_at_any_size() {
     let dir = tempfile::tempdir().expect("tempdir");
