@@ -130,8 +130,6 @@ fn weight_threshold(s: &str) -> Result<f64, String> {
     }
 }
 
-impl Modes {}
-
 impl std::fmt::Display for Modes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -438,7 +436,8 @@ pub struct GenerateArgs {
     /// Seed (the Fetch grid is deterministic and ignores it).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output folder (default: the bundled `trajectories/<name>`, regenerated in place).
+    /// Output folder (default: where the shipped set `<name>` is found, `trajectories/<name>`
+    /// unless `MIXRANK_TRAJECTORIES` names another folder first; regenerated in place).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Replace an existing set at --out (never a file or a folder of anything else).

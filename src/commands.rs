@@ -147,8 +147,29 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
+/// A session's set that cannot be loaded: unless `--dataset` named it (`given`), say how to
+/// name where it is now: with this command's `--dataset` when it has one, else with `rebase`.
+pub(crate) fn where_is_the_set(
+    e: mixrank::Error,
+    session: &std::path::Path,
+    given: bool,
+    has_flag: bool,
+) -> anyhow::Error {
+    if given {
+        e.into()
+    } else if has_flag {
+        anyhow::anyhow!("{e}; pass --dataset NAME|PATH to say where it is now")
+    } else {
+        anyhow::anyhow!(
+            "{e}; `mixrank rebase --sessions {} --dataset PATH` records where it is now",
+            session.display()
+        )
+    }
+}
+
 /// `--modes auto` always samples with its allocation sweeps: a `--sampler` other than the
-/// default would be ignored, so it is refused rather than recorded as if it ran.
+/// default or `allocations` itself would be ignored, so it is refused rather than recorded as
+/// if it ran.
 pub(crate) fn refuse_sampler_with_auto_modes(sampler: mixrank::inference::Sampler) -> Result<()> {
     if !sampler.is_paper() && sampler != mixrank::inference::Sampler::Allocations {
         bail!(
@@ -523,7 +544,8 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         (Some(path), _) => {
             use mixrank::session::{load_dataset_for, SessionEngines, SessionStore};
             let file = SessionStore::read(path)?;
-            let set = load_dataset_for(&file, None)?;
+            let set = load_dataset_for(path, &file, None)
+                .map_err(|e| where_is_the_set(e, path, false, false))?;
             file.check_against(path, &set)?;
             let set = Arc::new(set);
             let engines = SessionEngines::from_file(set.clone(), &file)?;
@@ -986,18 +1008,28 @@ fn fit_command(args: FitArgs) -> Result<()> {
         .map(|p| SessionStore::read(p).map(|f| (p.clone(), f)))
         .collect::<mixrank::Result<Vec<_>>>()?;
     // A copy of a session, resumed or not, is a second path to the same annotator: created at
-    // the same moment with the same seed, and the same answers as far as both go.
+    // the same moment with the same seed, and the same answers from the first on (a copy
+    // resumed apart, from a backup or by two people, differs only after them).
     for (i, (a_path, a)) in files.iter().enumerate() {
         for (b_path, b) in &files[i + 1..] {
-            let shared = a.queries.len().min(b.queries.len());
-            if shared > 0
-                && (&a.created, a.config.seed) == (&b.created, b.config.seed)
-                && a.queries[..shared] == b.queries[..shared]
-            {
+            let shared = a
+                .queries
+                .iter()
+                .zip(&b.queries)
+                .take_while(|(x, y)| x == y)
+                .count();
+            if shared > 0 && (&a.created, a.config.seed) == (&b.created, b.config.seed) {
+                let how = if shared == a.queries.len().min(b.queries.len()) {
+                    "hold the same answers, query by query, as far as both go".to_string()
+                } else {
+                    format!(
+                        "share their first {} (then differ)",
+                        mixrank::text::count(shared, "answer")
+                    )
+                };
                 bail!(
-                    "{} and {} hold the same answers, query by query, as far as both go, and \
-                     began as one session (created {}, seed {}): a copy of one session counts \
-                     one annotator twice",
+                    "{} and {} {how}, and began as one session (created {}, seed {}): a copy \
+                     of one session counts one annotator twice",
                     a_path.display(),
                     b_path.display(),
                     a.created,
@@ -1011,21 +1043,38 @@ fn fit_command(args: FitArgs) -> Result<()> {
         if file.dataset.name != first.dataset.name
             || file.dataset.content_hash != first.dataset.content_hash
         {
+            if file.dataset.name == first.dataset.name {
+                bail!(
+                    "{} and {} are sessions of set `{}` on two versions of its features: fit \
+                     pools sessions of one set (`mixrank rebase --sessions FILE...` moves \
+                     sessions onto the set's current features)",
+                    first_path.display(),
+                    path.display(),
+                    file.dataset.name,
+                );
+            }
             bail!(
-                "{} is a session of set `{}` and {} of set `{}`{}: fit pools sessions of one set",
+                "{} is a session of set `{}` and {} of set `{}`: fit pools sessions of one set",
                 first_path.display(),
                 first.dataset.name,
                 path.display(),
                 file.dataset.name,
-                if file.dataset.name == first.dataset.name {
-                    " (another version of it)"
-                } else {
-                    ""
-                }
             );
         }
     }
-    let set = Arc::new(mixrank::session::load_dataset_for(first, None)?);
+    // Every session names the same set, but maybe at different places (made on different
+    // machines): the first place that loads serves them all.
+    let set = files
+        .iter()
+        .find_map(|(path, file)| mixrank::session::load_dataset_for(path, file, None).ok())
+        .map_or_else(
+            || {
+                mixrank::session::load_dataset_for(first_path, first, None)
+                    .map_err(|e| where_is_the_set(e, first_path, false, false))
+            },
+            Ok,
+        )?;
+    let set = Arc::new(set);
     let mut annotators = Vec::with_capacity(files.len());
     for (path, file) in &files {
         file.check_against(path, &set)?;

@@ -1,5 +1,5 @@
 //! Trajectory sets: the format, loading and validation, standardisation, and the generators
-//! (paper App. G; SPEC §5).
+//! (paper App. G).
 //!
 //! A set is loaded from one of:
 //! - a bundled name (`trajectories/<name>/manifest.json`, see docs/own-data.md for the format),
@@ -71,7 +71,7 @@ pub struct Dataset {
     pub instructions: Vec<Instruction>,
     /// How the set was generated (generator, seed, parameters), when known.
     pub generator: Option<Value>,
-    /// The motion file of a bundled set, when it has one.
+    /// The motion file of a set folder, when it has one.
     pub motion_path: Option<std::path::PathBuf>,
     /// Where the set was read from (for messages).
     pub source: std::path::PathBuf,
@@ -121,14 +121,6 @@ impl Dataset {
             Some(&i) if self.trajectories.get(i).is_some_and(|t| t.id == id) => Some(i),
             _ => self.trajectories.iter().position(|t| t.id == id),
         }
-    }
-
-    /// The raw feature rows.
-    pub fn raw_rows(&self) -> Vec<Vec<f64>> {
-        self.trajectories
-            .iter()
-            .map(|t| t.features.clone())
-            .collect()
     }
 
     /// The standardisation fitted to this set.

@@ -78,6 +78,23 @@ pub fn check_writable_file(path: &Path) -> Result<()> {
     if path.is_dir() {
         return Err(Error::data(path, "is a folder; give a file name to write"));
     }
+    // `.NAME.lock` beside NAME is the lock of an open session: a file written over it would
+    // let a second mixrank open that session while the first still writes it.
+    let locked = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .and_then(|n| n.strip_prefix('.')?.strip_suffix(".lock"))
+        .map(|session| path.with_file_name(session))
+        .filter(|session| session.is_file());
+    if let Some(session) = locked {
+        return Err(Error::data(
+            path,
+            format!(
+                "is the lock file of session {}; give another name to write",
+                session.display()
+            ),
+        ));
+    }
     probe_folder(folder_of(path)).map_err(|e| Error::io(path, "cannot write into its folder", e))
 }
 

@@ -1,4 +1,4 @@
-//! Annotation sessions (SPEC §6; paper Sec. 6 and App. I.2): the session file, its durable
+//! Annotation sessions (paper Sec. 6 and App. I.2): the session file, its durable
 //! writes, resuming, the user-study protocol, and the export of the learned model.
 //!
 //! A session is one JSON document rewritten atomically (temporary file, fsync, rename, fsync of

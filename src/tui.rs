@@ -1,4 +1,4 @@
-//! The annotation interface (SPEC §6): app state and actions, the keymap, one render file per
+//! The annotation interface (paper Sec. 6): app state and actions, the keymap, one render file per
 //! panel, and the event loop [`run`], which takes its terminal backend and its events from the
 //! caller so tests drive the real loop with a `TestBackend` and injected keys.
 //!

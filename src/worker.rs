@@ -1,9 +1,10 @@
-//! The background inference thread (SPEC §6): a latest-wins job in the manner of gitui's
+//! The background inference thread: a latest-wins job in the manner of gitui's
 //! `asyncjob`. A named std thread owns the [`SessionEngines`]; each request carries the full list of
 //! answers and a generation number, the thread keeps only the newest request, and every event it
 //! sends back carries the generation it was computed for, so the UI drops stale ones. A cancel
-//! flag and the newest generation are checked between the stages of a step, so quitting or a
-//! newer request stops work in progress after at most one stage (a few tens of milliseconds).
+//! flag and the newest generation are checked inside the sampler's and the annealing's loops
+//! (every sixteen steps) and between the stages of a step, so
+//! quitting or a newer request stops work in progress within a millisecond or so.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};

@@ -267,6 +267,49 @@ fn sessions_of_different_sets_are_refused_by_name() {
         .assert()
         .failure()
         .stderr(predicates::str::contains("began as one session"));
+    // ...and so is a copy resumed apart (restored from a backup, or one file given to two
+    // people): the same first answers, then others.
+    let mut fork = short.clone();
+    let last = fork["queries"].as_array().unwrap().len() - 1;
+    let ranking = fork["queries"][last]["ranking"].as_array_mut().unwrap();
+    ranking.reverse();
+    let forked = dir.path().join("forked.json");
+    std::fs::write(&forked, serde_json::to_vec(&fork).unwrap()).unwrap();
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&lunar[0])
+        .arg(&forked)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(format!(
+            "share their first {last} answers (then differ)"
+        )));
+    // A session made where its set is at another place: the set is found through the other
+    // sessions, whichever comes first; alone, the session and the way out are named.
+    let mut moved: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&lunar[1]).unwrap()).unwrap();
+    moved["dataset"]["source"] = serde_json::json!("/nowhere/lunar_lander");
+    let elsewhere = dir.path().join("elsewhere.json");
+    std::fs::write(&elsewhere, serde_json::to_vec(&moved).unwrap()).unwrap();
+    for pair in [[&elsewhere, &lunar[0]], [&lunar[0], &elsewhere]] {
+        mixrank()
+            .arg("fit")
+            .arg("--sessions")
+            .args(pair)
+            .assert()
+            .success();
+    }
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .arg(&elsewhere)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(
+            "elsewhere.json: cannot load its set",
+        ))
+        .stderr(predicates::str::contains("mixrank rebase --sessions"));
 }
 
 /// One annotator cannot fill two modes when each annotator has one: the empty mode is named

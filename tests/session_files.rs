@@ -327,8 +327,8 @@ fn auto_mode_settings_on_resume_are_named() {
 }
 
 /// Flags that a new session could not use are refused before the terminal is asked for: the
-/// stopping rule of a study or of random queries, a method beside --study, the settings of
-/// --modes auto without it.
+/// stopping rule of a study or of random queries, a method beside --study, a first query from
+/// the prior for random queries, the settings of --modes auto without it.
 #[test]
 fn flags_a_session_would_not_use_are_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -343,6 +343,10 @@ fn flags_a_session_would_not_use_are_refused() {
             "this session's queries are random",
         ),
         (&["--study", "--method", "volume"][..], "drop --method"),
+        (
+            &["--method", "random", "--first-query", "prior"][..],
+            "random queries are not chosen",
+        ),
         (
             &["--max-modes", "3"][..],
             "--max-modes is a setting of --modes auto",
@@ -412,6 +416,15 @@ fn a_session_is_locked_while_open() {
     // so the second lock may take a few tries.
     let lock_file = dir.path().join(".s.json.lock");
     assert!(lock_file.exists());
+    // Nothing is written over the lock of an open session.
+    mixrank()
+        .args(["export", "--session"])
+        .arg(store.path())
+        .arg("--out")
+        .arg(&lock_file)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("is the lock file of session"));
     drop(held);
     // A clean release leaves no lock file behind.
     assert!(!lock_file.exists());
@@ -509,6 +522,22 @@ fn export_writes_the_model() {
     );
     // Every query, the skipped one too.
     assert_eq!(v["queries"].as_array().map(Vec::len), Some(5));
+
+    // A session of no answer, or of skips only, has no learned model: refused, as `fit` does.
+    let mut empty = new_session(dir.path(), "empty.json", false, 4);
+    for skips in [0, 1] {
+        if skips > 0 {
+            skip(&mut empty);
+        }
+        mixrank()
+            .args(["export", "--session"])
+            .arg(empty.path())
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(
+                "empty.json: holds no ranking to learn from",
+            ));
+    }
 }
 
 #[test]
@@ -745,7 +774,23 @@ fn huge_finite_features_make_a_session_that_reads_back() {
         engine: EngineConfig::default(),
     };
     let path = dir.path().join("s.json");
-    let store = SessionStore::create(&path, &set, csv.to_str().unwrap(), config).unwrap();
+    let mut store = SessionStore::create(&path, &set, csv.to_str().unwrap(), config).unwrap();
+    // One answer, so that there is a model to export.
+    let ids: Vec<String> = (0..6).map(|i| format!("t{i}")).collect();
+    store
+        .record(QueryRecord {
+            index: 0,
+            role: mixrank::session::Role::Learn,
+            method: Method::InfoGain,
+            items: ids.clone(),
+            instruction: None,
+            information: None,
+            ranking: ids.iter().rev().cloned().collect(),
+            ties: Vec::new(),
+            seconds: 2.0,
+            timestamp: "2026-12-18T00:00:00+00:00".into(),
+        })
+        .unwrap();
     drop(store);
     let store = SessionStore::open(&path, &set).expect("resumes");
     let model = mixrank::session::export_json(&store, std::sync::Arc::new(set)).expect("exports");

@@ -253,6 +253,30 @@ fn the_implied_last_place_can_tie() {
     assert_eq!(app.status, None, "the tie's message goes with it");
 }
 
+/// A ranking whose one tier holds every trajectory says nothing: Enter does not submit it and
+/// says why; untying one place lets it go.
+#[test]
+fn a_ranking_that_ties_everything_is_not_submitted() {
+    let mut app = ready_app();
+    app.update(Action::Pick(0));
+    for p in [1, 2, 3, 4] {
+        app.update(Action::Tie);
+        app.update(Action::Pick(p));
+    }
+    assert!(app.complete());
+    app.update(Action::Tie);
+    assert_eq!(app.ties, [1, 2, 3, 4, 5]);
+    assert_eq!(app.update(Action::Confirm), Effect::None);
+    let status = app.status.clone().unwrap_or_default();
+    assert!(status.starts_with("every trajectory ties"), "{status}");
+    app.update(Action::Tie);
+    assert_eq!(app.ties, [1, 2, 3, 4]);
+    let Effect::Submit(s) = app.update(Action::Confirm) else {
+        panic!("a ranking with a last place apart submits");
+    };
+    assert_eq!(s.answer.ties, [1, 2, 3, 4]);
+}
+
 /// `annotate --stop-below`: a next query whose estimated information is below the threshold
 /// ends the session instead of being shown; above it, the query is shown as usual.
 #[test]

@@ -1,4 +1,4 @@
-//! `annotate`, `export` and `report`: the annotation session commands.
+//! `annotate`, `export`, `report` and `rebase`: the annotation session commands.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
@@ -28,21 +28,15 @@ use mixrank::worker::Worker;
 
 /// Opens (resumes or creates) the session the flags name, without touching the terminal.
 pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)> {
-    let method = args.method;
     refuse_method_with_study(args)?;
     if let Some(path) = args.session.as_ref().filter(|p| p.exists()) {
         let file = SessionStore::read(path)?;
         refuse_read_only(path)?;
-        check_flags(path, &file, args, method)?;
+        check_resume_flags(path, &file, args)?;
         check_stop_below(args, file.config.study, file.config.method)
             .with_context(|| format!("cannot resume {}", path.display()))?;
-        let set = load_dataset_for(&file, args.dataset.as_deref()).with_context(|| {
-            format!(
-                "cannot load the set of session {} (stored source `{}`; pass --dataset)",
-                path.display(),
-                file.dataset.source
-            )
-        })?;
+        let set = load_dataset_for(path, &file, args.dataset.as_deref())
+            .map_err(|e| super::where_is_the_set(e, path, args.dataset.is_some(), true))?;
         let store = SessionStore::open(path, &set)?;
         return Ok((store, Arc::new(set)));
     }
@@ -77,7 +71,7 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
             .map_or(0, |d| d.as_nanos() as u64)
     });
     let config = SessionConfig {
-        method: method.unwrap_or(Method::InfoGain),
+        method: args.method.unwrap_or(Method::InfoGain),
         study: args.study,
         seed,
         engine,
@@ -97,6 +91,12 @@ fn check_new_session_flags(args: &AnnotateArgs) -> Result<()> {
     refuse_method_with_study(args)?;
     if args.modes != Some(Modes::Auto) {
         args.auto.check_used(false).map_err(anyhow::Error::msg)?;
+    }
+    if args.method == Some(Method::Random)
+        && args.first_query == Some(mixrank::query::FirstQuery::Prior)
+    {
+        // Random queries are drawn, not chosen: the setting would be stored but never used.
+        bail!("--first-query prior: random queries are not chosen, so it changes nothing");
     }
     check_stop_below(args, args.study, args.method.unwrap_or(Method::InfoGain))
 }
@@ -133,15 +133,10 @@ fn check_stop_below(args: &AnnotateArgs, study: bool, method: Method) -> Result<
 }
 
 /// On resume the stored configuration wins; a flag that disagrees with it is an error.
-fn check_flags(
-    path: &Path,
-    file: &SessionFile,
-    args: &AnnotateArgs,
-    method: Option<Method>,
-) -> Result<()> {
+fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> Result<()> {
     let c = &file.config;
     let mut conflicts = Vec::new();
-    if let Some(m) = method.filter(|m| *m != c.method) {
+    if let Some(m) = args.method.filter(|m| *m != c.method) {
         conflicts.push(if c.study {
             // A study's learners follow its protocol: saying "uses ig" would misdescribe it.
             format!("--method {m} (a study session asks ig and random queries by its protocol)")
@@ -353,7 +348,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         let left = guard.leave();
         result.and(left)
     };
-    // Cancels work in progress and joins the thread (at most one stage).
+    // Cancels work in progress and joins the thread (the loops look at the flag often).
     worker.cancel();
     drop(worker);
     signal_handle.close();
@@ -418,7 +413,6 @@ fn require_terminal() -> Result<()> {
     Ok(())
 }
 
-/// Reads a session and the set it refers to, checked.
 /// A session file without write permission was made read-only on purpose (a finished
 /// session kept as it is): resuming would replace it with every new answer, so it is refused.
 fn refuse_read_only(path: &Path) -> Result<()> {
@@ -434,15 +428,11 @@ fn refuse_read_only(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Reads a session and the set it refers to, checked.
 fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
     let file = SessionStore::read(path)?;
-    let set = load_dataset_for(&file, None).with_context(|| {
-        format!(
-            "cannot load set `{}` of session {}",
-            file.dataset.source,
-            path.display()
-        )
-    })?;
+    let set = load_dataset_for(path, &file, None)
+        .map_err(|e| super::where_is_the_set(e, path, false, false))?;
     let store = SessionStore::open(path, &set)?;
     Ok((store, Arc::new(set)))
 }
@@ -524,7 +514,8 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
 pub fn rebase_command(args: crate::cli::RebaseArgs) -> Result<()> {
     for path in &args.sessions {
         let file = SessionStore::read(path)?;
-        let set = mixrank::session::load_dataset_for(&file, args.dataset.as_deref())?;
+        let set = load_dataset_for(path, &file, args.dataset.as_deref())
+            .map_err(|e| super::where_is_the_set(e, path, args.dataset.is_some(), true))?;
         // The set is found where --dataset says from now on.
         let source = match &args.dataset {
             Some(spec) => session::stored_source(spec),

@@ -380,14 +380,6 @@ impl FeatureSpec {
         }
         Ok(settled)
     }
-
-    /// The series a spec reads, so an importer can refuse NaN only where it matters.
-    pub fn sources(&self) -> Vec<&str> {
-        self.features
-            .iter()
-            .filter_map(|f| f.of.as_deref())
-            .collect()
-    }
 }
 
 /// What [`recompute`] made.

@@ -11,9 +11,6 @@
 //! inverse kinematics and interpolated, with no dynamics, and whether an object is dropped
 //! (the last feature, y_success) follows a documented rule ([`is_success`]) rather than physics.
 //!
-//! The 351 Fetch trajectories: 3 shelves × 3 speeds × 3 grasp points × 13 placements, each with
-//! the 13 features of App. G.2 and a scripted, kinematic motion of the arm and the banana.
-//!
 //! Motion of one trajectory: home → pre-grasp (12 cm short of the grasp point) → grasp (fingers
 //! close) → lift (20 cm up) → pre-place (20 cm in front of the placement) → place → release
 //! (fingers open, the banana drops onto the board) → back to pre-place → home. Each waypoint is

@@ -1,4 +1,4 @@
-//! Per-column z-scores over the whole set (SPEC §1). The statistics are kept, and stored in
+//! Per-column z-scores over the whole set. The statistics are kept, and stored in
 //! sessions, so a session always sees the same feature space.
 
 use serde::{Deserialize, Serialize};

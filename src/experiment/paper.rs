@@ -741,7 +741,7 @@ fn study_sessions_baseline(
             }
         }
         let file = SessionStore::read(path)?;
-        let set = load_dataset_for(&file, None)?;
+        let set = load_dataset_for(path, &file, None)?;
         file.check_against(path, &set)?;
         let features = Arc::new(set.features(&set.standardizer()));
         let answer = |q: &crate::session::QueryRecord| -> Result<Answer> {

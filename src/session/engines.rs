@@ -222,7 +222,8 @@ impl SessionEngines {
     }
 
     /// Chooses query number `answers().len()`, from `rng::derive(seed, index)` only. Returns
-    /// `None` when `cancelled` turns true between stages, or when a study is complete.
+    /// `None` when `cancelled` turns true (it is asked inside the sampler's and the annealing's
+    /// loops), or when a study is complete.
     pub fn step(
         &mut self,
         cancelled: Cancelled<'_>,

@@ -14,6 +14,18 @@ use crate::{rng, Error, Result};
 pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> Result<Value> {
     let file = store.file();
     let learner = SessionEngines::from_file(set.clone(), file)?;
+    // A model of no informative answer is the prior's: an arbitrary α split that would read as
+    // a result.
+    if !learner
+        .engines()
+        .any(|(_, _, e)| e.answers().iter().any(|a| a.factors() > 0))
+    {
+        return Err(Error::data(
+            store.path(),
+            "holds no ranking to learn from (no answer, or only skips and answers that tie \
+             every trajectory shown), so there is no learned model to export",
+        ));
+    }
     let names = &set.feature_names;
     let n = file.queries.len();
     let mut models = Vec::new();

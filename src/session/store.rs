@@ -63,8 +63,22 @@ pub enum Rebased {
     Unchanged,
 }
 
-/// The set a stored session refers to: `spec` when given, else the stored source.
-pub fn load_dataset_for(file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
+/// The set of the session stored at `path`: `spec` when given, else the stored source. An error
+/// names the session as well as the set.
+pub fn load_dataset_for(path: &Path, file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
+    load_set(file, spec).map_err(|e| {
+        let whence = match spec {
+            Some(spec) => format!("set `{spec}` given for it"),
+            None => format!(
+                "its set `{}` (where the session says it is)",
+                file.dataset.source
+            ),
+        };
+        Error::data(path, format!("cannot load {whence}: {e}"))
+    })
+}
+
+fn load_set(file: &SessionFile, spec: Option<&str>) -> Result<Dataset> {
     match spec {
         Some(spec) => dataset::load(spec),
         // A bare stored name is a bundled set (others are stored as absolute paths), never a

@@ -48,7 +48,8 @@ pub struct Submission {
     pub index: usize,
     /// What the query was for.
     pub role: Role,
-    /// The items and the full ranking, as item indices.
+    /// The items and the ranking as item indices: full, top-k (the first places), or empty
+    /// for a skip.
     pub answer: Answer,
     /// Seconds from showing the query to submitting.
     pub seconds: f64,

@@ -22,6 +22,10 @@ const QUIT_PROMPT: &str = "quit? ";
 /// The start of the question `x` asks when picks would be lost.
 const SKIP_PROMPT: &str = "skip? ";
 /// A pick while no query is on screen; gone once the next one shows.
+/// Why a ranking that ties every trajectory shown is not submitted.
+const ALL_TIED: &str =
+    "every trajectory ties, which says nothing about which is better: u takes a tie back, x \
+     skips the query";
 const NO_QUERY_YET: &str = "no query on screen yet: the next one is being computed";
 
 /// What the header shows about the session.
@@ -699,6 +703,11 @@ impl App {
             ranking: self.picks.iter().map(|&p| items[p]).collect(),
             ties: self.ties.clone(),
         };
+        if !answer.ranking.is_empty() && answer.factors() == 0 {
+            // One tier of every trajectory shown says nothing about which is better.
+            self.status = Some(ALL_TIED.into());
+            return Effect::None;
+        }
         Effect::Submit(Submission {
             index: q.step.index,
             role: q.step.role,

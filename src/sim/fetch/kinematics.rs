@@ -14,8 +14,6 @@
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Name of the prismatic torso joint ([`ArmConfig::torso`]).
-pub const TORSO_JOINT_NAME: &str = "torso_lift";
 /// Names of the seven arm joints, in the order of [`ArmConfig::joints`].
 pub const JOINT_NAMES: [&str; 7] = [
     "shoulder_pan",
@@ -26,8 +24,6 @@ pub const JOINT_NAMES: [&str; 7] = [
     "wrist_flex",
     "wrist_roll",
 ];
-/// Name of the gripper joint ([`ArmConfig::gripper`]: opening of each finger).
-pub const GRIPPER_JOINT_NAME: &str = "gripper";
 
 /// Where the torso lift joint sits on the base (at zero extension), metres.
 pub const TORSO_OFFSET: [f64; 3] = [-0.087, 0.0, 0.377];
