@@ -380,60 +380,56 @@ fn merge_command(args: MergeArgs) -> Result<()> {
             args.out.display()
         );
     }
-    // Every experiment is merged into a staging folder beside OUT first, so a part missing
-    // from any of them leaves OUT untouched (not half merged, nor created empty).
+    // Every experiment is merged into a copy of OUT made beside it (hard links of what OUT
+    // already holds), which then replaces OUT: a part missing from any of them, a full disk
+    // or a kill leaves OUT as it was, never half merged (nor created empty).
     check_writable_folder(folder_of(&args.out))?;
-    let staging = folder_of(&args.out).join(format!(
-        ".{}.merging-{}",
-        args.out
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out".into()),
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&staging);
-    let staged = (|| -> Result<Vec<(String, mixrank::experiment::paper::Written)>> {
-        let mut staged = Vec::new();
+    let mut staged: Vec<(String, mixrank::experiment::paper::Written)> = Vec::new();
+    let mut staging_root = std::path::PathBuf::new();
+    let mut merging = String::new();
+    let merge_into = |root: &std::path::Path| -> mixrank::Result<()> {
+        staging_root = root.to_path_buf();
         for name in &names {
+            merging.clone_from(name);
             let out = if names.len() == 1 {
-                staging.clone()
+                root.to_path_buf()
             } else {
-                staging.join(name)
+                root.join(name)
             };
-            check_writable_folder(&out)?;
+            mixrank::fsutil::check_writable_folder(&out)?;
             let parts: Vec<_> = experiments
                 .iter()
                 .filter(|(_, p)| &p.experiment == name)
                 .cloned()
                 .collect();
-            let written = paper::Experiment::merge(parts, &out)
-                .with_context(|| format!("experiment {name}: nothing was written"))?;
+            let written = paper::Experiment::merge(parts, &out)?;
             staged.push((name.clone(), written));
         }
-        Ok(staged)
-    })();
-    let staged = match staged {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&staging);
-            return Err(e);
-        }
+        Ok(())
     };
+    let merged = if args.out.is_dir() {
+        mixrank::fsutil::update_folder(&args.out, merge_into)
+    } else {
+        mixrank::fsutil::replace_folder(&args.out, merge_into)
+    };
+    merged.with_context(|| {
+        format!(
+            "experiment {merging}: nothing was written ({} is as it was)",
+            args.out.display()
+        )
+    })?;
     for (name, written) in staged {
-        let mut files = Vec::new();
-        for file in &written.files {
-            let relative = file.strip_prefix(&staging).unwrap_or(file);
-            let target = args.out.join(relative);
-            check_writable_folder(folder_of(&target))?;
-            std::fs::rename(file, &target).with_context(|| {
-                format!("cannot move {} to {}", file.display(), target.display())
-            })?;
-            files.push(target.display().to_string());
-        }
+        let files: Vec<String> = written
+            .files
+            .iter()
+            .map(|file| {
+                let relative = file.strip_prefix(&staging_root).unwrap_or(file);
+                args.out.join(relative).display().to_string()
+            })
+            .collect();
         out!("{}", written.summary);
         eprintln!("{name}: merged; wrote {}", files.join(", "));
     }
-    let _ = std::fs::remove_dir_all(&staging);
     Ok(())
 }
 
@@ -864,9 +860,27 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             );
             continue;
         }
-        let written = with_threads(args.sweep.threads, || {
-            experiment.run(&options, &|n| bar.inc(n))
+        // The experiment writes into a copy of its folder made beside it, which then replaces
+        // the folder: a kill or a full disk midway leaves the results of the run before.
+        let mut written = None;
+        let mut staging_root = std::path::PathBuf::new();
+        let run_into = |copy: &std::path::Path| -> mixrank::Result<()> {
+            staging_root = copy.to_path_buf();
+            let options = ExperimentOptions {
+                out: copy.to_path_buf(),
+                ..options.clone()
+            };
+            written = Some(experiment.run(&options, &|n| bar.inc(n))?);
+            Ok(())
+        };
+        with_threads(args.sweep.threads, || {
+            if options.out.is_dir() {
+                mixrank::fsutil::update_folder(&options.out, run_into)
+            } else {
+                mixrank::fsutil::replace_folder(&options.out, run_into)
+            }
         })??;
+        let written = written.context("the experiment wrote nothing")?;
         bar.finish_and_clear();
         out!("{}", written.summary);
         eprintln!(
@@ -876,7 +890,10 @@ fn experiment_command(args: ExperimentArgs) -> Result<()> {
             written
                 .files
                 .iter()
-                .map(|p| p.display().to_string())
+                .map(|p| {
+                    let relative = p.strip_prefix(&staging_root).unwrap_or(p);
+                    options.out.join(relative).display().to_string()
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -1321,21 +1338,29 @@ fn features_command(mut args: FeaturesArgs) -> Result<()> {
             // beside the set, which may refuse) before anything of the set is replaced.
             let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
             let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
-            let settled = if same {
-                None
-            } else {
-                Some(spec.settle_into(spec_dir, &args.dataset)?)
-            };
-            dataset::bundle::write_table(&args.dataset, table, &recomputed.notes)?;
+            // Table, manifest, spec and CSV change together: a kill or a full disk midway
+            // leaves the set as it was, never a table that its manifest does not describe.
+            mixrank::fsutil::update_folder(&args.dataset, |copy| {
+                let settled = if same {
+                    None
+                } else {
+                    Some(spec.settle_into(spec_dir, copy)?)
+                };
+                dataset::bundle::write_table(copy, table, &recomputed.notes)?;
+                if let Some(settled) = settled {
+                    write_atomic(
+                        &copy.join(dataset::feature_spec::SPEC_FILE),
+                        settled.to_toml()?.as_bytes(),
+                    )?;
+                }
+                Ok(())
+            })?;
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \
                      are refused with it until moved onto the new features: `mixrank rebase \
                      --sessions FILE...`"
                 );
-            }
-            if let Some(settled) = settled {
-                write_atomic(&own, settled.to_toml()?.as_bytes())?;
             }
             eprintln!(
                 "updated {} ({} trajectories, {} from {})",

@@ -11,7 +11,22 @@ use crate::{Error, Result};
 /// an fsync of the folder so the rename itself is durable. The temporary name is unique to this
 /// process and call, so concurrent writers of one file (two threads, or TUI and CLI) never share
 /// a half-written temporary.
+///
+/// A symbolic link is written through (the file it names is replaced, the link stays a link),
+/// and what is not a regular file (`/dev/null`, `/dev/stdout`, a named pipe) is written into
+/// directly: renaming over it would replace the device or the pipe with a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let target = through_links(path);
+    let path = target.as_path();
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() && !meta.is_dir() {
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(|e| Error::io(path, "cannot write", e));
+        }
+    }
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let dir = folder_of(path);
@@ -40,13 +55,48 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// The start of the names of [`write_atomic`]'s temporary files for `path`: `.NAME.tmp-`.
+/// The file a symbolic link at `path` names, followed through every link (its folder resolved
+/// when the file itself does not exist yet); `path` itself when it is no link.
+pub(crate) fn through_links(path: &Path) -> PathBuf {
+    // What is not a regular file is opened where it is: the kernel follows links such as
+    // `/dev/stdout` to a pipe, which name no path.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return path.to_path_buf();
+    }
+    let mut path = path.to_path_buf();
+    // A loop of links ends after as many steps as the kernel allows (40).
+    for _ in 0..40 {
+        let Ok(next) = std::fs::read_link(&path) else {
+            break;
+        };
+        path = match path.parent() {
+            Some(dir) if next.is_relative() => dir.join(next),
+            _ => next,
+        };
+    }
+    path
+}
+
+/// The start of the names of [`write_atomic`]'s temporary files for `path`: `.NAME.tmp-`. A
+/// name too long to take the suffix (file names end at 255 bytes) is cut, with a hash of the
+/// whole name so that two long names keep apart.
 fn temporary_prefix(path: &Path) -> String {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    format!(".{name}.tmp-")
+    const KEEP: usize = 160;
+    if name.len() <= KEEP {
+        return format!(".{name}.tmp-");
+    }
+    let mut cut = KEEP;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!(".{}~{hash:016x}.tmp-", &name[..cut])
 }
 
 /// Removes the temporary files of [`write_atomic`] for `path` that a process killed mid-write
@@ -95,7 +145,13 @@ pub fn check_writable_file(path: &Path) -> Result<()> {
             ),
         ));
     }
-    probe_folder(folder_of(path)).map_err(|e| Error::io(path, "cannot write into its folder", e))
+    let target = through_links(path);
+    if std::fs::metadata(&target).is_ok_and(|m| !m.is_file()) {
+        // A device or a pipe is written into, not replaced, so its folder need not take
+        // files (opening a pipe here would wait for its reader).
+        return Ok(());
+    }
+    probe_folder(folder_of(&target)).map_err(|e| Error::io(path, "cannot write into its folder", e))
 }
 
 /// Checks, before any work, that files can be written into the folder `dir`, creating it (and
@@ -184,7 +240,8 @@ pub fn check_replaceable_set(out: &Path, force: bool) -> Result<()> {
 
 /// Writes the folder `out` whole: `write` fills a new folder beside it, which then replaces
 /// `out` (moved aside, then removed), so `out` never mixes old and new files and a failed
-/// `write` leaves it as it was.
+/// `write` leaves it as it was. What a killed earlier run left beside `out` is tidied first
+/// ([`tidy_after_killed_runs`]).
 pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     check_names_a_folder(out)?;
     let parent = folder_of(out);
@@ -193,6 +250,7 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| Error::data(out, "must name a folder"))?;
     std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "cannot create", e))?;
+    tidy_after_killed_runs(out);
     let tmp = parent.join(format!(".{name}.new-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let result = (|| {
@@ -219,6 +277,117 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
         let _ = std::fs::remove_dir_all(&tmp);
     }
     result
+}
+
+/// Changes some files of the existing folder `dir` all at once: `update` gets a copy of it
+/// (hard links, so no file is copied, and [`write_atomic`] replaces a link without touching
+/// the file it shares), which then replaces `dir` as [`replace_folder`] does. A reader of `dir`
+/// sees the old files or the new ones, never a mix, whatever happens in between.
+pub fn update_folder(dir: &Path, update: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    // Resolved, so that `.` or a link names the folder itself.
+    let dir = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, "cannot read", e))?;
+    if !dir.is_dir() {
+        return Err(Error::data(&dir, "is not a folder"));
+    }
+    replace_folder(&dir, |copy| {
+        link_tree(&dir, copy)?;
+        update(copy)
+    })
+}
+
+/// Fills the empty folder `to` with hard links to every file below `from` (a copy where a link
+/// cannot be made, as across file systems), its folders made anew and its symbolic links copied.
+fn link_tree(from: &Path, to: &Path) -> Result<()> {
+    let entries = std::fs::read_dir(from).map_err(|e| Error::io(from, "cannot read", e))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::io(from, "cannot read", e))?;
+        let (source, target) = (entry.path(), to.join(entry.file_name()));
+        let kind = entry
+            .file_type()
+            .map_err(|e| Error::io(&source, "cannot read", e))?;
+        let made = if kind.is_dir() {
+            std::fs::create_dir(&target).and_then(|()| {
+                link_tree(&source, &target).map_err(|e| std::io::Error::other(e.to_string()))
+            })
+        } else if kind.is_symlink() {
+            std::fs::read_link(&source).and_then(|link| symlink(&link, &target))
+        } else {
+            std::fs::hard_link(&source, &target)
+                .or_else(|_| std::fs::copy(&source, &target).map(drop))
+        };
+        made.map_err(|e| Error::io(&source, "cannot stage a copy", e))?;
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn symlink(link: &Path, at: &Path) -> std::io::Result<()> {
+    std::os::unix::fs::symlink(link, at)
+}
+
+#[cfg(not(unix))]
+fn symlink(_link: &Path, _at: &Path) -> std::io::Result<()> {
+    Err(std::io::Error::other("symbolic links are not copied here"))
+}
+
+/// The folders that a run of [`replace_folder`] (or `merge`'s staging) killed mid-way left
+/// beside `out`, named `.NAME.new-PID`, `.NAME.replaced-PID` and `.NAME.merging-PID`: removed
+/// once their process is gone, except a `.replaced` one while `out` itself is missing (killed
+/// between its two renames), which is moved back to `out`, since it holds the old contents.
+/// Returns what was removed or restored.
+pub fn tidy_after_killed_runs(out: &Path) -> Vec<PathBuf> {
+    let (Some(name), parent) = (out.file_name(), folder_of(out)) else {
+        return Vec::new();
+    };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return Vec::new();
+    };
+    let mut tidied = Vec::new();
+    for entry in entries.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file_name.strip_prefix(&prefix) else {
+            continue;
+        };
+        let Some((kind, pid)) = rest.split_once('-') else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        if !["new", "replaced", "merging"].contains(&kind) || process_lives(pid) {
+            continue;
+        }
+        let path = entry.path();
+        let restored = kind == "replaced" && !out.exists() && std::fs::rename(&path, out).is_ok();
+        if restored || std::fs::remove_dir_all(&path).is_ok() {
+            tidied.push(path);
+        }
+    }
+    tidied
+}
+
+/// Whether `a` and `b` are one file: the same device and inode (so hard links count), or on
+/// other systems the same resolved path.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(a), Ok(b)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return (a.dev(), a.ino()) == (b.dev(), b.ino());
+        }
+    }
+    matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(a), Ok(b)) if a == b)
+}
+
+/// Whether process `pid` still runs (and so may still be writing its staging folder); `true`
+/// where that cannot be told.
+fn process_lives(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    let proc = Path::new("/proc");
+    !proc.is_dir() || proc.join(pid.to_string()).exists()
 }
 
 /// Refuses a folder path that ends in `.` or `..`: it names a folder only by where it is
@@ -264,6 +433,113 @@ fn probe_folder(dir: &Path) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An update of a folder's files happens whole or not at all, and shares the files it does
+    /// not change; what a killed run left beside the folder is tidied, a moved-aside old
+    /// folder put back when the folder itself is missing.
+    #[cfg(unix)]
+    #[test]
+    fn a_folder_is_updated_whole_and_killed_runs_are_tidied() {
+        use std::os::unix::fs::MetadataExt;
+        let root = std::env::temp_dir().join(format!("mixrank-fsutil-u-{}", std::process::id()));
+        let set = root.join("set");
+        std::fs::create_dir_all(set.join("videos")).unwrap();
+        for (name, text) in [
+            ("table.json", "old"),
+            ("manifest.json", "old"),
+            ("videos/a", "v"),
+        ] {
+            std::fs::write(set.join(name), text).unwrap();
+        }
+        let listing = || {
+            let mut names: Vec<_> = std::fs::read_dir(&root)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            names
+        };
+        let failed = update_folder(&set, |copy| {
+            write_atomic(&copy.join("table.json"), b"new")?;
+            Err(Error::invariant("the manifest could not be written"))
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read(set.join("table.json")).unwrap(), b"old");
+        assert_eq!(listing(), ["set"]);
+
+        let video = std::fs::metadata(set.join("videos/a")).unwrap().ino();
+        update_folder(&set, |copy| {
+            write_atomic(&copy.join("table.json"), b"new")?;
+            write_atomic(&copy.join("manifest.json"), b"new")
+        })
+        .unwrap();
+        assert_eq!(std::fs::read(set.join("table.json")).unwrap(), b"new");
+        assert_eq!(std::fs::read(set.join("manifest.json")).unwrap(), b"new");
+        assert_eq!(
+            std::fs::metadata(set.join("videos/a")).unwrap().ino(),
+            video
+        );
+        assert_eq!(listing(), ["set"]);
+
+        // A process gone: its staging folder is removed, and its moved-aside old folder put
+        // back where the folder is missing (killed between the two renames).
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        std::fs::create_dir(root.join(format!(".set.new-{dead}"))).unwrap();
+        std::fs::rename(&set, root.join(format!(".set.replaced-{dead}"))).unwrap();
+        std::fs::create_dir(root.join(format!(".other.new-{dead}"))).unwrap();
+        assert_eq!(tidy_after_killed_runs(&set).len(), 2);
+        assert_eq!(std::fs::read(set.join("table.json")).unwrap(), b"new");
+        assert_eq!(listing(), [format!(".other.new-{dead}"), "set".to_string()]);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// A link is written through and stays a link; a named pipe is written into and stays a
+    /// pipe (as `/dev/null` stays a device); a name near the 255-byte limit still gets its
+    /// temporary.
+    #[cfg(unix)]
+    #[test]
+    fn links_pipes_and_long_names_are_written_where_they_point() {
+        let dir = std::env::temp_dir().join(format!("mixrank-fsutil-w-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let real = dir.join("real.json");
+        std::fs::write(&real, b"old").unwrap();
+        let link = dir.join("link.json");
+        let chained = dir.join("chained.json");
+        std::os::unix::fs::symlink("real.json", &link).unwrap();
+        std::os::unix::fs::symlink(&link, &chained).unwrap();
+        write_atomic(&chained, b"new").unwrap();
+        assert!(link.is_symlink() && chained.is_symlink());
+        assert_eq!(std::fs::read(&real).unwrap(), b"new");
+
+        let pipe = dir.join("pipe.json");
+        let made = std::process::Command::new("mkfifo").arg(&pipe).status();
+        if made.is_ok_and(|s| s.success()) {
+            let reader = {
+                let pipe = pipe.clone();
+                std::thread::spawn(move || std::fs::read(pipe).unwrap())
+            };
+            write_atomic(&pipe, b"through the pipe").unwrap();
+            assert_eq!(reader.join().unwrap(), b"through the pipe");
+            use std::os::unix::fs::FileTypeExt;
+            assert!(std::fs::symlink_metadata(&pipe)
+                .unwrap()
+                .file_type()
+                .is_fifo());
+        }
+
+        let long = dir.join(format!("{}.json", "n".repeat(245)));
+        write_atomic(&long, b"long").unwrap();
+        assert_eq!(std::fs::read(&long).unwrap(), b"long");
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn an_output_that_is_an_input_is_refused_by_any_name() {

@@ -349,7 +349,7 @@ impl FeatureSpec {
                 .map(|n| n.to_string_lossy().into_owned())
                 .ok_or_else(|| Error::data(&from, "extra_columns must name a file"))?;
             let to = set_dir.join(&name);
-            let same = std::fs::canonicalize(&from).ok() == std::fs::canonicalize(&to).ok();
+            let same = crate::fsutil::same_file(&from, &to);
             // The copy may replace only the CSV the set's own spec already names, never a
             // file the set is made of.
             let kept = FeatureSpec::read(&set_dir.join(SPEC_FILE))

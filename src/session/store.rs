@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::dataset::{self, Dataset};
-use crate::fsutil::write_atomic;
+use crate::fsutil::{through_links, write_atomic};
 use crate::{Error, Result};
 
 use super::format::{DatasetRef, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION};
@@ -38,17 +38,6 @@ pub fn stored_source(spec: &str) -> String {
         std::fs::canonicalize(spec)
             .map(|p| p.to_string_lossy().into_owned())
             .unwrap_or_else(|_| spec.to_string())
-    }
-}
-
-/// The file a symbolic link names, so that a session opened through a link is locked and
-/// written where it lives (a save would otherwise replace the link by a copy, and a second
-/// mixrank on the real name would not see the first one's lock).
-fn through_links(path: &Path) -> PathBuf {
-    if path.is_symlink() {
-        std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
-    } else {
-        path.to_path_buf()
     }
 }
 
