@@ -1498,14 +1498,15 @@ pub fn describe(set: &Dataset) -> String {
         }
     }
     // The name column fits the longest name (imported names such as
-    // `observation.state.shoulder.final` run long), so the numbers stay in line.
+    // `observation.state.shoulder.final` run long), so the numbers stay in line; a name longer
+    // than any screen is printed whole and pushes its own line's numbers along.
     let width = set
         .feature_names
         .iter()
         .map(|n| mixrank::text::escape_control(n).chars().count())
         .max()
         .unwrap_or(0)
-        .max(26);
+        .clamp(26, 96);
     let _ = writeln!(
         s,
         "\n{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",

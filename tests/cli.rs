@@ -259,6 +259,29 @@ fn huge_features_are_described_in_scientific_notation() {
     let b = shown.lines().find(|l| l.starts_with("b ")).expect("row b");
     assert!(b.contains("1.0000e308") && b.contains("-1.0000e308"), "{b}");
     assert!(!b.contains("inf") && b.len() < 100, "{b}");
+
+    // A name longer than a format width may be (65 535) is shown whole, not a panic.
+    let long = "n".repeat(70_000);
+    let p = write(
+        dir.path(),
+        "long.csv",
+        &format!("id,{long},b\nx,1,2\ny,3,4\n"),
+    );
+    let shown = mixrank()
+        .args(["datasets", "show"])
+        .arg(&p)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let shown = String::from_utf8(shown).unwrap();
+    assert!(
+        shown.lines().any(|l| l.starts_with(&long)),
+        "the long name's row"
+    );
+    let b = shown.lines().find(|l| l.starts_with("b ")).expect("row b");
+    assert!(b.len() < 170, "{b}");
 }
 
 #[test]

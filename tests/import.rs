@@ -764,10 +764,18 @@ fn h5py_bool() -> hdf5_pure::Datatype {
 /// A Minari dataset of 12 episodes; `ragged`: episode 3 has an action short; `empty`: episode 1
 /// has no steps.
 fn minari(dir: &Path, dict_obs: bool, ragged: bool) -> PathBuf {
-    minari_with(dir, dict_obs, ragged, false)
+    minari_with(dir, dict_obs, ragged, false, None)
 }
 
-fn minari_with(dir: &Path, dict_obs: bool, ragged: bool, empty: bool) -> PathBuf {
+/// [`minari`], with episode 1 empty when `empty`, and its total_steps attribute `claimed` in
+/// place of the true count when given.
+fn minari_with(
+    dir: &Path,
+    dict_obs: bool,
+    ragged: bool,
+    empty: bool,
+    claimed: Option<i64>,
+) -> PathBuf {
     let data = dir.join("data");
     std::fs::create_dir_all(&data).unwrap();
     let mut b = FileBuilder::new();
@@ -775,7 +783,8 @@ fn minari_with(dir: &Path, dict_obs: bool, ragged: bool, empty: bool) -> PathBuf
         let n = if empty && e == 1 { 0 } else { 4 + e as usize }; // steps
         let mut g = b.create_group(&format!("episode_{e}"));
         g.set_attr("id", AttrValue::I64(e as i64));
-        g.set_attr("total_steps", AttrValue::I64(n as i64));
+        let total = claimed.filter(|_| e == 1).unwrap_or(n as i64);
+        g.set_attr("total_steps", AttrValue::I64(total));
         g.set_attr("seed", AttrValue::I64(100 + e as i64));
         let obs: Vec<f64> = (0..=n)
             .flat_map(|k| [k as f64, e as f64, (k * k) as f64, 1.0])
@@ -922,12 +931,26 @@ fn bad_minari_datasets_are_named() {
     );
 
     let empty = d.join("empty_episode");
-    minari_with(&empty, false, false, true);
+    minari_with(&empty, false, false, true, None);
     let e = import_fails("minari", &empty, d, &[]);
     assert!(
         e.contains("main_data.hdf5") && e.contains("episode_1: has no steps"),
         "{e}"
     );
+
+    // A total_steps that the data do not have is named, not allocated (10^12 steps aborted
+    // the process) nor taken (a negative one was).
+    for claimed in [1_000_000_000_000, -3] {
+        let wrong = d.join(format!("claims_{claimed}"));
+        minari_with(&wrong, false, false, false, Some(claimed));
+        let e = import_fails("minari", &wrong, d, &[]);
+        assert!(
+            e.contains(&format!(
+                "episode_1: total_steps is {claimed}, but actions has 5 rows"
+            )),
+            "{e}"
+        );
+    }
 
     let broken = d.join("broken").join("data");
     std::fs::create_dir_all(&broken).unwrap();

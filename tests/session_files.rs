@@ -390,6 +390,41 @@ fn annotate_without_a_terminal_fails_cleanly() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
+/// A lock file removed by hand while its session is open: a second mixrank can then open the
+/// session, but the first one's next save is refused (its answer is not written over the
+/// second one's), and with no second one the first takes its lock anew and saves.
+#[test]
+fn a_removed_lock_file_never_lets_two_writers_overwrite_each_other() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut first = new_session(dir.path(), "s.json", false, 1);
+    let lock = first.lock().expect("lock");
+    first.keep_lock(lock);
+    let lock_file = dir.path().join(".s.json.lock");
+    std::fs::remove_file(&lock_file).unwrap();
+    answer(&mut first, 1);
+    assert!(lock_file.exists(), "taken anew on the save");
+    assert_eq!(SessionStore::read(first.path()).unwrap().queries.len(), 1);
+
+    std::fs::remove_file(&lock_file).unwrap();
+    let mut second = SessionStore::open(first.path(), &lunar()).expect("open");
+    let lock = second
+        .lock()
+        .expect("the lock file is gone, so the second opener locks");
+    second.keep_lock(lock);
+    answer(&mut second, 1);
+    let record = first.file().queries[0].clone();
+    let err = first.record(record).expect_err("the first may not save");
+    let err = err.to_string();
+    assert!(
+        err.contains("not saved") && err.contains("another mixrank"),
+        "{err}"
+    );
+    assert_eq!(SessionStore::read(first.path()).unwrap().queries.len(), 2);
+    // The first letting go leaves the second's lock file in place.
+    drop(first);
+    assert!(lock_file.exists());
+}
+
 #[test]
 fn a_session_is_locked_while_open() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -248,6 +248,7 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     }
     let (mut store, set) = open_session(&args)?;
     let lock = store.lock()?;
+    store.keep_lock(lock);
     require_terminal()?;
     for stray in store.remove_stray_temporaries() {
         eprintln!(
@@ -395,7 +396,8 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         ),
         0 => Ok(()),
         signal => {
-            drop(lock);
+            // The exit runs no destructors: the lock file goes now.
+            store.release_lock();
             std::process::exit(128 + signal)
         }
     }

@@ -117,16 +117,23 @@ pub fn read(path: &Path, range: Option<&EpisodeRange>, fps: Option<f64>) -> Resu
             .map_err(h5(format!("cannot open group {name}")))?;
         let at = |m: String| Error::data(&hdf5, format!("{name}: {m}"));
         let attrs = group.attrs().map_err(h5(format!("{name}: attributes")))?;
-        let steps = match attrs.get("total_steps").and_then(AttrValue::as_i64) {
-            Some(s) if s >= 0 => s as usize,
-            _ => {
-                let actions = group.dataset("actions").ok().and_then(|d| d.shape().ok());
-                actions
-                    .and_then(|s| s.first().copied())
-                    .map(|s| s as usize)
-                    .ok_or_else(|| at("no total_steps attribute and no actions".into()))?
+        // The steps are the actions' rows; total_steps, when there, must agree (it sizes
+        // nothing, so a wrong one cannot ask for a terabyte).
+        let steps = group
+            .dataset("actions")
+            .ok()
+            .and_then(|d| d.shape().ok())
+            .and_then(|s| s.first().copied())
+            .map(|s| s as usize)
+            .ok_or_else(|| at("no actions dataset".into()))?;
+        if let Some(total) = attrs.get("total_steps").and_then(AttrValue::as_i64) {
+            if usize::try_from(total).ok() != Some(steps) {
+                return Err(at(format!(
+                    "total_steps is {total}, but actions has {steps} rows: both count the \
+                     episode's steps"
+                )));
             }
-        };
+        }
         if steps == 0 {
             return Err(at(
                 "has no steps (total_steps is 0): an episode needs at least one".into(),

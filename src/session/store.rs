@@ -15,6 +15,9 @@ use super::protocol::StudyResult;
 pub struct SessionStore {
     path: PathBuf,
     file: SessionFile,
+    /// The session's lock, when the store keeps it ([`SessionStore::keep_lock`]); shared by
+    /// clones.
+    lock: Option<std::sync::Arc<std::sync::Mutex<SessionLock>>>,
 }
 
 /// `dir/<date>_<time>.json`, with a counter appended if that name is taken.
@@ -122,6 +125,7 @@ impl SessionStore {
         let store = SessionStore {
             path: path.to_path_buf(),
             file,
+            lock: None,
         };
         store.write()?;
         Ok(store)
@@ -142,6 +146,7 @@ impl SessionStore {
         Ok(SessionStore {
             path: path.to_path_buf(),
             file,
+            lock: None,
         })
     }
 
@@ -203,7 +208,11 @@ impl SessionStore {
 
     /// Wraps an already checked file (for tests and tools).
     pub fn from_parts(path: PathBuf, file: SessionFile) -> SessionStore {
-        SessionStore { path, file }
+        SessionStore {
+            path,
+            file,
+            lock: None,
+        }
     }
 
     /// Takes the exclusive lock of this session (an advisory lock on `.NAME.lock` beside it,
@@ -212,65 +221,30 @@ impl SessionStore {
     /// process never leaves a stale lock; a clean release also removes the file. Held until the
     /// returned value is dropped.
     pub fn lock(&self) -> Result<SessionLock> {
-        use std::io::{Read, Seek, Write};
         let name = self
             .path
             .file_name()
             .map_or_else(|| "session".into(), |n| n.to_string_lossy().into_owned());
         let lock_path = self.path.with_file_name(format!(".{name}.lock"));
-        // A holder removes the file as it lets go, so the file locked here may have been
-        // removed between opening and locking it: then it locks nothing, and we open anew.
-        let mut tries = 0;
-        let mut file = loop {
-            let mut file = std::fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(&lock_path)
-                .map_err(|e| Error::io(&lock_path, "cannot open the session's lock file", e))?;
-            match file.try_lock() {
-                Ok(()) => {}
-                Err(std::fs::TryLockError::WouldBlock) => {
-                    let mut holder = String::new();
-                    let _ = file.read_to_string(&mut holder);
-                    let holder = holder.trim();
-                    let who = if holder.is_empty() {
-                        "another process".to_string()
-                    } else {
-                        format!("process {holder}")
-                    };
-                    return Err(Error::data(
-                        &self.path,
-                        format!(
-                            "this session is open in another mixrank ({who}); close that one \
-                             first (two writers would overwrite each other's answers)"
-                        ),
-                    ));
-                }
-                Err(std::fs::TryLockError::Error(e)) => {
-                    return Err(Error::io(&lock_path, "cannot lock", e))
-                }
-            }
-            if still_at(&file, &lock_path) {
-                break file;
-            }
-            tries += 1;
-            if tries == LOCK_TRIES {
-                return Err(Error::data(
-                    &lock_path,
-                    "cannot lock: the lock file was removed each time it was locked",
-                ));
-            }
-        };
-        let _ = file.set_len(0);
-        let _ = file.rewind();
-        let _ = write!(file, "{}", std::process::id());
-        let _ = file.sync_all();
         Ok(SessionLock {
-            _file: file,
+            file: acquire(&lock_path, &self.path)?,
             path: lock_path,
+            session: self.path.clone(),
         })
+    }
+
+    /// Keeps `lock` (this session's, from [`Self::lock`]) with the store, so that every save
+    /// first checks that it still holds: if the lock file was removed or replaced meanwhile,
+    /// the lock is taken anew, and if another mixrank took it first, the save is refused
+    /// rather than overwriting that one's answers.
+    pub fn keep_lock(&mut self, lock: SessionLock) {
+        self.lock = Some(std::sync::Arc::new(std::sync::Mutex::new(lock)));
+    }
+
+    /// Lets go of a lock kept by [`Self::keep_lock`] now (its file removed), as before an exit
+    /// that runs no destructors.
+    pub fn release_lock(&mut self) {
+        self.lock = None;
     }
 
     /// Removes the temporary files that a save killed mid-way left beside the session (see
@@ -310,6 +284,11 @@ impl SessionStore {
     }
 
     fn write(&self) -> Result<()> {
+        if let Some(lock) = &self.lock {
+            lock.lock()
+                .map_err(|_| Error::invariant("a save panicked while checking the lock"))?
+                .still_held()?;
+        }
         let json = serde_json::to_vec_pretty(&self.file)
             .map_err(|e| Error::data(&self.path, format!("cannot encode session: {e}")))?;
         write_atomic(&self.path, &json)
@@ -337,17 +316,96 @@ fn still_at(file: &std::fs::File, path: &Path) -> bool {
     }
 }
 
+/// Opens and locks `lock_path`, the lock file of `session`, and writes this process's id into
+/// it. A holder removes the file as it lets go, so the file locked may have been removed
+/// between opening and locking it: then it locks nothing, and it is opened anew.
+fn acquire(lock_path: &Path, session: &Path) -> Result<std::fs::File> {
+    use std::io::{Read, Seek, Write};
+    let mut tries = 0;
+    let mut file = loop {
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(lock_path)
+            .map_err(|e| Error::io(lock_path, "cannot open the session's lock file", e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                let holder = holder.trim();
+                let who = if holder.is_empty() {
+                    "another process".to_string()
+                } else {
+                    format!("process {holder}")
+                };
+                return Err(Error::data(
+                    session,
+                    format!(
+                        "this session is open in another mixrank ({who}); close that one first \
+                         (two writers would overwrite each other's answers)"
+                    ),
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(Error::io(lock_path, "cannot lock", e))
+            }
+        }
+        if still_at(&file, lock_path) {
+            break file;
+        }
+        tries += 1;
+        if tries == LOCK_TRIES {
+            return Err(Error::data(
+                lock_path,
+                "cannot lock: the lock file was removed each time it was locked",
+            ));
+        }
+    };
+    let _ = file.set_len(0);
+    let _ = file.rewind();
+    let _ = write!(file, "{}", std::process::id());
+    let _ = file.sync_all();
+    Ok(file)
+}
+
 /// The exclusive lock of an open session ([`SessionStore::lock`]); released when dropped.
 #[derive(Debug)]
 pub struct SessionLock {
-    _file: std::fs::File,
+    file: std::fs::File,
     path: PathBuf,
+    session: PathBuf,
+}
+
+impl SessionLock {
+    /// Makes sure the lock still guards the session: when its file was removed or replaced
+    /// (by hand, say), the lock is taken anew; an error when another mixrank holds it now.
+    fn still_held(&mut self) -> Result<()> {
+        if still_at(&self.file, &self.path) {
+            return Ok(());
+        }
+        self.file = acquire(&self.path, &self.session).map_err(|e| {
+            Error::data(
+                &self.session,
+                format!(
+                    "not saved: the session's lock file was removed while it was open, and \
+                     {e}",
+                ),
+            )
+        })?;
+        Ok(())
+    }
 }
 
 impl Drop for SessionLock {
     fn drop(&mut self) {
         // Removed while still held, so that the next `lock` never takes a file that is gone;
-        // the lock itself ends when the file closes just after.
-        let _ = std::fs::remove_file(&self.path);
+        // the lock itself ends when the file closes just after. A file that another process
+        // put in its place (after ours was removed by hand) is that one's.
+        if still_at(&self.file, &self.path) {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
