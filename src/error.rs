@@ -86,6 +86,37 @@ impl Error {
         Error::Invariant(message.into())
     }
 
+    /// The same error with the paths below `from` named below `to` instead: a file written
+    /// into a folder made beside its destination is named where it ends up.
+    pub(crate) fn relocated(self, from: &std::path::Path, to: &std::path::Path) -> Self {
+        let moved = |path: PathBuf| match path.strip_prefix(from) {
+            Ok(rest) if rest.as_os_str().is_empty() => to.to_path_buf(),
+            Ok(rest) => to.join(rest),
+            Err(_) => path,
+        };
+        let (old, new) = (from.display().to_string(), to.display().to_string());
+        match self {
+            Error::Io {
+                path,
+                action,
+                cause,
+            } => Error::Io {
+                path: moved(path),
+                action,
+                cause,
+            },
+            Error::Data { path, message } => Error::Data {
+                path: moved(path),
+                message: message.replace(&old, &new),
+            },
+            Error::Plot { path, message } => Error::Plot {
+                path: moved(path),
+                message: message.replace(&old, &new),
+            },
+            other => other,
+        }
+    }
+
     pub(crate) fn io(
         path: impl Into<PathBuf>,
         action: &'static str,

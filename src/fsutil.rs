@@ -262,7 +262,7 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
                 e,
             )
         })?;
-        write(&tmp)?;
+        write(&tmp).map_err(|e| e.relocated(&tmp, out))?;
         if out.exists() {
             let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
             std::fs::rename(out, &old).map_err(|e| Error::io(out, "cannot move aside", e))?;
@@ -461,9 +461,17 @@ mod tests {
         };
         let failed = update_folder(&set, |copy| {
             write_atomic(&copy.join("table.json"), b"new")?;
-            Err(Error::invariant("the manifest could not be written"))
+            let table = copy.join("table.json");
+            Err(Error::data(&table, format!("{} is bad", table.display())))
         });
-        assert!(failed.is_err());
+        // The error names the file where it would have been, not in the copy, now gone.
+        let message = failed.expect_err("the update fails").to_string();
+        let table = set.canonicalize().unwrap().join("table.json");
+        assert_eq!(
+            message,
+            format!("{0}: {0} is bad", table.display()),
+            "{message}"
+        );
         assert_eq!(std::fs::read(set.join("table.json")).unwrap(), b"old");
         assert_eq!(listing(), ["set"]);
 

@@ -586,6 +586,19 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
         "{e}"
     );
 
+    // One name for two dimensions: refused at info.json, naming the dimension (it was named
+    // as a duplicate feature in a temporary folder that no longer exists).
+    let twice = case("twice_named", Spoil::default());
+    let mut i = info("v3.0", true);
+    i["features"]["observation.state"] =
+        json!({"dtype": "float32", "shape": [3], "names": ["x", "y", "x"]});
+    std::fs::write(twice.join("meta/info.json"), i.to_string()).unwrap();
+    let e = import_fails("lerobot", &twice, d, &[]);
+    assert!(
+        e.contains("info.json") && e.contains("names dimension `x` twice") && !e.contains(".new-"),
+        "{e}"
+    );
+
     let p = case(
         "no_action",
         Spoil {

@@ -340,6 +340,17 @@ fn feature_infos(features: &Value, path: &Path) -> Result<BTreeMap<String, Featu
                     ),
                 ));
             }
+            (Some(n), Some(_)) if numeric => {
+                // Two dimensions of one name would make two features of one name.
+                let mut seen = std::collections::BTreeSet::new();
+                if let Some(twice) = n.iter().find(|d| !seen.insert(d.as_str())) {
+                    return Err(Error::data(
+                        path,
+                        format!("feature `{key}` names dimension `{twice}` twice"),
+                    ));
+                }
+                Some(n)
+            }
             (n, Some(_)) => n,
             // An image's names are its axes, not dimensions of a vector.
             (_, None) => None,
