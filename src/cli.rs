@@ -637,9 +637,9 @@ pub struct AnnotateArgs {
     /// Seed of every random choice (default: drawn from the clock and stored).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Stop once the next query's estimated information falls below this many nats (more
-    /// queries would teach little; see the README's measurement). Not stored: resume without
-    /// it to go on.
+    /// Stop once the next query's estimated information falls below this many nats (one
+    /// estimate decides; see the README's measurement of what it saves and costs). Not stored:
+    /// resume without it to go on.
     #[arg(long, value_name = "NATS", allow_negative_numbers = true)]
     pub stop_below: Option<f64>,
     /// Where new sessions are created.

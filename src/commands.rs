@@ -1024,6 +1024,15 @@ fn fit_command(args: FitArgs) -> Result<()> {
         .iter()
         .map(|p| SessionStore::read(p).map(|f| (p.clone(), f)))
         .collect::<mixrank::Result<Vec<_>>>()?;
+    for (path, file) in &files {
+        if let Some(holder) = SessionStore::held_elsewhere(path) {
+            eprintln!(
+                "note: {} is open in mixrank annotate ({holder}): fitting the {} saved so far",
+                path.display(),
+                mixrank::text::count(file.queries.len(), "query")
+            );
+        }
+    }
     // A copy of a session, resumed or not, is a second path to the same annotator: created at
     // the same moment with the same seed, and the same answers from the first on (a copy
     // resumed apart, from a backup or by two people, differs only after them).
@@ -1243,13 +1252,23 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 serde_json::json!({"alpha": result.params.alpha[m], "omega": w})
             })
             .collect();
-        let sessions: Vec<serde_json::Value> = files
+        // Which state of each session was pooled: when it began, how many queries it held, and
+        // the hash of its bytes (a session may go on after the fit).
+        let sessions = files
             .iter()
             .zip(result.responsibilities.iter().zip(&result.rankings))
-            .map(|((path, _), (r, n))| {
-                serde_json::json!({"session": path.display().to_string(), "rankings": n, "responsibilities": r})
+            .map(|((path, file), (r, n))| {
+                Ok(serde_json::json!({
+                    "session": path.display().to_string(),
+                    "created": file.created,
+                    "seed": file.config.seed,
+                    "queries": file.queries.len(),
+                    "sha256": mixrank::experiment::paper::session_file_hash(path)?,
+                    "rankings": n,
+                    "responsibilities": r,
+                }))
             })
-            .collect();
+            .collect::<mixrank::Result<Vec<serde_json::Value>>>()?;
         let mut doc = serde_json::json!({
             "format": "mixrank-pooled-model",
             "version": 1,

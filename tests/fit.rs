@@ -149,6 +149,30 @@ fn fit_assigns_session_files_to_their_modes() {
         "{assigned:?} vs {modes:?}"
     );
     assert_eq!(doc["modes"].as_array().unwrap().len(), 2);
+    // Each session's state when pooled, so that a fit can be matched to it later.
+    let first = &doc["sessions"][0];
+    let file = mixrank::session::SessionStore::read(&paths[0]).unwrap();
+    assert_eq!(first["created"], serde_json::json!(file.created));
+    assert_eq!(first["seed"], serde_json::json!(file.config.seed));
+    assert_eq!(first["queries"], serde_json::json!(15));
+    assert_eq!(first["sha256"].as_str().map(str::len), Some(64));
+
+    // A session open in annotate (its lock held) is pooled as saved so far, and said so.
+    let store = mixrank::session::SessionStore::read(&paths[1]).unwrap();
+    let open = mixrank::session::SessionStore::from_parts(paths[1].clone(), store);
+    let held = open.lock().unwrap();
+    mixrank()
+        .arg("fit")
+        .arg("--sessions")
+        .args(&paths[..2])
+        .assert()
+        .success()
+        .stderr(predicates::str::contains(format!(
+            "annotator_01.json is open in mixrank annotate (process {}): fitting the 15 \
+             queries saved so far",
+            std::process::id()
+        )));
+    drop(held);
 
     // The per-ranking model runs on the same files, and the name its output gives it is
     // accepted back on the command line.

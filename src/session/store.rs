@@ -233,6 +233,28 @@ impl SessionStore {
         })
     }
 
+    /// Whether another process holds the lock of the session at `path` now (it is open in a
+    /// running `mixrank annotate`): that process, as the lock file names it. Takes no lock and
+    /// makes no file.
+    pub fn held_elsewhere(path: &Path) -> Option<String> {
+        use std::io::Read;
+        let path = through_links(path);
+        let name = path.file_name()?.to_string_lossy().into_owned();
+        let lock_path = path.with_file_name(format!(".{name}.lock"));
+        let mut file = std::fs::File::open(&lock_path).ok()?;
+        match file.try_lock_shared() {
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                Some(match holder.trim() {
+                    "" => "another process".to_string(),
+                    pid => format!("process {pid}"),
+                })
+            }
+            _ => None,
+        }
+    }
+
     /// Keeps `lock` (this session's, from [`Self::lock`]) with the store, so that every save
     /// first checks that it still holds: if the lock file was removed or replaced meanwhile,
     /// the lock is taken anew, and if another mixrank took it first, the save is refused

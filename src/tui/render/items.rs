@@ -187,7 +187,8 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
             None => match &app.stopped {
                 Some(why) => vec![
                     Line::raw(format!(
-                        "Stopped: {why}, so more queries would teach little."
+                        "Stopped: {why} (the search's estimate for this one query; later \
+                         ones may carry more)."
                     )),
                     Line::raw(
                         "Every answer is saved. Press q to quit; resume with a lower \
