@@ -66,10 +66,10 @@ pub struct AutoArgs {
     /// `--modes auto`: the concentration e0 of the sparse Dirichlet prior on the modes'
     /// weights. Smaller empties unneeded components sooner and counts fewer modes; larger
     /// counts more (measured in docs/modes.md).
-    #[arg(long, default_value_t = SparseModes::default().concentration, value_parser = concentration)]
+    #[arg(long, default_value_t = SparseModes::default().concentration, value_parser = concentration, allow_negative_numbers = true)]
     pub modes_concentration: f64,
     /// `--modes auto`: a component counts as in use when its weight exceeds this.
-    #[arg(long, default_value_t = SparseModes::default().threshold, value_parser = weight_threshold)]
+    #[arg(long, default_value_t = SparseModes::default().threshold, value_parser = weight_threshold, allow_negative_numbers = true)]
     pub modes_threshold: f64,
 }
 

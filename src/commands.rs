@@ -604,6 +604,9 @@ fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
 }
 
 /// The diagnostics as text; `every` lists every parameter, else the worst few.
+/// The split-R̂ below which chains count as mixed (the usual reading's threshold).
+const RHAT_MIXED: f64 = 1.1;
+
 fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
@@ -618,6 +621,16 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         d.acceptance.max,
         d.acceptance.median
     );
+    if d.worst_split_rhat > RHAT_MIXED {
+        // Read as "not converged", this would condemn the paper's sampler, which never asks
+        // a chain to mix: it keeps each chain's last state, spread by their starts.
+        let _ = writeln!(
+            s,
+            "                  R̂ above {RHAT_MIXED}: each chain stays near where it went, so the samples are \
+             the chains' end states, spread by their different starts (as the paper's sampler \
+             intends), not draws of one mixing chain; docs/engine.md#diagnostics"
+        );
+    }
     let mut worst: Vec<&mixrank::diagnose::ParameterCheck> = d.parameters.iter().collect();
     worst.sort_by(|a, b| b.split_rhat.total_cmp(&a.split_rhat));
     let shown = if every {
@@ -657,6 +670,13 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         // A count, not a rounded share: 499 of 500 must not read as 100%.
         (d.query.share_below_chosen * d.query.random_queries as f64).round()
     );
+    if d.query.share_below_chosen < 0.5 {
+        let _ = writeln!(
+            s,
+            "                  most random queries score above the chosen one: the search found a \
+             poor query here (compare `--samples` and the annealing's settings)"
+        );
+    }
     // A set with fewer items than features has many: the first few tell the story.
     const SHOWN: usize = 3;
     let blind = &d.blind_directions;

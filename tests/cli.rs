@@ -901,6 +901,29 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     assert!((0.0..=1.0).contains(&share));
     assert_eq!(d["query"]["random_queries"], 50);
     assert_eq!(d["blind_directions"], serde_json::json!([]));
+    // The text says how to read an R̂ above 1.1 (the paper's chains never mix), and a chosen
+    // query that most random ones beat, exactly when the numbers call for it.
+    let text = Command::cargo_bin("mixrank")
+        .unwrap()
+        .args(["diagnose", "--dataset", "synthetic", "--history", "4"])
+        .args(["--samples", "20", "--random-queries", "50"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(text).unwrap();
+    let worst = d["worst_split_rhat"].as_f64().unwrap();
+    assert_eq!(
+        text.contains("R̂ above 1.1: each chain stays"),
+        worst > 1.1,
+        "{text}"
+    );
+    assert_eq!(
+        text.contains("most random queries score above the chosen one"),
+        share < 0.5,
+        "{text}"
+    );
     // A one-hot group of columns: their sum is the same for every item.
     let dir = tempfile::tempdir().unwrap();
     let mut csv = String::from("id,left,right,speed\n");
