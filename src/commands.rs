@@ -712,6 +712,18 @@ fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
 fn datasets_command(args: DatasetsArgs) -> Result<()> {
     match args.action {
         None | Some(DatasetsAction::List) => {
+            // A mistyped folder in the variable would otherwise be passed over unseen.
+            let dirs = dataset::bundled_dirs();
+            // The last is this checkout's own `trajectories/`.
+            for dir in &dirs[..dirs.len() - 1] {
+                if !dir.is_dir() {
+                    eprintln!(
+                        "note: {} (from MIXRANK_TRAJECTORIES) is not a folder; no sets are \
+                         found there",
+                        dir.display()
+                    );
+                }
+            }
             let names = dataset::bundled_names();
             if names.is_empty() {
                 let dirs: Vec<String> = dataset::bundled_dirs()

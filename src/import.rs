@@ -316,6 +316,9 @@ pub fn write_set(
         })
         .collect();
     let mut notes = imported.notes;
+    if let Some(extra) = &extra {
+        notes.extend(extra.unknown_ids_note(trajectories.iter().map(|t| t.id.as_str())));
+    }
     for name in feature_spec::settle_rounding_noise(&mut trajectories, &feature_names) {
         notes.push(feature_spec::settled_note(&name));
     }

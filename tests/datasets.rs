@@ -484,6 +484,18 @@ fn the_listing_names_sets_as_they_are_typed() {
         .args(["datasets", "show", "fetch"])
         .assert()
         .success();
+    // A folder in the variable that is not there is named (a typo was passed over unseen).
+    let missing = dir.path().join("no-such-folder");
+    let paths = std::env::join_paths([missing.as_path(), dir.path()]).unwrap();
+    mixrank()
+        .env("MIXRANK_TRAJECTORIES", &paths)
+        .arg("datasets")
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(format!(
+            "note: {} (from MIXRANK_TRAJECTORIES) is not a folder",
+            missing.display()
+        )));
     // A set that cannot be read is flagged in its row; the others are still listed.
     let broken = dir.path().join("broken");
     std::fs::create_dir_all(&broken).unwrap();

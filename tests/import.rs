@@ -1431,8 +1431,19 @@ fn extra_columns_join_by_id() {
     recompute_with("id,success,smoothness rating\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n40,1,1\n")
         .success()
         .stderr(predicates::str::contains(
-            "labels.csv: 1 row(s) for ids the set does not have, left out: `40`",
+            "labels.csv: 1 row for ids the set does not have, left out: `40`",
         ));
+    // ...as an import with the same spec says too.
+    import(
+        "lerobot",
+        &src,
+        &dir.path().join("pick_again"),
+        &["--spec", spec.to_str().unwrap()],
+    )
+    .success()
+    .stderr(predicates::str::contains(
+        "labels.csv: 1 row for ids the set does not have, left out: `40`",
+    ));
     // A column named twice, in the CSV or as one of the spec's features, is named there.
     recompute_with("id,success,success\n0,1,4\n1,0,2\n2,1,5\n3,1,3\n4,0,1\n")
         .failure()

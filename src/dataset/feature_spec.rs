@@ -419,24 +419,7 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
     // that covers more episodes than were imported).
     let mut notes = Vec::new();
     if let Some(extra) = &extra {
-        let ids: std::collections::HashSet<&str> =
-            set.trajectories.iter().map(|t| t.id.as_str()).collect();
-        let unknown: Vec<&str> = extra
-            .rows
-            .keys()
-            .map(String::as_str)
-            .filter(|id| !ids.contains(id))
-            .collect();
-        if !unknown.is_empty() {
-            let shown: Vec<String> = unknown.iter().take(5).map(|id| format!("`{id}`")).collect();
-            notes.push(format!(
-                "{}: {} row(s) for ids the set does not have, left out: {}{}",
-                extra.path.display(),
-                unknown.len(),
-                shown.join(", "),
-                if unknown.len() > 5 { ", …" } else { "" }
-            ));
-        }
+        notes.extend(extra.unknown_ids_note(set.trajectories.iter().map(|t| t.id.as_str())));
     }
     let mut out = set.clone();
     out.feature_names = spec.names(extra.as_ref());
@@ -549,6 +532,29 @@ pub struct ExtraColumns {
 }
 
 impl ExtraColumns {
+    /// A note on the rows for ids that `ids` (the set's) lacks, if any: they are left out,
+    /// and a typo in an id would otherwise pass unseen.
+    pub fn unknown_ids_note<'a>(&self, ids: impl Iterator<Item = &'a str>) -> Option<String> {
+        let ids: std::collections::HashSet<&str> = ids.collect();
+        let unknown: Vec<&str> = self
+            .rows
+            .keys()
+            .map(String::as_str)
+            .filter(|id| !ids.contains(id))
+            .collect();
+        if unknown.is_empty() {
+            return None;
+        }
+        let shown: Vec<String> = unknown.iter().take(5).map(|id| format!("`{id}`")).collect();
+        Some(format!(
+            "{}: {} for ids the set does not have, left out: {}{}",
+            self.path.display(),
+            crate::text::count(unknown.len(), "row"),
+            shown.join(", "),
+            if unknown.len() > 5 { ", …" } else { "" }
+        ))
+    }
+
     /// Reads and checks the CSV.
     pub fn read(path: &Path) -> Result<Self> {
         if path.is_dir() {

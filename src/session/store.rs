@@ -155,7 +155,7 @@ impl SessionStore {
     /// over, and a resumed learner refits them on the new features. `source` (see
     /// [`stored_source`]) is where the set is found from now on. Refused for another set (a
     /// different name) or when an answered id is gone. The file before is kept beside it
-    /// (`NAME.features-<old hash>.json`) and the session is locked meanwhile. A stored study
+    /// (`NAME.features-<old hash>.json.bak`) and the session is locked meanwhile. A stored study
     /// result was computed on the old features, so it is dropped (`report` recomputes it).
     pub fn rebase(path: &Path, dataset: &Dataset, source: &str) -> Result<Rebased> {
         let path = &through_links(path);
@@ -198,7 +198,7 @@ impl SessionStore {
             .file_stem()
             .map_or_else(|| "session".into(), |s| s.to_string_lossy().into_owned());
         let backup = path.with_file_name(format!(
-            "{stem}.features-{}.json",
+            "{stem}.features-{}.json.bak",
             Dataset::short_hash(&old_hash)
         ));
         write_atomic(&backup, &before)?;
