@@ -1,0 +1,108 @@
+//! `mixrank bench`: one learning step timed.
+
+use std::sync::Arc;
+
+use anyhow::Result;
+
+use crate::cli::{BenchArgs, Modes};
+use mixrank::bench::{self, BenchConfig};
+use mixrank::dataset;
+use mixrank::engine::EngineConfig;
+
+use super::diagnose::diagnostics_text;
+use super::{out, out_text, refuse_sampler_with_auto_modes};
+
+pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
+    let set = match &args.dataset {
+        Some(name) => dataset::load(name)?,
+        // The default is the bundled set, whatever the working directory holds.
+        None if dataset::bundled_names().iter().any(|n| n == "lunar_lander") => {
+            dataset::load_bundled("lunar_lander")?
+        }
+        None => dataset::load_bundled("synthetic")?,
+    };
+    let mut engine = EngineConfig {
+        query_size: args.query_size,
+        ..args.modes.engine_config(&args.auto)
+    };
+    engine.mh.chains = args.samples;
+    if args.modes == Modes::Auto {
+        refuse_sampler_with_auto_modes(args.sampler)?;
+    }
+    args.auto
+        .check_used(args.modes == Modes::Auto)
+        .map_err(anyhow::Error::msg)?;
+    engine.mh.sampler = args.sampler;
+    engine.mh.warm_start = args.warm_start;
+    for warning in engine.validate(set.len())? {
+        eprintln!("{warning}");
+    }
+    let config = BenchConfig {
+        history: args.history,
+        engine,
+        repeats: args.repeats,
+        seed: args.seed,
+    };
+    let features = Arc::new(set.features(&set.standardizer()));
+    let report = bench::run(&set.name, features, &set.feature_names, &config)?;
+    if args.json {
+        out!("{}", serde_json::to_string(&report)?);
+    } else {
+        out!(
+            "{}: {} items × {} features · history {} · N = {} · M = {} · K = {} · {} repeats · {} threads",
+            report.dataset,
+            report.items,
+            report.features,
+            report.history,
+            report.samples,
+            report.modes_label,
+            report.query_size,
+            report.repeats,
+            report.threads
+        );
+        if !report.learner.is_empty() {
+            out!("learner: {}", report.learner.join(" · "));
+        }
+        for (what, t) in [
+            ("posterior update", Some(report.posterior_ms)),
+            ("next IG query", report.query_ms),
+            ("total", Some(report.total_ms)),
+        ] {
+            let Some(t) = t else {
+                out!("{what:<17} none: with no answers yet the first query is drawn at random");
+                continue;
+            };
+            out!(
+                "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms",
+                t.median,
+                t.p95
+            );
+        }
+        for (what, t) in [
+            ("cancel update", report.cancel_posterior_ms),
+            ("cancel query", report.cancel_query_ms),
+        ] {
+            match t {
+                Some(t) => out!(
+                    "{what:<17} median {:>8.2} ms   p95 {:>8.2} ms   (flag raised → stage returns)",
+                    t.median,
+                    t.p95
+                ),
+                None => out!("{what:<17} n/a (the stage finished within 5 ms)"),
+            }
+        }
+        match report.peak_rss_mb {
+            Some(mb) => out!("peak memory       {mb:.1} MB"),
+            None => out!("peak memory       unknown (no /proc/self/status)"),
+        }
+        match &report.diagnostics {
+            Some(d) => out_text!("{}", diagnostics_text(d, false)),
+            None if report.history > 0 => out!(
+                "diagnostics       none: the allocation sweeps (--modes auto, --sampler \
+                 allocations) keep no chain trace, and auto's components no fixed labels"
+            ),
+            None => out!("diagnostics       none: there is no answer yet (--history 0)"),
+        }
+    }
+    Ok(())
+}

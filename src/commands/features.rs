@@ -1,0 +1,112 @@
+//! `mixrank features`: a set's feature table recomputed from its motion by a spec.
+
+use anyhow::{bail, Result};
+
+use crate::cli::FeaturesArgs;
+use mixrank::dataset;
+use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
+
+use super::refuse_writing_over_the_set;
+
+pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
+    // A bundled set may be named like everywhere else (`--dataset reach`), by the same rule.
+    if let Some(bundled) = dataset::bundled_folder(&args.dataset.to_string_lossy())? {
+        args.dataset = bundled;
+    }
+    let spec_path = args
+        .spec
+        .clone()
+        .unwrap_or_else(|| args.dataset.join(dataset::feature_spec::SPEC_FILE));
+    if !spec_path.is_file() {
+        if args.spec.is_some() {
+            bail!(
+                "{}: the feature spec given by --spec is not a file",
+                spec_path.display()
+            );
+        }
+        bail!(
+            "{}: no feature spec (pass --spec FILE; the README's \"Your own data\" documents the format)",
+            spec_path.display()
+        );
+    }
+    let recomputed = dataset::feature_spec::recompute(&args.dataset, &spec_path)?;
+    let spec = &recomputed.spec;
+    let spec_dir = spec_path.parent().unwrap_or(std::path::Path::new("."));
+    // What the table was computed from: the spec and the CSV of extra columns it names.
+    let mut inputs = vec![spec_path.clone()];
+    inputs.extend(
+        spec.extra_columns
+            .as_ref()
+            .map(|p| dataset::generic::media_path(spec_dir, p)),
+    );
+    let table = &recomputed.set;
+    for note in &recomputed.notes {
+        eprintln!("note: {}", mixrank::text::escape_control(note));
+    }
+    match &args.out {
+        Some(out) => {
+            if !out.extension().is_some_and(|e| e == "csv" || e == "json") {
+                bail!(
+                    "{}: --out writes a feature table as TABLE.json or TABLE.csv; name a file \
+                     ending in one of those",
+                    out.display()
+                );
+            }
+            refuse_writing_over_the_set("--out", out, &args.dataset)?;
+            check_not_an_input("--out", out, &inputs)?;
+            let bytes = if out.extension().is_some_and(|e| e == "csv") {
+                table.to_csv().into_bytes()
+            } else {
+                let mut v = serde_json::to_vec_pretty(&table.to_json())?;
+                v.push(b'\n');
+                v
+            };
+            check_writable_file(out)?;
+            write_atomic(out, &bytes)?;
+            eprintln!(
+                "wrote {} ({} trajectories, {})",
+                out.display(),
+                table.len(),
+                mixrank::text::count(table.dim(), "feature")
+            );
+        }
+        None => {
+            // The set's own spec is the one its table came from: settled (its CSV copied
+            // beside the set, which may refuse) before anything of the set is replaced.
+            let own = args.dataset.join(dataset::feature_spec::SPEC_FILE);
+            let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
+            // Table, manifest, spec and CSV change together: a kill or a full disk midway
+            // leaves the set as it was, never a table that its manifest does not describe.
+            mixrank::fsutil::update_folder(&args.dataset, |copy| {
+                let settled = if same {
+                    None
+                } else {
+                    Some(spec.settle_into(spec_dir, copy)?)
+                };
+                dataset::bundle::write_table(copy, table, &recomputed.notes)?;
+                if let Some(settled) = settled {
+                    write_atomic(
+                        &copy.join(dataset::feature_spec::SPEC_FILE),
+                        settled.to_toml()?.as_bytes(),
+                    )?;
+                }
+                Ok(())
+            })?;
+            if table.content_hash() != recomputed.previous_hash {
+                eprintln!(
+                    "note: the features changed, so sessions recorded on this set before now \
+                     are refused with it until moved onto the new features: `mixrank rebase \
+                     --sessions FILE...`"
+                );
+            }
+            eprintln!(
+                "updated {} ({} trajectories, {} from {})",
+                args.dataset.display(),
+                table.len(),
+                mixrank::text::count(table.dim(), "feature"),
+                spec_path.display()
+            );
+        }
+    }
+    Ok(())
+}
