@@ -745,15 +745,8 @@ fn study_sessions_baseline(
         file.check_against(path, &set)?;
         let features = Arc::new(set.features(&set.standardizer()));
         let answer = |q: &crate::session::QueryRecord| -> Result<Answer> {
-            let index = |id: &String| {
-                set.index_of(id)
-                    .ok_or_else(|| Error::data(path, format!("unknown trajectory id `{id}`")))
-            };
-            Ok(Answer {
-                query: q.items.iter().map(index).collect::<Result<_>>()?,
-                ranking: q.ranking.iter().map(index).collect::<Result<_>>()?,
-                ties: q.ties.clone(),
-            })
+            q.answer_in(&set)
+                .map_err(|e| Error::data(path, e.to_string()))
         };
         // Skipped queries teach nothing. The learners learn from ties as given; the evaluation
         // scores whole rankings of one order only (an answer with ties or a top-k one is not

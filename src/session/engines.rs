@@ -100,16 +100,7 @@ impl SessionEngines {
 
     /// The answer a stored record holds, as item indices.
     pub fn answer_of(&self, record: &QueryRecord) -> Result<Answer> {
-        let index = |id: &String| {
-            self.dataset.index_of(id).ok_or_else(|| {
-                Error::answer(format!("item `{id}` is not in set `{}`", self.dataset.name))
-            })
-        };
-        Ok(Answer {
-            query: record.items.iter().map(index).collect::<Result<_>>()?,
-            ranking: record.ranking.iter().map(index).collect::<Result<_>>()?,
-            ties: record.ties.clone(),
-        })
+        record.answer_in(&self.dataset)
     }
 
     /// The set.

@@ -111,6 +111,21 @@ pub struct QueryRecord {
     pub timestamp: String,
 }
 
+impl QueryRecord {
+    /// The answer this record holds, its ids as item indices of `set`.
+    pub fn answer_in(&self, set: &Dataset) -> Result<crate::model::Answer> {
+        let index = |id: &String| {
+            set.index_of(id)
+                .ok_or_else(|| Error::answer(format!("item `{id}` is not in set `{}`", set.name)))
+        };
+        Ok(crate::model::Answer {
+            query: self.items.iter().map(index).collect::<Result<_>>()?,
+            ranking: self.ranking.iter().map(index).collect::<Result<_>>()?,
+            ties: self.ties.clone(),
+        })
+    }
+}
+
 impl SessionFile {
     /// What the session holds, for messages: "6 rankings, 1 skipped" (skips are not answers).
     pub fn held(&self) -> String {

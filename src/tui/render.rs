@@ -383,6 +383,16 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
             return format!("{first}{sep}{}{sep}{end}", cut(dim, room));
         }
     }
+    keep_ends(s, n)
+}
+
+/// `s` in at most `n` characters, its middle replaced by "…": a third of the room for the head,
+/// the rest for the tail.
+pub(crate) fn keep_ends(s: &str, n: usize) -> String {
+    let len = s.chars().count();
+    if len <= n || n < 3 {
+        return cut(s, n);
+    }
     let head = (n - 1) / 3;
     let tail = n - 1 - head;
     let mut t: String = s.chars().take(head).collect();

@@ -7,7 +7,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget};
 
-use super::{compact, cut, cut_middle, BAD, DIM, GOOD, KEY, TITLE};
+use super::{compact, cut, cut_middle, keep_ends, BAD, DIM, GOOD, KEY, TITLE};
 use crate::tui::app::App;
 
 /// Characters of one value column.
@@ -138,20 +138,6 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ));
     }
     Paragraph::new(did).render(did_area, buf);
-}
-
-/// `s` in at most `n` characters, its middle replaced by "…": a third of the room for the head,
-/// the rest for the tail.
-fn keep_ends(s: &str, n: usize) -> String {
-    let len = s.chars().count();
-    if len <= n || n < 3 {
-        return cut(s, n);
-    }
-    let head = (n - 1) / 3;
-    let tail = n - 1 - head;
-    let start: String = s.chars().take(head).collect();
-    let end: String = s.chars().skip(len - tail).collect();
-    format!("{start}…{end}")
 }
 
 #[cfg(test)]
