@@ -146,6 +146,15 @@ pub fn check_writable_file(path: &Path) -> Result<()> {
         ));
     }
     let target = through_links(path);
+    // An annotator's session is never an output: writing over it would lose its answers
+    // (and an annotate that has it open would then save over the output in turn).
+    if is_session_file(&target) {
+        return Err(Error::data(
+            path,
+            "is a mixrank session file, which an output would replace (its answers lost); give \
+             another name to write",
+        ));
+    }
     if std::fs::metadata(&target).is_ok_and(|m| !m.is_file()) {
         // A device or a pipe is written into, not replaced, so its folder need not take
         // files (opening a pipe here would wait for its reader).
@@ -365,6 +374,20 @@ pub fn tidy_after_killed_runs(out: &Path) -> Vec<PathBuf> {
         }
     }
     tidied
+}
+
+/// Whether `path` is a regular file that starts as a session file does (its `format` field
+/// within the first few kilobytes).
+fn is_session_file(path: &Path) -> bool {
+    use std::io::Read;
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return false;
+    }
+    let mut head = Vec::new();
+    let read = std::fs::File::open(path).and_then(|f| f.take(4096).read_to_end(&mut head));
+    read.is_ok()
+        && String::from_utf8_lossy(&head)
+            .contains(&format!("\"format\": \"{}\"", crate::session::FORMAT))
 }
 
 /// Whether `a` and `b` are one file: the same device and inode (so hard links count), or on

@@ -420,9 +420,27 @@ fn a_removed_lock_file_never_lets_two_writers_overwrite_each_other() {
         "{err}"
     );
     assert_eq!(SessionStore::read(first.path()).unwrap().queries.len(), 2);
-    // The first letting go leaves the second's lock file in place.
+    // Once the second has quit, the lock is free, but the file is no longer what the first
+    // saved: its retry is refused too, and the second's answer stays.
+    drop(second);
+    let record = first.file().queries[0].clone();
+    let err = first
+        .record(record)
+        .expect_err("the file changed since")
+        .to_string();
+    assert!(err.contains("the file changed since"), "{err}");
+    assert_eq!(SessionStore::read(first.path()).unwrap().queries.len(), 2);
     drop(first);
-    assert!(lock_file.exists());
+
+    // An output written over a session (open or not) is refused before anything is written.
+    let before = std::fs::read(dir.path().join("s.json")).unwrap();
+    mixrank()
+        .args(["datasets", "export", "synthetic", "--out"])
+        .arg(dir.path().join("s.json"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("is a mixrank session file"));
+    assert_eq!(std::fs::read(dir.path().join("s.json")).unwrap(), before);
 }
 
 #[test]

@@ -441,8 +441,8 @@ fn read_checked(path: &Path) -> Result<(SessionStore, Arc<Dataset>)> {
 
 pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
     if let Some(out) = &args.out {
-        check_writable_file(out)?;
         check_not_an_input("--out", out, [&args.session])?;
+        check_writable_file(out)?;
     }
     let (store, set) = read_checked(&args.session)?;
     let value = session::export_json(&store, set)?;
@@ -472,8 +472,8 @@ pub(crate) fn report_command(args: ReportArgs) -> Result<()> {
                 plot.display()
             );
         }
-        check_writable_file(plot)?;
         check_not_an_input("--plot", plot, [&args.session])?;
+        check_writable_file(plot)?;
     }
     let (mut store, set) = read_checked(&args.session)?;
     let file = store.file().clone();

@@ -5,7 +5,7 @@ use anyhow::{bail, Result};
 use crate::cli::{DatasetsAction, DatasetsArgs};
 use mixrank::dataset::{self, Dataset};
 use mixrank::experiment::stats::quantile;
-use mixrank::fsutil::write_atomic;
+use mixrank::fsutil::{check_writable_file, write_atomic};
 
 use super::{out, out_text, refuse_writing_over_the_set};
 
@@ -87,6 +87,7 @@ pub(super) fn datasets_command(args: DatasetsArgs) -> Result<()> {
             let set = dataset::load(&name)?;
             if let Some(path) = &out {
                 refuse_writing_over_the_set("--out", path, &set.source)?;
+                check_writable_file(path)?;
             }
             let json = serde_json::to_vec_pretty(&set.to_json())?;
             match out {

@@ -13,8 +13,8 @@ pub(super) fn fit_command(args: FitArgs) -> Result<()> {
     use mixrank::fit::{fit, modes_posterior, AutoModesConfig, FitConfig, PoolModel};
     use mixrank::session::{SessionEngines, SessionStore};
     if let Some(out) = &args.out {
-        check_writable_file(out)?;
         check_not_an_input("--out", out, &args.sessions)?;
+        check_writable_file(out)?;
     }
     // Each session is one annotator: the same file twice would count one person twice.
     // A file is known by its device and inode, so hard links and symbolic links are caught.

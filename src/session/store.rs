@@ -230,6 +230,7 @@ impl SessionStore {
             file: acquire(&lock_path, &self.path)?,
             path: lock_path,
             session: self.path.clone(),
+            last_saved: None,
         })
     }
 
@@ -259,7 +260,10 @@ impl SessionStore {
     /// first checks that it still holds: if the lock file was removed or replaced meanwhile,
     /// the lock is taken anew, and if another mixrank took it first, the save is refused
     /// rather than overwriting that one's answers.
-    pub fn keep_lock(&mut self, lock: SessionLock) {
+    pub fn keep_lock(&mut self, mut lock: SessionLock) {
+        // What the file holds now is what this store last saw: a save first checks that no
+        // other program has written it since.
+        lock.last_saved = std::fs::read(&self.path).ok();
         self.lock = Some(std::sync::Arc::new(std::sync::Mutex::new(lock)));
     }
 
@@ -306,14 +310,19 @@ impl SessionStore {
     }
 
     fn write(&self) -> Result<()> {
-        if let Some(lock) = &self.lock {
-            lock.lock()
-                .map_err(|_| Error::invariant("a save panicked while checking the lock"))?
-                .still_held()?;
-        }
         let json = serde_json::to_vec_pretty(&self.file)
             .map_err(|e| Error::data(&self.path, format!("cannot encode session: {e}")))?;
-        write_atomic(&self.path, &json)
+        let Some(lock) = &self.lock else {
+            return write_atomic(&self.path, &json);
+        };
+        let mut lock = lock
+            .lock()
+            .map_err(|_| Error::invariant("a save panicked while checking the lock"))?;
+        lock.still_held()?;
+        lock.unchanged_since_saved()?;
+        write_atomic(&self.path, &json)?;
+        lock.last_saved = Some(json);
+        Ok(())
     }
 }
 
@@ -399,6 +408,8 @@ pub struct SessionLock {
     file: std::fs::File,
     path: PathBuf,
     session: PathBuf,
+    /// The session file's bytes as the store holding this lock last read or wrote them.
+    last_saved: Option<Vec<u8>>,
 }
 
 impl SessionLock {
@@ -408,7 +419,7 @@ impl SessionLock {
         if still_at(&self.file, &self.path) {
             return Ok(());
         }
-        self.file = acquire(&self.path, &self.session).map_err(|e| {
+        let file = acquire(&self.path, &self.session).map_err(|e| {
             Error::data(
                 &self.session,
                 format!(
@@ -417,6 +428,25 @@ impl SessionLock {
                 ),
             )
         })?;
+        self.file = file;
+        Ok(())
+    }
+
+    /// Refuses a save when the session file is no longer what the store last saved: another
+    /// program wrote it meanwhile (a second mixrank while the lock file was missing, or an
+    /// output written over it), and its content would be lost.
+    fn unchanged_since_saved(&self) -> Result<()> {
+        let Some(last) = &self.last_saved else {
+            return Ok(());
+        };
+        if std::fs::read(&self.session).ok().as_ref() != Some(last) {
+            return Err(Error::data(
+                &self.session,
+                "not saved: the file changed since this session last saved it (another program \
+                 wrote it), so saving would lose what it holds now; quit, and look at the file \
+                 before resuming it",
+            ));
+        }
         Ok(())
     }
 }
