@@ -22,14 +22,12 @@ pub enum WorkerEvent {
     /// The next query is ready.
     Ready { generation: u64, step: Box<Step> },
     /// The MAP estimate of the learner of the query just sent (computed after it, so the
-    /// query is not kept waiting).
+    /// query is not kept waiting); never sent during a study.
     Map {
         generation: u64,
         map: crate::model::Params,
         /// With `--modes auto`: the most probable number of modes in use and its probability.
         modes_in_use: Option<(usize, f64)>,
-        /// Whose estimate it is: in a study, the information-gain or the random learner.
-        role: crate::session::Role,
     },
     /// No query is left: a study is complete (with its evaluation).
     Complete {
@@ -178,14 +176,16 @@ fn run_jobs(
                     generation,
                     step: Box::new(step),
                 });
-                if let Some(map) = learner.map_for(role) {
+                // A study keeps its learners' estimates to itself until it ends: how the one
+                // shown moved would tell the annotator which method chose the query.
+                let study = learner.total().is_some();
+                if let Some(map) = learner.map_for(role).filter(|_| !study) {
                     if !stale() {
                         let modes_in_use = learner.modes_in_use_for(role);
                         notify(WorkerEvent::Map {
                             generation,
                             map,
                             modes_in_use,
-                            role,
                         });
                     }
                 }

@@ -214,24 +214,21 @@ fn study_first_query() {
     snapshot("study_first_query", "", true);
 }
 
-/// A study has two learners: the posterior panel says whose estimate it shows, that of the
-/// learner of the query on screen.
+/// A study keeps its two learners' estimates and the queries' information off the screen until
+/// it ends: how they moved would tell the annotator which method chose each query.
 #[test]
-fn study_after_answers_names_its_learner() {
+fn a_study_hides_its_learners_until_it_ends() {
     for (w, h) in SIZES {
         let dir = tempfile::tempdir().expect("tempdir");
         let mut store = new_session(dir.path(), "s.json", true, 7);
         let script = keys("12345\n65432\n21436\n");
         let (mut app, mut terminal, _) = run_script(&mut store, w, h, script, Drive::Sync);
         let screen = stable_screen(&mut app, &mut terminal);
-        let role = store.file().queries.len();
-        assert_eq!(role, 3, "three answers stored");
-        let learner = match app.map_role {
-            mixrank::session::Role::Ig => "IG",
-            mixrank::session::Role::Random => "random",
-            other => panic!("a study query's map is of a learner, not {other:?}"),
-        };
-        assert!(screen.contains(&format!("{learner} learner")), "{screen}");
+        assert_eq!(store.file().queries.len(), 3, "three answers stored");
+        assert!(app.map.is_none(), "no estimate reaches the screen");
+        let flat: String = screen.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(flat.contains("hidden during a study"), "{screen}");
+        assert!(!flat.contains("information (nats)"), "{screen}");
         insta::assert_snapshot!(format!("study_after_answers_{w}x{h}"), screen);
     }
 }

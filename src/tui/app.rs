@@ -8,7 +8,7 @@ use ratatui::crossterm::event::KeyCode;
 use crate::dataset::{Dataset, MotionSet};
 use crate::model::{Answer, Features, Params};
 use crate::query::Method;
-use crate::session::{Role, SessionEngines, SessionStore, Stage, Step, StudyResult};
+use crate::session::{SessionEngines, SessionStore, Stage, Step, StudyResult};
 use crate::worker::WorkerEvent;
 
 use super::action::{Action, Effect, Submission};
@@ -136,8 +136,6 @@ pub struct App {
     pub information: Vec<f64>,
     /// The latest MAP estimate.
     pub map: Option<Params>,
-    /// Whose the MAP is: in a study, the learner of the query it was computed for.
-    pub map_role: Role,
     /// With `--modes auto`: the most probable number of modes in use and its probability.
     pub modes_in_use: Option<(usize, f64)>,
     /// A one-line message (saved, opened, an error).
@@ -232,7 +230,6 @@ impl App {
             skipped: 0,
             information: Vec::new(),
             map: None,
-            map_role: Role::Learn,
             modes_in_use: None,
             status: None,
             spinner: 0,
@@ -780,13 +777,9 @@ impl App {
                 Effect::None
             }
             WorkerEvent::Map {
-                map,
-                modes_in_use,
-                role,
-                ..
+                map, modes_in_use, ..
             } => {
                 self.map = Some(map);
-                self.map_role = role;
                 self.modes_in_use = modes_in_use;
                 Effect::None
             }

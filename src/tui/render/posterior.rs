@@ -10,38 +10,28 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Sparkline, Widget};
 
 use super::{cut, cut_middle, BAD, DIM, GOOD, TITLE};
-use crate::session::Role;
 use crate::tui::app::App;
-
-/// The panel's title: in a study, which of its two learners the estimate is of, in the longest
-/// wording that fits between the corners.
-fn title(app: &App, width: u16) -> String {
-    let learner = match app.map_role {
-        _ if app.map.is_none() => None,
-        Role::Ig => Some("IG"),
-        Role::Random => Some("random"),
-        Role::Learn | Role::Eval => None,
-    };
-    let Some(learner) = learner else {
-        return " Posterior (MAP) ".to_string();
-    };
-    let room = width.saturating_sub(2) as usize;
-    [
-        format!(" Posterior (MAP) of the {learner} learner "),
-        format!(" {learner} learner (MAP) "),
-    ]
-    .into_iter()
-    .find(|t| t.chars().count() <= room)
-    .unwrap_or_else(|| format!(" {learner} "))
-}
 
 /// Features listed per mode.
 const TOP: usize = 3;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    let block = Block::bordered().title(Span::styled(title(app, area.width), TITLE));
+    let block = Block::bordered().title(Span::styled(" Posterior (MAP) ", TITLE));
     let inner = block.inner(area);
     block.render(area, buf);
+    if app.info.study {
+        // How an estimate moved, or how much a query was worth, would tell the annotator which
+        // of the two learners chose it: a study shows them when it ends.
+        Paragraph::new(
+            "hidden during a study: the estimates and the queries' information would tell which \
+             method, information gain or random, chose each query; the result at the end shows \
+             both learners",
+        )
+        .style(DIM)
+        .wrap(ratatui::widgets::Wrap { trim: true })
+        .render(inner, buf);
+        return;
+    }
     let mut lines = match &app.map {
         None => vec![Line::styled("prior only: no answers yet", DIM)],
         Some(map) => {
