@@ -203,3 +203,22 @@ fn refuse_writing_over_the_set(
         mixrank::fsutil::set_files(source),
     )?)
 }
+
+/// Whether this process works inside `dir`, so that a shell there is left in the removed old
+/// folder once `dir` is replaced whole ([`mixrank::fsutil::update_folder`]) and sees nothing
+/// until it changes folder again.
+fn working_inside(dir: &std::path::Path) -> bool {
+    match (std::env::current_dir(), std::fs::canonicalize(dir)) {
+        (Ok(here), Ok(dir)) => here.starts_with(dir),
+        _ => false,
+    }
+}
+
+/// The note for a shell left in a replaced folder (see [`working_inside`]).
+fn note_replaced_around_the_shell(dir: &std::path::Path) {
+    eprintln!(
+        "note: {} was replaced whole, so a shell working inside it now sees the removed old \
+         folder: `cd \"$PWD\"` to see the new one",
+        dir.display()
+    );
+}

@@ -272,6 +272,16 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
             )
         })?;
         write(&tmp).map_err(|e| e.relocated(&tmp, out))?;
+        if let Ok(old) = std::fs::metadata(out) {
+            // The folder that replaces `out` keeps its mode (a group-shared set stays shared)
+            // and, where allowed, its owner and group.
+            let _ = std::fs::set_permissions(&tmp, old.permissions());
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::MetadataExt;
+                let _ = std::os::unix::fs::chown(&tmp, Some(old.uid()), Some(old.gid()));
+            }
+        }
         if out.exists() {
             let old = parent.join(format!(".{name}.replaced-{}", std::process::id()));
             std::fs::rename(out, &old).map_err(|e| Error::io(out, "cannot move aside", e))?;
@@ -290,8 +300,9 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Re
 
 /// Changes some files of the existing folder `dir` all at once: `update` gets a copy of it
 /// (hard links, so no file is copied, and [`write_atomic`] replaces a link without touching
-/// the file it shares), which then replaces `dir` as [`replace_folder`] does. A reader of `dir`
-/// sees the old files or the new ones, never a mix, whatever happens in between.
+/// the file it shares), which then replaces `dir` as [`replace_folder`] does. Whatever happens in
+/// between, `dir` holds the old files or the new ones, never a mix (a reader that opens one file
+/// before the swap and the next after it does see both: the set loader reads again then).
 pub fn update_folder(dir: &Path, update: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     // Resolved, so that `.` or a link names the folder itself.
     let dir = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, "cannot read", e))?;
@@ -401,6 +412,30 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
         }
     }
     matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(a), Ok(b)) if a == b)
+}
+
+/// Whether a live process is replacing the folder `out` now (its `.NAME.new-PID` or
+/// `.NAME.replaced-PID` beside it).
+pub fn replacement_under_way(out: &Path) -> bool {
+    let (Some(name), parent) = (out.file_name(), folder_of(out)) else {
+        return false;
+    };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return false;
+    };
+    entries.flatten().any(|entry| {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        file_name
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.split_once('-'))
+            .is_some_and(|(kind, pid)| {
+                ["new", "replaced"].contains(&kind)
+                    && pid.parse::<u32>().is_ok_and(|pid| {
+                        pid != std::process::id() && process_lives(pid)
+                    })
+            })
+    })
 }
 
 /// Whether process `pid` still runs (and so may still be writing its staging folder); `true`

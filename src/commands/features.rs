@@ -77,6 +77,7 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
             let same = std::fs::canonicalize(&spec_path).ok() == std::fs::canonicalize(&own).ok();
             // Table, manifest, spec and CSV change together: a kill or a full disk midway
             // leaves the set as it was, never a table that its manifest does not describe.
+            let inside = super::working_inside(&args.dataset);
             mixrank::fsutil::update_folder(&args.dataset, |copy| {
                 let settled = if same {
                     None
@@ -92,6 +93,9 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
                 }
                 Ok(())
             })?;
+            if inside {
+                super::note_replaced_around_the_shell(&args.dataset);
+            }
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
                     "note: the features changed, so sessions recorded on this set before now \

@@ -102,10 +102,14 @@ pub(super) fn fit_command(args: FitArgs) -> Result<()> {
         }
     }
     // Every session names the same set, but maybe at different places (made on different
-    // machines): the first place that loads serves them all.
+    // machines): the first place that holds those features serves them all.
     let set = files
         .iter()
-        .find_map(|(path, file)| mixrank::session::load_dataset_for(path, file, None).ok())
+        .find_map(|(path, file)| {
+            mixrank::session::load_dataset_for(path, file, None)
+                .ok()
+                .filter(|set| set.content_hash() == first.dataset.content_hash)
+        })
         .map_or_else(
             || {
                 mixrank::session::load_dataset_for(first_path, first, None)

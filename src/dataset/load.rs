@@ -142,12 +142,47 @@ pub fn bundled_set_named(spec: &str) -> Option<PathBuf> {
 /// Loads the set at `path` exactly: a set folder, or a single-file JSON or CSV set (no bundled
 /// name is looked up).
 pub fn load_path(path: &Path) -> Result<Dataset> {
+    // `features` and `merge` replace a set folder whole, in two renames: a read that began in
+    // the old folder and went on in the new one may find its files disagree, and one between
+    // the renames finds no folder. Either reads again after a moment.
+    let mut tries = 0;
+    loop {
+        let before = folder_identity(path);
+        match load_path_once(path) {
+            Err(_)
+                if tries < 5
+                    && (folder_identity(path) != before
+                        || crate::fsutil::replacement_under_way(path)) =>
+            {
+                tries += 1;
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            result => return result,
+        }
+    }
+}
+
+fn load_path_once(path: &Path) -> Result<Dataset> {
     if path.is_dir() {
         load_dir(path)
     } else if path.exists() {
         load_file(path)
     } else {
         Err(Error::data(path, "no such file or folder"))
+    }
+}
+
+/// Which folder `path` names now (device and inode), to tell that it was replaced meanwhile.
+fn folder_identity(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
     }
 }
 
