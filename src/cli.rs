@@ -116,7 +116,7 @@ fn concentration(s: &str) -> Result<f64, String> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("{s} must be positive"))
+        Err(format!("{s} must be a positive, finite number"))
     }
 }
 

@@ -431,9 +431,9 @@ pub fn replacement_under_way(out: &Path) -> bool {
             .and_then(|rest| rest.split_once('-'))
             .is_some_and(|(kind, pid)| {
                 ["new", "replaced"].contains(&kind)
-                    && pid.parse::<u32>().is_ok_and(|pid| {
-                        pid != std::process::id() && process_lives(pid)
-                    })
+                    && pid
+                        .parse::<u32>()
+                        .is_ok_and(|pid| pid != std::process::id() && process_lives(pid))
             })
     })
 }

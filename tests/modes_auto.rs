@@ -290,7 +290,7 @@ fn bad_modes_flags_are_named() {
         (vec!["--modes", "2,2"], "names a value twice"),
         (
             vec!["--modes", "auto", "--modes-concentration", "0"],
-            "must be positive",
+            "must be a positive, finite number",
         ),
         (
             vec!["--modes", "auto", "--modes-concentration", "x"],

@@ -112,8 +112,9 @@ pub(super) fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         let _ = writeln!(
             s,
             "                  R̂ above {RHAT_MIXED}: each chain stays near where it went, so the samples are \
-             the chains' end states, spread by their different starts (as the paper's sampler \
-             intends), not draws of one mixing chain; docs/engine.md#diagnostics"
+             the chains' end states, spread by their different starts (the scheme of the \
+             paper's multi-chain sampler), not draws of one mixing chain; \
+             docs/engine.md#diagnostics"
         );
     }
     let mut worst: Vec<&mixrank::diagnose::ParameterCheck> = d.parameters.iter().collect();
@@ -159,7 +160,7 @@ pub(super) fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         let _ = writeln!(
             s,
             "                  most random queries score above the chosen one: the search found a \
-             poor query here (compare `--samples` and the annealing's settings)"
+             poor query here (its estimate is noisy with few answers; docs/engine.md#diagnostics)"
         );
     }
     // A set with fewer items than features has many: the first few tell the story.

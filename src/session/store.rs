@@ -197,10 +197,19 @@ impl SessionStore {
         let stem = path
             .file_stem()
             .map_or_else(|| "session".into(), |s| s.to_string_lossy().into_owned());
-        let backup = path.with_file_name(format!(
-            "{stem}.features-{}.json.bak",
-            Dataset::short_hash(&old_hash)
-        ));
+        // A session moved back and forth between two versions keeps every file before.
+        let short = Dataset::short_hash(&old_hash);
+        let backup = (1..)
+            .map(|n| {
+                let again = if n == 1 {
+                    String::new()
+                } else {
+                    format!("-{n}")
+                };
+                path.with_file_name(format!("{stem}.features-{short}{again}.json.bak"))
+            })
+            .find(|p| !p.exists())
+            .expect("some name is free");
         write_atomic(&backup, &before)?;
         store.write()?;
         Ok(Rebased::Moved(backup))
