@@ -16,6 +16,9 @@ use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, P
 use crate::query::{select_query_until, AnnealParams, AskedQueries, FirstQuery, Method, Selection};
 use crate::{Error, Result};
 
+/// The most modes a learner holds ([`EngineConfig::validate`]).
+pub const MAX_MODES: usize = 100;
+
 /// Everything that configures learning; the defaults are the paper's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -122,6 +125,17 @@ impl EngineConfig {
     pub fn validate(&self, n_items: usize) -> Result<Vec<String>> {
         if self.modes == 0 {
             return Err(Error::param("modes", "must be at least 1"));
+        }
+        // Far beyond what rankings of a few items tell apart; more would only run on and on
+        // (a hand-edited session of a million modes never finished loading).
+        if self.modes > MAX_MODES {
+            return Err(Error::param(
+                "modes",
+                format!(
+                    "{} is more than the {MAX_MODES} a learner holds",
+                    self.modes
+                ),
+            ));
         }
         if let Some(sparse) = &self.auto_modes {
             if self.modes < 2 {

@@ -55,8 +55,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// The file a symbolic link at `path` names, followed through every link (its folder resolved
-/// when the file itself does not exist yet); `path` itself when it is no link.
+/// The file a symbolic link at `path` names, its last part followed through every link (to a
+/// file that may not exist yet); `path` itself when it is no link, or names no regular file.
 pub(crate) fn through_links(path: &Path) -> PathBuf {
     // What is not a regular file is opened where it is: the kernel follows links such as
     // `/dev/stdout` to a pipe, which name no path.

@@ -20,7 +20,7 @@ mod store;
 mod study;
 
 pub use engines::{SessionEngines, Stage, Step};
-pub use export::export_json;
+pub use export::{export_json, pooled_model_json};
 pub use format::{
     DatasetRef, InstructionRecord, QueryRecord, SessionConfig, SessionFile, FORMAT, VERSION,
 };

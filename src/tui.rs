@@ -1,20 +1,33 @@
 //! The annotation interface (paper Sec. 6): app state and actions, the keymap, one render file per
 //! panel, and the event loop [`run`], which takes its terminal backend and its events from the
-//! caller so tests drive the real loop with a `TestBackend` and injected keys.
+//! caller so tests drive the real loop with a `TestBackend` and injected keys. At 80×24, two
+//! answers in and three places of the third picked (the `after_three_answers` snapshot):
 //!
 //! ```text
-//!  mixrank lunar_lander · sessions/2025-01-01_12-00-00.json · query 3 · ig · 2 answers
+//!  mixrank lunar_lander · …ons/2025-01-01_12-00-00.json · query 3 · ig · 2 answers
 //!  Task: Land softly on the landing pad  (drawn with p = 0.60)
-//! ┌ Trajectories (6) ──────────────────────────────┐┌ [1] p2_r041 ───────────────┐
-//! │key #  id       m t d t p f c s  replay          ││▄ mean_angle   0.001 +0.1σ │
-//! │[1] 1  p2_r041  ▄ ▆ ▂ ▇ ▄ ▄ ▇ ▅  rerun↗          ││…                          │
-//! └────────────────────────────────────────────────┘└───────────────────────────┘
-//! ┌ Ranking (best first) ┐┌ Posterior (MAP) ─────────────────────────────────────┐
-//! │1. [1] p2_r041        ││α̂1 0.71 +score −completion_time +path_length          │
-//! │2. …                  ││information per query (nats), last 0.84  ▂▅▇           │
-//! └──────────────────────┘└───────────────────────────────────────────────────────┘
-//!  ● ready · last update 27 ms, compute 24 ms · saved ranking 2
-//!  1-6 rank  Bksp undo  Enter submit  ↑↓ move  o+# open  s sync  ? help  q quit
+//! ┌ Trajectories (6) ────────────────────────────────────────────────────────────┐
+//! │key #  id      features         what it did                             replay│
+//! │[1] 2  p3_r023 ▃ ▆ ▄ ▆ ▅ ▄ ▃ ▂  crashes, 4.9 s                          rerun↗│
+//! │[2] 1  p3_r082 ▄ ▄ █ ▄ █ ▅ ▃ ▁  leaves screen, 5.6 s                    rerun↗│
+//! │[3] 3  p2_r057 ▄ ▆ ▄ ▇ ▄ ▄ ▆ ▆  lands off pad, 19.0 s                   rerun↗│
+//! │[4]    p9_r062 ▄ ▃ ▃ ▃ ▃ ▄ ▃ ▇  lands on pad, 5.0 s                     rerun↗│
+//! │[5]    p8_r057 ▄ ▇ ▅ ▅ █ ▂ ▆ ▄  leaves screen, 17.0 s                   rerun↗│
+//! │[6]    p3_r015 ▄ ▃ █ ▃ █ █ ▃ ▁  leaves screen, 4.8 s                    rerun↗│
+//! └──────────────────────────────────────────────────────────────────────────────┘
+//!  [5] p8_r057: mean_angle=0.149 total_angle=5.693 distance_to_goal=10.592
+//! total_rotation=4.829 path_length=107.5 final_vertical_velocity=-6.881
+//! completion_time=17.000 score=-328.4
+//! ┌ Ranking (best first) ────────┐┌ Posterior (MAP) ─────────────────────────────┐
+//! │1. [2] p3_r082                ││α̂1 0.98 +final_vert… −path_leng… +distance_…  │
+//! │2. [1] p3_r023                ││α̂2 0.02 −mean_angle +completion_time +score   │
+//! │3. [3] p2_r057                ││information (nats): last 1.92, max 2.06       │
+//! │4. …                          ││ █▆                                           │
+//! │5. …                          ││ ██                                           │
+//! │6. …                          ││ ██                                           │
+//! └──────────────────────────────┘└──────────────────────────────────────────────┘
+//!  ● ready · last update 27 ms, compute 24 ms
+//!  1-6 rank  Bksp undo  Enter submit  = tie  t top-k  x skip  ? help  q quit
 //! ```
 
 pub mod action;

@@ -3,8 +3,8 @@
 //! answers and a generation number, the thread keeps only the newest request, and every event it
 //! sends back carries the generation it was computed for, so the UI drops stale ones. A cancel
 //! flag and the newest generation are checked inside the sampler's and the annealing's loops
-//! (every sixteen steps) and between the stages of a step, so
-//! quitting or a newer request stops work in progress within a millisecond or so.
+//! (every sixteen steps) and between the stages of a step, so quitting or a newer request stops
+//! work in progress soon (`mixrank bench` measures how soon).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};

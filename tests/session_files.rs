@@ -430,7 +430,13 @@ fn a_removed_lock_file_never_lets_two_writers_overwrite_each_other() {
         .to_string();
     assert!(err.contains("the file changed since"), "{err}");
     assert_eq!(SessionStore::read(first.path()).unwrap().queries.len(), 2);
+    // ...and the first's answers, the refused one too, are kept beside the file, not lost.
+    let kept = first.kept_aside_path();
+    assert!(err.contains(&kept.display().to_string()), "{err}");
+    assert_eq!(SessionStore::read(&kept).unwrap().queries.len(), 2);
+    assert!(first.changed_on_disk());
     drop(first);
+    std::fs::remove_file(&kept).unwrap();
 
     // An output written over a session (open or not) is refused before anything is written.
     let before = std::fs::read(dir.path().join("s.json")).unwrap();
@@ -518,9 +524,12 @@ fn a_bad_stored_configuration_names_the_file() {
     let dir = tempfile::tempdir().expect("tempdir");
     let store = new_session(dir.path(), "s.json", false, 1);
     let path = store.path().to_path_buf();
+    // A million modes or 10^12 steps per chain are named too (they ran on without an end).
     for (field, bad) in [
         ("modes", "0"),
+        ("modes", "1000000"),
         ("chains", "0"),
+        ("steps", "1000000000000"),
         ("cooling", "5"),
         ("omega_std", "0"),
     ] {
@@ -530,6 +539,7 @@ fn a_bad_stored_configuration_names_the_file() {
         let slot = match field {
             "modes" => &mut engine["modes"],
             "chains" => &mut engine["mh"]["chains"],
+            "steps" => &mut engine["mh"]["steps"],
             "cooling" => &mut engine["anneal"]["cooling"],
             _ => &mut engine["prior"]["omega_std"],
         };

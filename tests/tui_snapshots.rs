@@ -229,6 +229,8 @@ fn a_study_hides_its_learners_until_it_ends() {
         let flat: String = screen.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(flat.contains("hidden during a study"), "{screen}");
         assert!(!flat.contains("information (nats)"), "{screen}");
+        // Nor the update times: a learner whose posterior did not change answered at once.
+        assert!(!flat.contains("last update"), "{screen}");
         insta::assert_snapshot!(format!("study_after_answers_{w}x{h}"), screen);
     }
 }

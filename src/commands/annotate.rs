@@ -355,11 +355,41 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
     signal_handle.close();
     result.context("the terminal interface failed")?;
     let held = store.file().held();
+    let mut caught_changed = false;
     if app.unsaved {
+        // Said from what the file holds now: the save may have failed because another program
+        // wrote it.
+        let path = store.path().display();
+        let kept = store.kept_aside_path();
+        match SessionStore::read(store.path()) {
+            Ok(now) if now.queries == store.file().queries => super::out!(
+                "NOT saved: the last ranking (its save failed); {path} holds the answers before \
+                 it ({held})"
+            ),
+            Ok(now) if kept.is_file() => super::out!(
+                "NOT saved in {path}, which holds what another program wrote there ({}); this \
+                 session's answers, the last one too, are in {}",
+                now.held(),
+                kept.display()
+            ),
+            Ok(now) => super::out!(
+                "NOT saved: the last ranking (its save failed); {path} holds what another \
+                 program wrote there ({}), not this session's answers",
+                now.held()
+            ),
+            Err(e) => super::out!("NOT saved: the last ranking (its save failed); {e}"),
+        }
+    } else if store.changed_on_disk() {
+        // Every answer was saved, but another program wrote the file since: what it holds now
+        // is not this session's, so this session's answers go beside it.
+        let kept = store.keep_aside()?;
         super::out!(
-            "NOT saved: the last ranking (its save failed); {} holds the answers before it ({held})",
-            store.path().display()
+            "{} was changed by another program after the last save; this session's answers \
+             ({held}) are kept in {} (rename it to .json to resume it)",
+            store.path().display(),
+            kept.display()
         );
+        caught_changed = true;
     } else {
         super::out!("session saved: {} ({held})", store.path().display());
     }
@@ -392,6 +422,10 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         // A lost ranking is a failure a script can see.
         0 if app.unsaved => bail!(
             "the last ranking is not in {}: its save failed (see above)",
+            store.path().display()
+        ),
+        0 if caught_changed => bail!(
+            "{} no longer holds this session's answers (see above)",
             store.path().display()
         ),
         0 => Ok(()),
@@ -445,6 +479,13 @@ pub(crate) fn export_command(args: ExportArgs) -> Result<()> {
         check_writable_file(out)?;
     }
     let (store, set) = read_checked(&args.session)?;
+    if let Some(holder) = SessionStore::held_elsewhere(store.path()) {
+        eprintln!(
+            "note: {} is open in mixrank annotate ({holder}): exporting the {} saved so far",
+            store.path().display(),
+            mixrank::text::count(store.file().queries.len(), "query")
+        );
+    }
     let value = session::export_json(&store, set)?;
     let bytes = serde_json::to_vec_pretty(&value)?;
     match &args.out {

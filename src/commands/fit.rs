@@ -251,54 +251,21 @@ pub(super) fn fit_command(args: FitArgs) -> Result<()> {
             out!("{}: no rankings, no mode", path.display());
         } else {
             out!(
-                "{}: mode {} with p = {p:.2} ({n} ranking{})",
+                "{}: mode {} with p = {p:.2} ({})",
                 path.display(),
                 m + 1,
-                if *n == 1 { "" } else { "s" }
+                mixrank::text::count(*n, "ranking")
             );
         }
     }
     if let Some(out) = &args.out {
-        let mode_docs: Vec<serde_json::Value> = (0..result.params.modes())
-            .map(|m| {
-                let w: serde_json::Map<String, serde_json::Value> = names
-                    .iter()
-                    .zip(result.params.omega(m))
-                    .map(|(k, v)| (k.clone(), serde_json::json!(v)))
-                    .collect();
-                serde_json::json!({"alpha": result.params.alpha[m], "omega": w})
-            })
-            .collect();
-        // Which state of each session was pooled: when it began, how many queries it held, and
-        // the hash of its bytes (a session may go on after the fit).
-        let sessions = files
-            .iter()
-            .zip(result.responsibilities.iter().zip(&result.rankings))
-            .map(|((path, file), (r, n))| {
-                Ok(serde_json::json!({
-                    "session": path.display().to_string(),
-                    "created": file.created,
-                    "seed": file.config.seed,
-                    "queries": file.queries.len(),
-                    "sha256": mixrank::experiment::paper::session_file_hash(path)?,
-                    "rankings": n,
-                    "responsibilities": r,
-                }))
-            })
-            .collect::<mixrank::Result<Vec<serde_json::Value>>>()?;
-        let mut doc = serde_json::json!({
-            "format": "mixrank-pooled-model",
-            "version": 1,
-            "dataset": first.dataset,
-            "feature_names": names,
-            "model": config.model,
-            "ln_posterior": result.ln_posterior,
-            "modes": mode_docs,
-            "sessions": sessions,
-        });
-        if let Some(posterior) = &modes_in_use {
-            doc["modes_posterior"] = serde_json::json!(posterior);
-        }
+        let doc = mixrank::session::pooled_model_json(
+            &result,
+            config.model,
+            &files,
+            names,
+            modes_in_use.as_deref(),
+        )?;
         let mut bytes = serde_json::to_vec_pretty(&doc)?;
         bytes.push(b'\n');
         write_atomic(out, &bytes)?;

@@ -81,6 +81,9 @@ impl Default for MhParams {
 /// The most chains (posterior samples) one posterior holds.
 pub const MAX_CHAINS: usize = 1_000_000;
 
+/// The most steps one chain takes.
+pub const MAX_STEPS: usize = 1_000_000;
+
 impl MhParams {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
@@ -89,6 +92,13 @@ impl MhParams {
         }
         if self.steps == 0 {
             return Err(Error::param("mh steps", "must be at least 1"));
+        }
+        // 5000 times the paper's: more would run on for hours per query.
+        if self.steps > MAX_STEPS {
+            return Err(Error::param(
+                "mh steps",
+                format!("{} is more than the {MAX_STEPS} a chain takes", self.steps),
+            ));
         }
         // Each chain keeps a sample in memory: beyond this, the allocation itself fails.
         if self.chains > MAX_CHAINS {

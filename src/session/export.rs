@@ -1,5 +1,6 @@
 //! The learned model of a session as one JSON document (`mixrank export`): per learner the MAP,
-//! the posterior samples the session's next step would draw, and the query log.
+//! the posterior samples the session's next step would draw, and the query log; and the model
+//! pooled from several sessions (`mixrank fit --out`).
 
 use std::sync::Arc;
 
@@ -77,4 +78,60 @@ pub fn export_json(store: &SessionStore, set: Arc<Dataset>) -> Result<Value> {
         "queries": file.queries,
         "study_result": file.study_result,
     }))
+}
+
+/// The mixture `fit` learned from `sessions` (path and file, in the order fitted) with feature
+/// names `names` as one JSON document (`mixrank fit --out`): the modes, and per session its
+/// responsibilities and the state it was pooled in (when it began, its queries, the SHA-256 of
+/// its bytes: a session may go on after the fit). `modes_posterior`: with `--modes auto`, the
+/// posterior over the number of modes.
+pub fn pooled_model_json(
+    fit: &crate::fit::Fit,
+    model: crate::fit::PoolModel,
+    sessions: &[(std::path::PathBuf, super::SessionFile)],
+    names: &[String],
+    modes_posterior: Option<&[f64]>,
+) -> Result<Value> {
+    let modes: Vec<Value> = (0..fit.params.modes())
+        .map(|m| {
+            let w: serde_json::Map<String, Value> = names
+                .iter()
+                .zip(fit.params.omega(m))
+                .map(|(k, v)| (k.clone(), json!(v)))
+                .collect();
+            json!({"alpha": fit.params.alpha[m], "omega": w})
+        })
+        .collect();
+    let pooled = sessions
+        .iter()
+        .zip(fit.responsibilities.iter().zip(&fit.rankings))
+        .map(|((path, file), (r, n))| {
+            Ok(json!({
+                "session": path.display().to_string(),
+                "created": file.created,
+                "seed": file.config.seed,
+                "queries": file.queries.len(),
+                "sha256": crate::experiment::paper::session_file_hash(path)?,
+                "rankings": n,
+                "responsibilities": r,
+            }))
+        })
+        .collect::<Result<Vec<Value>>>()?;
+    let first = sessions
+        .first()
+        .ok_or_else(|| Error::invariant("a fit pools at least one session"))?;
+    let mut doc = json!({
+        "format": "mixrank-pooled-model",
+        "version": 1,
+        "dataset": first.1.dataset,
+        "feature_names": names,
+        "model": model,
+        "ln_posterior": fit.ln_posterior,
+        "modes": modes,
+        "sessions": pooled,
+    });
+    if let Some(posterior) = modes_posterior {
+        doc["modes_posterior"] = json!(posterior);
+    }
+    Ok(doc)
 }

@@ -266,9 +266,10 @@ impl SessionStore {
     }
 
     /// Keeps `lock` (this session's, from [`Self::lock`]) with the store, so that every save
-    /// first checks that it still holds: if the lock file was removed or replaced meanwhile,
-    /// the lock is taken anew, and if another mixrank took it first, the save is refused
-    /// rather than overwriting that one's answers.
+    /// first checks that it still holds (if the lock file was removed or replaced meanwhile,
+    /// the lock is taken anew; if another mixrank took it first, the save is refused) and that
+    /// the file is still what this store last saved (else another program wrote it, and the
+    /// save is refused rather than losing what that one wrote).
     pub fn keep_lock(&mut self, mut lock: SessionLock) {
         // What the file holds now is what this store last saw: a save first checks that no
         // other program has written it since.
@@ -328,10 +329,55 @@ impl SessionStore {
             .lock()
             .map_err(|_| Error::invariant("a save panicked while checking the lock"))?;
         lock.still_held()?;
-        lock.unchanged_since_saved()?;
+        if lock.changed_since_saved() {
+            // Neither is lost: what the file holds now stays, this session's goes beside it.
+            let kept = self.keep_aside_bytes(&json)?;
+            return Err(Error::data(
+                &self.path,
+                format!(
+                    "not saved: the file changed since this session last saved it (another \
+                     program wrote it), so saving would lose what it holds now; this session's \
+                     answers, the new one too, are kept in {} (rename it to .json to resume it)",
+                    kept.display()
+                ),
+            ));
+        }
         write_atomic(&self.path, &json)?;
         lock.last_saved = Some(json);
         Ok(())
+    }
+
+    /// Whether another program wrote the file since this store, holding its lock
+    /// ([`Self::keep_lock`]), last saved it; then what this store holds is not in the file.
+    pub fn changed_on_disk(&self) -> bool {
+        self.lock
+            .as_ref()
+            .and_then(|l| l.lock().ok().map(|l| l.changed_since_saved()))
+            .unwrap_or(false)
+    }
+
+    /// Writes what this store holds beside the session, as `NAME.unsaved-PID.json.bak`, for
+    /// when the file itself may not take it (see [`Self::changed_on_disk`]). Returns where.
+    pub fn keep_aside(&self) -> Result<PathBuf> {
+        let json = serde_json::to_vec_pretty(&self.file)
+            .map_err(|e| Error::data(&self.path, format!("cannot encode session: {e}")))?;
+        self.keep_aside_bytes(&json)
+    }
+
+    /// Where [`Self::keep_aside`] writes.
+    pub fn kept_aside_path(&self) -> PathBuf {
+        let stem = self
+            .path
+            .file_stem()
+            .map_or_else(|| "session".into(), |s| s.to_string_lossy().into_owned());
+        self.path
+            .with_file_name(format!("{stem}.unsaved-{}.json.bak", std::process::id()))
+    }
+
+    fn keep_aside_bytes(&self, json: &[u8]) -> Result<PathBuf> {
+        let kept = self.kept_aside_path();
+        write_atomic(&kept, json)?;
+        Ok(kept)
     }
 }
 
@@ -441,22 +487,13 @@ impl SessionLock {
         Ok(())
     }
 
-    /// Refuses a save when the session file is no longer what the store last saved: another
-    /// program wrote it meanwhile (a second mixrank while the lock file was missing, or an
-    /// output written over it), and its content would be lost.
-    fn unchanged_since_saved(&self) -> Result<()> {
-        let Some(last) = &self.last_saved else {
-            return Ok(());
-        };
-        if std::fs::read(&self.session).ok().as_ref() != Some(last) {
-            return Err(Error::data(
-                &self.session,
-                "not saved: the file changed since this session last saved it (another program \
-                 wrote it), so saving would lose what it holds now; quit, and look at the file \
-                 before resuming it",
-            ));
-        }
-        Ok(())
+    /// Whether the session file is no longer what the store last saved: another program wrote
+    /// it meanwhile (a second mixrank while the lock file was missing, an output written over
+    /// it, a copy put in its place), and a save would lose what it holds now.
+    fn changed_since_saved(&self) -> bool {
+        self.last_saved
+            .as_ref()
+            .is_some_and(|last| std::fs::read(&self.session).ok().as_ref() != Some(last))
     }
 }
 

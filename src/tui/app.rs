@@ -24,8 +24,8 @@ const SKIP_PROMPT: &str = "skip? ";
 /// A pick while no query is on screen; gone once the next one shows.
 /// Why a ranking that ties every trajectory shown is not submitted.
 const ALL_TIED: &str =
-    "every trajectory ties, which says nothing about which is better: u takes a tie back, x \
-     skips the query";
+    "every trajectory ties, which says nothing about which is better: = again unties the last \
+     place, x skips the query";
 const NO_QUERY_YET: &str = "no query on screen yet: the next one is being computed";
 
 /// What the header shows about the session.

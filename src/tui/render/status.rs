@@ -43,7 +43,9 @@ fn status_line(app: &App) -> Line<'static> {
         WorkerState::Done => vec![Span::styled(" ● done", GOOD)],
         WorkerState::Failed(_) => vec![Span::styled(" ● failed", BAD)],
     };
-    if let Some(ms) = app.latency_ms {
+    // In a study the times would tell apart the two learners' queries (a learner whose
+    // posterior did not change answers at once), as the posterior panel would.
+    if let Some(ms) = app.latency_ms.filter(|_| !app.info.study) {
         let compute = app
             .compute_ms
             .map_or(String::new(), |c| format!(", compute {c:.0} ms"));
