@@ -356,6 +356,22 @@ fn symlink(_link: &Path, _at: &Path) -> std::io::Result<()> {
 /// between its two renames), which is moved back to `out`, since it holds the old contents.
 /// Returns what was removed or restored.
 pub fn tidy_after_killed_runs(out: &Path) -> Vec<PathBuf> {
+    let mut tidied = Vec::new();
+    for (path, kind, pid) in staging_beside(out) {
+        if !["new", "replaced", "merging"].contains(&kind.as_str()) || process_lives(pid) {
+            continue;
+        }
+        let restored = kind == "replaced" && !out.exists() && std::fs::rename(&path, out).is_ok();
+        if restored || std::fs::remove_dir_all(&path).is_ok() {
+            tidied.push(path);
+        }
+    }
+    tidied
+}
+
+/// The folders named `.NAME.KIND-PID` beside `out` (NAME its name): each with its kind
+/// (`new`, `replaced`, `merging`) and the id of the process that made it.
+fn staging_beside(out: &Path) -> Vec<(PathBuf, String, u32)> {
     let (Some(name), parent) = (out.file_name(), folder_of(out)) else {
         return Vec::new();
     };
@@ -363,28 +379,14 @@ pub fn tidy_after_killed_runs(out: &Path) -> Vec<PathBuf> {
     let Ok(entries) = std::fs::read_dir(parent) else {
         return Vec::new();
     };
-    let mut tidied = Vec::new();
-    for entry in entries.flatten() {
-        let file_name = entry.file_name().to_string_lossy().into_owned();
-        let Some(rest) = file_name.strip_prefix(&prefix) else {
-            continue;
-        };
-        let Some((kind, pid)) = rest.split_once('-') else {
-            continue;
-        };
-        let Ok(pid) = pid.parse::<u32>() else {
-            continue;
-        };
-        if !["new", "replaced", "merging"].contains(&kind) || process_lives(pid) {
-            continue;
-        }
-        let path = entry.path();
-        let restored = kind == "replaced" && !out.exists() && std::fs::rename(&path, out).is_ok();
-        if restored || std::fs::remove_dir_all(&path).is_ok() {
-            tidied.push(path);
-        }
-    }
-    tidied
+    entries
+        .flatten()
+        .filter_map(|entry| {
+            let file_name = entry.file_name().to_string_lossy().into_owned();
+            let (kind, pid) = file_name.strip_prefix(&prefix)?.split_once('-')?;
+            Some((entry.path(), kind.to_string(), pid.parse().ok()?))
+        })
+        .collect()
 }
 
 /// Whether `path` is a regular file that starts as a session file does (its `format` field
@@ -417,24 +419,10 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 /// Whether a live process is replacing the folder `out` now (its `.NAME.new-PID` or
 /// `.NAME.replaced-PID` beside it).
 pub fn replacement_under_way(out: &Path) -> bool {
-    let (Some(name), parent) = (out.file_name(), folder_of(out)) else {
-        return false;
-    };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let Ok(entries) = std::fs::read_dir(parent) else {
-        return false;
-    };
-    entries.flatten().any(|entry| {
-        let file_name = entry.file_name().to_string_lossy().into_owned();
-        file_name
-            .strip_prefix(&prefix)
-            .and_then(|rest| rest.split_once('-'))
-            .is_some_and(|(kind, pid)| {
-                ["new", "replaced"].contains(&kind)
-                    && pid
-                        .parse::<u32>()
-                        .is_ok_and(|pid| pid != std::process::id() && process_lives(pid))
-            })
+    staging_beside(out).into_iter().any(|(_, kind, pid)| {
+        ["new", "replaced"].contains(&kind.as_str())
+            && pid != std::process::id()
+            && process_lives(pid)
     })
 }
 
