@@ -45,15 +45,88 @@ pub enum Modes {
 }
 
 impl Modes {
-    /// The paper's engine defaults with these components (`auto`'s settings from `auto`).
-    pub fn engine_config(self, auto: &AutoArgs) -> EngineConfig {
-        match self {
+    /// The learner with these components and `flags`, every other setting the paper's
+    /// (`auto`'s settings from `auto`). `--modes auto` runs its own allocation sweeps, so
+    /// `flags.sampler` is for a fixed M only.
+    pub fn learner(self, auto: &AutoArgs, flags: &LearnerFlags) -> EngineConfig {
+        let mut engine = match self {
             Modes::Fixed(m) => EngineConfig::with_modes(m),
             Modes::Auto => EngineConfig {
                 auto_modes: Some(auto.sparse()),
                 ..EngineConfig::auto_modes(auto.max_modes)
             },
+        };
+        engine.query_size = flags.query_size;
+        if self != Modes::Auto {
+            engine.mh.sampler = flags.sampler;
         }
+        engine.mh.warm_start = flags.warm_start;
+        engine.mh.chains = flags.samples;
+        engine.mh.steps = flags.mh_steps;
+        engine.estimate = flags.estimate;
+        engine.first_query = flags.first_query;
+        engine
+    }
+}
+
+/// The learner's settings that a command's flags may change; `Default` is the paper's.
+#[derive(Debug, Clone, Copy)]
+pub struct LearnerFlags {
+    pub query_size: usize,
+    pub sampler: Sampler,
+    pub warm_start: bool,
+    pub samples: usize,
+    pub mh_steps: usize,
+    pub estimate: Estimate,
+    pub first_query: FirstQuery,
+}
+
+impl Default for LearnerFlags {
+    fn default() -> Self {
+        let paper = EngineConfig::default();
+        LearnerFlags {
+            query_size: paper.query_size,
+            sampler: paper.mh.sampler,
+            warm_start: paper.mh.warm_start,
+            samples: paper.mh.chains,
+            mh_steps: paper.mh.steps,
+            estimate: paper.estimate,
+            first_query: paper.first_query,
+        }
+    }
+}
+
+/// The learner settings that `bench` and `diagnose --dataset` share (each has its own
+/// `--modes`: diagnose checks a fixed number only).
+#[derive(Debug, Clone, Copy, Args)]
+pub struct LearnerArgs {
+    /// Posterior samples N (Metropolis–Hastings chains).
+    #[arg(long, default_value_t = MhParams::default().chains, value_parser = at_least_one)]
+    pub samples: usize,
+    /// How the posterior's chains move (see `simulate --sampler`).
+    #[arg(long, value_enum, default_value_t = Sampler::Paper)]
+    pub sampler: Sampler,
+    /// Start the chains from the previous update's samples (see `simulate --warm-start`).
+    #[arg(long)]
+    pub warm_start: bool,
+    /// Items per query K.
+    #[arg(long, default_value_t = 6, value_parser = query_size)]
+    pub query_size: usize,
+}
+
+impl LearnerArgs {
+    /// The learner of `modes` these flags name.
+    pub fn learner(&self, modes: Modes, auto: &AutoArgs) -> EngineConfig {
+        modes.learner(
+            auto,
+            &LearnerFlags {
+                query_size: self.query_size,
+                sampler: self.sampler,
+                warm_start: self.warm_start,
+                samples: self.samples,
+                ..LearnerFlags::default()
+            },
+        )
     }
 }
 
@@ -71,6 +144,17 @@ pub struct AutoArgs {
     /// `--modes auto`: a component counts as in use when its weight exceeds this.
     #[arg(long, default_value_t = SparseModes::default().threshold, value_parser = weight_threshold, allow_negative_numbers = true)]
     pub modes_threshold: f64,
+}
+
+impl Default for AutoArgs {
+    /// The flags' defaults.
+    fn default() -> Self {
+        AutoArgs {
+            max_modes: DEFAULT_MAX_MODES,
+            modes_concentration: SparseModes::default().concentration,
+            modes_threshold: SparseModes::default().threshold,
+        }
+    }
 }
 
 impl AutoArgs {
@@ -346,7 +430,7 @@ pub struct FeaturesArgs {
 #[command(group(clap::ArgGroup::new("state").required(true).args(["session", "dataset"])))]
 pub struct DiagnoseArgs {
     /// A session file: its information-gain learner (else its first) at its answers.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["samples", "sampler", "warm_start", "query_size"])]
     pub session: Option<PathBuf>,
     /// A set: a learner after --history random queries answered by a simulated expert.
     #[arg(long)]
@@ -354,15 +438,12 @@ pub struct DiagnoseArgs {
     /// Answered queries before the check (with --dataset).
     #[arg(long, conflicts_with = "session", default_value_t = 15, value_parser = at_least_one)]
     pub history: usize,
-    /// Posterior samples N (with --dataset).
-    #[arg(long, conflicts_with = "session", default_value_t = 100, value_parser = at_least_one)]
-    pub samples: usize,
     /// Mixture components (with --dataset).
     #[arg(long, conflicts_with = "session", default_value_t = 2, value_parser = at_least_one)]
     pub modes: usize,
-    /// Items per query K (with --dataset).
-    #[arg(long, conflicts_with = "session", default_value_t = 6, value_parser = query_size)]
-    pub query_size: usize,
+    /// The learner checked with --dataset (a session's is its own).
+    #[command(flatten)]
+    pub learner: LearnerArgs,
     /// Random queries the chosen one is compared with.
     #[arg(long, default_value_t = 500, value_parser = at_least_one)]
     pub random_queries: usize,
@@ -540,9 +621,6 @@ pub struct BenchArgs {
     /// Answered queries before the timed step.
     #[arg(long, default_value_t = 15)]
     pub history: usize,
-    /// Posterior samples N (Metropolis–Hastings chains).
-    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
-    pub samples: usize,
     /// Timed repetitions.
     #[arg(long, default_value_t = 20, value_parser = at_least_one)]
     pub repeats: usize,
@@ -551,16 +629,8 @@ pub struct BenchArgs {
     pub modes: Modes,
     #[command(flatten)]
     pub auto: AutoArgs,
-    /// How the posterior's chains move (see `simulate --sampler`).
-    #[arg(long, value_enum, default_value_t = Sampler::Paper)]
-    pub sampler: Sampler,
-    /// Start the timed update's chains from the previous update's samples (see `simulate
-    /// --warm-start`).
-    #[arg(long)]
-    pub warm_start: bool,
-    /// Items per query K.
-    #[arg(long, default_value_t = 6, value_parser = query_size)]
-    pub query_size: usize,
+    #[command(flatten)]
+    pub learner: LearnerArgs,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

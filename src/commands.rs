@@ -178,6 +178,20 @@ pub(crate) fn refuse_sampler_with_auto_modes(sampler: mixrank::inference::Sample
     Ok(())
 }
 
+/// The learner of `modes` that `learner` and `auto` name, its flags checked together.
+pub(crate) fn checked_learner(
+    modes: crate::cli::Modes,
+    auto: &crate::cli::AutoArgs,
+    learner: &crate::cli::LearnerArgs,
+) -> Result<mixrank::engine::EngineConfig> {
+    let is_auto = modes == crate::cli::Modes::Auto;
+    if is_auto {
+        refuse_sampler_with_auto_modes(learner.sampler)?;
+    }
+    auto.check_used(is_auto).map_err(anyhow::Error::msg)?;
+    Ok(learner.learner(modes, auto))
+}
+
 /// How to name the set folder `dir` on the command line so that it loads that folder: a bare
 /// name that is also a bundled set's gets `./` (a bare name alone would be refused as
 /// ambiguous, see [`dataset::bundled_folder`]).

@@ -924,6 +924,34 @@ fn diagnose_reports_sampler_map_and_query_checks() {
         share < 0.5,
         "{text}"
     );
+    // The learner's sampler is a flag of --dataset (and named), not of a session's own learner.
+    let elliptical = Command::cargo_bin("mixrank")
+        .unwrap()
+        .args(["diagnose", "--dataset", "synthetic", "--history", "4"])
+        .args(["--samples", "20", "--random-queries", "50"])
+        .args(["--sampler", "elliptical", "--warm-start"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let elliptical = String::from_utf8(elliptical).unwrap();
+    assert!(
+        elliptical.contains("learner: sampler elliptical · warm starts"),
+        "{elliptical}"
+    );
+    assert!(!text.contains("learner:"), "{text}");
+    assert_ne!(
+        elliptical.lines().nth(2),
+        text.lines().nth(1),
+        "another sampler, other chains"
+    );
+    Command::cargo_bin("mixrank")
+        .unwrap()
+        .args(["diagnose", "--session", "s.json", "--sampler", "elliptical"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("cannot be used with"));
     // A one-hot group of columns: their sum is the same for every item.
     let dir = tempfile::tempdir().unwrap();
     let mut csv = String::from("id,left,right,speed\n");

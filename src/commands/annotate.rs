@@ -12,9 +12,8 @@ use anyhow::{bail, Context as _, Result};
 use ratatui::backend::CrosstermBackend;
 use ratatui::Terminal;
 
-use crate::cli::{AnnotateArgs, ExportArgs, Modes, ReportArgs};
+use crate::cli::{AnnotateArgs, ExportArgs, LearnerFlags, Modes, ReportArgs};
 use mixrank::dataset::{self, Dataset};
-use mixrank::engine::EngineConfig;
 use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
 use mixrank::query::Method;
 use mixrank::session::{
@@ -48,20 +47,22 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
             dataset::load_bundled("lunar_lander")?,
         ),
     };
-    let mut engine = EngineConfig {
-        query_size: args.query_size.unwrap_or(6),
-        ..args
-            .modes
-            .unwrap_or(Modes::Fixed(2))
-            .engine_config(&args.auto)
-    };
-    engine.mh.sampler = args.sampler.unwrap_or_default();
+    let paper = LearnerFlags::default();
+    let sampler = args.sampler.unwrap_or(paper.sampler);
     if args.modes == Some(Modes::Auto) {
-        super::refuse_sampler_with_auto_modes(engine.mh.sampler)?;
+        super::refuse_sampler_with_auto_modes(sampler)?;
     }
     check_new_session_flags(args)?;
-    engine.mh.warm_start = args.warm_start;
-    engine.first_query = args.first_query.unwrap_or_default();
+    let engine = args.modes.unwrap_or(Modes::Fixed(2)).learner(
+        &args.auto,
+        &LearnerFlags {
+            query_size: args.query_size.unwrap_or(paper.query_size),
+            sampler,
+            warm_start: args.warm_start,
+            first_query: args.first_query.unwrap_or(paper.first_query),
+            ..paper
+        },
+    );
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }
@@ -178,10 +179,7 @@ fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> R
         }
     }
     if let Some(m) = args.modes {
-        let wanted = EngineConfig {
-            query_size: c.engine.query_size,
-            ..m.engine_config(&args.auto)
-        };
+        let wanted = m.learner(&args.auto, &LearnerFlags::default());
         let stored_auto = c.engine.auto_modes.is_some();
         let differs = match m {
             // Its settings were compared above.

@@ -4,13 +4,12 @@ use std::sync::Arc;
 
 use anyhow::Result;
 
-use crate::cli::{BenchArgs, Modes};
+use crate::cli::BenchArgs;
 use mixrank::bench::{self, BenchConfig};
 use mixrank::dataset;
-use mixrank::engine::EngineConfig;
 
 use super::diagnose::diagnostics_text;
-use super::{out, out_text, refuse_sampler_with_auto_modes};
+use super::{out, out_text};
 
 pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
     let set = match &args.dataset {
@@ -21,19 +20,7 @@ pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
         }
         None => dataset::load_bundled("synthetic")?,
     };
-    let mut engine = EngineConfig {
-        query_size: args.query_size,
-        ..args.modes.engine_config(&args.auto)
-    };
-    engine.mh.chains = args.samples;
-    if args.modes == Modes::Auto {
-        refuse_sampler_with_auto_modes(args.sampler)?;
-    }
-    args.auto
-        .check_used(args.modes == Modes::Auto)
-        .map_err(anyhow::Error::msg)?;
-    engine.mh.sampler = args.sampler;
-    engine.mh.warm_start = args.warm_start;
+    let engine = super::checked_learner(args.modes, &args.auto, &args.learner)?;
     for warning in engine.validate(set.len())? {
         eprintln!("{warning}");
     }

@@ -8,7 +8,6 @@ use crate::cli::DiagnoseArgs;
 use mixrank::bench;
 use mixrank::dataset;
 use mixrank::diagnose::{diagnose, DiagnoseConfig, Diagnostics};
-use mixrank::engine::EngineConfig;
 use mixrank::query::Method;
 
 use super::{out, out_text, where_is_the_set};
@@ -46,12 +45,11 @@ pub(super) fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         }
         (None, Some(name)) => {
             let set = Arc::new(dataset::load(name)?);
-            let mut engine_config = EngineConfig {
-                modes: args.modes,
-                query_size: args.query_size,
-                ..Default::default()
-            };
-            engine_config.mh.chains = args.samples;
+            let engine_config = super::checked_learner(
+                crate::cli::Modes::Fixed(args.modes),
+                &crate::cli::AutoArgs::default(),
+                &args.learner,
+            )?;
             for warning in engine_config.validate(set.len())? {
                 eprintln!("{warning}");
             }
@@ -83,6 +81,10 @@ pub(super) fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
             d.chains,
             d.steps
         );
+        let departures = engine.config().departures();
+        if !departures.is_empty() {
+            out!("learner: {}", departures.join(" · "));
+        }
         out_text!("{}", diagnostics_text(&d, true));
     }
     Ok(())

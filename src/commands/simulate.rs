@@ -4,9 +4,8 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 
-use crate::cli::{Modes, SimulateArgs};
+use crate::cli::{LearnerFlags, Modes, SimulateArgs};
 use mixrank::dataset;
-use mixrank::engine::EngineConfig;
 use mixrank::experiment::{simulate_shard, Arm, SimConfig, SimResults};
 use mixrank::fsutil::{check_writable_file, write_atomic};
 use mixrank::model::Prior;
@@ -60,20 +59,19 @@ pub(super) fn simulate_command(args: SimulateArgs) -> Result<()> {
         .map_err(anyhow::Error::msg)?;
     let mut arms = Vec::new();
     for &modes in learners {
-        let mut engine = EngineConfig {
-            query_size: args.query_size,
-            ..modes.engine_config(&args.auto)
-        };
+        let mut engine = modes.learner(
+            &args.auto,
+            &LearnerFlags {
+                query_size: args.query_size,
+                sampler: args.sampler,
+                warm_start: args.warm_start,
+                samples: args.samples,
+                mh_steps: args.mh_steps,
+                estimate: args.estimate,
+                first_query: args.first_query,
+            },
+        );
         engine.anneal.common_random_numbers = !args.fresh_answers;
-        // `--sampler` is for the fixed-M learners; `--modes auto` runs its own sweeps.
-        if modes != Modes::Auto {
-            engine.mh.sampler = args.sampler;
-        }
-        engine.mh.warm_start = args.warm_start;
-        engine.mh.chains = args.samples;
-        engine.mh.steps = args.mh_steps;
-        engine.estimate = args.estimate;
-        engine.first_query = args.first_query;
         for &method in &methods {
             let mut arm = Arm::method(method, engine.clone());
             if learners.len() > 1 {
