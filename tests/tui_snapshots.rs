@@ -113,6 +113,33 @@ fn other_kinds() {
     }
 }
 
+/// At the narrowest accepted width every row keeps its whole key: what each did, then the
+/// replay link, then the ids give way (the keys were cut to `[1` at 40 columns); and the
+/// header keeps the answer count.
+#[test]
+fn narrow_rows_keep_their_keys() {
+    for name in ["lunar_lander", "fetch", "reach"] {
+        let set = Bundled::load(name);
+        for w in [40, 52, 64] {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let mut store = set.new_session(dir.path(), "s.json", 7);
+            let (mut app, mut terminal, _) =
+                run_script_on(&set, &mut store, w, 24, keys(""), Drive::Sync);
+            let screen = stable_screen(&mut app, &mut terminal);
+            for key in 1..=6 {
+                assert!(
+                    screen.contains(&format!("│[{key}]  ")),
+                    "{name} at {w}×24, key {key}:\n{screen}"
+                );
+            }
+            assert!(screen.contains("│key #  id"), "{name} at {w}×24:\n{screen}");
+            // The header gives up the program's name before the answer count.
+            let header = screen.lines().next().expect("a header");
+            assert!(header.contains("0 answers"), "{name} at {w}×24:\n{screen}");
+        }
+    }
+}
+
 /// A set of many features (an import's default spec makes two per dimension) opens on a wide
 /// screen too: the pane beside the rows shows the features that fit and counts the rest, and so
 /// does the comparison (it once asked for one line per feature, 68 lines for 58 features).

@@ -61,7 +61,21 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         method
     };
     let room = width.saturating_sub(fixed(&method));
-    let mut spans = vec![Span::styled(" mixrank ", TITLE), Span::raw(dataset)];
+    // Where even that is too wide, the program's name goes, then the set's name is cut in the
+    // middle, so the query and the answers stay in view.
+    // (`fixed` counts the separator before the path too.)
+    let over = (fixed(&method) - sep.content.chars().count()).saturating_sub(width);
+    let title = if over > 0 { " " } else { " mixrank " };
+    let over = over.saturating_sub(" mixrank ".len() - title.len());
+    let dataset = if over > 0 {
+        super::cut_middle(
+            &dataset,
+            dataset.chars().count().saturating_sub(over).max(5),
+        )
+    } else {
+        dataset
+    };
+    let mut spans = vec![Span::styled(title, TITLE), Span::raw(dataset)];
     if room >= 4 {
         let path = crate::text::escape_control(&app.info.session_path);
         spans.extend([sep.clone(), Span::styled(cut_front(&path, room), DIM)]);

@@ -11,6 +11,8 @@ use crate::tui::app::{App, WorkerState};
 
 /// The text of a row's replay link.
 const LINK_TEXT: &str = "rerun↗";
+/// The narrowest "what it did" column shown.
+const DID_MIN: usize = 8;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let title = match &app.query {
@@ -24,7 +26,24 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         waiting(app, inner, buf);
         return;
     };
-    let did = q.did.iter().any(Option::is_some);
+    let d = app.feature_names.len();
+    let full_id = id_width(q);
+    let bars_min = d.max(8);
+    // Inside the border, less one space between each of `columns` columns.
+    let room = |columns: usize| usize::from(area.width).saturating_sub(2 + columns - 1);
+    // Where the rows are too narrow for every column, what each did goes first (it needs
+    // DID_MIN or more), then the replay link (`o` and a digit still open it), then ids are cut
+    // in the middle: the keys, places and bars keep their widths.
+    let did = q.did.iter().any(Option::is_some)
+        && room(6) >= 5 + full_id + bars_min + DID_MIN + LINK_TEXT.chars().count();
+    let link = did || room(5) >= 5 + full_id + bars_min + LINK_TEXT.chars().count();
+    let inner = room(4 + usize::from(did) + usize::from(link));
+    let link_w = if link { LINK_TEXT.chars().count() } else { 0 };
+    // Ids give way to the bars down to 8 characters; bars that still do not fit are cut.
+    let id_w = full_id
+        .min(inner.saturating_sub(5 + bars_min + link_w))
+        .max(full_id.min(8));
+    let fixed = 3 + 2 + id_w + link_w;
     let mut heads = vec![
         Cell::from("key"),
         Cell::from("#"),
@@ -35,19 +54,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if did {
         heads.push(Cell::from("what it did"));
     }
-    heads.push(Cell::from("replay"));
+    if link {
+        heads.push(Cell::from("replay"));
+    }
     let header = Row::new(heads).style(DIM);
-    let d = app.feature_names.len();
-    let id_w = id_width(q);
-    let link_w = LINK_TEXT.chars().count();
-    // Inside the border, less one space between columns.
-    let inner = usize::from(area.width).saturating_sub(2 + if did { 5 } else { 4 });
-    let fixed = 3 + 2 + id_w + link_w;
     // A bar and a space per feature; where that leaves too little room, bars side by side, so
     // no feature's bar is dropped.
     let spaced = (2 * d).max(8);
-    let tight = inner < fixed + spaced + if did { 8 } else { 0 };
-    let bars_w = if tight { d.max(8) } else { spaced };
+    let tight = inner < fixed + spaced + if did { DID_MIN } else { 0 };
+    let bars_w = if tight { bars_min } else { spaced }.min(inner.saturating_sub(fixed));
     let did_w = inner.saturating_sub(fixed + bars_w);
     let rows: Vec<Row> = q
         .ids
@@ -73,7 +88,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                     [Span::styled(c, s), Span::raw(if tight { "" } else { " " })]
                 })
                 .collect();
-            let link = if q.links.get(r).is_some_and(Option::is_some) {
+            let link_text = if q.links.get(r).is_some_and(Option::is_some) {
                 LINK_TEXT
             } else {
                 "-"
@@ -82,7 +97,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let mut cells = vec![
                 Cell::from(Span::styled(format!("[{}]", r + 1), KEY)),
                 Cell::from(rank),
-                Cell::from(crate::text::escape_control(id).into_owned()),
+                Cell::from(cut_middle(&crate::text::escape_control(id), id_w)),
                 Cell::from(Line::from(bars)),
             ];
             if did {
@@ -90,7 +105,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 let words = crate::text::escape_control(&words).into_owned();
                 cells.push(Cell::from(super::cut(&words, did_w.max(1))));
             }
-            cells.push(Cell::from(link));
+            if link {
+                cells.push(Cell::from(link_text));
+            }
             let row = Row::new(cells);
             let row = if picked { row.style(DIM) } else { row };
             if r == app.highlight && !app.complete() {
@@ -107,11 +124,13 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Constraint::Length(bars_w as u16),
     ];
     if did {
-        widths.push(Constraint::Min(8));
+        widths.push(Constraint::Min(DID_MIN as u16));
     } else {
         widths[2] = Constraint::Min(id_w as u16);
     }
-    widths.push(Constraint::Length(link_w as u16));
+    if link {
+        widths.push(Constraint::Length(link_w as u16));
+    }
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
 }
