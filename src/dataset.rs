@@ -21,6 +21,7 @@ pub mod lunar_lander;
 pub mod motion;
 pub mod reach;
 mod standardize;
+pub mod summary;
 pub mod synthetic;
 
 use serde::{Deserialize, Serialize};
