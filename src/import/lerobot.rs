@@ -52,77 +52,9 @@ struct EpisodeMeta {
 
 /// Reads the LeRobot dataset in `dir`, the episodes `range` selects (all when none).
 pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
-    if !dir.is_dir() {
-        return Err(Error::data(dir, "no such folder"));
-    }
-    let info_path = dir.join("meta").join("info.json");
-    if info_path.is_dir() {
-        return Err(Error::data(
-            &info_path,
-            "is a folder; a LeRobot dataset's meta/info.json is a JSON file",
-        ));
-    }
-    if !info_path.is_file() {
-        return Err(Error::data(
-            dir,
-            "not a LeRobot dataset: there is no meta/info.json",
-        ));
-    }
-    let info = read_json(&info_path)?;
-    let version = match &info["codebase_version"] {
-        Value::String(v) => v.clone(),
-        Value::Null => String::new(),
-        other => {
-            return Err(Error::data(
-                &info_path,
-                format!(
-                    "codebase_version is {other}, not a string such as \"v2.1\" (mixrank \
-                     reads {})",
-                    SUPPORTED.join(", ")
-                ),
-            ))
-        }
-    };
-    if !SUPPORTED.contains(&version.as_str()) {
-        return Err(Error::data(
-            &info_path,
-            if version.is_empty() {
-                format!(
-                    "has no codebase_version (mixrank reads {})",
-                    SUPPORTED.join(", ")
-                )
-            } else {
-                format!(
-                    "codebase_version `{version}` is not supported (mixrank reads {})",
-                    SUPPORTED.join(", ")
-                )
-            },
-        ));
-    }
-    let field = |key: &str| -> Result<&Value> {
-        info.get(key)
-            .filter(|v| !v.is_null())
-            .ok_or_else(|| Error::data(&info_path, format!("no `{key}`")))
-    };
-    let fps = field("fps")?
-        .as_f64()
-        .filter(|f| *f > 0.0)
-        .ok_or_else(|| Error::data(&info_path, "`fps` must be a positive number"))?;
-    let data_template = field("data_path")?
-        .as_str()
-        .ok_or_else(|| Error::data(&info_path, "`data_path` must be a string"))?
-        .to_string();
-    let video_template = info["video_path"].as_str().map(str::to_string);
-    let chunks_size = info["chunks_size"].as_u64().unwrap_or(1000).max(1);
-    let features = feature_infos(field("features")?, &info_path)?;
-    let video_keys: Vec<String> = features
-        .iter()
-        .filter(|(_, f)| f.dtype == "video")
-        .map(|(k, _)| k.clone())
-        .collect();
-
-    let metas = if version == "v3.0" {
-        episodes_v3(dir, &video_keys)?
+    let info = Info::read(dir)?;
+    let metas = if info.version == "v3.0" {
+        episodes_v3(dir, &info.video_keys)?
     } else {
         episodes_v2(dir)?
     };
@@ -134,86 +66,16 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
     if metas.is_empty() {
         return Err(Error::data(dir, "no episode matches --episodes"));
     }
+    let motions = read_motions(dir, &info, &metas)?;
 
-    // v3.0 groups episodes by data file: read each file once.
-    let mut by_file: BTreeMap<PathBuf, Vec<usize>> = BTreeMap::new();
-    for (i, m) in metas.iter().enumerate() {
-        let path = match m.data_file {
-            Some((chunk, file)) => dir.join(fill(
-                &data_template,
-                &[("chunk_index", chunk), ("file_index", file)],
-                &[],
-            )),
-            None => dir.join(fill(
-                &data_template,
-                &[
-                    ("episode_chunk", m.index / chunks_size),
-                    ("episode_index", m.index),
-                ],
-                &[],
-            )),
-        };
-        by_file.entry(path).or_default().push(i);
-    }
-    let mut motions: Vec<Option<GenericMotion>> = vec![None; metas.len()];
-    for (path, wanted) in &by_file {
-        let mut frames = read_frames(path, &features)?;
-        for &i in wanted {
-            let m = &metas[i];
-            let rows = frames.remove(&m.index).ok_or_else(|| {
-                Error::data(
-                    path,
-                    format!("episode {}: no rows in this data file", m.index),
-                )
-            })?;
-            if let Some(len) = m.length {
-                if rows.t.len() as u64 != len {
-                    return Err(Error::data(
-                        path,
-                        format!(
-                            "episode {}: the episode metadata says {len} frames, the data file has {}",
-                            m.index,
-                            rows.t.len()
-                        ),
-                    ));
-                }
-            }
-            motions[i] = Some(rows);
-        }
-    }
-
-    let mut notes = Vec::new();
     // v3.0 keeps many episodes in one video file: one note per missing file.
     let mut missing_videos: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     let mut episodes = Vec::with_capacity(metas.len());
     let mut task_counts: BTreeMap<String, usize> = BTreeMap::new();
-    for (m, motion) in metas.iter().zip(motions) {
-        let mut motion = motion.unwrap_or_default();
-        for key in &video_keys {
-            let Some(template) = &video_template else {
-                break;
-            };
-            let (path, start_s) = match m.videos.get(key) {
-                Some(&(chunk, file, from)) => (
-                    fill(
-                        template,
-                        &[("chunk_index", chunk), ("file_index", file)],
-                        &[("video_key", key)],
-                    ),
-                    from,
-                ),
-                None if version == "v3.0" => continue,
-                None => (
-                    fill(
-                        template,
-                        &[
-                            ("episode_chunk", m.index / chunks_size),
-                            ("episode_index", m.index),
-                        ],
-                        &[("video_key", key)],
-                    ),
-                    0.0,
-                ),
+    for (m, mut motion) in metas.iter().zip(motions) {
+        for key in &info.video_keys {
+            let Some((path, start_s)) = info.video_path(m, key) else {
+                continue;
             };
             let full = dir.join(&path);
             if full.is_file() {
@@ -250,49 +112,28 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
             probability: n as f64 / total as f64,
         })
         .collect();
-    let dimension_names = features
+    let dimension_names = info
+        .features
         .iter()
         .filter_map(|(k, f)| f.names.clone().map(|n| (k.clone(), n)))
         .collect();
-    let robot = info["robot_type"].as_str().unwrap_or("unknown robot");
+    let (version, fps) = (&info.version, info.fps);
+    let robot = info.robot_type.as_str().unwrap_or("unknown robot");
     let description = format!(
         "Imported from the LeRobot dataset {} ({version}, {robot}, {fps} fps): {} episodes.",
         // Where it came from, whatever the directory the import ran in.
         crate::fsutil::resolved(dir).display(),
         episodes.len()
     );
-    // One note a file, up to a few; a dataset fetched without its videos (v2.x keeps one file
-    // an episode) gets one note for all of them.
-    let listed = |indices: &[u64]| {
-        let shown: Vec<String> = indices.iter().take(5).map(u64::to_string).collect();
-        let more = if indices.len() > 5 { ", …" } else { "" };
-        let s = if indices.len() == 1 { "" } else { "s" };
-        format!("episode{s} {}{more}", shown.join(", "))
-    };
-    if missing_videos.len() > 3 {
-        let mut episodes: Vec<u64> = missing_videos.values().flatten().copied().collect();
-        episodes.sort_unstable();
-        episodes.dedup();
-        let first = missing_videos.keys().next().cloned().unwrap_or_default();
-        notes.push(format!(
-            "{} video files are missing ({}), the first {first}: the replay goes on without them",
-            missing_videos.len(),
-            listed(&episodes)
-        ));
-    } else {
-        for (path, indices) in &missing_videos {
-            notes.push(format!("video {path} is missing ({})", listed(indices)));
-        }
-    }
     let rewards = ["next.reward"]
         .iter()
-        .filter(|k| features.contains_key(**k))
+        .filter(|k| info.features.contains_key(**k))
         .map(|k| k.to_string())
         .collect();
     Ok(Imported {
         source: dir.to_path_buf(),
         description,
-        notes,
+        notes: missing_video_notes(&missing_videos),
         dimension_names,
         episodes,
         instructions,
@@ -302,11 +143,221 @@ pub fn read(dir: &Path, range: Option<&EpisodeRange>) -> Result<Imported> {
             "source": crate::fsutil::resolved(dir).to_string_lossy(),
             "codebase_version": version,
             "fps": fps,
-            "robot_type": info["robot_type"],
+            "robot_type": info.robot_type,
         }),
         rewards,
         lenient: Vec::new(),
     })
+}
+
+/// What `meta/info.json` says of a dataset, checked.
+struct Info {
+    /// The `codebase_version`, one of [`SUPPORTED`].
+    version: String,
+    fps: f64,
+    /// Where an episode's (v2.x) or a file's (v3.0) rows are, with `{…}` to fill.
+    data_template: String,
+    video_template: Option<String>,
+    /// v2.x: episodes per chunk folder.
+    chunks_size: u64,
+    features: BTreeMap<String, FeatureInfo>,
+    /// The features stored as videos.
+    video_keys: Vec<String>,
+    robot_type: Value,
+}
+
+impl Info {
+    fn read(dir: &Path) -> Result<Info> {
+        if !dir.is_dir() {
+            return Err(Error::data(dir, "no such folder"));
+        }
+        let info_path = dir.join("meta").join("info.json");
+        if info_path.is_dir() {
+            return Err(Error::data(
+                &info_path,
+                "is a folder; a LeRobot dataset's meta/info.json is a JSON file",
+            ));
+        }
+        if !info_path.is_file() {
+            return Err(Error::data(
+                dir,
+                "not a LeRobot dataset: there is no meta/info.json",
+            ));
+        }
+        let info = read_json(&info_path)?;
+        let version = match &info["codebase_version"] {
+            Value::String(v) => v.clone(),
+            Value::Null => String::new(),
+            other => {
+                return Err(Error::data(
+                    &info_path,
+                    format!(
+                        "codebase_version is {other}, not a string such as \"v2.1\" (mixrank \
+                         reads {})",
+                        SUPPORTED.join(", ")
+                    ),
+                ))
+            }
+        };
+        if !SUPPORTED.contains(&version.as_str()) {
+            return Err(Error::data(
+                &info_path,
+                if version.is_empty() {
+                    format!(
+                        "has no codebase_version (mixrank reads {})",
+                        SUPPORTED.join(", ")
+                    )
+                } else {
+                    format!(
+                        "codebase_version `{version}` is not supported (mixrank reads {})",
+                        SUPPORTED.join(", ")
+                    )
+                },
+            ));
+        }
+        let field = |key: &str| -> Result<&Value> {
+            info.get(key)
+                .filter(|v| !v.is_null())
+                .ok_or_else(|| Error::data(&info_path, format!("no `{key}`")))
+        };
+        let fps = field("fps")?
+            .as_f64()
+            .filter(|f| *f > 0.0)
+            .ok_or_else(|| Error::data(&info_path, "`fps` must be a positive number"))?;
+        let data_template = field("data_path")?
+            .as_str()
+            .ok_or_else(|| Error::data(&info_path, "`data_path` must be a string"))?
+            .to_string();
+        let features = feature_infos(field("features")?, &info_path)?;
+        let video_keys = features
+            .iter()
+            .filter(|(_, f)| f.dtype == "video")
+            .map(|(k, _)| k.clone())
+            .collect();
+        Ok(Info {
+            version,
+            fps,
+            data_template,
+            video_template: info["video_path"].as_str().map(str::to_string),
+            chunks_size: info["chunks_size"].as_u64().unwrap_or(1000).max(1),
+            features,
+            video_keys,
+            robot_type: info["robot_type"].clone(),
+        })
+    }
+
+    /// The data file (relative to the dataset) that holds episode `m`'s rows.
+    fn data_path(&self, m: &EpisodeMeta) -> String {
+        match m.data_file {
+            Some((chunk, file)) => fill(
+                &self.data_template,
+                &[("chunk_index", chunk), ("file_index", file)],
+                &[],
+            ),
+            None => fill(
+                &self.data_template,
+                &[
+                    ("episode_chunk", m.index / self.chunks_size),
+                    ("episode_index", m.index),
+                ],
+                &[],
+            ),
+        }
+    }
+
+    /// The video file (relative to the dataset) of episode `m`'s camera `key` and where in it
+    /// the episode starts (s); `None` where the dataset names none.
+    fn video_path(&self, m: &EpisodeMeta, key: &str) -> Option<(String, f64)> {
+        let template = self.video_template.as_ref()?;
+        match m.videos.get(key) {
+            Some(&(chunk, file, from)) => Some((
+                fill(
+                    template,
+                    &[("chunk_index", chunk), ("file_index", file)],
+                    &[("video_key", key)],
+                ),
+                from,
+            )),
+            None if self.version == "v3.0" => None,
+            None => Some((
+                fill(
+                    template,
+                    &[
+                        ("episode_chunk", m.index / self.chunks_size),
+                        ("episode_index", m.index),
+                    ],
+                    &[("video_key", key)],
+                ),
+                0.0,
+            )),
+        }
+    }
+}
+
+/// Every episode's rows, in the order of `metas`; each data file is read once (v3.0 groups
+/// episodes by file).
+fn read_motions(dir: &Path, info: &Info, metas: &[EpisodeMeta]) -> Result<Vec<GenericMotion>> {
+    let mut by_file: BTreeMap<PathBuf, Vec<usize>> = BTreeMap::new();
+    for (i, m) in metas.iter().enumerate() {
+        by_file
+            .entry(dir.join(info.data_path(m)))
+            .or_default()
+            .push(i);
+    }
+    let mut motions: Vec<GenericMotion> = vec![GenericMotion::default(); metas.len()];
+    for (path, wanted) in &by_file {
+        let mut frames = read_frames(path, &info.features)?;
+        for &i in wanted {
+            let m = &metas[i];
+            let rows = frames.remove(&m.index).ok_or_else(|| {
+                Error::data(
+                    path,
+                    format!("episode {}: no rows in this data file", m.index),
+                )
+            })?;
+            if let Some(len) = m.length {
+                if rows.t.len() as u64 != len {
+                    return Err(Error::data(
+                        path,
+                        format!(
+                            "episode {}: the episode metadata says {len} frames, the data file has {}",
+                            m.index,
+                            rows.t.len()
+                        ),
+                    ));
+                }
+            }
+            motions[i] = rows;
+        }
+    }
+    Ok(motions)
+}
+
+/// One note a missing video file, up to three; a dataset fetched without its videos (v2.x
+/// keeps one file an episode) gets one note for all of them.
+fn missing_video_notes(missing: &BTreeMap<String, Vec<u64>>) -> Vec<String> {
+    let listed = |indices: &[u64]| {
+        let shown: Vec<String> = indices.iter().take(5).map(u64::to_string).collect();
+        let more = if indices.len() > 5 { ", …" } else { "" };
+        let s = if indices.len() == 1 { "" } else { "s" };
+        format!("episode{s} {}{more}", shown.join(", "))
+    };
+    if missing.len() > 3 {
+        let mut episodes: Vec<u64> = missing.values().flatten().copied().collect();
+        episodes.sort_unstable();
+        episodes.dedup();
+        let first = missing.keys().next().cloned().unwrap_or_default();
+        vec![format!(
+            "{} video files are missing ({}), the first {first}: the replay goes on without them",
+            missing.len(),
+            listed(&episodes)
+        )]
+    } else {
+        missing
+            .iter()
+            .map(|(path, indices)| format!("video {path} is missing ({})", listed(indices)))
+            .collect()
+    }
 }
 
 /// The features of `info.json`, with dimension names in any of the forms LeRobot writes: a
