@@ -324,6 +324,17 @@ fn auto_mode_settings_on_resume_are_named() {
     resume(fixed.path(), &["--max-modes", "3"]).stderr(predicate::str::contains(
         "--max-modes 3 (a setting of --modes auto; the session learns M = 2)",
     ));
+    // --modes auto runs its allocation sweeps whatever --sampler says: the command line that
+    // made the session resumes it, and only a sampler auto cannot run is named.
+    resume(
+        auto.path(),
+        &["--modes", "auto", "--sampler", "allocations", "--seed", "3"],
+    )
+    .stderr(predicate::str::contains("conflict").not());
+    resume(auto.path(), &["--sampler", "elliptical"]).stderr(predicate::str::contains(
+        "--sampler elliptical (the session learns --modes auto, which runs its own allocation \
+         sweeps)",
+    ));
 }
 
 /// Flags that a new session could not use are refused before the terminal is asked for: the

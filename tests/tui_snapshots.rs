@@ -138,6 +138,48 @@ fn narrow_rows_keep_their_keys() {
             assert!(header.contains("0 answers"), "{name} at {w}×24:\n{screen}");
         }
     }
+    // The replay links' escape sequences go only where the link column is: at 40 columns
+    // Fetch's rows have none, and the links would cover the bars.
+    let set = Bundled::load("fetch");
+    for (w, column) in [(40, false), (100, true)] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = set.new_session(dir.path(), "s.json", 7);
+        let (mut app, mut terminal, _) =
+            run_script_on(&set, &mut store, w, 24, keys(""), Drive::Sync);
+        let _ = stable_screen(&mut app, &mut terminal);
+        assert!(app
+            .query
+            .as_ref()
+            .expect("a query")
+            .links
+            .iter()
+            .any(Option::is_some));
+        app.hyperlinks = true;
+        terminal
+            .draw(|f| f.render_widget(&app, f.area()))
+            .expect("draw");
+        let cells: String = terminal
+            .backend()
+            .buffer()
+            .content()
+            .iter()
+            .map(|c| c.symbol())
+            .collect();
+        assert_eq!(cells.contains("\x1b]8;;"), column, "at {w} columns");
+    }
+    // A study's longer method, and a skip's longer count.
+    for (study, script, count) in [
+        (true, "", "0 answers"),
+        (false, "x", "0 answers, 1 skipped"),
+    ] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut store = new_session(dir.path(), "s.json", study, 7);
+        let (mut app, mut terminal, _) = run_script(&mut store, 40, 24, keys(script), Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        let header = screen.lines().next().expect("a header");
+        assert!(header.contains(count), "{screen}");
+        assert!(header.contains("query "), "{screen}");
+    }
 }
 
 /// A set of many features (an import's default spec makes two per dimension) opens on a wide

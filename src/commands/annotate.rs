@@ -15,6 +15,7 @@ use ratatui::Terminal;
 use crate::cli::{AnnotateArgs, ExportArgs, LearnerFlags, Modes, ReportArgs};
 use mixrank::dataset::{self, Dataset};
 use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
+use mixrank::inference::Sampler;
 use mixrank::query::Method;
 use mixrank::session::{
     self, default_session_path, load_dataset_for, report, Rebased, Role, SessionConfig,
@@ -201,12 +202,22 @@ fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> R
             c.engine.query_size
         ));
     }
+    // `--modes auto` runs its own allocation sweeps, whatever sampler its session stores.
+    let sweeps = |s: &Sampler| s.is_paper() || *s == Sampler::Allocations;
     if let Some(s) = args.sampler.filter(|s| *s != c.engine.mh.sampler) {
-        conflicts.push(format!(
-            "--sampler {} (the session uses {})",
-            s.name(),
-            c.engine.mh.sampler.name()
-        ));
+        if c.engine.auto_modes.is_none() {
+            conflicts.push(format!(
+                "--sampler {} (the session uses {})",
+                s.name(),
+                c.engine.mh.sampler.name()
+            ));
+        } else if !sweeps(&s) {
+            conflicts.push(format!(
+                "--sampler {} (the session learns --modes auto, which runs its own allocation \
+                 sweeps)",
+                s.name()
+            ));
+        }
     }
     if args.warm_start && !c.engine.mh.warm_start {
         conflicts.push("--warm-start (the session starts its chains from the prior)".to_string());

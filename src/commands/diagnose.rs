@@ -45,6 +45,13 @@ pub(super) fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
         }
         (None, Some(name)) => {
             let set = Arc::new(dataset::load(name)?);
+            if args.learner.sampler == mixrank::inference::Sampler::Allocations {
+                // Refused before the learner's history is simulated, not after.
+                bail!(
+                    "--sampler allocations: diagnose traces the paper's and the elliptical \
+                     sampler's chains (the allocation sweeps keep no trace to compute R̂ from)"
+                );
+            }
             let engine_config = super::checked_learner(
                 crate::cli::Modes::Fixed(args.modes),
                 &crate::cli::AutoArgs::default(),

@@ -61,17 +61,24 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         method
     };
     let room = width.saturating_sub(fixed(&method));
-    // Where even that is too wide, the program's name goes, then the set's name is cut in the
-    // middle, so the query and the answers stay in view.
-    // (`fixed` counts the separator before the path too.)
-    let over = (fixed(&method) - sep.content.chars().count()).saturating_sub(width);
+    // Where even that is too wide (the line without the path has one separator fewer than
+    // `fixed` counts), the program's name goes, then a study says only "study", then the set's
+    // name is cut in the middle, then the method goes: the query and the answers stay.
+    let sep_w = sep.content.chars().count();
+    let mut over = (fixed(&method) - sep_w).saturating_sub(width);
     let title = if over > 0 { " " } else { " mixrank " };
-    let over = over.saturating_sub(" mixrank ".len() - title.len());
+    over = over.saturating_sub(" mixrank ".len() - title.len());
+    let method = if over > 0 && app.info.study {
+        over = over.saturating_sub(method.chars().count() - "study".len());
+        "study".to_string()
+    } else {
+        method
+    };
+    let dataset_len = dataset.chars().count();
     let dataset = if over > 0 {
-        super::cut_middle(
-            &dataset,
-            dataset.chars().count().saturating_sub(over).max(5),
-        )
+        let kept = dataset_len.saturating_sub(over).max(5.min(dataset_len));
+        over = over.saturating_sub(dataset_len - kept);
+        super::cut_middle(&dataset, kept)
     } else {
         dataset
     };
@@ -80,14 +87,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         let path = crate::text::escape_control(&app.info.session_path);
         spans.extend([sep.clone(), Span::styled(cut_front(&path, room), DIM)]);
     }
-    spans.extend([
-        sep.clone(),
-        Span::raw(query),
-        sep.clone(),
-        Span::raw(method),
-        sep,
-        Span::raw(answers),
-    ]);
+    spans.extend([sep.clone(), Span::raw(query)]);
+    if over == 0 {
+        spans.extend([sep.clone(), Span::raw(method)]);
+    }
+    spans.extend([sep, Span::raw(answers)]);
     let mut line = Line::from(spans);
     if line.width() > width {
         // Too narrow for it all: cut where it ends, and say so.

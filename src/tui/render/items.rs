@@ -6,7 +6,7 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget, Wrap};
 
-use super::{bar, compact, cut_middle, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use super::{bar, compact, cut_middle, keep_ends, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
 use crate::tui::app::{App, WorkerState};
 
 /// The text of a row's replay link.
@@ -26,24 +26,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         waiting(app, inner, buf);
         return;
     };
-    let d = app.feature_names.len();
-    let full_id = id_width(q);
-    let bars_min = d.max(8);
-    // Inside the border, less one space between each of `columns` columns.
-    let room = |columns: usize| usize::from(area.width).saturating_sub(2 + columns - 1);
-    // Where the rows are too narrow for every column, what each did goes first (it needs
-    // DID_MIN or more), then the replay link (`o` and a digit still open it), then ids are cut
-    // in the middle: the keys, places and bars keep their widths.
-    let did = q.did.iter().any(Option::is_some)
-        && room(6) >= 5 + full_id + bars_min + DID_MIN + LINK_TEXT.chars().count();
-    let link = did || room(5) >= 5 + full_id + bars_min + LINK_TEXT.chars().count();
-    let inner = room(4 + usize::from(did) + usize::from(link));
-    let link_w = if link { LINK_TEXT.chars().count() } else { 0 };
-    // Ids give way to the bars down to 8 characters; bars that still do not fit are cut.
-    let id_w = full_id
-        .min(inner.saturating_sub(5 + bars_min + link_w))
-        .max(full_id.min(8));
-    let fixed = 3 + 2 + id_w + link_w;
+    let Columns {
+        did,
+        link,
+        id_w,
+        bars_w,
+        tight,
+        did_w,
+    } = Columns::at(app, q, area.width);
     let mut heads = vec![
         Cell::from("key"),
         Cell::from("#"),
@@ -58,12 +48,6 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         heads.push(Cell::from("replay"));
     }
     let header = Row::new(heads).style(DIM);
-    // A bar and a space per feature; where that leaves too little room, bars side by side, so
-    // no feature's bar is dropped.
-    let spaced = (2 * d).max(8);
-    let tight = inner < fixed + spaced + if did { DID_MIN } else { 0 };
-    let bars_w = if tight { bars_min } else { spaced }.min(inner.saturating_sub(fixed));
-    let did_w = inner.saturating_sub(fixed + bars_w);
     let rows: Vec<Row> = q
         .ids
         .iter()
@@ -97,7 +81,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let mut cells = vec![
                 Cell::from(Span::styled(format!("[{}]", r + 1), KEY)),
                 Cell::from(rank),
-                Cell::from(cut_middle(&crate::text::escape_control(id), id_w)),
+                Cell::from(keep_ends(&crate::text::escape_control(id), id_w)),
                 Cell::from(Line::from(bars)),
             ];
             if did {
@@ -129,10 +113,64 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         widths[2] = Constraint::Min(id_w as u16);
     }
     if link {
-        widths.push(Constraint::Length(link_w as u16));
+        widths.push(Constraint::Length(LINK_TEXT.chars().count() as u16));
     }
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
+}
+
+/// Which of the rows' columns show at a width, and how wide the id, bars and words are.
+struct Columns {
+    /// What each did.
+    did: bool,
+    /// The replay link.
+    link: bool,
+    /// The id column (an id is cut to it, keeping its ends).
+    id_w: usize,
+    bars_w: usize,
+    /// Bars side by side, without spaces.
+    tight: bool,
+    did_w: usize,
+}
+
+impl Columns {
+    /// Where the rows are too narrow for every column, what each did goes first (it needs
+    /// DID_MIN or more), then the replay link (`o` and a digit still open it), then ids are
+    /// cut, keeping their ends: the keys and places keep their widths, and the bars as many
+    /// as they can.
+    fn at(app: &App, q: &crate::tui::app::Shown, width: u16) -> Columns {
+        let d = app.feature_names.len();
+        let full_id = id_width(q);
+        let bars_min = d.max(8);
+        let link_w = LINK_TEXT.chars().count();
+        // Inside the border, less one space between each of `columns` columns.
+        let room = |columns: usize| usize::from(width).saturating_sub(2 + columns - 1);
+        let did = q.did.iter().any(Option::is_some)
+            && room(6) >= 5 + full_id + bars_min + DID_MIN + link_w;
+        let link = did || room(5) >= 5 + full_id + bars_min + link_w;
+        let inner = room(4 + usize::from(did) + usize::from(link));
+        let link_w = if link { link_w } else { 0 };
+        // Ids give way to the bars down to 8 characters; bars that still do not fit are cut.
+        let id_w = full_id
+            .min(inner.saturating_sub(5 + bars_min + link_w))
+            .max(full_id.min(8));
+        let fixed = 3 + 2 + id_w + link_w;
+        // A bar and a space per feature; where that leaves too little room, bars side by side.
+        let spaced = (2 * d).max(8);
+        let tight = inner < fixed + spaced + if did { DID_MIN } else { 0 };
+        let bars_w = if tight { bars_min } else { spaced }.min(inner.saturating_sub(fixed));
+        let rest = inner.saturating_sub(fixed + bars_w);
+        Columns {
+            did,
+            link,
+            // Without words beside them, ids take the room left (an id longer than 20 shows
+            // whole where it fits).
+            id_w: if did { id_w } else { id_w + rest },
+            bars_w,
+            tight,
+            did_w: if did { rest } else { 0 },
+        }
+    }
 }
 
 /// The id column: as wide as the longest id (up to 20); the rest goes to what each did.
@@ -166,6 +204,10 @@ pub(super) fn wanted_width(app: &App) -> Option<u16> {
 /// cell (ratatui's hyperlink recipe) because the escape sequence has no width of its own.
 pub(crate) fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
     let Some(q) = &app.query else { return };
+    if !Columns::at(app, q, area.width).link {
+        // Too narrow for the link column: the bars are there.
+        return;
+    }
     let width = LINK_TEXT.chars().count() as u16;
     // Inside the border, after the header row; the link column is the last, right-aligned by
     // the table layout when there is room.
