@@ -48,7 +48,10 @@ impl Default for SparseModes {
     fn default() -> Self {
         SparseModes {
             concentration: 0.05,
-            threshold: 0.05,
+            // α | z ~ Dirichlet(e0 + n_m): of 30 answers, a component given one or two has a
+            // weight above 0.02 about half or nine times in ten, an empty one almost never;
+            // at 0.05 the rarest mode of a truth went uncounted (measured in docs/modes.md).
+            threshold: 0.02,
         }
     }
 }
