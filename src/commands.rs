@@ -164,11 +164,17 @@ pub(crate) fn where_is_the_set(
     }
 }
 
+/// Whether `--modes auto` may be given this `--sampler`: it runs its own allocation sweeps,
+/// which the paper's default and `allocations` name.
+pub(crate) fn auto_modes_runs(sampler: mixrank::inference::Sampler) -> bool {
+    sampler.is_paper() || sampler == mixrank::inference::Sampler::Allocations
+}
+
 /// `--modes auto` always samples with its allocation sweeps: a `--sampler` other than the
 /// default or `allocations` itself would be ignored, so it is refused rather than recorded as
 /// if it ran.
 pub(crate) fn refuse_sampler_with_auto_modes(sampler: mixrank::inference::Sampler) -> Result<()> {
-    if !sampler.is_paper() && sampler != mixrank::inference::Sampler::Allocations {
+    if !auto_modes_runs(sampler) {
         bail!(
             "--sampler {} has no effect with --modes auto, which always runs its allocation \
              sweeps (give a fixed --modes too, e.g. --modes auto,2, to use it there)",

@@ -15,7 +15,6 @@ use ratatui::Terminal;
 use crate::cli::{AnnotateArgs, ExportArgs, LearnerFlags, Modes, ReportArgs};
 use mixrank::dataset::{self, Dataset};
 use mixrank::fsutil::{check_not_an_input, check_writable_file, write_atomic};
-use mixrank::inference::Sampler;
 use mixrank::query::Method;
 use mixrank::session::{
     self, default_session_path, load_dataset_for, report, Rebased, Role, SessionConfig,
@@ -203,7 +202,6 @@ fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> R
         ));
     }
     // `--modes auto` runs its own allocation sweeps, whatever sampler its session stores.
-    let sweeps = |s: &Sampler| s.is_paper() || *s == Sampler::Allocations;
     if let Some(s) = args.sampler.filter(|s| *s != c.engine.mh.sampler) {
         if c.engine.auto_modes.is_none() {
             conflicts.push(format!(
@@ -211,7 +209,7 @@ fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> R
                 s.name(),
                 c.engine.mh.sampler.name()
             ));
-        } else if !sweeps(&s) {
+        } else if !super::auto_modes_runs(s) {
             conflicts.push(format!(
                 "--sampler {} (the session learns --modes auto, which runs its own allocation \
                  sweeps)",
