@@ -4,6 +4,8 @@
 
 use std::borrow::Cow;
 
+use unicode_width::{UnicodeWidthChar, UnicodeWidthStr};
+
 /// `s` with every control character (C0, DEL, C1) written out visibly as `\xNN` (or `\u{…}`).
 /// Text without control characters is returned as it is, without copying.
 pub fn escape_control(s: &str) -> Cow<'_, str> {
@@ -69,6 +71,43 @@ pub fn control_picture(c: char) -> Option<char> {
     }
 }
 
+/// The terminal columns `s` takes: two for a wide (CJK) character, none for a combining mark.
+/// Widths, not character counts, decide what fits, so that ids and names in any script are cut
+/// where they meet their column instead of clipped without a mark.
+pub fn display_width(s: &str) -> usize {
+    s.width()
+}
+
+/// `s` padded with spaces to `n` columns (`format!`'s `{:<n$}` counts characters, so a name in a
+/// wide script would push its line's numbers out of their columns).
+pub fn pad_to_width(s: &str, n: usize) -> String {
+    format!("{s}{}", " ".repeat(n.saturating_sub(display_width(s))))
+}
+
+/// The longest start of `s` that fits in `n` columns.
+pub fn take_width(s: &str, n: usize) -> &str {
+    let mut used = 0;
+    for (at, c) in s.char_indices() {
+        used += c.width().unwrap_or(0);
+        if used > n {
+            return &s[..at];
+        }
+    }
+    s
+}
+
+/// The longest end of `s` that fits in `n` columns.
+pub fn take_width_end(s: &str, n: usize) -> &str {
+    let mut used = 0;
+    for (at, c) in s.char_indices().rev() {
+        used += c.width().unwrap_or(0);
+        if used > n {
+            return &s[at + c.len_utf8()..];
+        }
+    }
+    s
+}
+
 /// `n` and a noun in the number `n` asks for: "1 run", "2 runs", "1 query", "15 queries".
 pub fn count(n: usize, singular: &str) -> String {
     if n == 1 {
@@ -131,5 +170,19 @@ mod tests {
         assert_eq!(control_picture('\x7f'), Some('␡'));
         assert_eq!(control_picture('\u{85}'), Some('�'));
         assert_eq!(control_picture('a'), None);
+    }
+
+    #[test]
+    fn widths_count_columns_not_characters() {
+        assert_eq!(display_width("p9_r099"), 7);
+        assert_eq!(display_width("着陆成功"), 8);
+        assert_eq!(take_width("着陆成功", 5), "着陆");
+        assert_eq!(take_width("a着陆", 2), "a");
+        assert_eq!(take_width_end("着陆成功", 5), "成功");
+        assert_eq!(take_width_end("着陆b", 2), "b");
+        assert_eq!(take_width("abc", 9), "abc");
+        assert_eq!(take_width_end("abc", 0), "");
+        assert_eq!(pad_to_width("着陆", 6), "着陆  ");
+        assert_eq!(pad_to_width("long", 2), "long");
     }
 }

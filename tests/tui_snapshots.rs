@@ -232,6 +232,49 @@ fn many_features_open_at_any_accepted_width() {
     }
 }
 
+/// Ids and names in a wide script (two columns a character) are cut by their width, keeping
+/// both ends, so ids that differ only at the end stay apart: counted in characters, a
+/// 12-character id of 22 columns got a 12-column cell and lost its end without a mark.
+#[test]
+fn wide_characters_are_cut_by_their_width() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = dir.path().join("着陆轨迹集.csv");
+    let mut text = String::from("id,速度,角度,燃料");
+    for i in 0..30 {
+        let row = [i % 7, (i * 3) % 5, (i * 5) % 11].map(|v| v as f64 / 10.0);
+        text.push_str(&format!(
+            "\n着陆轨迹左侧成功第{i:02}号,{},{},{}",
+            row[0], row[1], row[2]
+        ));
+    }
+    std::fs::write(&csv, text).expect("write");
+    let set = Bundled::load(csv.to_str().expect("utf-8"));
+    for w in [40, 64, 100, 160] {
+        let mut store = set.new_session(dir.path(), &format!("s{w}.json"), 7);
+        let (mut app, mut terminal, _) =
+            run_script_on(&set, &mut store, w, 24, keys(""), Drive::Sync);
+        let screen = stable_screen(&mut app, &mut terminal);
+        let ids = app.query.as_ref().expect("a query").ids.clone();
+        for id in &ids {
+            let end = id.rsplit('第').next().expect("an end");
+            let row = screen
+                .lines()
+                .find(|l| l.contains(end))
+                .unwrap_or_else(|| panic!("the end of {id} missing at {w} columns:\n{screen}"));
+            assert!(
+                row.contains(id.as_str()) || row.contains('…'),
+                "{id} cut without a mark at {w} columns:\n{screen}"
+            );
+        }
+        for key in 1..=6 {
+            assert!(
+                screen.contains(&format!("[{key}]")),
+                "{w} columns:\n{screen}"
+            );
+        }
+    }
+}
+
 /// Where the help does not fit (Fetch's long task at 80×24), ↑ and ↓ scroll it, to its last
 /// line and no further; any other key closes it without acting; the main screen cuts the task
 /// and says where the rest is.

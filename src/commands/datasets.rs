@@ -45,7 +45,12 @@ pub(super) fn datasets_command(args: DatasetsArgs) -> Result<()> {
                     Ok(set) => set,
                     Err(e) => {
                         unreadable += 1;
-                        out!("{name:<14} {:>6} {:>9}  cannot be read: {e}", "-", "-");
+                        out!(
+                            "{} {:>6} {:>9}  cannot be read: {e}",
+                            mixrank::text::pad_to_width(&name, 14),
+                            "-",
+                            "-"
+                        );
                         continue;
                     }
                 };
@@ -56,8 +61,8 @@ pub(super) fn datasets_command(args: DatasetsArgs) -> Result<()> {
                     format!("(its manifest names it `{}`) ", set.name)
                 };
                 out!(
-                    "{:<14} {:>6} {:>9}  {manifest}{}",
-                    name,
+                    "{} {:>6} {:>9}  {manifest}{}",
+                    mixrank::text::pad_to_width(&name, 14),
                     set.len(),
                     set.dim(),
                     first_line

@@ -136,8 +136,10 @@ pub(super) fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
     for p in &worst[..shown] {
         let _ = writeln!(
             s,
-            "  {:<40} split-R̂ {:>7.3}   ESS {:>7.0}",
-            p.name, p.split_rhat, p.ess
+            "  {} split-R̂ {:>7.3}   ESS {:>7.0}",
+            mixrank::text::pad_to_width(&p.name, 40),
+            p.split_rhat,
+            p.ess
         );
     }
     let norms = |v: &[f64]| {

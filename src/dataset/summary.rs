@@ -42,7 +42,7 @@ pub fn summary(set: &Dataset) -> String {
     let width = set
         .feature_names
         .iter()
-        .map(|n| crate::text::escape_control(n).chars().count())
+        .map(|n| crate::text::display_width(&crate::text::escape_control(n)))
         .max()
         .unwrap_or(0)
         .clamp(26, 96);
@@ -61,8 +61,8 @@ pub fn summary(set: &Dataset) -> String {
         let name = crate::text::escape_control(name);
         let _ = writeln!(
             s,
-            "{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",
-            name,
+            "{} {:>11} {:>11} {:>11} {:>11} {:>11}",
+            crate::text::pad_to_width(&name, width),
             table_number(stats.mean[f]),
             table_number(stats.std[f] * sample),
             table_number(quantile(&col, 0.0)),

@@ -17,6 +17,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::app::App;
+use crate::text::display_width;
 
 /// Below this the screen shows only a note.
 pub const MIN_WIDTH: u16 = 40;
@@ -283,46 +284,51 @@ pub(crate) fn wrap_words_hanging(
     for span in line.spans {
         for word in span.content.split_inclusive(' ') {
             // A word that does not fit starts a new line; its trailing space may overhang.
-            let shown = word.trim_end_matches(' ').chars().count();
+            let shown = display_width(word.trim_end_matches(' '));
             // Where the current line's text starts: after the indent but on the first line.
-            let start = if lines.len() > 1 { indent } else { 0 };
-            if used > start && used + shown > width {
+            let start = |lines: &Vec<Line>| if lines.len() > 1 { indent } else { 0 };
+            if used > start(&lines) && used + shown > width {
                 lines.push(continuation());
                 used = indent;
             }
-            let mut rest: Vec<char> = word.chars().collect();
+            let mut rest: &str = word;
             // Only a word longer than the room is broken; a trailing space never breaks a line.
-            while rest.len() > width - used && width - used < shown_len(&rest) {
-                let piece: String = rest.drain(..width - used).collect();
-                if let Some(last) = lines.last_mut() {
-                    last.spans.push(Span::styled(piece, span.style));
+            while display_width(rest) > width - used
+                && width - used < display_width(rest.trim_end_matches(' '))
+            {
+                let mut piece = crate::text::take_width(rest, width - used);
+                if piece.is_empty() {
+                    if used > start(&lines) {
+                        // A wide character with one column left: it starts the next line.
+                        lines.push(continuation());
+                        used = indent;
+                        continue;
+                    }
+                    // Narrower than one character: it goes alone, and the terminal clips it.
+                    piece = &rest[..rest.chars().next().map_or(0, char::len_utf8)];
                 }
+                if let Some(last) = lines.last_mut() {
+                    last.spans.push(Span::styled(piece.to_string(), span.style));
+                }
+                rest = &rest[piece.len()..];
                 lines.push(continuation());
                 used = indent;
             }
-            used = (used + rest.len()).min(width);
+            used = (used + display_width(rest)).min(width);
             if let Some(last) = lines.last_mut() {
-                last.spans.push(Span::styled(
-                    rest.into_iter().collect::<String>(),
-                    span.style,
-                ));
+                last.spans.push(Span::styled(rest.to_string(), span.style));
             }
         }
     }
     lines
 }
 
-/// Characters of `word` before its trailing spaces.
-fn shown_len(word: &[char]) -> usize {
-    word.len() - word.iter().rev().take_while(|c| **c == ' ').count()
-}
-
-/// Cuts `s` to at most `n` characters.
+/// Cuts `s` to at most `n` columns.
 pub(crate) fn cut(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
+    if display_width(s) <= n {
         s.to_string()
     } else {
-        let mut t: String = s.chars().take(n.saturating_sub(1)).collect();
+        let mut t = crate::text::take_width(s, n.saturating_sub(1)).to_string();
         t.push('…');
         t
     }
@@ -335,8 +341,7 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
 /// that is too long it loses its middle (a third of the room for the head, two thirds for the
 /// tail). A plain name (`distance_to_goal`) keeps its head, which reads best.
 pub(crate) fn cut_middle(s: &str, n: usize) -> String {
-    let len = s.chars().count();
-    if len <= n {
+    if display_width(s) <= n {
         return s.to_string();
     }
     if n < 5 || !s.contains(['.', '/']) {
@@ -372,13 +377,13 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
             join(&lead, &initial(last)),
             join(&lead[..1], &initial(last)),
         ] {
-            if candidate.chars().count() <= n {
+            if display_width(&candidate) <= n {
                 return candidate;
             }
         }
         // The same shape with the dimension cut.
         let (first, end) = (initial(parts[0]), initial(last));
-        let room = n.saturating_sub(first.chars().count() + end.chars().count() + 2);
+        let room = n.saturating_sub(display_width(&first) + display_width(&end) + 2);
         if room >= 2 {
             return format!("{first}{sep}{}{sep}{end}", cut(dim, room));
         }
@@ -389,16 +394,16 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
 /// `s` in at most `n` characters, its middle replaced by "…": a third of the room for the head,
 /// the rest for the tail.
 pub(crate) fn keep_ends(s: &str, n: usize) -> String {
-    let len = s.chars().count();
-    if len <= n || n < 3 {
+    if display_width(s) <= n || n < 3 {
         return cut(s, n);
     }
     let head = (n - 1) / 3;
     let tail = n - 1 - head;
-    let mut t: String = s.chars().take(head).collect();
-    t.push('…');
-    t.extend(s.chars().skip(len - tail));
-    t
+    format!(
+        "{}…{}",
+        crate::text::take_width(s, head),
+        crate::text::take_width_end(s, tail)
+    )
 }
 
 /// A number in at most about 8 characters.

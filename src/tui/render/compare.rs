@@ -25,13 +25,18 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let longest = app
         .feature_names
         .iter()
-        .map(|n| n.chars().count())
+        .map(|n| crate::text::display_width(n))
         .max()
         .unwrap_or(0) as u16;
     let name_w = inner_w.saturating_sub(k * (COLUMN + 1)).min(longest).max(6);
     // Room the names leave goes to the columns, up to the longest id (Fetch's ids are 20
     // characters: cut to 10, they hid which shelf and speed each column is).
-    let longest_id = q.ids.iter().map(|id| id.chars().count()).max().unwrap_or(0) as u16;
+    let longest_id = q
+        .ids
+        .iter()
+        .map(|id| crate::text::display_width(id))
+        .max()
+        .unwrap_or(0) as u16;
     let spare = inner_w.saturating_sub(name_w + k * (COLUMN + 1)) / k.max(1);
     let column = (COLUMN + spare).min(longest_id.max(COLUMN));
     let rank_of = |r: usize| app.picks.iter().position(|&p| p == r);
@@ -151,7 +156,7 @@ mod tests {
         assert_eq!(keep_ends("middle_s0_g1_p03", 10), "mid…g1_p03");
         assert_eq!(keep_ends("short", 10), "short");
         for n in 3..20 {
-            assert!(keep_ends("middle_s0_g0.5_p06", n).chars().count() <= n);
+            assert!(crate::text::display_width(&keep_ends("middle_s0_g0.5_p06", n)) <= n);
         }
     }
 }

@@ -46,15 +46,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let fixed = |method: &str| {
         [" mixrank ", &dataset, &query, method, &answers]
             .iter()
-            .map(|s| s.chars().count())
+            .map(|s| crate::text::display_width(s))
             .sum::<usize>()
-            + 4 * sep.content.chars().count()
+            + 4 * crate::text::display_width(&sep.content)
     };
     let width = area.width as usize;
     // The session's file name matters more than why the first query is random.
     let file_name = std::path::Path::new(&app.info.session_path)
         .file_name()
-        .map_or(0, |n| n.to_string_lossy().chars().count());
+        .map_or(0, |n| crate::text::display_width(&n.to_string_lossy()));
     let method = if random_first && width.saturating_sub(fixed(&method)) < (file_name + 1).min(24) {
         app.info.method.to_string()
     } else {
@@ -64,17 +64,17 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     // Where even that is too wide (the line without the path has one separator fewer than
     // `fixed` counts), the program's name goes, then a study says only "study", then the set's
     // name is cut in the middle, then the method goes: the query and the answers stay.
-    let sep_w = sep.content.chars().count();
+    let sep_w = crate::text::display_width(&sep.content);
     let mut over = (fixed(&method) - sep_w).saturating_sub(width);
     let title = if over > 0 { " " } else { " mixrank " };
     over = over.saturating_sub(" mixrank ".len() - title.len());
     let method = if over > 0 && app.info.study {
-        over = over.saturating_sub(method.chars().count() - "study".len());
+        over = over.saturating_sub(crate::text::display_width(&method) - "study".len());
         "study".to_string()
     } else {
         method
     };
-    let dataset_len = dataset.chars().count();
+    let dataset_len = crate::text::display_width(&dataset);
     let dataset = if over > 0 {
         let kept = dataset_len.saturating_sub(over).max(5.min(dataset_len));
         over = over.saturating_sub(dataset_len - kept);
@@ -101,14 +101,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     Paragraph::new(line).render(area, buf);
 }
 
-/// A path cut to `n` characters from the front, so the file name stays.
+/// A path cut to `n` columns from the front, so the file name stays.
 fn cut_front(path: &str, n: usize) -> String {
-    let len = path.chars().count();
-    if len <= n {
+    if crate::text::display_width(path) <= n {
         return path.to_string();
     }
-    let tail: String = path.chars().skip(len + 1 - n.max(1)).collect();
-    format!("…{tail}")
+    format!("…{}", crate::text::take_width_end(path, n.max(1) - 1))
 }
 
 const TASK_LABEL: &str = " Task: ";
@@ -130,7 +128,11 @@ pub(super) fn task_line(app: &App) -> Line<'static> {
 
 /// The task line wrapped to `width`, its continuation lines under the text after "Task:".
 pub(super) fn task_lines(app: &App, width: u16) -> Vec<Line<'static>> {
-    super::wrap_words_hanging(task_line(app), width, TASK_LABEL.chars().count())
+    super::wrap_words_hanging(
+        task_line(app),
+        width,
+        crate::text::display_width(TASK_LABEL),
+    )
 }
 
 /// The task, wrapped between words into the lines the layout gave it (a long instruction, such
@@ -143,9 +145,9 @@ pub(super) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
         const MORE: &str = " … (? shows it all)";
         lines.truncate(room);
         if let Some(last) = lines.last_mut() {
-            let keep = usize::from(area.width).saturating_sub(MORE.chars().count());
+            let keep = usize::from(area.width).saturating_sub(crate::text::display_width(MORE));
             let mut text: String = last.spans.iter().map(|s| s.content.as_ref()).collect();
-            text = text.chars().take(keep).collect();
+            text = crate::text::take_width(&text, keep).to_string();
             *last = Line::from(vec![Span::styled(text, TASK), Span::styled(MORE, DIM)]);
         }
     }

@@ -31,7 +31,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let lines_k = keymap::help_lines(app.info.query_size);
     let w = lines_k
         .iter()
-        .map(|(k, _)| k.chars().count())
+        .map(|(k, _)| crate::text::display_width(k))
         .max()
         .unwrap_or(0);
     // Each key's line wraps under its description, not under the keys.

@@ -113,7 +113,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         widths[2] = Constraint::Min(id_w as u16);
     }
     if link {
-        widths.push(Constraint::Length(LINK_TEXT.chars().count() as u16));
+        widths.push(Constraint::Length(
+            crate::text::display_width(LINK_TEXT) as u16
+        ));
     }
     let table = Table::new(rows, widths).header(header).block(block);
     Widget::render(table, area, buf);
@@ -142,7 +144,7 @@ impl Columns {
         let d = app.feature_names.len();
         let full_id = id_width(q);
         let bars_min = d.max(8);
-        let link_w = LINK_TEXT.chars().count();
+        let link_w = crate::text::display_width(LINK_TEXT);
         // Inside the border, less one space between each of `columns` columns.
         let room = |columns: usize| usize::from(width).saturating_sub(2 + columns - 1);
         let did = q.did.iter().any(Option::is_some)
@@ -177,7 +179,7 @@ impl Columns {
 fn id_width(q: &crate::tui::app::Shown) -> usize {
     q.ids
         .iter()
-        .map(|id| crate::text::escape_control(id).chars().count())
+        .map(|id| crate::text::display_width(&crate::text::escape_control(id)))
         .max()
         .unwrap_or(2)
         .clamp(2, 20)
@@ -191,12 +193,12 @@ pub(super) fn wanted_width(app: &App) -> Option<u16> {
         .did
         .iter()
         .flatten()
-        .map(|w| crate::text::escape_control(w).chars().count())
+        .map(|w| crate::text::display_width(&crate::text::escape_control(w)))
         .max()?;
     let id_w = id_width(q);
     let bars = (2 * app.feature_names.len()).max(8);
     // Border, five spaces between the six columns, key, rank, id, bars, words, link.
-    let width = 2 + 5 + 3 + 2 + id_w + bars + did + LINK_TEXT.chars().count();
+    let width = 2 + 5 + 3 + 2 + id_w + bars + did + crate::text::display_width(LINK_TEXT);
     Some(width.min(usize::from(u16::MAX)) as u16)
 }
 
@@ -208,7 +210,7 @@ pub(crate) fn write_hyperlinks(app: &App, area: Rect, buf: &mut Buffer) {
         // Too narrow for the link column: the bars are there.
         return;
     }
-    let width = LINK_TEXT.chars().count() as u16;
+    let width = crate::text::display_width(LINK_TEXT) as u16;
     // Inside the border, after the header row; the link column is the last, right-aligned by
     // the table layout when there is room.
     let inner = Rect {
@@ -364,14 +366,14 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
     let mut lines: Vec<Vec<Span>> = vec![spans];
     let mut used = lines[0]
         .iter()
-        .map(|s| s.content.chars().count())
+        .map(|s| crate::text::display_width(&s.content))
         .sum::<usize>();
     for (i, (name, value)) in items.iter().enumerate() {
-        let w = name.chars().count() + value.chars().count();
+        let w = crate::text::display_width(&name) + crate::text::display_width(&value);
         let last_line = lines.len() == rows;
         // On the last line, keep room to say how many are left after this one.
         let reserve = if last_line && i + 1 < items.len() {
-            more(items.len() - i - 1).chars().count()
+            crate::text::display_width(&more(items.len() - i - 1))
         } else {
             0
         };

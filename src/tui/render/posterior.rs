@@ -129,7 +129,9 @@ fn information_label(information: &[f64], width: usize) -> String {
             format!("last {last:.2} nats"),
         ]
     };
-    let fits = wordings.iter().find(|w| w.chars().count() <= width);
+    let fits = wordings
+        .iter()
+        .find(|w| crate::text::display_width(w) <= width);
     fits.cloned()
         .unwrap_or_else(|| cut(wordings.last().expect("wordings"), width))
 }
@@ -158,7 +160,7 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
             let w = map.omega(m);
             let head = format!("α̂{} {:.2} ", m + 1, map.alpha[m]);
             // As many of the strongest as get 4 characters of name each.
-            let room = width.saturating_sub(head.chars().count());
+            let room = width.saturating_sub(crate::text::display_width(&head));
             let fit = (room / 6).clamp(1, TOP);
             let top: Vec<usize> = by_strength(map, m).into_iter().take(fit).collect();
             let names: Vec<&str> = top
@@ -166,7 +168,7 @@ fn strongest(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line<'s
                 .map(|&f| app.feature_names.get(f).map_or("?", String::as_str))
                 .collect();
             // Each name takes its sign and a space besides.
-            let budget = width.saturating_sub(head.chars().count() + 2 * top.len());
+            let budget = width.saturating_sub(crate::text::display_width(&head) + 2 * top.len());
             let widths = share_width(&names, budget);
             let mut spans = vec![Span::raw(head)];
             for ((&f, name), name_w) in top.iter().zip(&names).zip(widths) {
@@ -209,7 +211,7 @@ fn strongest_stacked(
             let (sign, style) = sign_style(w[f]);
             let name = app.feature_names.get(f).map_or("?", String::as_str);
             let value = format!(" {sign}{:.2} ", w[f].abs());
-            let room = width.saturating_sub(value.chars().count());
+            let room = width.saturating_sub(crate::text::display_width(&value));
             lines.push(Line::from(vec![
                 Span::styled(value, style),
                 Span::raw(cut_middle(name, room)),
@@ -223,12 +225,12 @@ fn strongest_stacked(
 /// shorter ones whole and the room left shared evenly among the longer (at least 4 each).
 fn share_width(names: &[&str], budget: usize) -> Vec<usize> {
     let mut by_length: Vec<usize> = (0..names.len()).collect();
-    by_length.sort_by_key(|&i| names[i].chars().count());
+    by_length.sort_by_key(|&i| crate::text::display_width(&names[i]));
     let mut widths = vec![0; names.len()];
     let mut left = budget;
     for (done, &i) in by_length.iter().enumerate() {
         let fair = left / (names.len() - done);
-        widths[i] = names[i].chars().count().min(fair).max(4);
+        widths[i] = crate::text::display_width(&names[i]).min(fair).max(4);
         left = left.saturating_sub(widths[i]);
     }
     widths
@@ -303,7 +305,7 @@ mod tests {
         assert_eq!(information_label(&info, 26), "last 1.10 (50% of first 3)");
         assert_eq!(information_label(&info, 20), "last 1.10 nats");
         for width in [10, 25, 40, 60, 90] {
-            assert!(information_label(&info, width).chars().count() <= width);
+            assert!(crate::text::display_width(&information_label(&info, width)) <= width);
         }
     }
 

@@ -52,7 +52,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ];
     let title = wordings
         .iter()
-        .find(|w| w.chars().count() <= room)
+        .find(|w| crate::text::display_width(w) <= room)
         .cloned()
         .unwrap_or_else(|| cut(&wordings[2], room));
     let block = Block::bordered().title(Span::styled(title, TITLE));

@@ -80,7 +80,9 @@ pub(super) fn render_footer(app: &App, area: Rect, buf: &mut Buffer, preview: bo
     let width = |hints: &[(String, &str)]| -> usize {
         1 + hints
             .iter()
-            .map(|(key, word)| key.chars().count() + word.chars().count() + 3)
+            .map(|(key, word)| {
+                crate::text::display_width(key) + crate::text::display_width(word) + 3
+            })
             .sum::<usize>()
     };
     for word in DROPPED_FIRST {
