@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::inference::{
     map_estimate, map_estimate_sparse, most_probable_modes, posterior_mean,
     sample_allocations_until, sample_posterior_until, Cancelled, Estimate, MapParams, MhParams,
-    Posterior, Sampler, SparseModes,
+    Posterior, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, FirstQuery, Method, Selection};
@@ -174,15 +174,6 @@ impl EngineConfig {
         }
         self.prior.validate()?;
         self.mh.validate()?;
-        let sweeps = self.auto_modes.is_some() || self.mh.sampler == Sampler::Allocations;
-        if self.mh.warm_start && sweeps {
-            return Err(Error::param(
-                "warm start",
-                "warm starts need --sampler paper or elliptical and a fixed --modes for every \
-                 learner: the allocation sweeps (--sampler allocations, --modes auto) start \
-                 afresh every update",
-            ));
-        }
         self.anneal.validate()?;
         self.map.validate()?;
         let warning = match self.auto_modes {
@@ -363,6 +354,7 @@ impl Engine {
                 self.features.d(),
                 &c.mh,
                 None,
+                self.posterior.as_ref(),
                 rng,
                 cancelled,
             ),

@@ -261,6 +261,7 @@ pub fn modes_posterior(
         features.d(),
         &config.mh,
         units,
+        None,
         &mut crate::rng::seeded(seed),
         &|| false,
     )

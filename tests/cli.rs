@@ -380,16 +380,6 @@ fn bad_parameters() {
     );
     simulate_fails(
         &p,
-        &["--sampler", "allocations", "--warm-start"],
-        "warm starts need --sampler paper or elliptical",
-    );
-    simulate_fails(
-        &p,
-        &["--modes", "2,auto", "--warm-start"],
-        "and a fixed --modes for every learner",
-    );
-    simulate_fails(
-        &p,
         &["--modes", "auto", "--sampler", "elliptical"],
         "--sampler elliptical has no effect with --modes auto",
     );
@@ -732,6 +722,21 @@ fn bench_times_auto_modes() {
         .success()
         .stdout(predicate::str::contains("M = auto (up to 5)"))
         .stdout(predicate::str::contains("diagnostics       none"));
+    // Its sweeps go on from the previous update with --warm-start (once refused), and the
+    // table names the departure.
+    mixrank()
+        .args([
+            "bench",
+            "--dataset",
+            "synthetic",
+            "--modes",
+            "auto",
+            "--warm-start",
+        ])
+        .args(["--repeats", "2", "--samples", "20"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("learner: warm starts"));
 }
 
 #[test]

@@ -204,6 +204,7 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
             d,
             params,
             None,
+            previous,
             rng,
             cancelled,
         );

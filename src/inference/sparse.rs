@@ -127,7 +127,9 @@ pub fn most_probable_modes(modes_posterior: &[f64]) -> usize {
 /// components each (M_max for a sparse mixture), with its log posterior under the mixture
 /// likelihood of `units`. `units` splits the answers into groups that share one component
 /// (contiguous ranges covering every answer once); `None`: every answer is its own unit, the
-/// paper's per-ranking mixture. `None` is returned soon after `cancelled` turns true.
+/// paper's per-ranking mixture. With `params.warm_start`, chain c goes on from sample
+/// c of `previous` (its ω and α, the units allocated afresh to them) instead of from the prior.
+/// `None` is returned soon after `cancelled` turns true.
 // The sampler's whole context, as in `sample_posterior_until`, plus the units.
 #[allow(clippy::too_many_arguments)]
 pub fn sample_allocations_until<R: Rng + ?Sized>(
@@ -138,6 +140,7 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
     d: usize,
     params: &MhParams,
     units: Option<&[Range<usize>]>,
+    previous: Option<&Posterior>,
     rng: &mut R,
     cancelled: Cancelled<'_>,
 ) -> Option<Posterior> {
@@ -154,11 +157,25 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
         ..*prior
     };
     let seeds: Vec<u64> = (0..params.chains).map(|_| rng.gen()).collect();
+    let starts: Vec<Option<&Params>> = (0..params.chains)
+        .map(|c| match previous {
+            Some(p) if params.warm_start && p.modes() == modes && !p.samples.is_empty() => {
+                Some(&p.samples[c % p.samples.len()])
+            }
+            _ => None,
+        })
+        .collect();
     let results: Option<Vec<(Params, f64, usize)>> = seeds
         .par_iter()
-        .map(|&seed| {
+        .zip(starts.par_iter())
+        .map(|(&seed, start)| {
             let mut chain_rng = rng::Rng::seed_from_u64(seed);
-            let mut chain = Chain::start(likelihood, prior, modes, d, units, &mut chain_rng);
+            let mut chain = match start {
+                Some(theta) => {
+                    Chain::resume(likelihood, prior, (*theta).clone(), units, &mut chain_rng)
+                }
+                None => Chain::start(likelihood, prior, modes, d, units, &mut chain_rng),
+            };
             let mut accepted = 0;
             for step in 0..params.steps {
                 if step % CANCEL_CHECK_EVERY == 0 && cancelled() {
@@ -227,6 +244,45 @@ impl<'a> Chain<'a> {
         };
         for m in 0..modes {
             chain.refresh(m);
+        }
+        chain
+    }
+
+    /// A chain that goes on from `theta`, a sample of the posterior before the newest answers:
+    /// every unit is allocated to a component with probability ∝ α_m Π_{a ∈ u} P(x_a | ω_m),
+    /// so the first sweep starts from allocations that fit the sample.
+    fn resume<R: Rng>(
+        likelihood: &'a LnLikelihood,
+        prior: &'a Prior,
+        theta: Params,
+        units: &'a [Range<usize>],
+        rng: &mut R,
+    ) -> Self {
+        let modes = theta.modes();
+        let n = likelihood.len();
+        let mut chain = Chain {
+            likelihood,
+            prior,
+            units,
+            theta,
+            z: vec![0; units.len()],
+            ln_p: vec![vec![0.0; n]; modes],
+            proposal_ln_p: vec![0.0; n],
+            scratch: LikelihoodScratch::default(),
+        };
+        for m in 0..modes {
+            chain.refresh(m);
+        }
+        let mut weights = vec![0.0; modes];
+        for (u, unit) in units.iter().enumerate() {
+            for (m, w) in weights.iter_mut().enumerate() {
+                *w = chain.theta.alpha[m].ln() + Self::unit_ln_p(&chain.ln_p[m], unit);
+            }
+            let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            for w in weights.iter_mut() {
+                *w = (*w - mx).exp();
+            }
+            chain.z[u] = crate::model::sample_index(&weights, rng);
         }
         chain
     }
@@ -350,6 +406,86 @@ impl<'a> Chain<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{Answer, Features};
+
+    /// Warm chains go on from the previous samples: after one sweep each chain's heaviest
+    /// component, which holds the answers, is one random-walk step from where it was; cold
+    /// chains start from the prior and land elsewhere.
+    #[test]
+    fn warm_chains_go_on_from_the_previous_samples() {
+        let (n, d) = (40, 3);
+        let data = (0..n * d)
+            .map(|i| ((i * 37 % 17) as f64 - 8.0) / 4.0)
+            .collect();
+        let features = Features::new(n, d, data);
+        // Answers that follow ω = (1, −1, 2) exactly; the previous samples' first component
+        // lies near it, the others point the other way.
+        let reward = |i: usize| features.row(i)[0] - features.row(i)[1] + 2.0 * features.row(i)[2];
+        let answers: Vec<Answer> = (0..10)
+            .map(|t| {
+                let query: Vec<usize> = (0..6).map(|k| (t * 6 + k) % n).collect();
+                let mut ranking = query.clone();
+                ranking.sort_by(|&a, &b| reward(b).total_cmp(&reward(a)));
+                Answer::strict(query, ranking)
+            })
+            .collect();
+        let likelihood = LnLikelihood::new(&features, &answers);
+        let previous: Vec<(Params, f64, usize)> = (0..4)
+            .map(|c| {
+                let mut omega = vec![-2.0, 2.0, -4.0].repeat(3);
+                omega[..d].copy_from_slice(&[1.0 + 0.1 * c as f64, -1.0, 2.0]);
+                let theta = Params {
+                    alpha: vec![1.0 - 2e-9, 1e-9, 1e-9],
+                    omega,
+                    d,
+                };
+                (theta, 0.0, 0)
+            })
+            .collect();
+        let previous = Posterior::from_chains(previous, 4);
+        let distances = |warm_start: bool| -> Vec<f64> {
+            let params = MhParams {
+                chains: 4,
+                steps: 1,
+                warm_start,
+                ..MhParams::default()
+            };
+            let posterior = sample_allocations_until(
+                &likelihood,
+                &Prior::default(),
+                0.05,
+                3,
+                d,
+                &params,
+                None,
+                Some(&previous),
+                &mut crate::rng::seeded(5),
+                &|| false,
+            )
+            .expect("not cancelled");
+            (0..4)
+                .map(|c| {
+                    let was = previous.samples[c].omega(0);
+                    let sample = &posterior.samples[c];
+                    let heaviest = (0..3)
+                        .max_by(|&a, &b| sample.alpha[a].total_cmp(&sample.alpha[b]))
+                        .expect("components");
+                    crate::num::squared_distance(was, sample.omega(heaviest)).sqrt()
+                })
+                .collect()
+        };
+        // One step of σ = 0.15 on 3 coordinates, or none if it was refused.
+        assert!(
+            distances(true).iter().all(|&x| x < 0.8),
+            "{:?}",
+            distances(true)
+        );
+        assert!(
+            distances(false).iter().any(|&x| x > 0.8),
+            "{:?}",
+            distances(false)
+        );
+    }
 
     #[test]
     fn in_use_drops_light_components_and_renormalises() {
