@@ -369,7 +369,7 @@ pub(super) fn render_detail_lines(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|s| crate::text::display_width(&s.content))
         .sum::<usize>();
     for (i, (name, value)) in items.iter().enumerate() {
-        let w = crate::text::display_width(&name) + crate::text::display_width(&value);
+        let w = crate::text::display_width(name) + crate::text::display_width(value);
         let last_line = lines.len() == rows;
         // On the last line, keep room to say how many are left after this one.
         let reserve = if last_line && i + 1 < items.len() {

@@ -225,12 +225,12 @@ fn strongest_stacked(
 /// shorter ones whole and the room left shared evenly among the longer (at least 4 each).
 fn share_width(names: &[&str], budget: usize) -> Vec<usize> {
     let mut by_length: Vec<usize> = (0..names.len()).collect();
-    by_length.sort_by_key(|&i| crate::text::display_width(&names[i]));
+    by_length.sort_by_key(|&i| crate::text::display_width(names[i]));
     let mut widths = vec![0; names.len()];
     let mut left = budget;
     for (done, &i) in by_length.iter().enumerate() {
         let fair = left / (names.len() - done);
-        widths[i] = crate::text::display_width(&names[i]).min(fair).max(4);
+        widths[i] = crate::text::display_width(names[i]).min(fair).max(4);
         left = left.saturating_sub(widths[i]);
     }
     widths
