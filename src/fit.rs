@@ -256,7 +256,7 @@ pub fn modes_posterior(
     let posterior = sample_allocations_until(
         &likelihood,
         prior,
-        config.sparse.concentration,
+        config.sparse.weights(),
         config.max_modes,
         features.d(),
         &config.mh,

@@ -199,7 +199,7 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
         return super::sample_allocations_until(
             likelihood,
             prior,
-            prior.concentration,
+            super::Weights::Dirichlet(prior.concentration),
             modes,
             d,
             params,
