@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mixrank::engine::EngineConfig;
 use mixrank::experiment::{paper, Shard};
-use mixrank::inference::{Estimate, MhParams, ModesPrior, Sampler, SparseModes, DEFAULT_MAX_MODES};
+use mixrank::inference::{Estimate, MhParams, Sampler, SparseModes, DEFAULT_MAX_MODES};
 use mixrank::query::{FirstQuery, Method};
 
 /// The most worker threads a command starts (the work is CPU-bound; more only thrashes).
@@ -136,10 +136,6 @@ pub struct AutoArgs {
     /// The most components `--modes auto` may use.
     #[arg(long, default_value_t = DEFAULT_MAX_MODES, value_parser = max_modes)]
     pub max_modes: usize,
-    /// `--modes auto`: the prior on the number of modes and their weights (measured in
-    /// docs/modes.md).
-    #[arg(long, value_enum, default_value_t = SparseModes::default().prior)]
-    pub modes_prior: ModesPrior,
     /// `--modes auto`: the concentration e0 of the sparse Dirichlet prior on the modes'
     /// weights. Smaller empties unneeded components sooner and counts fewer modes; larger
     /// counts more (measured in docs/modes.md).
@@ -155,7 +151,6 @@ impl Default for AutoArgs {
     fn default() -> Self {
         AutoArgs {
             max_modes: DEFAULT_MAX_MODES,
-            modes_prior: SparseModes::default().prior,
             modes_concentration: SparseModes::default().concentration,
             modes_threshold: SparseModes::default().threshold,
         }
@@ -170,25 +165,15 @@ impl AutoArgs {
             Some((flag, _)) if !auto => Err(format!(
                 "{flag} is a setting of --modes auto, and no learner here learns its modes"
             )),
-            _ if self.modes_prior == ModesPrior::Uniform => {
-                match self.given()[2..].iter().find(|(_, g)| *g) {
-                    Some((flag, _)) => Err(format!(
-                        "{flag} is a setting of the sparse prior, and --modes-prior uniform \
-                         has neither a concentration nor a threshold"
-                    )),
-                    None => Ok(()),
-                }
-            }
             _ => Ok(()),
         }
     }
 
     /// Each flag, and whether it was given (holds other than its default).
-    pub fn given(&self) -> [(&'static str, bool); 4] {
+    pub fn given(&self) -> [(&'static str, bool); 3] {
         let defaults = SparseModes::default();
         [
             ("--max-modes", self.max_modes != DEFAULT_MAX_MODES),
-            ("--modes-prior", self.modes_prior != defaults.prior),
             (
                 "--modes-concentration",
                 self.modes_concentration != defaults.concentration,
@@ -203,7 +188,6 @@ impl AutoArgs {
     /// The sparse prior and threshold these name.
     pub fn sparse(&self) -> SparseModes {
         SparseModes {
-            prior: self.modes_prior,
             concentration: self.modes_concentration,
             threshold: self.modes_threshold,
         }

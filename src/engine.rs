@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::inference::{
     map_estimate, map_estimate_sparse, most_probable_modes, posterior_mean,
     sample_allocations_until, sample_posterior_until, Cancelled, Estimate, MapParams, MhParams,
-    ModesPrior, Posterior, SparseModes,
+    Posterior, SparseModes,
 };
 use crate::model::{identifiable_modes, Answer, Features, LnLikelihood, Params, Prior};
 use crate::query::{select_query_until, AnnealParams, AskedQueries, FirstQuery, Method, Selection};
@@ -89,9 +89,6 @@ impl EngineConfig {
         match self.auto_modes {
             Some(sparse) if sparse == SparseModes::default() => {
                 format!("auto (up to {})", self.modes)
-            }
-            Some(sparse) if sparse.prior == ModesPrior::Uniform => {
-                format!("auto (up to {}, uniform prior on M)", self.modes)
             }
             Some(sparse) => format!(
                 "auto (up to {}, e0 = {}, threshold {})",
@@ -352,7 +349,7 @@ impl Engine {
             Some(sparse) => sample_allocations_until(
                 &self.likelihood,
                 &c.prior,
-                sparse.weights(),
+                sparse.concentration,
                 c.modes,
                 self.features.d(),
                 &c.mh,
@@ -434,26 +431,8 @@ impl Engine {
             },
             None => self.config.prior,
         };
-        let (modes, d) = (self.config.modes, self.features.d());
-        let uniform = self.config.auto_modes.map(|s| s.prior) == Some(ModesPrior::Uniform);
         let samples: Vec<Params> = (0..self.config.mh.chains)
-            .map(|_| {
-                if !uniform {
-                    return prior.sample(modes, d, rng);
-                }
-                // M uniform, its weights Dirichlet(1); the other components hold no weight.
-                let m = rng.gen_range(1..=modes);
-                let mut sample = Prior {
-                    concentration: 1.0,
-                    ..prior
-                }
-                .sample(modes, d, rng);
-                let used = sample.alpha[..m].iter().sum::<f64>();
-                for (k, a) in sample.alpha.iter_mut().enumerate() {
-                    *a = if k < m { *a / used } else { f64::MIN_POSITIVE };
-                }
-                sample
-            })
+            .map(|_| prior.sample(self.config.modes, self.features.d(), rng))
             .collect();
         Posterior {
             // With no answers the log posterior is the log prior. Only ω's part is kept (a

@@ -256,7 +256,7 @@ pub fn modes_posterior(
     let posterior = sample_allocations_until(
         &likelihood,
         prior,
-        config.sparse.weights(),
+        config.sparse.concentration,
         config.max_modes,
         features.d(),
         &config.mh,

@@ -14,7 +14,4 @@ pub use map::{map_estimate, map_estimate_sparse, MapParams};
 pub use metropolis::{
     sample_posterior, sample_posterior_until, trace_chains, Cancelled, MhParams, Posterior, Sampler,
 };
-pub use sparse::{
-    most_probable_modes, sample_allocations_until, ModesPrior, SparseModes, Weights,
-    DEFAULT_MAX_MODES,
-};
+pub use sparse::{most_probable_modes, sample_allocations_until, SparseModes, DEFAULT_MAX_MODES};

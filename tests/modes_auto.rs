@@ -300,25 +300,6 @@ fn bad_modes_flags_are_named() {
             vec!["--modes", "auto", "--modes-threshold", "0.5"],
             "strictly between 0 and 0.5",
         ),
-        (
-            vec![
-                "--modes",
-                "auto",
-                "--modes-prior",
-                "uniform",
-                "--modes-threshold",
-                "0.1",
-            ],
-            "--modes-threshold is a setting of the sparse prior",
-        ),
-        (
-            vec!["--modes-prior", "uniform"],
-            "--modes-prior is a setting of --modes auto",
-        ),
-        (
-            vec!["--modes", "auto", "--modes-prior", "flat"],
-            "invalid value 'flat'",
-        ),
     ] {
         let run = mixrank()
             .args([
@@ -395,58 +376,6 @@ fn the_sparse_prior_settings_reach_the_learner() {
         plain["methods"]["random"]["modes_posterior"],
         set["methods"]["random"]["modes_posterior"]
     );
-}
-
-/// `--modes-prior uniform` reaches the learner: named in the table, stored with the run, and
-/// every sample's weight is on the components that hold answers (so at most as many as the
-/// answers), the others' exactly none.
-#[test]
-fn the_uniform_prior_reaches_the_learner() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("uniform.json");
-    let done = mixrank()
-        .args(["simulate", "--dataset", "synthetic", "--methods", "ig"])
-        .args(["--modes", "auto", "--modes-prior", "uniform", "--runs", "2"])
-        .args([
-            "--queries",
-            "3",
-            "--seed",
-            "3",
-            "--first-query",
-            "prior",
-            "--out",
-        ])
-        .arg(&out)
-        .assert()
-        .success();
-    let stdout = String::from_utf8(done.get_output().stdout.clone()).unwrap();
-    assert!(
-        stdout.contains("learner M = auto (up to 5, uniform prior on M)"),
-        "{stdout}"
-    );
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    assert_eq!(
-        json["config"]["arms"][0]["engine"]["auto_modes"]["prior"],
-        "uniform"
-    );
-    // After t answers no sample has more than t components in use.
-    let posterior = &json["methods"]["ig"]["modes_posterior"];
-    for run in posterior.as_array().unwrap() {
-        for (t, query) in run.as_array().unwrap().iter().enumerate() {
-            let p: Vec<f64> = query
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
-            assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
-            assert!(
-                p[t + 1..].iter().all(|&x| x == 0.0),
-                "after {} answers: {p:?}",
-                t + 1
-            );
-        }
-    }
 }
 
 /// `--sampler allocations` with a fixed M: every sample keeps M components on the simplex, and

@@ -321,9 +321,6 @@ fn auto_mode_settings_on_resume_are_named() {
     resume(auto.path(), &["--modes-concentration", "0.5"]).stderr(predicate::str::contains(
         "--modes-concentration 0.5 (the session uses 0.05)",
     ));
-    resume(auto.path(), &["--modes-prior", "uniform"]).stderr(predicate::str::contains(
-        "--modes-prior uniform (the session uses sparse)",
-    ));
     resume(fixed.path(), &["--max-modes", "3"]).stderr(predicate::str::contains(
         "--max-modes 3 (a setting of --modes auto; the session learns M = 2)",
     ));

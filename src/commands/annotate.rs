@@ -158,19 +158,11 @@ fn check_resume_flags(path: &Path, file: &SessionFile, args: &AnnotateArgs) -> R
             stored.is_none_or(|s| of(&s) != value),
         )
     };
-    let prior_name = |p: mixrank::inference::ModesPrior| {
-        clap::ValueEnum::to_possible_value(&p).map_or(String::new(), |v| v.get_name().to_string())
-    };
     let compared = [
         (
             auto.max_modes.to_string(),
             c.engine.modes.to_string(),
             auto.max_modes != c.engine.modes,
-        ),
-        (
-            prior_name(auto.modes_prior),
-            stored.map_or(String::new(), |s| prior_name(s.prior)),
-            stored.is_none_or(|s| s.prior != auto.modes_prior),
         ),
         sparse(auto.modes_concentration, |s| s.concentration),
         sparse(auto.modes_threshold, |s| s.threshold),

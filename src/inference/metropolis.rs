@@ -199,7 +199,7 @@ pub fn sample_posterior_until<R: Rng + ?Sized>(
         return super::sample_allocations_until(
             likelihood,
             prior,
-            super::Weights::Dirichlet(prior.concentration),
+            prior.concentration,
             modes,
             d,
             params,

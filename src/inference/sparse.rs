@@ -28,7 +28,6 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Gamma, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use statrs::function::gamma::ln_gamma;
 
 use super::metropolis::{Cancelled, MhParams, Posterior, CANCEL_CHECK_EVERY};
 use crate::model::{ln_sum_exp, LikelihoodScratch, LnLikelihood, Params, Prior};
@@ -39,52 +38,15 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SparseModes {
-    /// The prior on the number of modes and their weights. Files written before there was a
-    /// choice hold none and mean the sparse one.
-    #[serde(default, skip_serializing_if = "ModesPrior::is_sparse")]
-    pub prior: ModesPrior,
     /// The sparse Dirichlet concentration e0 on α (replaces the prior's `concentration`).
     pub concentration: f64,
-    /// Under the sparse prior, a component is in use (non-empty) when its weight α_m exceeds
-    /// this. Under the uniform one a sample carries the weights of its components that hold
-    /// an answer, and only those are in use.
+    /// A component is in use (non-empty) when its weight α_m exceeds this.
     pub threshold: f64,
-}
-
-/// The prior `--modes auto` puts on the number of modes and their weights. (The variants'
-/// comments are also their command-line help.)
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum ModesPrior {
-    /// A sparse Dirichlet(e0, ..., e0) on the weights of all M_max components, so unneeded
-    /// ones empty out (Malsiner-Walli et al. 2016).
-    #[default]
-    Sparse,
-    /// The number of modes uniform on 1 to M_max and their weights Dirichlet(1, ..., 1), the
-    /// paper's prior for each number (a mixture of finite mixtures).
-    Uniform,
-}
-
-impl ModesPrior {
-    fn is_sparse(&self) -> bool {
-        *self == ModesPrior::Sparse
-    }
-}
-
-/// The prior on a mixture's weights that the allocation sweeps sample under.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Weights {
-    /// α ~ Dirichlet(c, …, c) over every component: c = 1 for a fixed M (the paper's), a
-    /// small c for a sparse mixture.
-    Dirichlet(f64),
-    /// The number of modes M uniform on 1..=components and α | M ~ Dirichlet(1, …, 1).
-    UniformModes,
 }
 
 impl Default for SparseModes {
     fn default() -> Self {
         SparseModes {
-            prior: ModesPrior::Sparse,
             concentration: 0.05,
             // α | z ~ Dirichlet(e0 + n_m): of 30 answers, a component given one or two has a
             // weight above 0.02 about half or nine times in ten, an empty one almost never;
@@ -115,22 +77,14 @@ impl SparseModes {
         Ok(())
     }
 
-    /// The prior the sweeps sample under.
-    pub fn weights(&self) -> Weights {
-        match self.prior {
-            ModesPrior::Sparse => Weights::Dirichlet(self.concentration),
-            ModesPrior::Uniform => Weights::UniformModes,
-        }
-    }
-
-    /// Components of `params` in use: weight above the threshold (under the uniform prior,
-    /// a weight at all: the sweeps give none to a component without answers).
+    /// Components of `params` in use: weight above the threshold.
     pub fn modes_in_use(&self, params: &Params) -> usize {
-        let above = match self.prior {
-            ModesPrior::Sparse => self.threshold,
-            ModesPrior::Uniform => f64::MIN_POSITIVE,
-        };
-        params.alpha.iter().filter(|&&a| a > above).count().max(1)
+        params
+            .alpha
+            .iter()
+            .filter(|&&a| a > self.threshold)
+            .count()
+            .max(1)
     }
 
     /// The posterior over the number of components in use: entry m is the share of samples
@@ -168,9 +122,9 @@ pub fn most_probable_modes(modes_posterior: &[f64]) -> usize {
     best + 1
 }
 
-/// Samples a mixture's posterior with explicit allocations under the prior `weights` on α
-/// (the prior's own concentration is not used): one sample per chain, `modes` components
-/// each (M_max for `--modes auto`), with its log posterior under the mixture
+/// Samples a mixture's posterior with explicit allocations under a Dirichlet(`concentration`)
+/// prior on α (the prior's own concentration is not used): one sample per chain, `modes`
+/// components each (M_max for a sparse mixture), with its log posterior under the mixture
 /// likelihood of `units`. `units` splits the answers into groups that share one component
 /// (contiguous ranges covering every answer once); `None`: every answer is its own unit, the
 /// paper's per-ranking mixture. With `params.warm_start`, chain c goes on from sample
@@ -181,7 +135,7 @@ pub fn most_probable_modes(modes_posterior: &[f64]) -> usize {
 pub fn sample_allocations_until<R: Rng + ?Sized>(
     likelihood: &LnLikelihood,
     prior: &Prior,
-    weights: Weights,
+    concentration: f64,
     modes: usize,
     d: usize,
     params: &MhParams,
@@ -197,10 +151,6 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
             singletons = (0..likelihood.len()).map(|a| a..a + 1).collect();
             &singletons
         }
-    };
-    let (uniform_modes, concentration) = match weights {
-        Weights::Dirichlet(c) => (false, c),
-        Weights::UniformModes => (true, 1.0),
     };
     let prior = &Prior {
         concentration,
@@ -226,9 +176,6 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
                 }
                 None => Chain::start(likelihood, prior, modes, d, units, &mut chain_rng),
             };
-            if uniform_modes {
-                chain.present = Some(vec![true; modes]);
-            }
             let mut accepted = 0;
             for step in 0..params.steps {
                 if step % CANCEL_CHECK_EVERY == 0 && cancelled() {
@@ -239,10 +186,6 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
             // The last z moved after this sweep's α: draw α for it, so a sample's weights
             // say which components its answers use.
             let counts = chain.counts();
-            if chain.present.is_some() {
-                // The sample's mixture is that of its components in use.
-                chain.present = Some(counts.iter().map(|&c| c > 0).collect());
-            }
             chain.draw_alpha(&counts, &mut chain_rng);
             let ln_posterior = chain.ln_posterior();
             Some((chain.theta, ln_posterior, accepted))
@@ -268,9 +211,6 @@ struct Chain<'a> {
     ln_p: Vec<Vec<f64>>,
     proposal_ln_p: Vec<f64>,
     scratch: LikelihoodScratch,
-    /// Under the uniform prior on the number of modes: the components of the current M
-    /// (every one holding a unit among them); `None` under a Dirichlet on all of them.
-    present: Option<Vec<bool>>,
 }
 
 impl<'a> Chain<'a> {
@@ -301,7 +241,6 @@ impl<'a> Chain<'a> {
             ln_p: vec![vec![0.0; n]; modes],
             proposal_ln_p: vec![0.0; n],
             scratch: LikelihoodScratch::default(),
-            present: None,
         };
         for m in 0..modes {
             chain.refresh(m);
@@ -330,7 +269,6 @@ impl<'a> Chain<'a> {
             ln_p: vec![vec![0.0; n]; modes],
             proposal_ln_p: vec![0.0; n],
             scratch: LikelihoodScratch::default(),
-            present: None,
         };
         for m in 0..modes {
             chain.refresh(m);
@@ -372,11 +310,7 @@ impl<'a> Chain<'a> {
     /// α | z ~ Dirichlet(e0 + n_1, …, e0 + n_M), exact.
     fn draw_alpha<R: Rng>(&mut self, counts: &[usize], rng: &mut R) {
         let mut total = 0.0;
-        for (m, (a, &n)) in self.theta.alpha.iter_mut().zip(counts).enumerate() {
-            if self.present.as_ref().is_some_and(|p| !p[m]) {
-                *a = 0.0;
-                continue;
-            }
+        for (a, &n) in self.theta.alpha.iter_mut().zip(counts) {
             let g = Gamma::new(self.prior.concentration + n as f64, 1.0)
                 .map(|g| g.sample(rng))
                 .unwrap_or(f64::MIN_POSITIVE);
@@ -388,44 +322,11 @@ impl<'a> Chain<'a> {
         }
     }
 
-    /// Under the uniform prior on the number of modes, M | the partition of the units into
-    /// t non-empty components, exact (the telescoping sampler of Frühwirth-Schnatter,
-    /// Malsiner-Walli & Grün, Bayesian Analysis 2021): P(M) ∝ M! / (M − t)! · Γ(γM) /
-    /// Γ(γM + n) for t ≤ M ≤ M_max. The t used components and M − t empty ones are then
-    /// present; which empty ones does not matter, as each empty one draws its ω afresh.
-    fn draw_present<R: Rng>(&mut self, counts: &[usize], rng: &mut R) {
-        let Some(present) = self.present.as_mut() else {
-            return;
-        };
-        let used = counts.iter().filter(|&&c| c > 0).count();
-        let n = self.units.len() as f64;
-        let g = self.prior.concentration;
-        let first = used.max(1);
-        let ln_w: Vec<f64> = (first..=counts.len())
-            .map(|k| {
-                let k = k as f64;
-                ln_gamma(k + 1.0) - ln_gamma(k - used as f64 + 1.0) + ln_gamma(g * k)
-                    - ln_gamma(g * k + n)
-            })
-            .collect();
-        let mx = ln_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let w: Vec<f64> = ln_w.iter().map(|l| (l - mx).exp()).collect();
-        let mut empty = first + crate::model::sample_index(&w, rng) - used;
-        for (p, &c) in present.iter_mut().zip(counts) {
-            *p = c > 0;
-            if c == 0 && empty > 0 {
-                *p = true;
-                empty -= 1;
-            }
-        }
-    }
-
     /// One sweep (α, every ω_m, every z_u); returns the accepted ω proposals.
     fn sweep<R: Rng>(&mut self, step_size: f64, rng: &mut R) -> usize {
         let modes = self.theta.modes();
         let d = self.theta.d;
         let mut counts = self.counts();
-        self.draw_present(&counts, rng);
         // 1. α | z. Steps 2 and 3 do not read it (step 3 integrates α out), so this only
         // keeps the chain's state whole; it stays so that the seeded runs measured in
         // docs/modes.md reproduce.
@@ -473,13 +374,8 @@ impl<'a> Chain<'a> {
         for (u, unit) in self.units.iter().enumerate() {
             counts[self.z[u]] -= 1;
             for (m, w) in weights.iter_mut().enumerate() {
-                *w = match &self.present {
-                    Some(p) if !p[m] => f64::NEG_INFINITY,
-                    _ => {
-                        (counts[m] as f64 + self.prior.concentration).ln()
-                            + Self::unit_ln_p(&self.ln_p[m], unit)
-                    }
-                };
+                *w = (counts[m] as f64 + self.prior.concentration).ln()
+                    + Self::unit_ln_p(&self.ln_p[m], unit);
             }
             let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             for w in weights.iter_mut() {
@@ -512,67 +408,6 @@ mod tests {
     use super::*;
     use crate::model::{Answer, Features};
 
-    /// Where the answers say nothing (every item alike), the telescoping sweeps sample the
-    /// uniform prior's own law of the number of components in use: P(K+ = t) = V_n(t) ·
-    /// C(n − 1, t − 1) n! / t! (a Lah number: the sum over partitions into t blocks of
-    /// Π |block|!), V_n(t) = Σ_{M=t}^{M_max} P(M) M! / (M − t)! · Γ(M) / Γ(M + n).
-    #[test]
-    fn uniform_prior_on_the_modes_matches_its_law_without_data() {
-        use statrs::function::factorial::{binomial, factorial};
-        let (n, d, max_modes) = (6, 2, 4);
-        let features = Features::new(10, d, vec![0.0; 10 * d]);
-        let answers: Vec<Answer> = (0..n)
-            .map(|t| {
-                let query: Vec<usize> = (0..6).map(|k| (t + k) % 10).collect();
-                Answer::strict(query.clone(), query)
-            })
-            .collect();
-        let likelihood = LnLikelihood::new(&features, &answers);
-        let params = MhParams {
-            chains: 4000,
-            steps: 30,
-            ..MhParams::default()
-        };
-        let posterior = sample_allocations_until(
-            &likelihood,
-            &Prior::default(),
-            Weights::UniformModes,
-            max_modes,
-            d,
-            &params,
-            None,
-            None,
-            &mut crate::rng::seeded(11),
-            &|| false,
-        )
-        .expect("not cancelled");
-        let sparse = SparseModes {
-            prior: ModesPrior::Uniform,
-            ..SparseModes::default()
-        };
-        let sampled = sparse.modes_posterior(&posterior, max_modes);
-        let v = |t: usize| -> f64 {
-            (t..=max_modes)
-                .map(|m| {
-                    let m = m as f64;
-                    let falling = factorial(m as u64) / factorial(m as u64 - t as u64);
-                    falling * (ln_gamma(m) - ln_gamma(m + n as f64)).exp() / max_modes as f64
-                })
-                .sum()
-        };
-        let exact: Vec<f64> = (1..=max_modes)
-            .map(|t| {
-                let lah = binomial(n as u64 - 1, t as u64 - 1) * factorial(n as u64)
-                    / factorial(t as u64);
-                v(t) * lah
-            })
-            .collect();
-        assert!((exact.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{exact:?}");
-        for (s, e) in sampled.iter().zip(&exact) {
-            assert!((s - e).abs() < 0.03, "sampled {sampled:?}, exact {exact:?}");
-        }
-    }
-
     /// Warm chains go on from the previous samples: after one sweep each chain's heaviest
     /// component, which holds the answers, is one random-walk step from where it was; cold
     /// chains start from the prior and land elsewhere.
@@ -597,7 +432,7 @@ mod tests {
         let likelihood = LnLikelihood::new(&features, &answers);
         let previous: Vec<(Params, f64, usize)> = (0..4)
             .map(|c| {
-                let mut omega = [-2.0, 2.0, -4.0].repeat(3);
+                let mut omega = vec![-2.0, 2.0, -4.0].repeat(3);
                 omega[..d].copy_from_slice(&[1.0 + 0.1 * c as f64, -1.0, 2.0]);
                 let theta = Params {
                     alpha: vec![1.0 - 2e-9, 1e-9, 1e-9],
@@ -618,7 +453,7 @@ mod tests {
             let posterior = sample_allocations_until(
                 &likelihood,
                 &Prior::default(),
-                Weights::Dirichlet(0.05),
+                0.05,
                 3,
                 d,
                 &params,
