@@ -432,7 +432,7 @@ mod tests {
         let likelihood = LnLikelihood::new(&features, &answers);
         let previous: Vec<(Params, f64, usize)> = (0..4)
             .map(|c| {
-                let mut omega = vec![-2.0, 2.0, -4.0].repeat(3);
+                let mut omega = [-2.0, 2.0, -4.0].repeat(3);
                 omega[..d].copy_from_slice(&[1.0 + 0.1 * c as f64, -1.0, 2.0]);
                 let theta = Params {
                     alpha: vec![1.0 - 2e-9, 1e-9, 1e-9],
