@@ -252,11 +252,24 @@ fn wide_characters_are_cut_by_their_width() {
     for w in [40, 64, 100, 160] {
         let mut store = set.new_session(dir.path(), &format!("s{w}.json"), 7);
         let (mut app, mut terminal, _) =
-            run_script_on(&set, &mut store, w, 24, keys(""), Drive::Sync);
+            run_script_on(&set, &mut store, w, 24, keys("21"), Drive::Sync);
         let screen = stable_screen(&mut app, &mut terminal);
         let ids = app.query.as_ref().expect("a query").ids.clone();
+        let end = |id: &str| id.rsplit('第').next().expect("an end").to_string();
+        // The ranking so far names its picks by id too, cut the same way.
+        for (place, row) in [(1, 2), (2, 1)] {
+            let line = screen
+                .lines()
+                .find(|l| l.contains(&format!("{place}. [{row}] ")))
+                .unwrap_or_else(|| panic!("place {place} missing at {w} columns:\n{screen}"));
+            assert!(
+                line.contains(&end(&ids[row - 1])),
+                "place {place} lost its id's end at {w} columns:\n{screen}"
+            );
+        }
         for id in &ids {
-            let end = id.rsplit('第').next().expect("an end");
+            let end = end(id);
+            let end = end.as_str();
             let row = screen
                 .lines()
                 .find(|l| l.contains(end))

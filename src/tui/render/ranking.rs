@@ -40,11 +40,21 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             } else {
                 format!("{}. ", place + 1)
             };
+            let key = format!("[{}] ", row + 1);
+            let suffix = if implied { " (implied)" } else { "" };
+            // An id longer than the line keeps both ends, as in the table: ids of one set
+            // often differ only at the end.
+            let room = usize::from(inner.width).saturating_sub(
+                crate::text::display_width(&number)
+                    + crate::text::display_width(&key)
+                    + crate::text::display_width(suffix),
+            );
+            let id = super::keep_ends(&crate::text::escape_control(&q.ids[row]), room);
             Line::from(vec![
                 Span::raw(number),
-                Span::styled(format!("[{}] ", row + 1), KEY),
-                Span::raw(crate::text::escape_control(&q.ids[row]).into_owned()),
-                Span::styled(if implied { " (implied)" } else { "" }, DIM),
+                Span::styled(key, KEY),
+                Span::raw(id),
+                Span::styled(suffix, DIM),
             ])
         })
         .collect();
