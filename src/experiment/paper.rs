@@ -521,7 +521,8 @@ fn misspecified_m(x: &Setup) -> Result<Computed> {
     let arms = [5, 1, 3, 7]
         .into_iter()
         .map(|m| Arm {
-            name: format!("ig_m{m}"),
+            // Named as `simulate --modes` names its fixed-M learners.
+            name: format!("ig-m{m}"),
             method: Method::InfoGain,
             engine: EngineConfig::with_modes(m),
         })
