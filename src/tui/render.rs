@@ -256,7 +256,7 @@ pub(crate) fn bar(z: f64) -> (&'static str, Style) {
     (LEVELS[t.min(7)], style)
 }
 
-/// `line` in lines of at most `width` characters, styles kept, broken between words (at
+/// `line` in lines of at most `width` columns, styles kept, broken between words (at
 /// spaces; a word longer than a line, such as a path, is broken where the line ends). Exact, so
 /// the count of lines is the height the text needs.
 pub(crate) fn wrap_words(line: Line<'static>, width: u16) -> Vec<Line<'static>> {
@@ -334,7 +334,7 @@ pub(crate) fn cut(s: &str, n: usize) -> String {
     }
 }
 
-/// Cuts a feature name to at most `n` characters. A path-like name (`.` or `/` in it), such as
+/// Cuts a feature name to at most `n` columns. A path-like name (`.` or `/` in it), such as
 /// `observation.state.shoulder_pan.final` beside `action.shoulder_pan.change`, first shortens
 /// its parts around the dimension to their initials (`o.s.shoulder_pan.f`, then
 /// `o.shoulder_pan.f`), since the dimension is what tells an import's features apart; if even
@@ -391,7 +391,7 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
     keep_ends(s, n)
 }
 
-/// `s` in at most `n` characters, its middle replaced by "…": a third of the room for the head,
+/// `s` in at most `n` columns, its middle replaced by "…": a third of the room for the head,
 /// the rest for the tail.
 pub(crate) fn keep_ends(s: &str, n: usize) -> String {
     if display_width(s) <= n || n < 3 {
