@@ -199,6 +199,15 @@ pub fn sample_allocations_until<R: Rng + ?Sized>(
     ))
 }
 
+/// An index drawn with probability ∝ exp(`ln_weights`), which it overwrites.
+fn draw_from_logs<R: Rng>(ln_weights: &mut [f64], rng: &mut R) -> usize {
+    let mx = ln_weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for w in ln_weights.iter_mut() {
+        *w = (*w - mx).exp();
+    }
+    crate::model::sample_index(ln_weights, rng)
+}
+
 /// One chain's state: Θ, the allocations, and ln P(x_a | ω_m) of every answer under every
 /// component's current ω (`ln_p[m][a]`).
 struct Chain<'a> {
@@ -231,7 +240,18 @@ impl<'a> Chain<'a> {
             d,
         };
         let z = units.iter().map(|_| rng.gen_range(0..modes)).collect();
-        let n = likelihood.len();
+        Self::with(likelihood, prior, units, theta, z)
+    }
+
+    /// A chain in state (`theta`, `z`), its `ln_p` computed.
+    fn with(
+        likelihood: &'a LnLikelihood,
+        prior: &'a Prior,
+        units: &'a [Range<usize>],
+        theta: Params,
+        z: Vec<usize>,
+    ) -> Self {
+        let (modes, n) = (theta.modes(), likelihood.len());
         let mut chain = Chain {
             likelihood,
             prior,
@@ -258,31 +278,13 @@ impl<'a> Chain<'a> {
         units: &'a [Range<usize>],
         rng: &mut R,
     ) -> Self {
-        let modes = theta.modes();
-        let n = likelihood.len();
-        let mut chain = Chain {
-            likelihood,
-            prior,
-            units,
-            theta,
-            z: vec![0; units.len()],
-            ln_p: vec![vec![0.0; n]; modes],
-            proposal_ln_p: vec![0.0; n],
-            scratch: LikelihoodScratch::default(),
-        };
-        for m in 0..modes {
-            chain.refresh(m);
-        }
-        let mut weights = vec![0.0; modes];
+        let mut chain = Self::with(likelihood, prior, units, theta, vec![0; units.len()]);
+        let mut weights = vec![0.0; chain.theta.modes()];
         for (u, unit) in units.iter().enumerate() {
             for (m, w) in weights.iter_mut().enumerate() {
                 *w = chain.theta.alpha[m].ln() + Self::unit_ln_p(&chain.ln_p[m], unit);
             }
-            let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            for w in weights.iter_mut() {
-                *w = (*w - mx).exp();
-            }
-            chain.z[u] = crate::model::sample_index(&weights, rng);
+            chain.z[u] = draw_from_logs(&mut weights, rng);
         }
         chain
     }
@@ -377,11 +379,7 @@ impl<'a> Chain<'a> {
                 *w = (counts[m] as f64 + self.prior.concentration).ln()
                     + Self::unit_ln_p(&self.ln_p[m], unit);
             }
-            let mx = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            for w in weights.iter_mut() {
-                *w = (*w - mx).exp();
-            }
-            self.z[u] = crate::model::sample_index(&weights, rng);
+            self.z[u] = draw_from_logs(&mut weights, rng);
             counts[self.z[u]] += 1;
         }
         accepted
