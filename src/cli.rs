@@ -30,6 +30,19 @@ fn count_in(s: &str, lo: usize, hi: usize, why: &str) -> Result<usize, String> {
     }
 }
 
+/// `diagnose --modes`: a count of at least 1; `auto` is named as what diagnose cannot check.
+fn fixed_modes(s: &str) -> Result<usize, String> {
+    if s.trim().eq_ignore_ascii_case("auto") {
+        return Err(
+            "diagnose checks a fixed number of modes: it traces the paper's or the \
+                    elliptical chains, and `--modes auto` runs allocation sweeps, which keep no \
+                    trace; give a number, e.g. 2"
+                .to_string(),
+        );
+    }
+    at_least_one(s)
+}
+
 /// A count of at least 1.
 fn at_least_one(s: &str) -> Result<usize, String> {
     count_in(s, 1, usize::MAX, "")
@@ -438,8 +451,9 @@ pub struct DiagnoseArgs {
     /// Answered queries before the check (with --dataset).
     #[arg(long, conflicts_with = "session", default_value_t = 15, value_parser = at_least_one)]
     pub history: usize,
-    /// Mixture components (with --dataset).
-    #[arg(long, conflicts_with = "session", default_value_t = 2, value_parser = at_least_one)]
+    /// Mixture components (with --dataset; a fixed number, since `--modes auto` runs
+    /// allocation sweeps, which keep no trace to check).
+    #[arg(long, conflicts_with = "session", default_value_t = 2, value_parser = fixed_modes)]
     pub modes: usize,
     /// The learner checked with --dataset (a session's is its own).
     #[command(flatten)]

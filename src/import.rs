@@ -319,6 +319,7 @@ pub fn write_set(
     if let Some(extra) = &extra {
         notes.extend(extra.unknown_ids_note(trajectories.iter().map(|t| t.id.as_str())));
     }
+    notes.extend(feature_spec::constant_note(&trajectories, &feature_names));
     for name in feature_spec::settle_rounding_noise(&mut trajectories, &feature_names) {
         notes.push(feature_spec::settled_note(&name));
     }
@@ -412,8 +413,13 @@ fn relative_path(target: &Path, base: &Path) -> String {
 
 /// Reads a JSON file, naming it in errors.
 pub(crate) fn read_json(path: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
-    serde_json::from_str(&text).map_err(|e| Error::data(path, format!("invalid JSON: {e}")))
+    let text = crate::read::read_text(path)?;
+    serde_json::from_str(&text).map_err(|e| {
+        Error::data(
+            path,
+            format!("invalid JSON: {}", crate::read::json_error(&text, &e)),
+        )
+    })
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ pub mod model;
 pub mod num;
 pub mod plot;
 pub mod query;
+pub mod read;
 pub mod rng;
 pub mod session;
 pub mod sim;

@@ -924,11 +924,31 @@ fn diagnose_reports_sampler_map_and_query_checks() {
         worst > 1.1,
         "{text}"
     );
+    let beaten =
+        d["query"]["random_best"].as_f64().unwrap() > d["query"]["chosen"].as_f64().unwrap();
     assert_eq!(
         text.contains("most random queries score above the chosen one"),
-        share < 0.5,
+        share < 0.5 && beaten,
         "{text}"
     );
+    // Items that all look alike: every query scores 0, which is said as such, not as a poor
+    // search (none of the random queries scores above the chosen one either).
+    let dir = tempfile::tempdir().unwrap();
+    let rows: String = (0..12).map(|i| format!("r{i},0.5,10\n")).collect();
+    std::fs::write(dir.path().join("same.csv"), format!("id,a,b\n{rows}")).unwrap();
+    let text = Command::cargo_bin("mixrank")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["diagnose", "--dataset", "same.csv", "--history", "2"])
+        .args(["--samples", "20", "--random-queries", "20"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(text).unwrap();
+    assert!(text.contains("no query carries information"), "{text}");
+    assert!(!text.contains("most random queries score above"), "{text}");
     // The learner's sampler is a flag of --dataset (and named), not of a session's own learner.
     let elliptical = Command::cargo_bin("mixrank")
         .unwrap()

@@ -408,6 +408,78 @@ fn bad_text_gets_a_line_and_blank_names_are_refused() {
     );
 }
 
+/// Files as other tools write them: a byte-order mark (Windows editors, Excel) is read past in
+/// every format, and what Python's json and pandas write by default gets an error in their terms.
+#[test]
+fn files_as_other_tools_write_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    };
+    let json = br#"{"feature_names":["a","b"],"trajectories":[{"id":"x","features":[1,2]},{"id":"y","features":[3,5]}]}"#;
+    let bom = [b"\xef\xbb\xbf".as_slice(), json].concat();
+    let set = dataset::load_file(&write("bom.json", &bom)).unwrap();
+    assert_eq!(set.feature_names, ["a", "b"]);
+    let set = dataset::load_file(&write("bom.csv", b"\xef\xbb\xbfid,a\r\nx,1\r\ny,2\r\n")).unwrap();
+    assert_eq!(set.feature_names, ["a"]);
+    // A set folder whose manifest has one.
+    let folder = dir.path().join("folder");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::write(folder.join("table.json"), json).unwrap();
+    std::fs::write(
+        folder.join("manifest.json"),
+        b"\xef\xbb\xbf{\"format_version\": 1, \"name\": \"f\", \"feature_names\": [\"a\", \"b\"], \
+          \"features\": \"table.json\"}",
+    )
+    .unwrap();
+    assert_eq!(dataset::load(&folder.to_string_lossy()).unwrap().len(), 2);
+
+    let bad = |name: &str, bytes: &[u8], want: &str| {
+        let err = dataset::load_file(&write(name, bytes))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(name) && err.contains(want), "{err}");
+    };
+    bad(
+        "nan.json",
+        br#"{"feature_names":["a","b"],"trajectories":[{"id":"x","features":[1,2]},{"id":"y","features":[NaN,5]}]}"#,
+        "(trajectory `y`) is NaN or Infinity, which JSON does not allow",
+    );
+    bad("empty.csv", b"", "the file is empty");
+    bad(
+        "semicolons.csv",
+        b"id;a;b\nx;1,5;2\ny;3;4\n",
+        "the header is one column, `id;a;b`: mixrank reads comma-separated values",
+    );
+    bad(
+        "pandas_index.csv",
+        b",id,a\n0,x,1\n1,y,2\n",
+        "pandas writes its index there unless told `to_csv(..., index=False)`",
+    );
+    bad(
+        "pandas_nan.csv",
+        b"id,a\nx,1\ny,\n",
+        "line 3 (id `y`), column `a`: is empty (a missing value?",
+    );
+    bad(
+        "other.csv",
+        b"name,a\nx,1\ny,2\n",
+        "the header starts with `name`, not `id`",
+    );
+    // A single-file set has no motion to recompute features from: said so, not "no spec".
+    let csv = write("table.csv", b"id,a\nx,1\ny,2\n");
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&csv)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "a single-file set holds only its feature table",
+        ));
+}
+
 /// One line of what each trajectory did: from the motion for LunarLander, from the generator's
 /// record for Fetch, nothing for a set with neither.
 #[test]

@@ -470,6 +470,52 @@ fn lerobot_v21_imports_the_same_as_v3() {
     );
 }
 
+/// Metadata as editors and users leave it: byte-order marks in info.json and episodes.jsonl are
+/// read past, a blank dimension name is its index, and the path of info.json itself names the
+/// folder to give instead.
+#[test]
+fn lerobot_metadata_as_users_leave_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    lerobot_v21(&src);
+    let plain = dir.path().join("plain");
+    import("lerobot", &src, &plain, &[]).success();
+    let mut i = info("v2.1", false);
+    i["features"]["observation.state"]["names"] = json!({"motors": ["x", " ", "gripper"]});
+    let mut info_bytes = b"\xef\xbb\xbf".to_vec();
+    info_bytes.extend(serde_json::to_vec_pretty(&i).unwrap());
+    std::fs::write(src.join("meta/info.json"), info_bytes).unwrap();
+    let episodes = std::fs::read(src.join("meta/episodes.jsonl")).unwrap();
+    std::fs::write(
+        src.join("meta/episodes.jsonl"),
+        [b"\xef\xbb\xbf".as_slice(), &episodes].concat(),
+    )
+    .unwrap();
+    let edited = dir.path().join("edited");
+    import("lerobot", &src, &edited, &[]).success();
+    let (plain, edited) = (
+        dataset::load(&plain.to_string_lossy()).unwrap(),
+        dataset::load(&edited.to_string_lossy()).unwrap(),
+    );
+    let renamed: Vec<String> = plain
+        .feature_names
+        .iter()
+        .map(|n| n.replace("observation.state.y.", "observation.state.1."))
+        .collect();
+    assert!(renamed
+        .iter()
+        .any(|n| n.starts_with("observation.state.1.")));
+    assert_eq!(edited.feature_names, renamed);
+    assert_eq!(edited.trajectories, plain.trajectories);
+
+    let e = import_fails("lerobot", &src.join("meta/info.json"), dir.path(), &[]);
+    assert!(
+        e.contains("info.json: is a file")
+            && e.contains(&format!("give the dataset's folder, {}", src.display())),
+        "{e}"
+    );
+}
+
 /// Runs an import that must fail; returns its message and checks nothing was written.
 fn import_fails(format: &str, src: &Path, dir: &Path, extra: &[&str]) -> String {
     let out = dir.join("out");

@@ -167,7 +167,13 @@ pub(super) fn diagnostics_text(d: &Diagnostics, every: bool) -> String {
         // A count, not a rounded share: 499 of 500 must not read as 100%.
         (d.query.share_below_chosen * d.query.random_queries as f64).round()
     );
-    if d.query.share_below_chosen < 0.5 {
+    if d.query.random_best <= 1e-9 && d.query.chosen <= 1e-9 {
+        let _ = writeln!(
+            s,
+            "                  no query carries information: the items do not differ in any \
+             feature the model sees (constant features?), so no answer can tell rewards apart"
+        );
+    } else if d.query.share_below_chosen < 0.5 && d.query.random_best > d.query.chosen {
         let _ = writeln!(
             s,
             "                  most random queries score above the chosen one: the search found a \

@@ -13,6 +13,15 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
     if let Some(bundled) = dataset::bundled_folder(&args.dataset.to_string_lossy())? {
         args.dataset = bundled;
     }
+    if args.dataset.is_file() {
+        // A single-file set (CSV or JSON) has features and no motion to compute them from.
+        bail!(
+            "{}: a single-file set holds only its feature table, no motion to recompute \
+             features from; `mixrank features` works on a set folder with a motion file (an \
+             imported LeRobot or Minari set, a bundled one)",
+            args.dataset.display()
+        );
+    }
     let spec_path = args
         .spec
         .clone()

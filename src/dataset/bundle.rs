@@ -238,10 +238,13 @@ pub fn write(dir: &Path, generated: &Generated) -> Result<()> {
 /// old ones (an import's), so the manifest never describes features the set no longer has.
 pub fn write_table(dir: &Path, set: &Dataset, notes: &[String]) -> Result<()> {
     let manifest_path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&manifest_path)
-        .map_err(|e| Error::io(&manifest_path, "cannot read", e))?;
-    let mut manifest: Value = serde_json::from_str(&text)
-        .map_err(|e| Error::data(&manifest_path, format!("invalid manifest: {e}")))?;
+    let text = crate::read::read_text(&manifest_path)?;
+    let mut manifest: Value = serde_json::from_str(&text).map_err(|e| {
+        Error::data(
+            &manifest_path,
+            format!("invalid manifest: {}", crate::read::json_error(&text, &e)),
+        )
+    })?;
     let table_name = manifest["features"]
         .as_str()
         .unwrap_or("trajectories.json")

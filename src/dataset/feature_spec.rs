@@ -82,13 +82,49 @@ impl Reducer {
 }
 
 /// A dimension of a vector signal: by index or by name.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 #[serde(untagged)]
 pub enum Dim {
     /// Zero-based index.
     Index(usize),
     /// A name from the set's `dimension_names` (or `x`, `y`, `z` for tracks and poses).
     Name(String),
+}
+
+// By hand rather than derived: serde's untagged enums say only "data did not match any
+// variant" for `dim = -1` or `dim = 1.5`.
+impl<'de> Deserialize<'de> for Dim {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct DimVisitor;
+        const EXPECTED: &str = "a zero-based index (0, 1, ...) or a dimension's name";
+        impl serde::de::Visitor<'_> for DimVisitor {
+            type Value = Dim;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(EXPECTED)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Dim, E> {
+                usize::try_from(v)
+                    .map(Dim::Index)
+                    .map_err(|_| E::custom(format!("dimension {v} is too large")))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Dim, E> {
+                match u64::try_from(v) {
+                    Ok(v) => self.visit_u64(v),
+                    Err(_) => Err(E::custom(format!(
+                        "dimension {v}: dimensions count from 0, so none is negative \
+                         (name the last one, or give its index)"
+                    ))),
+                }
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Dim, E> {
+                Err(E::custom(format!("dimension {v}: expected {EXPECTED}")))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Dim, E> {
+                Ok(Dim::Name(v.to_string()))
+            }
+        }
+        deserializer.deserialize_any(DimVisitor)
+    }
 }
 
 /// One feature column.
@@ -175,7 +211,7 @@ impl FeatureSpec {
     /// Reads a spec: TOML when the name ends in `.toml`, JSON otherwise. Every column is
     /// checked for the fields its reducer needs.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
+        let text = crate::read::read_text(path)?;
         let spec: FeatureSpec = if path.extension().is_some_and(|e| e == "toml") {
             toml::from_str(&text)
                 .map_err(|e| Error::data(path, format!("invalid feature spec: {e}")))?
@@ -444,6 +480,7 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
             .row(&t.id, motion, &dimension_names, extra.as_ref())
             .map_err(|m| Error::data(&motion_path, format!("trajectory `{}`: {m}", t.id)))?;
     }
+    notes.extend(constant_note(&out.trajectories, &out.feature_names));
     for name in settle_rounding_noise(&mut out.trajectories, &out.feature_names) {
         notes.push(settled_note(&name));
     }
@@ -488,7 +525,6 @@ pub fn settle_rounding_noise(
     settled
 }
 
-/// What an import or `mixrank features` says of a column [`settle_rounding_noise`] settled.
 /// The note for a set of no more trajectories than features, if it is one: rankings then
 /// inform fewer directions of the reward than there are features.
 pub fn directions_note(trajectories: usize, features: usize) -> Option<String> {
@@ -504,14 +540,45 @@ pub fn directions_note(trajectories: usize, features: usize) -> Option<String> {
 }
 
 /// Whether a line of a set's description is a note about its features ([`settled_note`],
-/// [`directions_note`]), which a recomputation of the features replaces.
+/// [`directions_note`], [`constant_note`]), which a recomputation of the features replaces.
 pub fn is_feature_note(line: &str) -> bool {
     line.strip_prefix("note: ").is_some_and(|n| {
         (n.starts_with("feature `") && n.contains("only by rounding"))
             || n.contains(" features: rankings can inform at most ")
+            || n.contains(CONSTANT_NOTE_TAIL)
     })
 }
 
+const CONSTANT_NOTE_TAIL: &str =
+    "the same for every trajectory, so no ranking can inform its weight";
+
+/// The note for the columns that hold one value in every trajectory (before any rounding is
+/// settled: [`settled_note`] speaks of those), if there are any.
+pub fn constant_note(trajectories: &[super::Trajectory], names: &[String]) -> Option<String> {
+    let first = trajectories.first()?;
+    let constant: Vec<String> = names
+        .iter()
+        .enumerate()
+        .filter(|&(f, _)| {
+            trajectories
+                .iter()
+                .all(|t| t.features[f] == first.features[f])
+        })
+        .map(|(_, name)| format!("`{name}`"))
+        .collect();
+    match constant.as_slice() {
+        [] => None,
+        [one] => Some(format!(
+            "feature {one} is {CONSTANT_NOTE_TAIL} (leave it out of {SPEC_FILE})"
+        )),
+        many => Some(format!(
+            "features {} are each {CONSTANT_NOTE_TAIL} (leave them out of {SPEC_FILE})",
+            many.join(", ")
+        )),
+    }
+}
+
+/// What an import or `mixrank features` says of a column [`settle_rounding_noise`] settled.
 pub fn settled_note(name: &str) -> String {
     format!(
         "feature `{name}` varies across the trajectories only by rounding (less than a \
@@ -1058,6 +1125,30 @@ mod tests {
             .contains("`above` is read by `time_until` only"));
         assert!(e("reducer = \"max\"\nof = \"reward\"\npoint = [1.0]")
             .contains("`point` is read by the distance reducers"));
+        // A dimension is an index or a name, said in those words (not serde's "did not match
+        // any variant").
+        assert!(e("reducer = \"final\"\nof = \"state\"\ndim = -1")
+            .contains("dimension -1: dimensions count from 0"));
+        assert!(e("reducer = \"final\"\nof = \"state\"\ndim = 1.5")
+            .contains("dimension 1.5: expected a zero-based index"));
+        assert!(e("reducer = \"final\"\nof = \"state\"\ndims = [0, -2]").contains("dimension -2"));
+    }
+
+    #[test]
+    fn constant_columns_get_one_note() {
+        let t = |id: &str, features: Vec<f64>| super::super::Trajectory {
+            id: id.into(),
+            features,
+            metadata: Default::default(),
+        };
+        let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let set = [t("x", vec![1.0, 0.0, 5.0]), t("y", vec![2.0, 0.0, 5.0])];
+        let note = constant_note(&set, &names).unwrap();
+        assert!(note.starts_with("features `b`, `c` are each the same for every trajectory"));
+        assert!(is_feature_note(&format!("note: {note}")));
+        let one = constant_note(&set, &names[..2]).unwrap();
+        assert!(one.starts_with("feature `b` is the same"), "{one}");
+        assert_eq!(constant_note(&set, &names[..1]), None);
     }
 
     #[test]

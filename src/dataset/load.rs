@@ -7,6 +7,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::{synthetic, Dataset, Instruction, Trajectory};
+use crate::read::{json_error, read_text};
 use crate::{Error, Result};
 
 /// The version of the manifest format this build reads and writes.
@@ -208,9 +209,13 @@ struct Manifest {
 
 fn load_dir(dir: &Path) -> Result<Dataset> {
     let manifest_path = dir.join("manifest.json");
-    let text = read(&manifest_path)?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| Error::data(&manifest_path, format!("invalid manifest: {e}")))?;
+    let text = read_text(&manifest_path)?;
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
+        Error::data(
+            &manifest_path,
+            format!("invalid manifest: {}", json_error(&text, &e)),
+        )
+    })?;
     if manifest.format_version > FORMAT_VERSION {
         return Err(Error::data(
             &manifest_path,
@@ -281,7 +286,7 @@ struct JsonSet {
 
 /// Loads a single JSON or CSV file (by extension; anything but `.csv` is read as JSON).
 pub fn load_file(path: &Path) -> Result<Dataset> {
-    let text = read(path)?;
+    let text = read_text(path)?;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -292,8 +297,9 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
     let dataset = if is_csv {
         parse_csv(path, &text, stem)?
     } else {
-        let set: JsonSet = serde_json::from_str(&text)
-            .map_err(|e| Error::data(path, format!("invalid JSON set: {e}")))?;
+        let set: JsonSet = serde_json::from_str(&text).map_err(|e| {
+            Error::data(path, format!("invalid JSON set: {}", json_error(&text, &e)))
+        })?;
         Dataset {
             name: set.name.unwrap_or(stem),
             description: set.description.unwrap_or_default(),
@@ -313,29 +319,6 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
     Ok(dataset)
 }
 
-fn read(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
-    String::from_utf8(bytes).map_err(|e| {
-        // Name the line and column of the first bad byte, as for any other bad input.
-        let at = e.utf8_error().valid_up_to();
-        let before = &e.as_bytes()[..at];
-        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-        let column = at
-            - before
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |i| i + 1)
-            + 1;
-        Error::data(
-            path,
-            format!(
-                "line {line}, column {column}: not UTF-8 text (byte 0x{:02x})",
-                e.as_bytes()[at]
-            ),
-        )
-    })
-}
-
 fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -347,10 +330,7 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         .map_err(|e| Error::data(path, format!("line 1: unreadable header: {e}")))?
         .clone();
     if header.get(0) != Some("id") {
-        return Err(Error::data(
-            path,
-            "line 1: the header must start with `id`, then one name per feature",
-        ));
+        return Err(Error::data(path, bad_header(text, &header)));
     }
     let feature_names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
     // One row per line: reserving once keeps a million-row set from being copied as it grows.
@@ -377,11 +357,16 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         let mut features = Vec::with_capacity(feature_names.len());
         for (value, column) in record.iter().skip(1).zip(&feature_names) {
             let x: f64 = value.parse().map_err(|_| {
+                let what = if value.is_empty() {
+                    "is empty (a missing value? pandas writes NaN as an empty field); every \
+                     feature needs a finite number"
+                        .to_string()
+                } else {
+                    format!("`{value}` is not a number")
+                };
                 Error::data(
                     path,
-                    format!(
-                        "line {line} (id `{id}`), column `{column}`: `{value}` is not a number"
-                    ),
+                    format!("line {line} (id `{id}`), column `{column}`: {what}"),
                 )
             })?;
             if !x.is_finite() {
@@ -409,6 +394,34 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         source: path.to_path_buf(),
         ids: Default::default(),
     })
+}
+
+/// What is wrong with a CSV header that does not start with `id`, in the words of the likely
+/// cause.
+fn bad_header(text: &str, header: &csv::StringRecord) -> String {
+    const FORMAT: &str = "a CSV set is a header `id,<feature>,...` and one row per trajectory";
+    if text.trim().is_empty() {
+        return format!("the file is empty: {FORMAT}");
+    }
+    let whole = header.get(0).unwrap_or_default();
+    let first: String = whole.chars().take(40).collect();
+    let first = if first.len() < whole.len() {
+        format!("{first}…")
+    } else {
+        first
+    };
+    if first.is_empty() && header.get(1) == Some("id") {
+        return "line 1: the first column has no name and `id` comes second: pandas writes its \
+                index there unless told `to_csv(..., index=False)`"
+            .to_string();
+    }
+    if header.len() == 1 && [';', '\t'].iter().any(|&c| first.contains(c)) {
+        return format!(
+            "line 1: the header is one column, `{first}`: mixrank reads comma-separated values, \
+             with decimal points (pandas: `to_csv(..., sep=\",\")`)"
+        );
+    }
+    format!("line 1: the header starts with `{first}`, not `id`: {FORMAT}")
 }
 
 /// The checks every set passes, whatever its source.

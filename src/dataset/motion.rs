@@ -117,6 +117,10 @@ impl MotionSet {
                 .read_to_string(&mut text)
                 .map_err(|e| Error::io(path, "cannot read", e))?;
         }
+        if let Some(rest) = text.strip_prefix('\u{feff}') {
+            // A byte-order mark, as an editor may write: it carries nothing.
+            text = rest.to_string();
+        }
         let parsed: MotionFile =
             serde_json::from_str(&text).map_err(|e| Error::data(path, explain(&text, &e)))?;
         if parsed.format_version > MOTION_FORMAT_VERSION {
@@ -311,24 +315,7 @@ impl Dataset {
 fn explain(text: &str, e: &serde_json::Error) -> String {
     let plain = format!("invalid motion JSON: {e}");
     if e.is_syntax() {
-        // serde's line and column point at the token it could not read.
-        let line_start: usize = text
-            .split_inclusive('\n')
-            .take(e.line().saturating_sub(1))
-            .map(str::len)
-            .sum();
-        let at = line_start + e.column().saturating_sub(1);
-        let near = text
-            .get(at.saturating_sub(1)..(at + 9).min(text.len()))
-            .unwrap_or("");
-        if ["NaN", "Infinity"].iter().any(|t| near.contains(t)) {
-            return format!(
-                "{plain}: a value there is NaN or Infinity, which JSON does not allow \
-                 (Python's json.dump writes them unless allow_nan=False); every value of a \
-                 motion must be a finite number"
-            );
-        }
-        return plain;
+        return format!("invalid motion JSON: {}", crate::read::json_error(text, e));
     }
     let Ok(value) = serde_json::from_str::<serde_json::Value>(text) else {
         return plain;

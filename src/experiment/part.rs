@@ -18,7 +18,7 @@ pub enum Part {
 
 /// Reads a part file; the error names the file and what is wrong with it.
 pub fn read_part(path: &Path) -> Result<Part> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    let text = crate::read::read_text(path)?;
     let value: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| Error::data(path, format!("not JSON ({e}); expected a part file")))?;
     let not_a_part = |e: serde_json::Error| {

@@ -168,6 +168,30 @@ struct Info {
 
 impl Info {
     fn read(dir: &Path) -> Result<Info> {
+        if dir.is_file() {
+            // Most likely meta/info.json itself, or a data file: name the folder to give.
+            let root = dir
+                .parent()
+                .filter(|meta| meta.file_name().is_some_and(|n| n == "meta"))
+                .and_then(Path::parent)
+                .map(|r| {
+                    if r.as_os_str().is_empty() {
+                        Path::new(".")
+                    } else {
+                        r
+                    }
+                });
+            let hint = match root {
+                Some(root) => format!("; give the dataset's folder, {}", root.display()),
+                None => String::new(),
+            };
+            return Err(Error::data(
+                dir,
+                format!(
+                    "is a file: a LeRobot dataset is the folder that holds meta/info.json{hint}"
+                ),
+            ));
+        }
         if !dir.is_dir() {
             return Err(Error::data(dir, "no such folder"));
         }
@@ -392,6 +416,19 @@ fn feature_infos(features: &Value, path: &Path) -> Result<BTreeMap<String, Featu
                 ));
             }
             (Some(n), Some(_)) if numeric => {
+                // A blank name is no name: the dimension is called by its index, as when the
+                // names are null (else the feature would read `observation.state..final`).
+                let n: Vec<String> = n
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, d)| {
+                        if d.trim().is_empty() {
+                            i.to_string()
+                        } else {
+                            d
+                        }
+                    })
+                    .collect();
                 // Two dimensions of one name would make two features of one name.
                 let mut seen = std::collections::BTreeSet::new();
                 if let Some(twice) = n.iter().find(|d| !seen.insert(d.as_str())) {
@@ -772,7 +809,7 @@ fn string_lists(array: &dyn Array) -> Vec<Vec<String>> {
 /// v2.x: `meta/episodes.jsonl`, one `{"episode_index", "tasks", "length"}` per line.
 fn episodes_v2(dir: &Path) -> Result<Vec<EpisodeMeta>> {
     let path = dir.join("meta").join("episodes.jsonl");
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "cannot read", e))?;
+    let text = crate::read::read_text(&path)?;
     let mut out = Vec::new();
     for (line_no, line) in text.lines().enumerate() {
         if line.trim().is_empty() {

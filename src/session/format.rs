@@ -141,6 +141,8 @@ impl SessionFile {
     /// Parses and checks a session file's bytes: truncated, corrupt, foreign and future-version
     /// files each get their own message naming `path`.
     pub fn parse(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
+        // An editor may have added one; mixrank never writes it.
+        let bytes = crate::read::strip_byte_order_mark(bytes);
         if bytes.iter().all(u8::is_ascii_whitespace) {
             return Err(Error::data(
                 path,

@@ -1,0 +1,130 @@
+//! Reading the text files a user hands mixrank (sets, manifests, specs, motions, LeRobot and
+//! Minari metadata): UTF-8 checked, with the first bad byte's line and column named; a leading
+//! byte-order mark dropped (Windows editors and Excel write one, and serde_json refuses it at
+//! "line 1 column 1"); and JSON syntax errors explained where a common writer caused them.
+
+use std::path::Path;
+
+use crate::{Error, Result};
+
+/// U+FEFF at the start of a file marks its byte order; in UTF-8 it carries nothing.
+const BYTE_ORDER_MARK: char = '\u{feff}';
+
+/// The text of `path` without a leading byte-order mark; an error names the file, and the line
+/// and column of the first byte that is not UTF-8.
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    text_of(path, bytes)
+}
+
+/// `bytes` (read from `path`) as text, checked and without a byte-order mark.
+pub fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String> {
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = at
+            - before
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1)
+            + 1;
+        Error::data(
+            path,
+            format!(
+                "line {line}, column {column}: not UTF-8 text (byte 0x{:02x})",
+                e.as_bytes()[at]
+            ),
+        )
+    })?;
+    if text.starts_with(BYTE_ORDER_MARK) {
+        text.drain(..BYTE_ORDER_MARK.len_utf8());
+    }
+    Ok(text)
+}
+
+/// `bytes` without a leading UTF-8 byte-order mark (for readers that parse bytes).
+pub fn strip_byte_order_mark(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes)
+}
+
+/// serde_json's message for `e`, parsing `text`, with what a user needs to fix it: at a NaN or
+/// Infinity (which JSON does not allow but Python's `json.dump` writes by default) it says so,
+/// and names the nearest `"id"` before it, which in every mixrank format is the trajectory's.
+pub fn json_error(text: &str, e: &serde_json::Error) -> String {
+    let plain = e.to_string();
+    if !e.is_syntax() {
+        return plain;
+    }
+    // serde's line and column (1-based, the column in bytes) point at the token it could not
+    // read.
+    let line_start: usize = text
+        .split_inclusive('\n')
+        .take(e.line().saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let at = (line_start + e.column().saturating_sub(1)).min(text.len());
+    let near = |from: usize, to: usize| text.get(from.min(at)..to.min(text.len())).unwrap_or("");
+    let token = near(at.saturating_sub(1), at + 9);
+    if !["NaN", "Infinity"].iter().any(|t| token.contains(t)) {
+        return plain;
+    }
+    let id = last_id_before(near(0, at));
+    let whose = id.map_or(String::new(), |id| format!(" (trajectory `{id}`)"));
+    format!(
+        "{plain}: a value there{whose} is NaN or Infinity, which JSON does not allow (Python's \
+         json.dump writes them unless allow_nan=False); every value must be a finite number"
+    )
+}
+
+/// The value of the last `"id": "..."` in `text`, if it is a plain string.
+fn last_id_before(text: &str) -> Option<&str> {
+    let key = text.rfind("\"id\"")?;
+    let rest = text[key + 4..].trim_start().strip_prefix(':')?.trim_start();
+    let rest = rest.strip_prefix('"')?;
+    let end = rest.find('"')?;
+    let id = &rest[..end];
+    (!id.contains('\\')).then_some(id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_byte_order_mark_is_dropped_and_bad_bytes_are_placed() {
+        let path = Path::new("set.json");
+        let text = text_of(path, b"\xef\xbb\xbf{\"a\": 1}".to_vec()).unwrap();
+        assert_eq!(text, "{\"a\": 1}");
+        // Only at the start: one inside the text is the user's.
+        let inner = text_of(path, "x\u{feff}".as_bytes().to_vec()).unwrap();
+        assert_eq!(inner, "x\u{feff}");
+        let err = text_of(path, b"ok\nab\xffc".to_vec())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("set.json") && err.contains("line 2, column 3"),
+            "{err}"
+        );
+        assert_eq!(strip_byte_order_mark(b"\xef\xbb\xbf{}"), b"{}");
+        assert_eq!(strip_byte_order_mark(b"{}"), b"{}");
+    }
+
+    #[test]
+    fn nan_names_the_trajectory_before_it() {
+        let text = "{\"trajectories\": [{\"id\": \"a\", \"features\": [1, 2]},\n \
+                    {\"id\": \"b\", \"features\": [NaN, 2]}]}";
+        let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
+        let message = json_error(text, &e);
+        assert!(message.contains("trajectory `b`"), "{message}");
+        assert!(message.contains("NaN or Infinity"), "{message}");
+        let text = "{\"x\": -Infinity}";
+        let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
+        let message = json_error(text, &e);
+        assert!(message.contains("NaN or Infinity") && !message.contains("trajectory"));
+        // Any other error is serde's own.
+        let text = "{\"x\": tru}";
+        let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
+        assert_eq!(json_error(text, &e), e.to_string());
+    }
+}
