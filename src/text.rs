@@ -6,15 +6,23 @@ use std::borrow::Cow;
 
 use unicode_width::{UnicodeWidthChar, UnicodeWidthStr};
 
-/// `s` with every control character (C0, DEL, C1) written out visibly as `\xNN` (or `\u{…}`).
-/// Text without control characters is returned as it is, without copying.
+/// Whether `c` must be written out rather than shown: a control character, or one of the
+/// bidirectional controls (U+202E and its kin), which would reorder the rest of a line on the
+/// terminal so that an id or name reads as another.
+fn needs_escape(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `s` with every control character (C0, DEL, C1) and bidirectional control written out visibly
+/// as `\xNN` (or `\u{…}`). Text without them is returned as it is, without copying.
 pub fn escape_control(s: &str) -> Cow<'_, str> {
-    if !s.chars().any(char::is_control) {
+    if !s.chars().any(needs_escape) {
         return Cow::Borrowed(s);
     }
     let mut out = String::with_capacity(s.len() + 8);
     for c in s.chars() {
-        if c.is_control() {
+        if needs_escape(c) {
             let code = c as u32;
             if code <= 0xff {
                 out.push_str(&format!("\\x{code:02x}"));
@@ -42,7 +50,7 @@ pub fn shell_word(s: &str) -> String {
 /// [`escape_control`] for a whole block of output: line breaks and tabs stay as they are.
 pub fn escape_control_in_text(s: &str) -> Cow<'_, str> {
     let keep = |c: char| c == '\n' || c == '\t';
-    if !s.chars().any(|c| c.is_control() && !keep(c)) {
+    if !s.chars().any(|c| needs_escape(c) && !keep(c)) {
         return Cow::Borrowed(s);
     }
     let mut out = String::with_capacity(s.len() + 8);
@@ -153,6 +161,10 @@ mod tests {
             "a\\x1b]2;title\\x07b\\x0dc\\x9b"
         );
         assert_eq!(escape_control("tab\there"), "tab\\x09here");
+        // A right-to-left override would show `f\u{202e}LTR` as `fRTL`; other scripts pass.
+        assert_eq!(escape_control("f\u{202e}LTR"), "f\\u{202e}LTR");
+        assert_eq!(escape_control("a\u{2067}b\u{200f}"), "a\\u{2067}b\\u{200f}");
+        assert!(matches!(escape_control("着陆 שלום"), Cow::Borrowed(_)));
     }
 
     #[test]

@@ -292,6 +292,17 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         }
         Err(e) => app.status = Some(format!("replay is off: {e}")),
     }
+    if let Some(path) = args
+        .session
+        .as_ref()
+        .filter(|_| !resuming && app.status.is_none())
+    {
+        // A mistyped path to resume would otherwise start afresh without a word.
+        app.status = Some(format!(
+            "new session: there was no file at {} (to resume, give an existing session's path)",
+            mixrank::text::escape_control(&path.display().to_string())
+        ));
+    }
     if app.status.is_none() {
         // Printed before the screen took over, where nobody sees it: say it here too.
         let config = &store.file().config.engine;

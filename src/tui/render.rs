@@ -361,7 +361,14 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
     let sep = if s.contains('.') { '.' } else { '/' };
     let parts: Vec<&str> = s.split(sep).collect();
     if parts.len() >= 3 && parts.iter().all(|p| !p.is_empty()) {
-        let initial = |p: &str| p.chars().next().map(String::from).unwrap_or_default();
+        // A part that is itself a path (Minari's `observations/achieved_goal`) keeps an initial
+        // per segment: `o/a`, not `o`, which `observations/desired_goal` would share.
+        let initial = |p: &str| {
+            p.split('/')
+                .map(|w| w.chars().next().map(String::from).unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join("/")
+        };
         let (dim, last) = (parts[parts.len() - 2], parts[parts.len() - 1]);
         let lead: Vec<String> = parts[..parts.len() - 2]
             .iter()
@@ -389,6 +396,22 @@ pub(crate) fn cut_middle(s: &str, n: usize) -> String {
         }
     }
     keep_ends(s, n)
+}
+
+/// Every name of a list cut by [`cut_middle`] to `n` columns, except that names whose cut
+/// would read alike keep both ends instead ([`keep_ends`]), so that a table's rows stay told
+/// apart wherever the ends differ.
+pub(crate) fn cut_names(names: &[String], n: usize) -> Vec<String> {
+    let mut cut: Vec<String> = names.iter().map(|s| cut_middle(s, n)).collect();
+    let clashes: Vec<bool> = (0..cut.len())
+        .map(|i| (0..cut.len()).any(|j| j != i && cut[j] == cut[i] && names[j] != names[i]))
+        .collect();
+    for (i, clash) in clashes.into_iter().enumerate() {
+        if clash {
+            cut[i] = keep_ends(&names[i], n);
+        }
+    }
+    cut
 }
 
 /// `s` in at most `n` columns, its middle replaced by "…": a third of the room for the head,
@@ -492,6 +515,29 @@ mod tests {
         assert_eq!(cut_middle("total_angle", 7), "t_angle");
         assert_eq!(cut_middle("total_rotation", 7), "t_rota…");
         assert_eq!(cut_middle("score", 12), "score");
+        // A lead that is a path keeps an initial per segment (Minari's names).
+        assert_eq!(
+            cut_middle("observations/achieved_goal.0.final", 14),
+            "o/a.0.final"
+        );
+    }
+
+    #[test]
+    fn names_that_would_cut_alike_keep_their_ends() {
+        let names: Vec<String> = [
+            "observation.state.shoulder_pan.final",
+            "observation.state.shoulder_pad.final",
+            "score",
+        ]
+        .map(String::from)
+        .to_vec();
+        // Alone, both lose the letter that tells them apart.
+        assert_eq!(cut_middle(&names[0], 12), "o.shoulde….f");
+        assert_eq!(cut_middle(&names[1], 12), "o.shoulde….f");
+        let cut = cut_names(&names, 12);
+        assert_eq!(cut[..2], ["obs…an.final", "obs…ad.final"]);
+        assert_eq!(cut[2], "score");
+        assert!(cut.iter().all(|c| crate::text::display_width(c) <= 12));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget};
 
-use super::{compact, cut, cut_middle, keep_ends, BAD, DIM, GOOD, KEY, TITLE};
+use super::{compact, cut, cut_names, keep_ends, BAD, DIM, GOOD, KEY, TITLE};
 use crate::tui::app::App;
 
 /// Characters of one value column.
@@ -70,12 +70,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         std::iter::once(Cell::from(Span::styled("id", DIM)))
             .chain(shown.into_iter().map(Cell::from)),
     )];
-    for (f, name) in app.feature_names.iter().enumerate() {
+    for (f, name) in cut_names(&app.feature_names, name_w as usize)
+        .into_iter()
+        .enumerate()
+    {
         let values: Vec<f64> = (0..q.ids.len()).map(|r| q.raw_value(r, f)).collect();
         let finite = values.iter().copied().filter(|v| v.is_finite());
         let hi = finite.clone().fold(f64::NEG_INFINITY, f64::max);
         let lo = finite.fold(f64::INFINITY, f64::min);
-        let mut cells = vec![Cell::from(cut_middle(name, name_w as usize))];
+        let mut cells = vec![Cell::from(name)];
         cells.extend(values.iter().map(|&v| {
             let text = compact(v);
             let cell = if hi > lo && v == hi {

@@ -6,7 +6,8 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Widget, Wrap};
 
-use super::{bar, compact, cut_middle, keep_ends, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use super::{bar, compact, cut_names, keep_ends, DIM, HIGHLIGHT, KEY, SPINNER, TITLE};
+use crate::text::pad_to_width;
 use crate::tui::app::{App, WorkerState};
 
 /// The text of a row's replay link.
@@ -293,7 +294,8 @@ fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
     };
     let r = app.highlight.min(q.ids.len().saturating_sub(1));
     let name_w = width.saturating_sub(20).clamp(6, 24);
-    app.feature_names
+    let names = cut_names(&app.feature_names, name_w);
+    names
         .iter()
         .enumerate()
         .map(|(f, name)| {
@@ -302,7 +304,7 @@ fn feature_lines(app: &App, width: usize) -> Vec<Line<'static>> {
             let (c, s) = bar(z);
             Line::from(vec![
                 Span::styled(c, s),
-                Span::raw(format!(" {:<name_w$} ", cut_middle(name, name_w))),
+                Span::raw(format!(" {} ", pad_to_width(name, name_w))),
                 Span::raw(format!("{:>9} ", compact(raw))),
                 Span::styled(format!("{z:+.1}σ"), DIM),
             ])
