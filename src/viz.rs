@@ -50,8 +50,8 @@ use crate::dataset::{Dataset, Motion, MotionSet};
 use crate::{Error, Result};
 
 pub use viewer::{
-    file_url, hyperlink, open_in_viewer, open_in_viewer_with, terminal_supports_hyperlinks,
-    viewer_on_path, OpenOutcome, VIEWER_INSTALL,
+    file_url, hyperlink, no_viewer_message, open_in_viewer, open_in_viewer_with,
+    terminal_supports_hyperlinks, viewer_on_path, OpenOutcome, VIEWER_INSTALL,
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
@@ -577,7 +577,15 @@ impl Recorder {
             .iter()
             .map(|id| self.motion.as_ref().and_then(|m| m.get(id)))
             .collect();
-        let lunar_bounds = lunar::bounds();
+        let lunar_bounds: Vec<[[f32; 2]; 2]> = motions
+            .iter()
+            .map(|m| {
+                lunar::bounds(match m {
+                    Some(Motion::LunarLander(m)) => Some(*m),
+                    _ => None,
+                })
+            })
+            .collect();
         let fetch_bounds = fetch::bounds(motions.iter().filter_map(|m| match m {
             Some(Motion::Fetch(m)) => Some(*m),
             _ => None,
@@ -611,7 +619,7 @@ impl Recorder {
                 generic_bounds,
             )
         } else {
-            self.blueprint(&ids, &prefixes, lunar_bounds, fetch_bounds)
+            self.blueprint(&ids, &prefixes, &lunar_bounds, fetch_bounds)
         };
         let set_dir = self.set_dir();
         send_blueprint(rec, blueprint, &properties).map_err(err)?;
@@ -634,7 +642,7 @@ impl Recorder {
             .map_err(err)?;
             match motion {
                 Some(Motion::LunarLander(m)) => {
-                    lunar::log(rec, prefix, m, color, &label, lunar_bounds)
+                    lunar::log(rec, prefix, m, color, &label, lunar_bounds[i])
                 }
                 Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label, fetch_bounds),
                 Some(Motion::Generic(m)) => generic::log(
@@ -711,14 +719,14 @@ impl Recorder {
 
     /// The layout: one spatial view per trajectory side by side, the time series below, the
     /// features below them; playback starts at once and stops on the last frame. Also the view settings the
-    /// layout API cannot express, as (blueprint entity, archetype) pairs: the fixed 2D bounds
-    /// shared by a query's LunarLander views, the fixed Fetch camera, the plot legends hidden
+    /// layout API cannot express, as (blueprint entity, archetype) pairs: each LunarLander view's
+    /// fixed 2D bounds (the screen, grown to hold its lander's path), the fixed Fetch camera, the plot legends hidden
     /// (the colours are the views' colours, named in each view's corner).
     fn blueprint(
         &self,
         ids: &[&str],
         prefixes: &[String],
-        lunar_bounds: [[f32; 2]; 2],
+        lunar_bounds: &[[[f32; 2]; 2]],
         fetch_bounds: [[f32; 3]; 2],
     ) -> (Blueprint, Vec<ViewProperty>) {
         let mut properties: Vec<ViewProperty> = Vec::new();
@@ -739,7 +747,7 @@ impl Recorder {
                 .map(|i| {
                     let origin = format!("/{}", prefixes[i]);
                     if is_lunar {
-                        let [lo, hi] = lunar_bounds;
+                        let [lo, hi] = lunar_bounds[i];
                         let bounds = VisualBounds2D::new(Range2D {
                             x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
                             y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),
@@ -763,11 +771,18 @@ impl Recorder {
                 })
                 .collect()
         } else {
-            vec![
-                Spatial3DView::new(format!("{} (features)", self.dataset.name))
-                    .with_origin("/")
-                    .into(),
-            ]
+            // The camera frames the whole set: the viewer's own framing left most of the
+            // synthetic set's spread-out points out of the picture.
+            let view = Spatial3DView::new(format!("{} (features)", self.dataset.name))
+                .with_origin("/")
+                .into();
+            let eye = fixed_eye(points::set_bounds(&self.dataset), GENERIC_EYE);
+            vec![with_view_property(
+                &mut properties,
+                view,
+                "EyeControls3D",
+                Box::new(eye),
+            )]
         };
         rows.push(if scenes.len() <= 3 {
             Horizontal::new(scenes).into()

@@ -470,4 +470,14 @@ fn a_long_status_wraps_instead_of_being_cut() {
             "{w}×{h}: the last row is gone:\n{screen}"
         );
     }
+    // The real message, for a recording in the cache as long as its names get: the command to
+    // run is whole at 80×24, the path on one line.
+    let path = "/root/.cache/mixrank/recordings/maze-637c93d1bec90e1a-t-8-0c59629d8180-r6.rrd";
+    app.status = Some(mixrank::viz::no_viewer_message(std::path::Path::new(path)));
+    let mut t = Terminal::new(TestBackend::new(80, 24)).expect("terminal");
+    t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+    let screen = t.backend().to_string();
+    for whole in ["pip install rerun-sdk==0.36.3", path] {
+        assert!(screen.contains(whole), "80×24: `{whole}` is cut:\n{screen}");
+    }
 }

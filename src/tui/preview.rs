@@ -106,8 +106,9 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
                     (x, y + 0.5),
                 ]);
             }
-            let [lo, hi] = crate::viz::lunar::bounds();
-            // The hull comes in screen space (y down): flipped back to the world's y up.
+            // The replay's frame, and the hull, come in screen space (y down): flipped back to
+            // the world's y up.
+            let [lo, hi] = crate::viz::lunar::bounds(Some(m));
             let h = crate::sim::lunar_lander::env::H;
             let body = (0..m.x.len())
                 .map(|k| {
@@ -121,7 +122,7 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
                 projections: vec![Projection {
                     title: "screen".into(),
                     x: [f64::from(lo[0]), f64::from(hi[0])],
-                    y: [f64::from(lo[1]), f64::from(hi[1])],
+                    y: [h - f64::from(hi[1]), h - f64::from(lo[1])],
                     scenery,
                     path: m.x.iter().copied().zip(m.y.iter().copied()).collect(),
                     body,

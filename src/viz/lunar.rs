@@ -93,15 +93,33 @@ pub fn flame(x: f64, y: f64, angle: f64, engine: u8) -> Option<Vec<[f32; 2]>> {
     Some(pts)
 }
 
-/// The screen-space box (min corner, max corner) every LunarLander view frames: the screen of
-/// Gymnasium's renderer with a small margin, the same for every view of a query and fixed while
-/// they play (a lander that flies above the top leaves the picture, as on Gymnasium's screen).
-pub fn bounds() -> [[f32; 2]; 2] {
+/// The screen-space box (min corner, max corner) a LunarLander view frames, fixed while it
+/// plays: the screen of Gymnasium's renderer with a small margin, grown to hold the whole path
+/// of `m` and the ring where it ended. A third of the bundled landers fly above the screen's top
+/// at some point (and some end there), which Gymnasium's screen would not show; every other
+/// view keeps the screen's frame.
+pub fn bounds(m: Option<&LunarMotion>) -> [[f32; 2]; 2] {
     let margin = 0.5;
-    [
-        [-margin as f32, -margin as f32],
-        [(W + margin) as f32, (H + margin) as f32],
-    ]
+    let screen_lo = [-margin as f32, -margin as f32];
+    let screen_hi = [(W + margin) as f32, (H + margin) as f32];
+    let (mut lo, mut hi) = (screen_lo, screen_hi);
+    // Past the screen's edge, room for the end ring around a position.
+    let reach = 1.5;
+    for (&x, &y) in m.into_iter().flat_map(|m| m.x.iter().zip(&m.y)) {
+        let p = screen(x, y);
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            continue;
+        }
+        for i in 0..2 {
+            if p[i] < screen_lo[i] {
+                lo[i] = lo[i].min(p[i] - reach);
+            }
+            if p[i] > screen_hi[i] {
+                hi[i] = hi[i].max(p[i] + reach);
+            }
+        }
+    }
+    [lo, hi]
 }
 
 /// A closed circle of `radius` around `(cx, cy)` in screen space.
@@ -116,8 +134,8 @@ fn ring([cx, cy]: [f32; 2], radius: f32) -> Vec<[f32; 2]> {
 
 /// Logs one episode under `prefix`: static scene, then one frame per stored state at
 /// `k / rate_hz` seconds on [`TIMELINE`], then a ring and a note where and how it ended.
-/// `bounds` ([`bounds`]) is the view's extent; the label (the trajectory's name) sits in its
-/// sky, where it hides nothing.
+/// `bounds` ([`bounds`] of `m`) is the view's extent; the label (the trajectory's name) sits in
+/// its sky, where it hides nothing.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
@@ -271,6 +289,38 @@ mod tests {
         let mean_x = |l: &[[f32; 2]]| l[..4].iter().map(|p| f64::from(p[0])).sum::<f64>() / 4.0;
         assert!(mean_x(&right) > 10.0 && mean_x(&left) < 10.0);
         assert!(right.iter().all(|p| f64::from(p[1]) > H - 5.0));
+    }
+
+    #[test]
+    fn a_view_grows_to_hold_a_lander_that_leaves_the_screen() {
+        let set = crate::dataset::load("lunar_lander").unwrap();
+        let Some(crate::dataset::MotionSet::LunarLander { trajectories, .. }) =
+            set.motion().unwrap()
+        else {
+            panic!("lunar_lander has LunarLander motion");
+        };
+        let screen_box = bounds(None);
+        let (mut grown, mut kept) = (0, 0);
+        for m in trajectories.values() {
+            let [lo, hi] = bounds(Some(m));
+            // Every position of the path (and so the end ring's centre) lies inside.
+            for (&x, &y) in m.x.iter().zip(&m.y) {
+                let p = screen(x, y);
+                assert!(
+                    (0..2).all(|i| lo[i] <= p[i] && p[i] <= hi[i]),
+                    "{p:?} outside"
+                );
+            }
+            // The screen is always framed.
+            assert!((0..2).all(|i| lo[i] <= screen_box[0][i] && hi[i] >= screen_box[1][i]));
+            if [lo, hi] == screen_box {
+                kept += 1;
+            } else {
+                grown += 1;
+            }
+        }
+        // Both kinds are in the bundled set: the frame grows only where it must.
+        assert!(grown > 0 && kept > 0, "grown {grown}, kept {kept}");
     }
 
     #[test]

@@ -39,6 +39,25 @@ fn group_index(value: Option<&serde_json::Value>) -> usize {
     }
 }
 
+/// The box (min corner, max corner) that holds every item of the set at [`position`].
+pub fn set_bounds(dataset: &Dataset) -> [[f32; 3]; 2] {
+    let standardizer = dataset.standardizer();
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for t in &dataset.trajectories {
+        let p = position(dataset, &standardizer.apply(&t.features));
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    if lo[0] > hi[0] {
+        // No items: the unit box around the origin.
+        return [[-1.0; 3], [1.0; 3]];
+    }
+    [lo, hi]
+}
+
 /// Logs the whole set once, static, under `set/points`.
 pub fn log_set(rec: &RecordingStream, dataset: &Dataset) -> RecordingStreamResult<()> {
     let standardizer = dataset.standardizer();

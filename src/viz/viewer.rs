@@ -54,18 +54,22 @@ fn is_executable(p: &Path) -> bool {
     p.is_file() || p.with_extension("exe").is_file()
 }
 
+/// What to do when no viewer is on `PATH`: short enough for the annotator's three status lines
+/// at 80 columns, with the recording's path once.
+pub fn no_viewer_message(path: &Path) -> String {
+    format!(
+        "no Rerun viewer (`rerun`) on PATH: `{VIEWER_INSTALL}` (the version that wrote the file), \
+         then `rerun {}`",
+        path.display()
+    )
+}
+
 /// Opens `path` in the viewer found on `PATH` (see [`open_in_viewer_with`]).
 pub fn open_in_viewer(path: &Path) -> OpenOutcome {
     match viewer_on_path() {
         Some(viewer) => open_in_viewer_with(&viewer, path),
         None => OpenOutcome::NoViewer {
-            message: format!(
-                "no Rerun viewer (`rerun`) on PATH. The recording is {}. Get the viewer with \
-                 `{VIEWER_INSTALL}` (its version matches the SDK that wrote the file), then run \
-                 `rerun {}`.",
-                path.display(),
-                path.display()
-            ),
+            message: no_viewer_message(path),
         },
     }
 }
