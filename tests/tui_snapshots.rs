@@ -220,15 +220,30 @@ fn many_features_open_at_any_accepted_width() {
                 "{w}×{h}:\n{screen}"
             );
         }
+        // The comparison pages through all 58 features with PgDn, each shown on some page,
+        // and says which it shows; PgUp goes back to the first.
         app.compare = true;
+        let mut seen = std::collections::BTreeSet::new();
+        for page in 0..10 {
+            terminal
+                .draw(|f| f.render_widget(&app, f.area()))
+                .expect("draw");
+            let compared = terminal.backend().to_string();
+            assert!(
+                compared.contains(" of 58: PgDn / PgUp show the others"),
+                "{w}×{h}, page {page}:\n{compared}"
+            );
+            seen.extend((0..58).filter(|f| compared.contains(&format!("│f{f:02} "))));
+            app.unbound_key(crossterm::event::KeyCode::PageDown);
+        }
+        assert_eq!(seen.len(), 58, "{w}×{h}: features never shown");
+        app.unbound_key(crossterm::event::KeyCode::PageUp);
+        app.unbound_key(crossterm::event::KeyCode::Home);
         terminal
             .draw(|f| f.render_widget(&app, f.area()))
             .expect("draw");
-        let compared = terminal.backend().to_string();
-        assert!(
-            compared.contains("more features: a taller terminal"),
-            "{compared}"
-        );
+        let first = terminal.backend().to_string();
+        assert!(first.contains("features 1–"), "{w}×{h}:\n{first}");
     }
 }
 

@@ -118,6 +118,10 @@ pub struct App {
     pub stopped: Option<String>,
     /// The furthest the help can scroll at the size it was last drawn (the drawing sets it).
     pub help_scroll_max: std::cell::Cell<u16>,
+    /// The first feature row the comparison shows (PgUp/PgDn move it), and the last first row
+    /// the renderer found for the screen's height.
+    pub compare_scroll: usize,
+    pub compare_scroll_max: std::cell::Cell<usize>,
     /// Whether the last drawing had room for the motion preview (the drawing sets it).
     pub preview_shown: std::cell::Cell<bool>,
     /// The worker's state.
@@ -221,6 +225,8 @@ impl App {
             help_scroll: 0,
             stopped: None,
             help_scroll_max: std::cell::Cell::new(0),
+            compare_scroll: 0,
+            compare_scroll_max: std::cell::Cell::new(0),
             preview_shown: std::cell::Cell::new(false),
             worker: WorkerState::Starting,
             generation: 0,
@@ -431,6 +437,22 @@ impl App {
             }
             return;
         }
+        if self.compare {
+            // The comparison's feature rows page as the help does.
+            let page = 10;
+            let max = self.compare_scroll_max.get();
+            let scroll = match code {
+                KeyCode::PageDown => Some((self.compare_scroll + page).min(max)),
+                KeyCode::PageUp => Some(self.compare_scroll.saturating_sub(page).min(max)),
+                KeyCode::Home => Some(0),
+                KeyCode::End => Some(max),
+                _ => None,
+            };
+            if let Some(scroll) = scroll {
+                self.compare_scroll = scroll;
+                return;
+            }
+        }
         let key = match code {
             KeyCode::Char(' ') => "Space".to_string(),
             KeyCode::Char(c) => format!("`{c}`"),
@@ -453,6 +475,7 @@ impl App {
             }
             Action::Compare => {
                 self.compare = !self.compare;
+                self.compare_scroll = 0;
                 Effect::None
             }
             Action::Play => {
@@ -476,6 +499,7 @@ impl App {
             }
             Action::Back => {
                 self.compare = false;
+                self.compare_scroll = 0;
                 Effect::None
             }
             Action::Pick(n) => {

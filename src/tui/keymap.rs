@@ -117,7 +117,7 @@ pub const KEYMAP: &[Binding] = &[
     Binding {
         keys: &[Keys::Char('c')],
         does: Does::Fixed(Action::Compare),
-        help: "compare: every feature of the query's trajectories side by side",
+        help: "compare: every feature of the query's trajectories side by side (PgDn / PgUp page through them)",
         hint: Some("compare"),
     },
     Binding {

@@ -111,11 +111,20 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             ]))
         })
         .collect();
-    // Rows beyond the screen (the header and a line for the count take two) are counted on
-    // the line below the table.
-    let room = inner.height.saturating_sub(2) as usize;
-    let more = rows.len().saturating_sub(room);
-    rows.truncate(room);
+    // The ids' row stays; the feature rows that fit (the header and a line for the count take
+    // two more) start at the scroll, and the line below the table says which are shown.
+    let room = (inner.height.saturating_sub(2) as usize).max(1);
+    let features = rows.len() - 1;
+    let feature_room = room - 1;
+    let last_top = features.saturating_sub(feature_room);
+    app.compare_scroll_max.set(last_top);
+    let top = app.compare_scroll.min(last_top);
+    let shown_features = features.min(feature_room);
+    let mut kept = rows.drain(..);
+    let ids_row = kept.next().expect("the ids' row");
+    let rows: Vec<Row> = std::iter::once(ids_row)
+        .chain(kept.skip(top).take(feature_room))
+        .collect();
     let table_h = (rows.len() as u16 + 1).min(inner.height);
     let [table_area, note_area, did_area] = Layout::vertical([
         Constraint::Length(table_h),
@@ -128,9 +137,21 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         table_area,
         buf,
     );
-    if more > 0 {
+    if last_top > 0 {
+        let range = if shown_features == 0 {
+            format!("{features} features")
+        } else {
+            format!(
+                "features {}–{} of {features}",
+                top + 1,
+                top + shown_features
+            )
+        };
         Paragraph::new(Line::styled(
-            format!("… {more} more features: a taller terminal shows them"),
+            cut(
+                &format!("{range}: PgDn / PgUp show the others"),
+                inner.width as usize,
+            ),
             DIM,
         ))
         .render(note_area, buf);
