@@ -326,7 +326,7 @@ pub fn write_set(
     for (series, episodes) in &dropped_series {
         notes.push(format!(
             "series `{series}` holds values that are not numbers in {episodes} episode(s): \
-             left out of the replay"
+             left out of those episodes' replay"
         ));
     }
     notes.extend(feature_spec::directions_note(

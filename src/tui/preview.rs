@@ -4,6 +4,8 @@
 //! shelves and table; generic motion: the first point track (or pose) from above and from the
 //! side, with the scene; or, without any, its first series as a chart over time.
 
+use std::collections::BTreeMap;
+
 use crate::dataset::generic::{GenericMotion, Scene, Series};
 use crate::dataset::{Motion, MotionSet};
 
@@ -162,16 +164,23 @@ pub fn preview(motion: Motion<'_>, set: &MotionSet) -> Preview {
             }
         }
         Motion::Generic(m) => {
-            let scene = match set {
-                MotionSet::Generic { scene, .. } => scene.clone(),
-                _ => Scene::default(),
+            let empty = BTreeMap::new();
+            let (scene, names) = match set {
+                MotionSet::Generic {
+                    scene,
+                    dimension_names,
+                    ..
+                } => (scene.clone(), dimension_names),
+                _ => (Scene::default(), &empty),
             };
-            generic(m, &scene)
+            generic(m, &scene, names)
         }
     }
 }
 
-fn generic(m: &GenericMotion, scene: &Scene) -> Preview {
+/// `names`: the set's dimension names of vector series, by series, to title a series' first
+/// dimension by its name (`action: shoulder_pan.pos`) rather than its index.
+fn generic(m: &GenericMotion, scene: &Scene, names: &BTreeMap<String, Vec<String>>) -> Preview {
     let t0 = m.t.first().copied().unwrap_or(0.0);
     let times: Vec<f64> = m.t.iter().map(|t| t - t0).collect();
     let points: Option<(String, Vec<Vec<f64>>)> = m
@@ -190,10 +199,10 @@ fn generic(m: &GenericMotion, scene: &Scene) -> Preview {
         let (title, path) = match m.series.iter().next() {
             Some((name, s)) => {
                 let v: Vec<f64> = (0..s.len()).map(|k| s.at(k, 0)).collect();
-                let dim = if matches!(s, Series::Vector(_)) {
-                    " [0]"
-                } else {
-                    ""
+                let dim = match (s, names.get(name).and_then(|n| n.first())) {
+                    (Series::Vector(_), Some(first)) => format!(": {first}"),
+                    (Series::Vector(_), None) => " [0]".to_string(),
+                    _ => String::new(),
                 };
                 (
                     format!("{name}{dim} over time"),
@@ -263,5 +272,31 @@ mod tests {
         assert_eq!(p.frame_at(0.0), 0);
         assert_eq!(p.frame_at(0.7), 1);
         assert_eq!(p.frame_at(9.0), 2);
+    }
+
+    #[test]
+    fn a_series_over_time_is_titled_by_its_first_dimension_name() {
+        let m = GenericMotion {
+            t: vec![0.0, 0.1],
+            series: BTreeMap::from([(
+                "action".to_string(),
+                Series::Vector(vec![vec![1.0, 2.0], vec![3.0, 4.0]]),
+            )]),
+            tracks: BTreeMap::new(),
+            poses: BTreeMap::new(),
+            videos: Vec::new(),
+            rrd: None,
+        };
+        let names = BTreeMap::from([(
+            "action".to_string(),
+            vec!["shoulder_pan.pos".to_string(), "elbow.pos".to_string()],
+        )]);
+        let title = |names| {
+            generic(&m, &Scene::default(), names).projections[0]
+                .title
+                .clone()
+        };
+        assert_eq!(title(&names), "action: shoulder_pan.pos over time");
+        assert_eq!(title(&BTreeMap::new()), "action [0] over time");
     }
 }
