@@ -292,21 +292,22 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
         }
         Err(e) => app.status = Some(format!("replay is off: {e}")),
     }
+    if app.status.is_none() {
+        // Printed before the screen took over, where nobody sees it: say it here too.
+        let config = &store.file().config.engine;
+        app.status = config.validate(set_for_replay.len())?.into_iter().next();
+    }
     if let Some(path) = args
         .session
         .as_ref()
         .filter(|_| !resuming && app.status.is_none())
     {
-        // A mistyped path to resume would otherwise start afresh without a word.
+        // A mistyped path to resume would otherwise start afresh without a word (a warning about
+        // the configuration, above, matters more).
         app.status = Some(format!(
             "new session: there was no file at {} (to resume, give an existing session's path)",
             mixrank::text::escape_control(&path.display().to_string())
         ));
-    }
-    if app.status.is_none() {
-        // Printed before the screen took over, where nobody sees it: say it here too.
-        let config = &store.file().config.engine;
-        app.status = config.validate(set_for_replay.len())?.into_iter().next();
     }
     let (tx, rx) = mpsc::channel();
     // SIGTERM, SIGHUP (terminal closed) and SIGINT end the loop like `q`: every answer is
@@ -363,7 +364,9 @@ pub(crate) fn annotate_command(args: AnnotateArgs) -> Result<()> {
             tui::run(&mut terminal, &mut app, &mut events, &mut ctx)
         })();
         stop.store(true, Ordering::SeqCst);
-        let _ = input.join();
+        // It looks at the flag every 50 ms, unless the terminal is gone and crossterm's poll
+        // spins for good: then it is left to end with the process.
+        tui::event::join_within(input, std::time::Duration::from_millis(500));
         let left = guard.leave();
         result.and(left)
     };

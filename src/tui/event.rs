@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use ratatui::crossterm::event::{self as ct, KeyEvent};
 
@@ -35,12 +35,33 @@ pub trait EventSource {
 /// The real source: one channel fed by the input thread, the worker and replay threads.
 pub struct ChannelEvents {
     rx: Receiver<Event>,
+    /// Whether the controlling terminal opened at the start, and when it was last looked at.
+    had_terminal: bool,
+    looked: Instant,
+}
+
+/// How often an idle loop checks that its terminal is still there.
+const TERMINAL_CHECK_EVERY: Duration = Duration::from_secs(1);
+
+/// Whether this process's controlling terminal can be opened. A terminal that hung up (its
+/// window closed, its tmux server killed) cannot, and crossterm's reader does not notice: on a
+/// gone terminal its poll spins forever without returning (crossterm-rs/crossterm#793), so the
+/// input thread never reports it.
+fn controlling_terminal() -> bool {
+    std::fs::OpenOptions::new()
+        .read(true)
+        .open("/dev/tty")
+        .is_ok()
 }
 
 impl ChannelEvents {
     /// Wraps the receiving end.
     pub fn new(rx: Receiver<Event>) -> Self {
-        ChannelEvents { rx }
+        ChannelEvents {
+            rx,
+            had_terminal: cfg!(unix) && controlling_terminal(),
+            looked: Instant::now(),
+        }
     }
 }
 
@@ -48,10 +69,34 @@ impl EventSource for ChannelEvents {
     fn next(&mut self, timeout: Duration) -> Option<Event> {
         match self.rx.recv_timeout(timeout) {
             Ok(e) => Some(e),
-            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Timeout) => {
+                // A terminal that went away ends the loop as `q` would: every answer is saved.
+                if self.had_terminal && self.looked.elapsed() >= TERMINAL_CHECK_EVERY {
+                    self.looked = Instant::now();
+                    if !controlling_terminal() {
+                        return Some(Event::Closed);
+                    }
+                }
+                None
+            }
             Err(RecvTimeoutError::Disconnected) => Some(Event::Closed),
         }
     }
+}
+
+/// Joins `thread` if it ends within `wait`; otherwise leaves it running, to end with the
+/// process. The input thread can be stuck for good inside crossterm's poll once the terminal is
+/// gone, and joining it would then hang the exit (and keep the session's lock) forever.
+pub fn join_within(thread: std::thread::JoinHandle<()>, wait: Duration) -> bool {
+    let start = Instant::now();
+    while !thread.is_finished() {
+        if start.elapsed() >= wait {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = thread.join();
+    true
 }
 
 /// Reads terminal input on a named thread until `stop` is set (polling so it can notice).
@@ -150,4 +195,19 @@ fn ends_step(e: &Event) -> bool {
             WorkerEvent::Ready { .. } | WorkerEvent::Complete { .. } | WorkerEvent::Failed { .. }
         )
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_thread_that_does_not_end_is_left_behind() {
+        let quick = std::thread::spawn(|| {});
+        assert!(join_within(quick, Duration::from_secs(5)));
+        let stuck = std::thread::spawn(|| std::thread::sleep(Duration::from_secs(30)));
+        let start = Instant::now();
+        assert!(!join_within(stuck, Duration::from_millis(50)));
+        assert!(start.elapsed() < Duration::from_secs(5));
+    }
 }
