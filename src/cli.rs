@@ -116,7 +116,8 @@ pub struct LearnerArgs {
     /// Posterior samples N (Metropolis–Hastings chains).
     #[arg(long, default_value_t = MhParams::default().chains, value_parser = at_least_one)]
     pub samples: usize,
-    /// How the posterior's chains move (see `simulate --sampler`).
+    /// How the posterior's chains move (see `simulate --sampler`; `diagnose` traces `paper` and
+    /// `elliptical` only: the allocation sweeps keep no trace).
     #[arg(long, value_enum, default_value_t = Sampler::Paper)]
     pub sampler: Sampler,
     /// Start the chains from the previous update's samples (see `simulate --warm-start`).

@@ -319,7 +319,11 @@ pub fn write_set(
     if let Some(extra) = &extra {
         notes.extend(extra.unknown_ids_note(trajectories.iter().map(|t| t.id.as_str())));
     }
-    notes.extend(feature_spec::constant_note(&trajectories, &feature_names));
+    notes.extend(feature_spec::constant_note(
+        &trajectories,
+        &feature_names,
+        extra.as_ref(),
+    ));
     for name in feature_spec::settle_rounding_noise(&mut trajectories, &feature_names) {
         notes.push(feature_spec::settled_note(&name));
     }

@@ -50,7 +50,8 @@ pub fn strip_byte_order_mark(bytes: &[u8]) -> &[u8] {
 
 /// serde_json's message for `e`, parsing `text`, with what a user needs to fix it: at a NaN or
 /// Infinity (which JSON does not allow but Python's `json.dump` writes by default) it says so,
-/// and names the nearest `"id"` before it, which in every mixrank format is the trajectory's.
+/// and names the `"id"` of the object around it, which in a set's trajectory list is the
+/// trajectory's.
 pub fn json_error(text: &str, e: &serde_json::Error) -> String {
     let plain = e.to_string();
     if !e.is_syntax() {
@@ -63,27 +64,68 @@ pub fn json_error(text: &str, e: &serde_json::Error) -> String {
         .take(e.line().saturating_sub(1))
         .map(str::len)
         .sum();
-    let at = (line_start + e.column().saturating_sub(1)).min(text.len());
-    let near = |from: usize, to: usize| text.get(from.min(at)..to.min(text.len())).unwrap_or("");
-    let token = near(at.saturating_sub(1), at + 9);
+    let at = floor_boundary(text, line_start + e.column().saturating_sub(1));
+    let token = &text[floor_boundary(text, at.saturating_sub(1))..floor_boundary(text, at + 9)];
     if !["NaN", "Infinity"].iter().any(|t| token.contains(t)) {
         return plain;
     }
-    let id = last_id_before(near(0, at));
-    let whose = id.map_or(String::new(), |id| format!(" (trajectory `{id}`)"));
+    let whose = id_around(text, at).map_or(String::new(), |id| format!(" (trajectory `{id}`)"));
     format!(
         "{plain}: a value there{whose} is NaN or Infinity, which JSON does not allow (Python's \
          json.dump writes them unless allow_nan=False); every value must be a finite number"
     )
 }
 
-/// The value of the last `"id": "..."` in `text`, if it is a plain string.
-fn last_id_before(text: &str) -> Option<&str> {
-    let key = text.rfind("\"id\"")?;
-    let rest = text[key + 4..].trim_start().strip_prefix(':')?.trim_start();
+/// The largest character boundary of `text` at or below `i`.
+fn floor_boundary(text: &str, i: usize) -> usize {
+    let mut i = i.min(text.len());
+    while !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+/// The value of the `"id": "..."` of the innermost object around byte `at` of `text`, if it
+/// has one that is a plain string. Braces inside strings are not told apart: a guess for an
+/// error message, never for the data.
+fn id_around(text: &str, at: usize) -> Option<&str> {
+    let bytes = text.as_bytes();
+    let mut depth = 0usize;
+    let start = (0..at).rev().find(|&i| match bytes[i] {
+        b'}' => {
+            depth += 1;
+            false
+        }
+        b'{' if depth == 0 => true,
+        b'{' => {
+            depth -= 1;
+            false
+        }
+        _ => false,
+    })?;
+    depth = 0;
+    let end = (at..bytes.len())
+        .find(|&i| match bytes[i] {
+            b'{' => {
+                depth += 1;
+                false
+            }
+            b'}' if depth == 0 => true,
+            b'}' => {
+                depth -= 1;
+                false
+            }
+            _ => false,
+        })
+        .unwrap_or(bytes.len());
+    let object = &text[start..end];
+    let key = object.find("\"id\"")?;
+    let rest = object[key + 4..]
+        .trim_start()
+        .strip_prefix(':')?
+        .trim_start();
     let rest = rest.strip_prefix('"')?;
-    let end = rest.find('"')?;
-    let id = &rest[..end];
+    let id = &rest[..rest.find('"')?];
     (!id.contains('\\')).then_some(id)
 }
 
@@ -111,13 +153,28 @@ mod tests {
     }
 
     #[test]
-    fn nan_names_the_trajectory_before_it() {
+    fn nan_names_the_trajectory_it_is_in() {
         let text = "{\"trajectories\": [{\"id\": \"a\", \"features\": [1, 2]},\n \
                     {\"id\": \"b\", \"features\": [NaN, 2]}]}";
         let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
         let message = json_error(text, &e);
         assert!(message.contains("trajectory `b`"), "{message}");
         assert!(message.contains("NaN or Infinity"), "{message}");
+        // The id after the value, in its own object, not the one before it.
+        let text =
+            "[{\"id\": \"a\", \"features\": [1]}, {\"features\": [NaN], \"éé\": 1, \"id\": \"b\"}]";
+        let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
+        assert!(json_error(text, &e).contains("trajectory `b`"));
+        // Two-byte characters wherever the look-around window may end: every prefix past the
+        // NaN (serde stops there first) is explained, none panics.
+        let text = "[{\"features\": [NaN]}, \"éééééééééé\"]";
+        let from = text.find("NaN").unwrap();
+        for end in (from + 3..=text.len()).filter(|&i| text.is_char_boundary(i)) {
+            let cut = &text[..end];
+            let e = serde_json::from_str::<serde_json::Value>(cut).unwrap_err();
+            let message = json_error(cut, &e);
+            assert!(message.contains("NaN or Infinity"), "{end}: {message}");
+        }
         let text = "{\"x\": -Infinity}";
         let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
         let message = json_error(text, &e);

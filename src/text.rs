@@ -9,7 +9,7 @@ use unicode_width::{UnicodeWidthChar, UnicodeWidthStr};
 /// Whether `c` must be written out rather than shown: a control character, or one of the
 /// bidirectional controls (U+202E and its kin), which would reorder the rest of a line on the
 /// terminal so that an id or name reads as another.
-fn needs_escape(c: char) -> bool {
+pub fn needs_escape(c: char) -> bool {
     c.is_control()
         || matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
 }
@@ -68,13 +68,14 @@ pub fn escape_control_in_text(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
-/// One visible, one-column stand-in for a control character (the Unicode "control pictures"
-/// ␛ ␇ ␍ … for C0 and DEL, `�` for C1), for a terminal cell that holds exactly one character.
+/// One visible, one-column stand-in for a character [`needs_escape`] names (the Unicode
+/// "control pictures" ␛ ␇ ␍ … for C0 and DEL, `�` for C1 and the bidirectional controls), for a
+/// terminal cell that holds exactly one character.
 pub fn control_picture(c: char) -> Option<char> {
     match c as u32 {
         code @ 0x00..=0x1f => char::from_u32(0x2400 + code),
         0x7f => Some('\u{2421}'),
-        0x80..=0x9f => Some('\u{fffd}'),
+        _ if needs_escape(c) => Some('\u{fffd}'),
         _ => None,
     }
 }
@@ -181,6 +182,7 @@ mod tests {
         assert_eq!(control_picture('\r'), Some('␍'));
         assert_eq!(control_picture('\x7f'), Some('␡'));
         assert_eq!(control_picture('\u{85}'), Some('�'));
+        assert_eq!(control_picture('\u{202e}'), Some('�'));
         assert_eq!(control_picture('a'), None);
     }
 

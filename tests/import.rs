@@ -508,6 +508,20 @@ fn lerobot_metadata_as_users_leave_it() {
     assert_eq!(edited.feature_names, renamed);
     assert_eq!(edited.trajectories, plain.trajectories);
 
+    // A blank name whose index another dimension is called by: said so, not "named twice".
+    i["features"]["observation.state"]["names"] = json!(["x", " ", "1"]);
+    let clash = dir.path().join("clash");
+    lerobot_v21(&clash);
+    std::fs::write(
+        clash.join("meta/info.json"),
+        serde_json::to_vec(&i).unwrap(),
+    )
+    .unwrap();
+    let e = import_fails("lerobot", &clash, dir.path(), &[]);
+    assert!(
+        e.contains("dimension 1 has no name, and its index `1`"),
+        "{e}"
+    );
     let e = import_fails("lerobot", &src.join("meta/info.json"), dir.path(), &[]);
     assert!(
         e.contains("info.json: is a file")

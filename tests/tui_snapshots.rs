@@ -237,14 +237,39 @@ fn many_features_open_at_any_accepted_width() {
             app.unbound_key(crossterm::event::KeyCode::PageDown);
         }
         assert_eq!(seen.len(), 58, "{w}×{h}: features never shown");
-        app.unbound_key(crossterm::event::KeyCode::PageUp);
         app.unbound_key(crossterm::event::KeyCode::Home);
+        app.unbound_key(crossterm::event::KeyCode::PageUp);
         terminal
             .draw(|f| f.render_widget(&app, f.area()))
             .expect("draw");
         let first = terminal.backend().to_string();
         assert!(first.contains("features 1–"), "{w}×{h}:\n{first}");
     }
+    // Short screens page by what they show: PgDn from the first page starts right after its
+    // last row, and PgUp comes back to it.
+    let mut store = set.new_session(dir.path(), "short.json", 7);
+    let (mut app, mut terminal, _) =
+        run_script_on(&set, &mut store, 100, 20, keys(""), Drive::Sync);
+    app.compare = true;
+    let shown = |app: &mixrank::tui::App, terminal: &mut Terminal<TestBackend>| {
+        terminal
+            .draw(|f| f.render_widget(app, f.area()))
+            .expect("draw");
+        let screen = terminal.backend().to_string();
+        (0..58)
+            .filter(|f| screen.contains(&format!("│f{f:02} ")))
+            .collect::<Vec<usize>>()
+    };
+    let first = shown(&app, &mut terminal);
+    app.unbound_key(crossterm::event::KeyCode::PageDown);
+    let second = shown(&app, &mut terminal);
+    assert_eq!(
+        second[0],
+        first[first.len() - 1] + 1,
+        "{first:?} then {second:?}"
+    );
+    app.unbound_key(crossterm::event::KeyCode::PageUp);
+    assert_eq!(shown(&app, &mut terminal), first);
 }
 
 /// Ids and names in a wide script (two columns a character) are cut by their width, keeping

@@ -14,6 +14,24 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
         args.dataset = bundled;
     }
     if args.dataset.is_file() {
+        // A file of a set folder (its manifest, motion or table): the folder is what to give.
+        if let Some(folder) = args
+            .dataset
+            .parent()
+            .filter(|d| d.join("manifest.json").is_file())
+        {
+            let folder = if folder.as_os_str().is_empty() {
+                std::path::Path::new(".")
+            } else {
+                folder
+            };
+            bail!(
+                "{}: a file of the set folder {}; give the folder: `mixrank features --dataset {}`",
+                args.dataset.display(),
+                folder.display(),
+                mixrank::text::shell_word(&folder.display().to_string())
+            );
+        }
         // A single-file set (CSV or JSON) has features and no motion to compute them from.
         bail!(
             "{}: a single-file set holds only its feature table, no motion to recompute \

@@ -117,7 +117,8 @@ impl<'de> Deserialize<'de> for Dim {
                 }
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Dim, E> {
-                Err(E::custom(format!("dimension {v}: expected {EXPECTED}")))
+                // `{v:?}` keeps the point: "dimension 1.0", not "dimension 1".
+                Err(E::custom(format!("dimension {v:?}: expected {EXPECTED}")))
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Dim, E> {
                 Ok(Dim::Name(v.to_string()))
@@ -221,7 +222,8 @@ impl FeatureSpec {
                     path,
                     format!(
                         "invalid feature spec, read as JSON since the name does not end in \
-                         .toml: {e}"
+                         .toml: {}",
+                        crate::read::json_error(&text, &e)
                     ),
                 )
             })?
@@ -480,7 +482,11 @@ pub fn recompute(dir: &Path, spec_path: &Path) -> Result<Recomputed> {
             .row(&t.id, motion, &dimension_names, extra.as_ref())
             .map_err(|m| Error::data(&motion_path, format!("trajectory `{}`: {m}", t.id)))?;
     }
-    notes.extend(constant_note(&out.trajectories, &out.feature_names));
+    notes.extend(constant_note(
+        &out.trajectories,
+        &out.feature_names,
+        extra.as_ref(),
+    ));
     for name in settle_rounding_noise(&mut out.trajectories, &out.feature_names) {
         notes.push(settled_note(&name));
     }
@@ -553,10 +559,15 @@ const CONSTANT_NOTE_TAIL: &str =
     "the same for every trajectory, so no ranking can inform its weight";
 
 /// The note for the columns that hold one value in every trajectory (before any rounding is
-/// settled: [`settled_note`] speaks of those), if there are any.
-pub fn constant_note(trajectories: &[super::Trajectory], names: &[String]) -> Option<String> {
+/// settled: [`settled_note`] speaks of those), if there are any; it says where each comes from:
+/// the spec, or the `extra` columns' CSV, which joins in whole.
+pub fn constant_note(
+    trajectories: &[super::Trajectory],
+    names: &[String],
+    extra: Option<&ExtraColumns>,
+) -> Option<String> {
     let first = trajectories.first()?;
-    let constant: Vec<String> = names
+    let constant: Vec<&String> = names
         .iter()
         .enumerate()
         .filter(|&(f, _)| {
@@ -564,15 +575,26 @@ pub fn constant_note(trajectories: &[super::Trajectory], names: &[String]) -> Op
                 .iter()
                 .all(|t| t.features[f] == first.features[f])
         })
-        .map(|(_, name)| format!("`{name}`"))
+        .map(|(_, name)| name)
         .collect();
-    match constant.as_slice() {
+    let from_extra = |name: &String| extra.is_some_and(|e| e.names.contains(name));
+    let mut sources = Vec::new();
+    if constant.iter().any(|n| !from_extra(n)) {
+        sources.push(SPEC_FILE.to_string());
+    }
+    if let Some(e) = extra.filter(|_| constant.iter().any(|n| from_extra(n))) {
+        let file = e.path.file_name().unwrap_or(e.path.as_os_str());
+        sources.push(file.to_string_lossy().into_owned());
+    }
+    let quoted: Vec<String> = constant.iter().map(|n| format!("`{n}`")).collect();
+    let sources = sources.join(" or ");
+    match quoted.as_slice() {
         [] => None,
         [one] => Some(format!(
-            "feature {one} is {CONSTANT_NOTE_TAIL} (leave it out of {SPEC_FILE})"
+            "feature {one} is {CONSTANT_NOTE_TAIL} (leave it out of {sources})"
         )),
         many => Some(format!(
-            "features {} are each {CONSTANT_NOTE_TAIL} (leave them out of {SPEC_FILE})",
+            "features {} are each {CONSTANT_NOTE_TAIL} (leave them out of {sources})",
             many.join(", ")
         )),
     }
@@ -630,13 +652,17 @@ impl ExtraColumns {
                 "is a folder; extra_columns names a CSV file `id,<column>,...`",
             ));
         }
-        let mut reader = csv::Reader::from_path(path)
-            .map_err(|e| Error::data(path, format!("cannot read the extra columns: {e}")))?;
+        let text = crate::read::read_text(path)?;
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
         let header = reader
             .headers()
             .map_err(|e| Error::data(path, format!("no header row: {e}")))?
             .clone();
-        if header.get(0) != Some("id") || header.len() < 2 {
+        if header.get(0) != Some("id") {
+            // The same words as for a CSV set: pandas' index column, semicolons, an empty file.
+            return Err(Error::data(path, super::load::bad_header(&text, &header)));
+        }
+        if header.len() < 2 {
             return Err(Error::data(
                 path,
                 "the header must be `id,<column>,...` with at least one column",
@@ -1131,6 +1157,7 @@ mod tests {
             .contains("dimension -1: dimensions count from 0"));
         assert!(e("reducer = \"final\"\nof = \"state\"\ndim = 1.5")
             .contains("dimension 1.5: expected a zero-based index"));
+        assert!(e("reducer = \"final\"\nof = \"state\"\ndim = 1.0").contains("dimension 1.0:"));
         assert!(e("reducer = \"final\"\nof = \"state\"\ndims = [0, -2]").contains("dimension -2"));
     }
 
@@ -1143,12 +1170,29 @@ mod tests {
         };
         let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
         let set = [t("x", vec![1.0, 0.0, 5.0]), t("y", vec![2.0, 0.0, 5.0])];
-        let note = constant_note(&set, &names).unwrap();
+        let note = constant_note(&set, &names, None).unwrap();
         assert!(note.starts_with("features `b`, `c` are each the same for every trajectory"));
+        assert!(
+            note.ends_with("(leave them out of features.toml)"),
+            "{note}"
+        );
         assert!(is_feature_note(&format!("note: {note}")));
-        let one = constant_note(&set, &names[..2]).unwrap();
+        let one = constant_note(&set, &names[..2], None).unwrap();
         assert!(one.starts_with("feature `b` is the same"), "{one}");
-        assert_eq!(constant_note(&set, &names[..1]), None);
+        assert_eq!(constant_note(&set, &names[..1], None), None);
+        // A column of the extra columns' CSV is named with that file.
+        let extra = ExtraColumns {
+            path: PathBuf::from("sets/labels.csv"),
+            names: vec!["c".to_string()],
+            rows: BTreeMap::new(),
+        };
+        let both = constant_note(&set, &names, Some(&extra)).unwrap();
+        assert!(
+            both.ends_with("(leave them out of features.toml or labels.csv)"),
+            "{both}"
+        );
+        let only = constant_note(&set, &[names[0].clone(), names[2].clone()], Some(&extra));
+        assert!(only.unwrap().ends_with("(leave it out of labels.csv)"));
     }
 
     #[test]

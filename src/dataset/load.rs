@@ -398,7 +398,7 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
 
 /// What is wrong with a CSV header that does not start with `id`, in the words of the likely
 /// cause.
-fn bad_header(text: &str, header: &csv::StringRecord) -> String {
+pub(super) fn bad_header(text: &str, header: &csv::StringRecord) -> String {
     const FORMAT: &str = "a CSV set is a header `id,<feature>,...` and one row per trajectory";
     if text.trim().is_empty() {
         return format!("the file is empty: {FORMAT}");

@@ -107,20 +107,18 @@ impl MotionSet {
     /// trajectory id (one line per file).
     pub fn read(path: &Path, dataset: &Dataset) -> Result<(Self, MissingMedia)> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
-        let mut text = String::new();
+        let mut bytes = Vec::new();
         if path.extension().is_some_and(|e| e == "gz") {
             flate2::read::GzDecoder::new(file)
-                .read_to_string(&mut text)
+                .read_to_end(&mut bytes)
                 .map_err(|e| Error::data(path, format!("not a gzip-compressed JSON file: {e}")))?;
         } else {
             std::io::BufReader::new(file)
-                .read_to_string(&mut text)
+                .read_to_end(&mut bytes)
                 .map_err(|e| Error::io(path, "cannot read", e))?;
         }
-        if let Some(rest) = text.strip_prefix('\u{feff}') {
-            // A byte-order mark, as an editor may write: it carries nothing.
-            text = rest.to_string();
-        }
+        // Checked as every text a user hands mixrank: the bad byte placed, a BOM dropped.
+        let text = crate::read::text_of(path, bytes)?;
         let parsed: MotionFile =
             serde_json::from_str(&text).map_err(|e| Error::data(path, explain(&text, &e)))?;
         if parsed.format_version > MOTION_FORMAT_VERSION {

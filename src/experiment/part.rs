@@ -19,8 +19,10 @@ pub enum Part {
 /// Reads a part file; the error names the file and what is wrong with it.
 pub fn read_part(path: &Path) -> Result<Part> {
     let text = crate::read::read_text(path)?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::data(path, format!("not JSON ({e}); expected a part file")))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        let e = crate::read::json_error(&text, &e);
+        Error::data(path, format!("not JSON ({e}); expected a part file"))
+    })?;
     let not_a_part = |e: serde_json::Error| {
         Error::data(path, format!("not a part written by `--shard I/N` ({e})"))
     };

@@ -418,24 +418,28 @@ fn feature_infos(features: &Value, path: &Path) -> Result<BTreeMap<String, Featu
             (Some(n), Some(_)) if numeric => {
                 // A blank name is no name: the dimension is called by its index, as when the
                 // names are null (else the feature would read `observation.state..final`).
+                let blank: Vec<bool> = n.iter().map(|d| d.trim().is_empty()).collect();
                 let n: Vec<String> = n
                     .into_iter()
                     .enumerate()
-                    .map(|(i, d)| {
-                        if d.trim().is_empty() {
-                            i.to_string()
-                        } else {
-                            d
-                        }
-                    })
+                    .map(|(i, d)| if blank[i] { i.to_string() } else { d })
                     .collect();
                 // Two dimensions of one name would make two features of one name.
                 let mut seen = std::collections::BTreeSet::new();
-                if let Some(twice) = n.iter().find(|d| !seen.insert(d.as_str())) {
-                    return Err(Error::data(
-                        path,
-                        format!("feature `{key}` names dimension `{twice}` twice"),
-                    ));
+                if let Some(i) = (0..n.len()).find(|&i| !seen.insert(n[i].as_str())) {
+                    let first = n.iter().position(|d| *d == n[i]).unwrap_or(i);
+                    let message = match (blank[first], blank[i]) {
+                        (false, false) => {
+                            format!("feature `{key}` names dimension `{}` twice", n[i])
+                        }
+                        _ => format!(
+                            "feature `{key}`: dimension {} has no name, and its index `{}` is \
+                             the name of another; name it in info.json",
+                            if blank[i] { i } else { first },
+                            n[i]
+                        ),
+                    };
+                    return Err(Error::data(path, message));
                 }
                 Some(n)
             }

@@ -118,10 +118,11 @@ pub struct App {
     pub stopped: Option<String>,
     /// The furthest the help can scroll at the size it was last drawn (the drawing sets it).
     pub help_scroll_max: std::cell::Cell<u16>,
-    /// The first feature row the comparison shows (PgUp/PgDn move it), and the last first row
-    /// the renderer found for the screen's height.
+    /// The first feature row the comparison shows (PgUp/PgDn move it by a page); the last
+    /// first row and the rows a page holds, as the renderer found them for the screen's height.
     pub compare_scroll: usize,
     pub compare_scroll_max: std::cell::Cell<usize>,
+    pub compare_page: std::cell::Cell<usize>,
     /// Whether the last drawing had room for the motion preview (the drawing sets it).
     pub preview_shown: std::cell::Cell<bool>,
     /// The worker's state.
@@ -227,6 +228,7 @@ impl App {
             help_scroll_max: std::cell::Cell::new(0),
             compare_scroll: 0,
             compare_scroll_max: std::cell::Cell::new(0),
+            compare_page: std::cell::Cell::new(1),
             preview_shown: std::cell::Cell::new(false),
             worker: WorkerState::Starting,
             generation: 0,
@@ -438,8 +440,8 @@ impl App {
             return;
         }
         if self.compare {
-            // The comparison's feature rows page as the help does.
-            let page = 10;
+            // A page is what the screen shows, so no row is skipped.
+            let page = self.compare_page.get().max(1);
             let max = self.compare_scroll_max.get();
             let scroll = match code {
                 KeyCode::PageDown => Some((self.compare_scroll + page).min(max)),

@@ -59,14 +59,15 @@ impl Widget for &App {
     }
 }
 
-/// Replaces every control character in the drawn cells by a visible one-column picture of it.
+/// Replaces every control character (and bidirectional control) in the drawn cells by a visible
+/// one-column picture of it: the last guard, behind the escaping of every text drawn.
 fn show_controls(buf: &mut Buffer, area: Rect) {
     for y in area.top()..area.bottom() {
         for x in area.left()..area.right() {
             let Some(cell) = buf.cell_mut((x, y)) else {
                 continue;
             };
-            if cell.symbol().chars().any(char::is_control) {
+            if cell.symbol().chars().any(crate::text::needs_escape) {
                 let shown: String = cell
                     .symbol()
                     .chars()

@@ -93,31 +93,39 @@ pub fn flame(x: f64, y: f64, angle: f64, engine: u8) -> Option<Vec<[f32; 2]>> {
     Some(pts)
 }
 
+/// Radius of the ring drawn where an episode ended.
+const END_RING: f32 = 1.2;
+
 /// The screen-space box (min corner, max corner) a LunarLander view frames, fixed while it
 /// plays: the screen of Gymnasium's renderer with a small margin, grown to hold the whole path
 /// of `m` and the ring where it ended. A third of the bundled landers fly above the screen's top
-/// at some point (and some end there), which Gymnasium's screen would not show; every other
-/// view keeps the screen's frame.
+/// at some point (and some end there), which Gymnasium's screen would not show; the others keep
+/// the screen's frame. A position farther than ten screens away is a broken sample, not a
+/// flight, and is left out, so that it cannot shrink the picture to nothing.
 pub fn bounds(m: Option<&LunarMotion>) -> [[f32; 2]; 2] {
     let margin = 0.5;
     let screen_lo = [-margin as f32, -margin as f32];
     let screen_hi = [(W + margin) as f32, (H + margin) as f32];
+    let far = 10.0 * W.max(H) as f32;
     let (mut lo, mut hi) = (screen_lo, screen_hi);
-    // Past the screen's edge, room for the end ring around a position.
-    let reach = 1.5;
-    for (&x, &y) in m.into_iter().flat_map(|m| m.x.iter().zip(&m.y)) {
-        let p = screen(x, y);
-        if !(p[0].is_finite() && p[1].is_finite()) {
-            continue;
+    let mut hold = |p: [f32; 2], room: f32| {
+        if !(0..2).all(|i| p[i].is_finite() && p[i].abs() <= far) {
+            return;
         }
         for i in 0..2 {
-            if p[i] < screen_lo[i] {
-                lo[i] = lo[i].min(p[i] - reach);
-            }
-            if p[i] > screen_hi[i] {
-                hi[i] = hi[i].max(p[i] + reach);
-            }
+            lo[i] = lo[i].min(p[i] - room);
+            hi[i] = hi[i].max(p[i] + room);
         }
+    };
+    let path = m.into_iter().flat_map(|m| m.x.iter().zip(&m.y));
+    for p in path.clone().map(|(&x, &y)| screen(x, y)) {
+        // Past the screen's edge, a position gets room for the hull (and a ring) around it.
+        if (0..2).any(|i| p[i] < screen_lo[i] || p[i] > screen_hi[i]) {
+            hold(p, END_RING + 0.3);
+        }
+    }
+    if let Some((&x, &y)) = path.last() {
+        hold(screen(x, y), END_RING + 0.1);
     }
     [lo, hi]
 }
@@ -135,7 +143,7 @@ fn ring([cx, cy]: [f32; 2], radius: f32) -> Vec<[f32; 2]> {
 /// Logs one episode under `prefix`: static scene, then one frame per stored state at
 /// `k / rate_hz` seconds on [`TIMELINE`], then a ring and a note where and how it ended.
 /// `bounds` ([`bounds`] of `m`) is the view's extent; the label (the trajectory's name) sits in
-/// its sky, where it hides nothing.
+/// its sky, at the top of the view.
 pub fn log(
     rec: &RecordingStream,
     prefix: &str,
@@ -176,7 +184,7 @@ pub fn log(
         .with_colors([PAD])
         .with_radii([0.06, 0.03, 0.03]),
     )?;
-    // The screen's edges, so every view frames the whole world the same way.
+    // The screen's edges, so a view grown past them still shows where the screen was.
     rec.log_static(
         format!("{prefix}/scene/frame"),
         &LineStrips2D::new([vec![
@@ -255,7 +263,7 @@ pub fn log(
         };
         rec.log(
             format!("{prefix}/ended/ring"),
-            &LineStrips2D::new([ring(end, 1.2)])
+            &LineStrips2D::new([ring(end, END_RING)])
                 .with_colors([mark])
                 .with_radii([0.05]),
         )?;
@@ -303,7 +311,13 @@ mod tests {
         let (mut grown, mut kept) = (0, 0);
         for m in trajectories.values() {
             let [lo, hi] = bounds(Some(m));
-            // Every position of the path (and so the end ring's centre) lies inside.
+            // Every position of the path lies inside, and the whole ring where it ended.
+            let last = screen(m.x[m.x.len() - 1], m.y[m.y.len() - 1]);
+            let r = END_RING;
+            assert!(
+                (0..2).all(|i| lo[i] <= last[i] - r && last[i] + r <= hi[i]),
+                "{last:?}"
+            );
             for (&x, &y) in m.x.iter().zip(&m.y) {
                 let p = screen(x, y);
                 assert!(
@@ -321,6 +335,11 @@ mod tests {
         }
         // Both kinds are in the bundled set: the frame grows only where it must.
         assert!(grown > 0 && kept > 0, "grown {grown}, kept {kept}");
+        // A broken sample far away (a hand-edited motion) is not framed.
+        let mut broken = trajectories.values().next().unwrap().clone();
+        let before = bounds(Some(&broken));
+        broken.y[1] = 1e30;
+        assert_eq!(bounds(Some(&broken)), before);
     }
 
     #[test]

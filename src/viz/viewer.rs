@@ -60,7 +60,7 @@ pub fn no_viewer_message(path: &Path) -> String {
     format!(
         "no Rerun viewer (`rerun`) on PATH: `{VIEWER_INSTALL}` (the version that wrote the file), \
          then `rerun {}`",
-        path.display()
+        crate::text::shell_word(&path.display().to_string())
     )
 }
 

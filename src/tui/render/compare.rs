@@ -118,6 +118,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let feature_room = room - 1;
     let last_top = features.saturating_sub(feature_room);
     app.compare_scroll_max.set(last_top);
+    app.compare_page.set(feature_room);
     let top = app.compare_scroll.min(last_top);
     let shown_features = features.min(feature_room);
     let mut kept = rows.drain(..);

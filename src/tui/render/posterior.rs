@@ -9,7 +9,8 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Sparkline, Widget};
 
-use super::{cut, cut_middle, BAD, DIM, GOOD, TITLE};
+use super::{cut, cut_middle, cut_names, BAD, DIM, GOOD, TITLE};
+use crate::text::pad_to_width;
 use crate::tui::app::App;
 
 /// Features listed per mode.
@@ -207,14 +208,19 @@ fn strongest_stacked(
             format!("mode {}  α̂ {:.2}", m + 1, map.alpha[m])
         };
         lines.push(Line::styled(cut(&title, width), TITLE));
+        // Cut together for the usual value width (" +0.42 "), so names stay told apart.
+        let names = cut_names(&app.feature_names, width.saturating_sub(7));
         for &f in &order[..shown] {
             let (sign, style) = sign_style(w[f]);
-            let name = app.feature_names.get(f).map_or("?", String::as_str);
             let value = format!(" {sign}{:.2} ", w[f].abs());
             let room = width.saturating_sub(crate::text::display_width(&value));
+            let name = match names.get(f) {
+                Some(cut) if crate::text::display_width(cut) <= room => cut.clone(),
+                _ => cut_middle(app.feature_names.get(f).map_or("?", String::as_str), room),
+            };
             lines.push(Line::from(vec![
                 Span::styled(value, style),
-                Span::raw(cut_middle(name, room)),
+                Span::raw(name),
             ]));
         }
     }
@@ -245,6 +251,7 @@ fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line
         .max(1e-12);
     let name_w = (width / 3).clamp(6, 24);
     let half = (width.saturating_sub(name_w + 10) / 2).min(24);
+    let names = cut_names(&app.feature_names, name_w);
     let mut lines = Vec::new();
     for m in 0..map.modes() {
         let alpha_bar = "█".repeat((map.alpha[m] * 20.0).round() as usize);
@@ -253,7 +260,7 @@ fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line
             Span::styled(alpha_bar, DIM),
         ]));
         for (f, &w) in map.omega(m).iter().enumerate() {
-            let name = app.feature_names.get(f).map_or("?", String::as_str);
+            let name = names.get(f).map_or("?", String::as_str);
             let len = ((w.abs() / scale) * half as f64).round() as usize;
             let (left, right, style) = if w >= 0.0 {
                 (" ".repeat(half), "█".repeat(len), GOOD)
@@ -269,7 +276,7 @@ fn full_weights(app: &App, map: &crate::model::Params, width: usize) -> Vec<Line
                 )
             };
             lines.push(Line::from(vec![
-                Span::raw(format!(" {:<name_w$} ", cut_middle(name, name_w))),
+                Span::raw(format!(" {} ", pad_to_width(name, name_w))),
                 Span::styled(left, style),
                 Span::styled("│", DIM),
                 Span::styled(format!("{right:<half$}"), style),
