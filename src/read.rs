@@ -76,6 +76,26 @@ pub fn json_error(text: &str, e: &serde_json::Error) -> String {
     )
 }
 
+/// The first position of `positions` (walked in their order) holding a `wanted` brace that no
+/// `other` brace met before it pairs with: the edge of the object the walk starts in.
+fn unmatched(
+    bytes: &[u8],
+    positions: impl Iterator<Item = usize>,
+    wanted: u8,
+    other: u8,
+) -> Option<usize> {
+    let mut depth = 0usize;
+    for i in positions {
+        match bytes[i] {
+            b if b == other => depth += 1,
+            b if b == wanted && depth == 0 => return Some(i),
+            b if b == wanted => depth -= 1,
+            _ => {}
+        }
+    }
+    None
+}
+
 /// The largest character boundary of `text` at or below `i`.
 fn floor_boundary(text: &str, i: usize) -> usize {
     let mut i = i.min(text.len());
@@ -90,34 +110,8 @@ fn floor_boundary(text: &str, i: usize) -> usize {
 /// error message, never for the data.
 fn id_around(text: &str, at: usize) -> Option<&str> {
     let bytes = text.as_bytes();
-    let mut depth = 0usize;
-    let start = (0..at).rev().find(|&i| match bytes[i] {
-        b'}' => {
-            depth += 1;
-            false
-        }
-        b'{' if depth == 0 => true,
-        b'{' => {
-            depth -= 1;
-            false
-        }
-        _ => false,
-    })?;
-    depth = 0;
-    let end = (at..bytes.len())
-        .find(|&i| match bytes[i] {
-            b'{' => {
-                depth += 1;
-                false
-            }
-            b'}' if depth == 0 => true,
-            b'}' => {
-                depth -= 1;
-                false
-            }
-            _ => false,
-        })
-        .unwrap_or(bytes.len());
+    let start = unmatched(bytes, (0..at).rev(), b'{', b'}')?;
+    let end = unmatched(bytes, at..bytes.len(), b'}', b'{').unwrap_or(bytes.len());
     let object = &text[start..end];
     let key = object.find("\"id\"")?;
     let rest = object[key + 4..]

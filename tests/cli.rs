@@ -908,16 +908,26 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     assert_eq!(d["blind_directions"], serde_json::json!([]));
     // The text says how to read an R̂ above 1.1 (the paper's chains never mix), and a chosen
     // query that most random ones beat, exactly when the numbers call for it.
-    let text = Command::cargo_bin("mixrank")
-        .unwrap()
-        .args(["diagnose", "--dataset", "synthetic", "--history", "4"])
-        .args(["--samples", "20", "--random-queries", "50"])
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let text = String::from_utf8(text).unwrap();
+    let diagnose = |dir: Option<&std::path::Path>, args: &[&str]| -> String {
+        let mut command = Command::cargo_bin("mixrank").unwrap();
+        if let Some(dir) = dir {
+            command.current_dir(dir);
+        }
+        let out = command.arg("diagnose").args(args).assert().success();
+        String::from_utf8(out.get_output().stdout.clone()).unwrap()
+    };
+    let synthetic = [
+        "--dataset",
+        "synthetic",
+        "--history",
+        "4",
+        "--samples",
+        "20",
+    ];
+    let text = diagnose(
+        None,
+        &[&synthetic[..], &["--random-queries", "50"]].concat(),
+    );
     let worst = d["worst_split_rhat"].as_f64().unwrap();
     assert_eq!(
         text.contains("R̂ above 1.1: each chain stays"),
@@ -936,31 +946,36 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     let dir = tempfile::tempdir().unwrap();
     let rows: String = (0..12).map(|i| format!("r{i},0.5,10\n")).collect();
     std::fs::write(dir.path().join("same.csv"), format!("id,a,b\n{rows}")).unwrap();
-    let text = Command::cargo_bin("mixrank")
-        .unwrap()
-        .current_dir(dir.path())
-        .args(["diagnose", "--dataset", "same.csv", "--history", "2"])
-        .args(["--samples", "20", "--random-queries", "20"])
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let text = String::from_utf8(text).unwrap();
-    assert!(text.contains("no query carries information"), "{text}");
-    assert!(!text.contains("most random queries score above"), "{text}");
+    let same = diagnose(
+        Some(dir.path()),
+        &[
+            "--dataset",
+            "same.csv",
+            "--history",
+            "2",
+            "--samples",
+            "20",
+            "--random-queries",
+            "20",
+        ],
+    );
+    assert!(same.contains("no query carries information"), "{same}");
+    assert!(!same.contains("most random queries score above"), "{same}");
     // The learner's sampler is a flag of --dataset (and named), not of a session's own learner.
-    let elliptical = Command::cargo_bin("mixrank")
-        .unwrap()
-        .args(["diagnose", "--dataset", "synthetic", "--history", "4"])
-        .args(["--samples", "20", "--random-queries", "50"])
-        .args(["--sampler", "elliptical", "--warm-start"])
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let elliptical = String::from_utf8(elliptical).unwrap();
+    let elliptical = diagnose(
+        None,
+        &[
+            &synthetic[..],
+            &[
+                "--random-queries",
+                "50",
+                "--sampler",
+                "elliptical",
+                "--warm-start",
+            ],
+        ]
+        .concat(),
+    );
     assert!(
         elliptical.contains("learner: sampler elliptical · warm starts"),
         "{elliptical}"

@@ -121,11 +121,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     app.compare_page.set(feature_room);
     let top = app.compare_scroll.min(last_top);
     let shown_features = features.min(feature_room);
-    let mut kept = rows.drain(..);
-    let ids_row = kept.next().expect("the ids' row");
-    let rows: Vec<Row> = std::iter::once(ids_row)
-        .chain(kept.skip(top).take(feature_room))
-        .collect();
+    // The ids' row, then the page.
+    rows.drain(1..1 + top);
+    rows.truncate(room);
     let table_h = (rows.len() as u16 + 1).min(inner.height);
     let [table_area, note_area, did_area] = Layout::vertical([
         Constraint::Length(table_h),
