@@ -1,30 +1,55 @@
-//! Runs the hot kernels compiled for AVX2 where the processor has it.
+//! Runs the hot kernels compiled for the widest vectors the processor has.
 //!
 //! The build targets baseline x86-64 (SSE2: two doubles per instruction), so the binary runs on
-//! any x86-64 machine. [`fast`] runs a [`Kernel`] from inside a function compiled with AVX2
-//! enabled (four doubles per instruction); the kernel is inlined there, so it is compiled for
-//! AVX2 too. FMA is deliberately not enabled: every operation stays a separately
-//! rounded multiply or add in the same order, so results are bit-for-bit those of the baseline
-//! code (tested), and every seeded number stays what it was.
+//! any x86-64 machine. [`fast`] runs a [`Kernel`] from inside a function compiled with AVX-512F
+//! (eight doubles per instruction) or AVX2 (four) enabled, whichever the processor has; the
+//! kernel is inlined there, so it is compiled for those instructions too. FMA is deliberately
+//! not used: every operation stays a separately rounded multiply or add in the same order, so
+//! results are bit-for-bit those of the baseline code at every level (tested), and every seeded
+//! number stays what it was.
 //!
-//! This is the crate's only `unsafe`: calling an AVX2 function is sound only on a processor
-//! that has AVX2, which is checked (once, then cached by std) just before.
+//! This is the crate's only `unsafe`: calling a function compiled for AVX2 or AVX-512F is sound
+//! only on a processor that has them, which is checked (once, then cached by std) just before.
 #![allow(unsafe_code)]
 
-/// Whether [`fast`] takes the AVX2 path on this machine.
-pub fn avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+/// The instructions a kernel is compiled for, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    /// What the build targets (SSE2 on x86-64).
+    Baseline,
+    /// AVX2: four doubles per instruction.
+    Avx2,
+    /// AVX-512F: eight doubles per instruction.
+    Avx512,
+}
+
+impl Level {
+    /// Every level this processor can run, narrowest first (for tests that compare them).
+    pub fn available() -> Vec<Level> {
+        [Level::Baseline, Level::Avx2, Level::Avx512]
+            .into_iter()
+            .filter(|&l| l <= level())
+            .collect()
     }
 }
 
+/// The widest level this processor has; [`fast`] runs at it.
+pub fn level() -> Level {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Level::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Level::Avx2;
+        }
+    }
+    Level::Baseline
+}
+
 /// A hot loop with its arguments, run by [`fast`]. `run` must be `#[inline(always)]`, so that
-/// it is compiled inside the AVX2 function that calls it (a closure would be compiled apart).
+/// it is compiled inside the function of each level that calls it (a closure would be compiled
+/// apart).
 pub trait Kernel {
     /// What the loop returns.
     type Output;
@@ -32,14 +57,27 @@ pub trait Kernel {
     fn run(self) -> Self::Output;
 }
 
-/// `kernel.run()`, compiled for AVX2 where the processor has it, else as built.
+/// `kernel.run()`, compiled for the widest level the processor has.
 #[inline(always)]
 pub fn fast<K: Kernel>(kernel: K) -> K::Output {
+    at(level(), kernel)
+}
+
+/// `kernel.run()` compiled for `level`, which the processor must have (see [`level`]).
+///
+/// # Panics
+/// If `level` is wider than the processor's.
+#[inline(always)]
+pub fn at<K: Kernel>(level: Level, kernel: K) -> K::Output {
+    assert!(level <= self::level(), "this processor lacks {level:?}");
     #[cfg(target_arch = "x86_64")]
     {
-        if avx2() {
+        match level {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            Level::Avx512 => return unsafe { with_avx512(kernel) },
             // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { with_avx2(kernel) };
+            Level::Avx2 => return unsafe { with_avx2(kernel) },
+            Level::Baseline => {}
         }
     }
     kernel.run()
@@ -51,82 +89,157 @@ unsafe fn with_avx2<K: Kernel>(kernel: K) -> K::Output {
     kernel.run()
 }
 
-/// e^x of every value of `xs` (all ≤ 0), bit for bit as
-/// [`crate::model::exp_nonpositive`]: the same operations in the same order, four vectors of
-/// four at a time, so that four independent polynomial chains are in flight (the compiler's own
-/// loop keeps one, and waits on its latency). `None` where the processor lacks AVX2.
-pub fn exp_nonpositive_in_place(xs: &mut [f64]) -> Option<()> {
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn with_avx512<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run()
+}
+
+/// e^x of every value of `xs` (all ≤ 0), bit for bit as [`crate::model::exp_nonpositive`],
+/// at the widest level the processor has: the same operations in the same order, several
+/// vectors at a time, so that independent polynomial chains are in flight (the compiler's own
+/// loop keeps one, and waits on its latency).
+pub fn exp_nonpositive_in_place(xs: &mut [f64]) {
+    exp_nonpositive_in_place_at(level(), xs)
+}
+
+/// [`exp_nonpositive_in_place`] at `level`, which the processor must have.
+///
+/// # Panics
+/// If `level` is wider than the processor's.
+pub fn exp_nonpositive_in_place_at(level: Level, xs: &mut [f64]) {
+    assert!(level <= self::level(), "this processor lacks {level:?}");
     #[cfg(target_arch = "x86_64")]
     {
-        if avx2() {
+        match level {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            Level::Avx512 => return unsafe { exp_avx512::in_place(xs) },
             // SAFETY: the processor has AVX2, checked just above.
-            unsafe { exp_avx2::in_place(xs) };
-            return Some(());
+            Level::Avx2 => return unsafe { exp_avx2::in_place(xs) },
+            Level::Baseline => {}
         }
     }
-    let _ = xs;
-    None
+    for x in xs.iter_mut() {
+        *x = crate::model::exp_nonpositive(*x);
+    }
+}
+
+/// Values per pass of both vector exponentials: the 48 of one block of six-item orders in the
+/// likelihood, and a divisor of the information-gain loss's 1200 at N = 100, M = 2, K = 6.
+#[cfg(target_arch = "x86_64")]
+const EXP_BLOCK: usize = 48;
+
+/// The two vector exponentials: the same steps, at two widths. `$vectors` vectors of `$width`
+/// doubles make one block of [`EXP_BLOCK`]; the last block is padded with zeros (e^0 = 1,
+/// thrown away), so that every pass has all its chains in flight.
+#[cfg(target_arch = "x86_64")]
+macro_rules! vector_exp {
+    ($module:ident, $feature:literal, $width:literal, $load:ident, $store:ident,
+     $set1:ident, $set1_epi64:ident, $min:ident, $max:ident, $mul:ident, $add:ident,
+     $sub:ident, $add_epi64:ident, $slli_epi64:ident, $to_int:ident, $to_double:ident) => {
+        mod $module {
+            use std::arch::x86_64::*;
+
+            use super::EXP_BLOCK;
+            use crate::model::fast_exp::{COEFFICIENTS, LN2_HI, LN2_LO, LOG2E, ROUNDER};
+
+            const VECTORS: usize = EXP_BLOCK / $width;
+
+            #[target_feature(enable = $feature)]
+            pub(super) unsafe fn in_place(xs: &mut [f64]) {
+                // No closures here: they might not inherit the target feature.
+                let mut blocks = xs.chunks_exact_mut(EXP_BLOCK);
+                for block in &mut blocks {
+                    // SAFETY: a whole block.
+                    unsafe { pass(block.as_mut_ptr()) };
+                }
+                let rest = blocks.into_remainder();
+                if !rest.is_empty() {
+                    let mut padded = [0.0; EXP_BLOCK];
+                    padded[..rest.len()].copy_from_slice(rest);
+                    // SAFETY: a whole block.
+                    unsafe { pass(padded.as_mut_ptr()) };
+                    rest.copy_from_slice(&padded[..rest.len()]);
+                }
+            }
+
+            /// The exponential of the [`EXP_BLOCK`] values at `ptr`, in place, each step
+            /// applied to every vector before the next.
+            ///
+            /// # Safety
+            /// `ptr` points to [`EXP_BLOCK`] values (unaligned loads and stores).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            unsafe fn pass(ptr: *mut f64) {
+                let (lo, hi) = ($set1(-708.0), $set1(0.0));
+                let (log2e, rounder) = ($set1(LOG2E), $set1(ROUNDER));
+                let (ln2_hi, ln2_lo) = ($set1(LN2_HI), $set1(LN2_LO));
+                let (mut t, mut r) = ([$set1(0.0); VECTORS], [$set1(0.0); VECTORS]);
+                for j in 0..VECTORS {
+                    // SAFETY: within the block.
+                    let x = unsafe { $load(ptr.add($width * j)) };
+                    // f64::clamp keeps NaN; max and min return their second operand when
+                    // either is NaN.
+                    let v = $min(hi, $max(lo, x));
+                    t[j] = $add($mul(v, log2e), rounder);
+                    let k = $sub(t[j], rounder);
+                    let a = $sub(v, $mul(k, ln2_hi));
+                    r[j] = $sub(a, $mul(k, ln2_lo));
+                }
+                let mut p = [$set1(COEFFICIENTS[0]); VECTORS];
+                for &c in &COEFFICIENTS[1..] {
+                    let c = $set1(c);
+                    for j in 0..VECTORS {
+                        p[j] = $add($mul(p[j], r[j]), c);
+                    }
+                }
+                let bias = $set1_epi64(1023);
+                for j in 0..VECTORS {
+                    let bits = $slli_epi64::<52>($add_epi64($to_int(t[j]), bias));
+                    // SAFETY: within the block.
+                    unsafe { $store(ptr.add($width * j), $mul(p[j], $to_double(bits))) };
+                }
+            }
+        }
+    };
 }
 
 #[cfg(target_arch = "x86_64")]
-mod exp_avx2 {
-    use std::arch::x86_64::*;
+vector_exp!(
+    exp_avx2,
+    "avx2",
+    4,
+    _mm256_loadu_pd,
+    _mm256_storeu_pd,
+    _mm256_set1_pd,
+    _mm256_set1_epi64x,
+    _mm256_min_pd,
+    _mm256_max_pd,
+    _mm256_mul_pd,
+    _mm256_add_pd,
+    _mm256_sub_pd,
+    _mm256_add_epi64,
+    _mm256_slli_epi64,
+    _mm256_castpd_si256,
+    _mm256_castsi256_pd
+);
 
-    use crate::model::fast_exp::{COEFFICIENTS, LN2_HI, LN2_LO, LOG2E, ROUNDER};
-
-    /// Four vectors: 16 values.
-    const BLOCK: usize = 16;
-
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn in_place(xs: &mut [f64]) {
-        // No closures below: they would not inherit the target feature.
-        let mut blocks = xs.chunks_exact_mut(BLOCK);
-        for block in &mut blocks {
-            let ptr = block.as_mut_ptr();
-            let mut x = [_mm256_setzero_pd(); 4];
-            for (j, v) in x.iter_mut().enumerate() {
-                // SAFETY: the block holds 16 values; unaligned loads and stores.
-                *v = unsafe { _mm256_loadu_pd(ptr.add(4 * j)) };
-            }
-            let e = exp4(x);
-            for (j, v) in e.into_iter().enumerate() {
-                unsafe { _mm256_storeu_pd(ptr.add(4 * j), v) };
-            }
-        }
-        for x in blocks.into_remainder() {
-            *x = crate::model::exp_nonpositive(*x);
-        }
-    }
-
-    /// The exponential of four vectors, each step applied to all four before the next.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn exp4(x: [__m256d; 4]) -> [__m256d; 4] {
-        let (lo, hi) = (_mm256_set1_pd(-708.0), _mm256_set1_pd(0.0));
-        let (log2e, rounder) = (_mm256_set1_pd(LOG2E), _mm256_set1_pd(ROUNDER));
-        let (ln2_hi, ln2_lo) = (_mm256_set1_pd(LN2_HI), _mm256_set1_pd(LN2_LO));
-        let (mut t, mut r) = ([_mm256_setzero_pd(); 4], [_mm256_setzero_pd(); 4]);
-        for j in 0..4 {
-            // f64::clamp keeps NaN; max and min return their second operand when either is NaN.
-            let v = _mm256_min_pd(hi, _mm256_max_pd(lo, x[j]));
-            t[j] = _mm256_add_pd(_mm256_mul_pd(v, log2e), rounder);
-            let k = _mm256_sub_pd(t[j], rounder);
-            let a = _mm256_sub_pd(v, _mm256_mul_pd(k, ln2_hi));
-            r[j] = _mm256_sub_pd(a, _mm256_mul_pd(k, ln2_lo));
-        }
-        let mut p = [_mm256_set1_pd(COEFFICIENTS[0]); 4];
-        for &c in &COEFFICIENTS[1..] {
-            let c = _mm256_set1_pd(c);
-            for j in 0..4 {
-                p[j] = _mm256_add_pd(_mm256_mul_pd(p[j], r[j]), c);
-            }
-        }
-        let bias = _mm256_set1_epi64x(1023);
-        let mut out = [_mm256_setzero_pd(); 4];
-        for j in 0..4 {
-            let bits = _mm256_slli_epi64::<52>(_mm256_add_epi64(_mm256_castpd_si256(t[j]), bias));
-            out[j] = _mm256_mul_pd(p[j], _mm256_castsi256_pd(bits));
-        }
-        out
-    }
-}
+#[cfg(target_arch = "x86_64")]
+vector_exp!(
+    exp_avx512,
+    "avx512f",
+    8,
+    _mm512_loadu_pd,
+    _mm512_storeu_pd,
+    _mm512_set1_pd,
+    _mm512_set1_epi64,
+    _mm512_min_pd,
+    _mm512_max_pd,
+    _mm512_mul_pd,
+    _mm512_add_pd,
+    _mm512_sub_pd,
+    _mm512_add_epi64,
+    _mm512_slli_epi64,
+    _mm512_castpd_si512,
+    _mm512_castsi512_pd
+);

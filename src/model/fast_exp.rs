@@ -43,16 +43,11 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     p * scale
 }
 
-/// Replaces every value x of `xs` (all ≤ 0) by e^x, bit for bit as [`exp_nonpositive`]
-/// (through [`crate::simd::exp_nonpositive_in_place`] where the processor has AVX2).
+/// Replaces every value x of `xs` (all ≤ 0) by e^x, bit for bit as [`exp_nonpositive`], in
+/// the widest vectors the processor has ([`crate::simd::exp_nonpositive_in_place`]).
 #[inline(always)]
 pub fn exp_nonpositive_in_place(xs: &mut [f64]) {
-    if crate::simd::exp_nonpositive_in_place(xs).is_some() {
-        return;
-    }
-    for x in xs.iter_mut() {
-        *x = exp_nonpositive(*x);
-    }
+    crate::simd::exp_nonpositive_in_place(xs)
 }
 
 #[cfg(test)]
@@ -75,18 +70,26 @@ mod tests {
 
     #[test]
     fn the_vectorised_exponential_gives_the_same_bits() {
-        // Whole blocks and a remainder; the clamped ends, −0 and NaN included.
-        let xs: Vec<f64> = (0..53)
+        // Whole blocks and a padded remainder, and lengths below one block; the clamped
+        // ends, −0 and NaN included.
+        let all: Vec<f64> = (0..113)
             .map(|i| -(i as f64).powf(1.9) * 0.37)
             .chain([0.0, -0.0, -708.0, -709.5, -1e9, 3.0, f64::NAN])
             .collect();
-        let mut fast = xs.clone();
-        exp_nonpositive_in_place(&mut fast);
-        for (x, e) in xs.iter().zip(&fast) {
-            assert_eq!(e.to_bits(), exp_nonpositive(*x).to_bits(), "x = {x}");
+        let levels = crate::simd::Level::available();
+        for len in [0, 1, 7, 47, 48, 49, 96, all.len()] {
+            let xs = &all[all.len() - len..];
+            for &level in &levels {
+                let mut fast = xs.to_vec();
+                crate::simd::exp_nonpositive_in_place_at(level, &mut fast);
+                for (x, e) in xs.iter().zip(&fast) {
+                    let want = exp_nonpositive(*x).to_bits();
+                    assert_eq!(e.to_bits(), want, "{level:?}, length {len}, x = {x}");
+                }
+            }
         }
-        if !crate::simd::avx2() {
-            eprintln!("no AVX2 here: both sides ran the scalar code");
+        if levels.len() < 3 {
+            eprintln!("only {levels:?} here: the wider copies were not compared");
         }
     }
 }

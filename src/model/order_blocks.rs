@@ -172,11 +172,16 @@ impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simd::Kernel;
+    use crate::simd::Level;
     use rand::Rng;
 
     /// (order, probability bits) of every order, and the exact-path flags.
-    fn probabilities(blocks: &OrderBlocks, omega: &[f64], spans: usize, avx2: bool) -> Vec<u64> {
+    fn probabilities(
+        blocks: &OrderBlocks,
+        omega: &[f64],
+        spans: usize,
+        level: crate::simd::Level,
+    ) -> Vec<u64> {
         let mut scratch = vec![0.0; blocks.max_items() * LANES];
         let mut exact = vec![false; spans];
         let mut out = vec![0u64; spans];
@@ -187,18 +192,13 @@ mod tests {
             exact: &mut exact,
             store: |t: usize, p: f64| out[t] = p.to_bits(),
         };
-        if avx2 {
-            crate::simd::fast(kernel);
-        } else {
-            // Called from here, the kernel is compiled for the baseline target.
-            kernel.run();
-        }
+        crate::simd::at(level, kernel);
         out.extend(exact.iter().map(|&e| e as u64));
         out
     }
 
     #[test]
-    fn the_avx2_copy_gives_the_same_bits_as_the_baseline() {
+    fn the_vector_copies_give_the_same_bits_as_the_baseline() {
         let d = 5;
         let mut rng = crate::rng::seeded(11);
         let mut blocks = OrderBlocks::new(d);
@@ -215,12 +215,18 @@ mod tests {
         }
         for scale in [0.1, 1.0, 30.0] {
             let omega: Vec<f64> = (0..d).map(|_| scale * rng.gen_range(-1.0..1.0)).collect();
-            let fast = probabilities(&blocks, &omega, spans, true);
-            let baseline = probabilities(&blocks, &omega, spans, false);
-            assert_eq!(fast, baseline, "scale {scale}");
+            // Called from here, the kernel at the baseline is compiled for the build's target.
+            let baseline = probabilities(&blocks, &omega, spans, Level::Baseline);
+            for level in Level::available() {
+                let fast = probabilities(&blocks, &omega, spans, level);
+                assert_eq!(fast, baseline, "{level:?}, scale {scale}");
+            }
         }
-        if !crate::simd::avx2() {
-            eprintln!("no AVX2 here: both sides ran the baseline code");
+        if Level::available().len() < 3 {
+            eprintln!(
+                "only {:?} here: the wider copies were not compared",
+                Level::available()
+            );
         }
     }
 }

@@ -506,10 +506,10 @@ fn pick(weights: &[f64], u: f64) -> usize {
 mod tests {
     use super::*;
     use crate::model::Params;
-    use crate::simd::Kernel;
+    use crate::simd::Level;
 
     #[test]
-    fn the_avx2_copy_gives_the_same_bits_as_the_baseline() {
+    fn the_vector_copies_give_the_same_bits_as_the_baseline() {
         let (n, d, k) = (40, 4, 6);
         let mut rng = crate::rng::seeded(5);
         let features = Features::new(n, d, (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect());
@@ -534,16 +534,20 @@ mod tests {
             for _ in 0..20 {
                 let query = rand::seq::index::sample(&mut rng, n, k).into_vec();
                 let noise: Vec<f64> = (0..objective.noise_len(k)).map(|_| rng.gen()).collect();
-                let fast = objective.loss(&query, &noise, &mut Scratch::default());
-                // Called from here, the kernel is compiled for the baseline target.
-                let baseline = Loss {
-                    objective: &objective,
-                    query: &query,
-                    noise: &noise,
-                    scratch: &mut Scratch::default(),
+                let at = |level| {
+                    let loss = Loss {
+                        objective: &objective,
+                        query: &query,
+                        noise: &noise,
+                        scratch: &mut Scratch::default(),
+                    };
+                    crate::simd::at(level, loss).to_bits()
+                };
+                // At the baseline the kernel is compiled for the build's target.
+                let baseline = at(Level::Baseline);
+                for level in Level::available() {
+                    assert_eq!(at(level), baseline, "{level:?}, {kind:?} {query:?}");
                 }
-                .run();
-                assert_eq!(fast.to_bits(), baseline.to_bits(), "{kind:?} {query:?}");
             }
         }
     }
