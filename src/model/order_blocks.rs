@@ -73,45 +73,54 @@ impl OrderBlocks {
         }
         group.spans.push(span);
     }
-
-    /// The most items of any order (the scratch each block needs is this many × [`LANES`]).
-    pub(super) fn max_items(&self) -> usize {
-        self.groups.iter().map(|g| g.items).max().unwrap_or(0)
-    }
 }
 
-/// The Plackett–Luce probability of every stored order under one reward vector: the body of
-/// [`super::LnLikelihood`]'s `span_probabilities`, inlined into its AVX2 copy
-/// ([`crate::simd::fast`]).
+/// The Plackett–Luce probability of every stored order under each of several reward vectors:
+/// the body of [`super::LnLikelihood`]'s `span_probabilities`, inlined into its vector copies
+/// ([`crate::simd::fast`]). Each step runs over every mode and block of a shape before the
+/// next, so that their chains overlap instead of waiting on each other's latency.
 pub(super) struct SpanProbabilities<'a, S> {
     pub blocks: &'a OrderBlocks,
-    pub omega: &'a [f64],
-    /// At least [`OrderBlocks::max_items`] × [`LANES`] values.
-    pub scratch: &'a mut [f64],
-    /// Set for the orders whose shifted weights could underflow.
+    /// The modes' reward vectors one after another, `d` values each.
+    pub omegas: &'a [f64],
+    /// Grown as needed, and kept for the next call.
+    pub scratch: &'a mut Vec<f64>,
+    /// Set for the orders whose shifted weights could underflow under any of the modes.
     pub exact: &'a mut [bool],
-    /// Receives (order, probability) of every order.
+    /// Receives (order, mode, probability) of every order and mode.
     pub store: S,
 }
 
-impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
+impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
     type Output = ();
 
     #[inline(always)]
     fn run(self) {
         let SpanProbabilities {
             blocks,
-            omega,
+            omegas,
             scratch,
             exact,
             mut store,
         } = self;
         let d = blocks.d;
+        if d == 0 {
+            return;
+        }
+        let modes = omegas.len() / d;
         for group in &blocks.groups {
             let (k, factors) = (group.items, group.factors);
-            let e = &mut scratch[..k * LANES];
-            for (b, spans) in group.spans.chunks(LANES).enumerate() {
-                // Rewards: each is 0 + x_0·ω_0 + x_1·ω_1 + … in feature order.
+            let n_blocks = group.spans.len().div_ceil(LANES);
+            // The values of one mode and block: k positions of LANES lanes.
+            let per = k * LANES;
+            let len = modes * n_blocks * per;
+            if scratch.len() < len {
+                scratch.resize(len, 0.0);
+            }
+            let all = &mut scratch[..len];
+            // Rewards: each is 0 + x_0·ω_0 + x_1·ω_1 + … in feature order.
+            for (mb, e) in all.chunks_exact_mut(per).enumerate() {
+                let (omega, b) = (&omegas[mb / n_blocks * d..][..d], mb % n_blocks);
                 for (pos, r) in e.chunks_exact_mut(LANES).enumerate() {
                     let mut acc = [0.0f64; LANES];
                     let first = (b * k + pos) * d * LANES;
@@ -125,7 +134,9 @@ impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
                     }
                     r.copy_from_slice(&acc);
                 }
-                // Shift by the maximum, so the weights lie in (0, 1].
+            }
+            // Shift by the maximum, so the weights lie in (0, 1].
+            for (mb, e) in all.chunks_exact_mut(per).enumerate() {
                 let mut mx = [f64::NEG_INFINITY; LANES];
                 for r in e.chunks_exact(LANES) {
                     for l in 0..LANES {
@@ -139,14 +150,17 @@ impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
                         lowest[l] = lowest[l].min(r[l]);
                     }
                 }
+                let spans = group.spans.chunks(LANES).nth(mb % n_blocks).unwrap_or(&[]);
                 for (&span, low) in spans.iter().zip(lowest) {
                     // Written so that NaN also takes the exact path.
                     if low.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
                         exact[span] = true;
                     }
                 }
-                exp_nonpositive_in_place(e);
-                // Π_i e_i / Π_i S_i, the suffix sums S_i built from the unranked end.
+            }
+            exp_nonpositive_in_place(all);
+            // Π_i e_i / Π_i S_i, the suffix sums S_i built from the unranked end.
+            for (mb, e) in all.chunks_exact(per).enumerate() {
                 let mut suffix = [0.0f64; LANES];
                 for r in e[factors * LANES..].chunks_exact(LANES) {
                     for l in 0..LANES {
@@ -161,8 +175,10 @@ impl<S: FnMut(usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, S> {
                         den[l] *= suffix[l];
                     }
                 }
+                let (m, b) = (mb / n_blocks, mb % n_blocks);
+                let spans = &group.spans[b * LANES..group.spans.len().min((b + 1) * LANES)];
                 for (l, &span) in spans.iter().enumerate() {
-                    store(span, num[l] / den[l]);
+                    store(span, m, num[l] / den[l]);
                 }
             }
         }
@@ -182,15 +198,16 @@ mod tests {
         spans: usize,
         level: crate::simd::Level,
     ) -> Vec<u64> {
-        let mut scratch = vec![0.0; blocks.max_items() * LANES];
+        let mut scratch = Vec::new();
         let mut exact = vec![false; spans];
-        let mut out = vec![0u64; spans];
+        let modes = omega.len() / blocks.d;
+        let mut out = vec![0u64; spans * modes];
         let kernel = SpanProbabilities {
             blocks,
-            omega,
+            omegas: omega,
             scratch: &mut scratch,
             exact: &mut exact,
-            store: |t: usize, p: f64| out[t] = p.to_bits(),
+            store: |t: usize, m: usize, p: f64| out[t * modes + m] = p.to_bits(),
         };
         crate::simd::at(level, kernel);
         out.extend(exact.iter().map(|&e| e as u64));
@@ -213,8 +230,10 @@ mod tests {
             blocks.push(spans, rows.iter().map(Vec::as_slice), factors);
             spans += 1;
         }
-        for scale in [0.1, 1.0, 30.0] {
-            let omega: Vec<f64> = (0..d).map(|_| scale * rng.gen_range(-1.0..1.0)).collect();
+        for (scale, modes) in [(0.1, 1), (1.0, 2), (30.0, 3)] {
+            let omega: Vec<f64> = (0..modes * d)
+                .map(|_| scale * rng.gen_range(-1.0..1.0))
+                .collect();
             // Called from here, the kernel at the baseline is compiled for the build's target.
             let baseline = probabilities(&blocks, &omega, spans, Level::Baseline);
             for level in Level::available() {

@@ -4,7 +4,7 @@ use rand::distributions::{Distribution, WeightedIndex};
 use rand::Rng;
 
 use super::features::{dot, Answer, Features};
-use super::order_blocks::{OrderBlocks, SpanProbabilities, LANES};
+use super::order_blocks::{OrderBlocks, SpanProbabilities};
 use super::params::Params;
 
 /// Below this shifted log-weight the fast exponential path could underflow; use the exact one.
@@ -182,7 +182,7 @@ pub struct LnLikelihood {
 #[derive(Debug, Clone, Default)]
 pub struct LikelihoodScratch {
     weights: Vec<f64>,
-    per_mode: Vec<f64>,
+    per_span: Vec<f64>,
     exact: Vec<bool>,
 }
 
@@ -254,37 +254,27 @@ impl LnLikelihood {
     /// in probability space and the log taken once per ~10^200 of accumulated probability. An
     /// answer whose weights or probability could underflow is recomputed exactly in log space.
     pub fn ln_likelihood_with(&self, params: &Params, scratch: &mut LikelihoodScratch) -> f64 {
-        let modes = params.modes();
         let n_spans = self.spans.len();
-        scratch.per_mode.resize(n_spans * modes, 0.0);
+        // Each span's Σ_m α_m P_m, summed in mode order as it arrives (the kernel hands over
+        // every span of mode 0 before mode 1); −0 is the empty sum, as in f64's `Sum`.
+        scratch.per_span.clear();
+        scratch.per_span.resize(n_spans, -0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
-        for m in 0..modes {
-            let per_mode = &mut scratch.per_mode;
-            self.span_probabilities(
-                params.omega(m),
-                &mut scratch.weights,
-                &mut scratch.exact,
-                |t, p| per_mode[t * modes + m] = p,
-            );
-        }
+        let mixture = &mut scratch.per_span;
+        self.span_probabilities(
+            &params.omega,
+            &mut scratch.weights,
+            &mut scratch.exact,
+            |t, m, p| mixture[t] += params.alpha[m] * p,
+        );
         let mut total = 0.0;
         let mut product = 1.0;
         for (a, &(first, count)) in self.answers.iter().enumerate() {
             let spans = first..first + count;
-            let p: f64 = spans
-                .clone()
-                .map(|t| {
-                    params
-                        .alpha
-                        .iter()
-                        .zip(&scratch.per_mode[t * modes..(t + 1) * modes])
-                        .map(|(a, p)| a * p)
-                        .sum::<f64>()
-                })
-                .sum();
+            let p: f64 = scratch.per_span[spans.clone()].iter().sum();
             // A NaN or underflowing probability takes the exact path too.
-            let exact = spans.clone().any(|t| scratch.exact[t]);
+            let exact = scratch.exact[spans].contains(&true);
             if exact || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
                 total += self.ln_answer_exact(params, a);
                 continue;
@@ -298,20 +288,20 @@ impl LnLikelihood {
         total + product.ln()
     }
 
-    /// The Plackett–Luce probability of every stored order under one reward vector `omega`,
-    /// handed to `store(span, p)` in plain arithmetic; spans whose shifted weights could
-    /// underflow are flagged in `exact` (sized to the spans) for the caller's exact path.
+    /// The Plackett–Luce probability of every stored order under each reward vector of
+    /// `omegas` (the modes' one after another), handed to `store(span, mode, p)` in plain
+    /// arithmetic; spans whose shifted weights could underflow under any mode are flagged in
+    /// `exact` (sized to the spans) for the caller's exact path.
     fn span_probabilities(
         &self,
-        omega: &[f64],
+        omegas: &[f64],
         scratch: &mut Vec<f64>,
         exact: &mut [bool],
-        store: impl FnMut(usize, f64),
+        store: impl FnMut(usize, usize, f64),
     ) {
-        scratch.resize(self.blocks.max_items() * LANES, 0.0);
         crate::simd::fast(SpanProbabilities {
             blocks: &self.blocks,
-            omega,
+            omegas,
             scratch,
             exact,
             store,
@@ -329,16 +319,19 @@ impl LnLikelihood {
     ) {
         assert_eq!(out.len(), self.answers.len(), "one output per answer");
         let n_spans = self.spans.len();
-        scratch.per_mode.resize(n_spans, 0.0);
+        scratch.per_span.resize(n_spans, 0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
-        let per_span = &mut scratch.per_mode;
-        self.span_probabilities(omega, &mut scratch.weights, &mut scratch.exact, |t, p| {
-            per_span[t] = p
-        });
+        let per_span = &mut scratch.per_span;
+        self.span_probabilities(
+            omega,
+            &mut scratch.weights,
+            &mut scratch.exact,
+            |t, _, p| per_span[t] = p,
+        );
         for (a, &(first, count)) in self.answers.iter().enumerate() {
             let spans = first..first + count;
-            let p: f64 = spans.clone().map(|t| scratch.per_mode[t]).sum();
+            let p: f64 = spans.clone().map(|t| scratch.per_span[t]).sum();
             let exact = spans.clone().any(|t| scratch.exact[t]);
             out[a] = if exact || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
                 let one = Params {
