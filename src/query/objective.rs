@@ -132,6 +132,7 @@ impl<'a> Objective<'a> {
         } = scratch;
         seen_keys.clear();
         seen_sums.clear();
+
         let mut total = 0.0;
         let mut ratio_product = 1.0f64;
         for i in 0..self.samples {
@@ -443,30 +444,17 @@ fn lane_sum(
     weights: &[f64],
     product: &mut [f64],
 ) -> f64 {
-    const BLOCK: usize = 16;
-    let blocked = n_lanes / BLOCK * BLOCK;
-    for (start, out) in (0..blocked)
-        .step_by(BLOCK)
-        .zip(product[..blocked].chunks_exact_mut(BLOCK))
-    {
-        let mut s = [0.0f64; BLOCK];
-        let mut p = [1.0f64; BLOCK];
-        for &pos in ranking.iter().rev() {
-            let row = &scaled[pos * n_lanes + start..][..BLOCK];
-            for j in 0..BLOCK {
-                s[j] += row[j];
-                p[j] *= s[j];
-            }
-        }
-        out.copy_from_slice(&p);
+    // Blocks of 16 lanes, then one of 8 (N = 100 with M = 2 leaves 8), then single lanes.
+    let wide = n_lanes / 16 * 16;
+    for start in (0..wide).step_by(16) {
+        suffix_products::<16>(ranking, n_lanes, scaled, start, &mut product[start..][..16]);
     }
-    for (l, out) in product.iter_mut().enumerate().skip(blocked) {
-        let (mut s, mut p) = (0.0, 1.0);
-        for &pos in ranking.iter().rev() {
-            s += scaled[pos * n_lanes + l];
-            p *= s;
-        }
-        *out = p;
+    let narrow = n_lanes / 8 * 8;
+    for start in (wide..narrow).step_by(8) {
+        suffix_products::<8>(ranking, n_lanes, scaled, start, &mut product[start..][..8]);
+    }
+    for start in narrow..n_lanes {
+        suffix_products::<1>(ranking, n_lanes, scaled, start, &mut product[start..][..1]);
     }
     let mut acc = [0.0f64; 8];
     let chunks = n_lanes / 8 * 8;
@@ -484,6 +472,28 @@ fn lane_sum(
         .map(|(w, p)| w / p)
         .sum();
     acc.iter().sum::<f64>() + tail
+}
+
+/// Π_i S_i of lanes `start..start + B` for the answer `ranking` into `out`, the suffix sums
+/// and products held in registers across the positions.
+#[inline(always)]
+fn suffix_products<const B: usize>(
+    ranking: &[usize],
+    n_lanes: usize,
+    scaled: &[f64],
+    start: usize,
+    out: &mut [f64],
+) {
+    let mut s = [0.0f64; B];
+    let mut p = [1.0f64; B];
+    for &pos in ranking.iter().rev() {
+        let row = &scaled[pos * n_lanes + start..][..B];
+        for j in 0..B {
+            s[j] += row[j];
+            p[j] *= s[j];
+        }
+    }
+    out.copy_from_slice(&p);
 }
 
 /// The index whose cumulative weight first exceeds `u` times the total. Not
