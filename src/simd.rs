@@ -33,14 +33,17 @@ impl Level {
     }
 }
 
-/// The widest level this processor has; [`fast`] runs at it.
+/// The widest level this processor has; [`fast`] runs at it. Each level needs every feature
+/// its copies are compiled with, and the ones below it: the compiler's `avx512f` brings AVX2,
+/// FMA and F16C along (the copies never fuse a multiply and an add; Rust does not contract).
 pub fn level() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return Level::Avx512;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx2") {
+            if has!("avx512f") && has!("fma") && has!("f16c") {
+                return Level::Avx512;
+            }
             return Level::Avx2;
         }
     }
@@ -124,12 +127,13 @@ pub fn exp_nonpositive_in_place_at(level: Level, xs: &mut [f64]) {
     }
 }
 
-/// Values per pass of both vector exponentials: the 48 of one block of six-item orders in the
-/// likelihood, and a divisor of the information-gain loss's 1200 at N = 100, M = 2, K = 6.
+/// Values per pass of both vector exponentials: a divisor of what the hot loops pass at the
+/// paper's sizes (the likelihood's 48 values per mode and block of eight six-item orders, the
+/// information-gain loss's 1200 at N = 100, M = 2, K = 6).
 #[cfg(target_arch = "x86_64")]
 const EXP_BLOCK: usize = 48;
 
-/// The two vector exponentials: the same steps, at two widths. `$vectors` vectors of `$width`
+/// The two vector exponentials: the same steps, at two widths. `VECTORS` vectors of `$width`
 /// doubles make one block of [`EXP_BLOCK`]; the last block is padded with zeros (e^0 = 1,
 /// thrown away), so that every pass has all its chains in flight.
 #[cfg(target_arch = "x86_64")]

@@ -81,13 +81,16 @@ impl OrderBlocks {
 /// next, so that their chains overlap instead of waiting on each other's latency.
 pub(super) struct SpanProbabilities<'a, S> {
     pub blocks: &'a OrderBlocks,
+    /// How many reward vectors `omegas` holds.
+    pub modes: usize,
     /// The modes' reward vectors one after another, `d` values each.
     pub omegas: &'a [f64],
     /// Grown as needed, and kept for the next call.
     pub scratch: &'a mut Vec<f64>,
     /// Set for the orders whose shifted weights could underflow under any of the modes.
     pub exact: &'a mut [bool],
-    /// Receives (order, mode, probability) of every order and mode.
+    /// Receives (order, mode, probability) of every order and mode; each order's modes come
+    /// in increasing order (a caller may sum them as they arrive).
     pub store: S,
 }
 
@@ -98,87 +101,94 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
     fn run(self) {
         let SpanProbabilities {
             blocks,
+            modes,
             omegas,
             scratch,
             exact,
             mut store,
         } = self;
         let d = blocks.d;
-        if d == 0 {
-            return;
-        }
-        let modes = omegas.len() / d;
         for group in &blocks.groups {
             let (k, factors) = (group.items, group.factors);
             let n_blocks = group.spans.len().div_ceil(LANES);
-            // The values of one mode and block: k positions of LANES lanes.
+            // The values of mode m and block b: k positions of LANES lanes, at (m, b)'s index.
             let per = k * LANES;
             let len = modes * n_blocks * per;
             if scratch.len() < len {
                 scratch.resize(len, 0.0);
             }
             let all = &mut scratch[..len];
+            let index = |m: usize, b: usize| (m * n_blocks + b) * per;
+            let lanes_of =
+                |b: usize| &group.spans[b * LANES..group.spans.len().min((b + 1) * LANES)];
             // Rewards: each is 0 + x_0·ω_0 + x_1·ω_1 + … in feature order.
-            for (mb, e) in all.chunks_exact_mut(per).enumerate() {
-                let (omega, b) = (&omegas[mb / n_blocks * d..][..d], mb % n_blocks);
-                for (pos, r) in e.chunks_exact_mut(LANES).enumerate() {
-                    let mut acc = [0.0f64; LANES];
-                    let first = (b * k + pos) * d * LANES;
-                    for (x, &w) in group.x[first..first + d * LANES]
-                        .chunks_exact(LANES)
-                        .zip(omega)
-                    {
-                        for l in 0..LANES {
-                            acc[l] += x[l] * w;
+            for m in 0..modes {
+                let omega = &omegas[m * d..(m + 1) * d];
+                for b in 0..n_blocks {
+                    let e = &mut all[index(m, b)..][..per];
+                    for (pos, r) in e.chunks_exact_mut(LANES).enumerate() {
+                        let mut acc = [0.0f64; LANES];
+                        let first = (b * k + pos) * d * LANES;
+                        for (x, &w) in group.x[first..first + d * LANES]
+                            .chunks_exact(LANES)
+                            .zip(omega)
+                        {
+                            for l in 0..LANES {
+                                acc[l] += x[l] * w;
+                            }
                         }
+                        r.copy_from_slice(&acc);
                     }
-                    r.copy_from_slice(&acc);
                 }
             }
             // Shift by the maximum, so the weights lie in (0, 1].
-            for (mb, e) in all.chunks_exact_mut(per).enumerate() {
-                let mut mx = [f64::NEG_INFINITY; LANES];
-                for r in e.chunks_exact(LANES) {
-                    for l in 0..LANES {
-                        mx[l] = mx[l].max(r[l]);
+            for m in 0..modes {
+                for b in 0..n_blocks {
+                    let e = &mut all[index(m, b)..][..per];
+                    let mut mx = [f64::NEG_INFINITY; LANES];
+                    for r in e.chunks_exact(LANES) {
+                        for l in 0..LANES {
+                            mx[l] = mx[l].max(r[l]);
+                        }
                     }
-                }
-                let mut lowest = [0.0f64; LANES];
-                for r in e.chunks_exact_mut(LANES) {
-                    for l in 0..LANES {
-                        r[l] -= mx[l];
-                        lowest[l] = lowest[l].min(r[l]);
+                    let mut lowest = [0.0f64; LANES];
+                    for r in e.chunks_exact_mut(LANES) {
+                        for l in 0..LANES {
+                            r[l] -= mx[l];
+                            lowest[l] = lowest[l].min(r[l]);
+                        }
                     }
-                }
-                let spans = group.spans.chunks(LANES).nth(mb % n_blocks).unwrap_or(&[]);
-                for (&span, low) in spans.iter().zip(lowest) {
-                    // Written so that NaN also takes the exact path.
-                    if low.partial_cmp(&FAST_PATH_MIN_LOG) != Some(std::cmp::Ordering::Greater) {
-                        exact[span] = true;
+                    for (&span, low) in lanes_of(b).iter().zip(lowest) {
+                        // Written so that NaN also takes the exact path.
+                        let above = low.partial_cmp(&FAST_PATH_MIN_LOG);
+                        if above != Some(std::cmp::Ordering::Greater) {
+                            exact[span] = true;
+                        }
                     }
                 }
             }
             exp_nonpositive_in_place(all);
             // Π_i e_i / Π_i S_i, the suffix sums S_i built from the unranked end.
-            for (mb, e) in all.chunks_exact(per).enumerate() {
-                let mut suffix = [0.0f64; LANES];
-                for r in e[factors * LANES..].chunks_exact(LANES) {
-                    for l in 0..LANES {
-                        suffix[l] += r[l];
+            for m in 0..modes {
+                for b in 0..n_blocks {
+                    let e = &all[index(m, b)..][..per];
+                    let mut suffix = [0.0f64; LANES];
+                    for r in e[factors * LANES..].chunks_exact(LANES) {
+                        for l in 0..LANES {
+                            suffix[l] += r[l];
+                        }
                     }
-                }
-                let (mut num, mut den) = ([1.0f64; LANES], [1.0f64; LANES]);
-                for r in e[..factors * LANES].chunks_exact(LANES).rev() {
-                    for l in 0..LANES {
-                        suffix[l] += r[l];
-                        num[l] *= r[l];
-                        den[l] *= suffix[l];
+                    let (mut num, mut den) = ([1.0f64; LANES], [1.0f64; LANES]);
+                    for r in e[..factors * LANES].chunks_exact(LANES).rev() {
+                        for l in 0..LANES {
+                            suffix[l] += r[l];
+                            num[l] *= r[l];
+                            den[l] *= suffix[l];
+                        }
                     }
-                }
-                let (m, b) = (mb / n_blocks, mb % n_blocks);
-                let spans = &group.spans[b * LANES..group.spans.len().min((b + 1) * LANES)];
-                for (l, &span) in spans.iter().enumerate() {
-                    store(span, m, num[l] / den[l]);
+                    for (l, &span) in lanes_of(b).iter().enumerate() {
+                        store(span, m, num[l] / den[l]);
+                    }
                 }
             }
         }
@@ -204,6 +214,7 @@ mod tests {
         let mut out = vec![0u64; spans * modes];
         let kernel = SpanProbabilities {
             blocks,
+            modes,
             omegas: omega,
             scratch: &mut scratch,
             exact: &mut exact,
@@ -219,7 +230,8 @@ mod tests {
         let d = 5;
         let mut rng = crate::rng::seeded(11);
         let mut blocks = OrderBlocks::new(d);
-        // Three shapes, none filling its last block, rewards up to the exact path's range.
+        // Three shapes, none filling its last block; at the largest scale some rewards reach
+        // the exact path.
         let shapes = [(6, 5), (6, 3), (9, 8)];
         let mut spans = 0;
         for t in 0..29 {
@@ -230,12 +242,16 @@ mod tests {
             blocks.push(spans, rows.iter().map(Vec::as_slice), factors);
             spans += 1;
         }
-        for (scale, modes) in [(0.1, 1), (1.0, 2), (30.0, 3)] {
+        for (scale, modes) in [(0.1, 1), (1.0, 2), (100.0, 3)] {
             let omega: Vec<f64> = (0..modes * d)
                 .map(|_| scale * rng.gen_range(-1.0..1.0))
                 .collect();
             // Called from here, the kernel at the baseline is compiled for the build's target.
             let baseline = probabilities(&blocks, &omega, spans, Level::Baseline);
+            // The exact-path flags follow the probabilities: none at the smallest scale, some
+            // at the largest, so the comparison covers them both ways.
+            let flagged = baseline[spans * modes..].contains(&1);
+            assert_eq!(flagged, scale > 10.0, "scale {scale}");
             for level in Level::available() {
                 let fast = probabilities(&blocks, &omega, spans, level);
                 assert_eq!(fast, baseline, "{level:?}, scale {scale}");

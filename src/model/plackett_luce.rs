@@ -256,13 +256,14 @@ impl LnLikelihood {
     pub fn ln_likelihood_with(&self, params: &Params, scratch: &mut LikelihoodScratch) -> f64 {
         let n_spans = self.spans.len();
         // Each span's Σ_m α_m P_m, summed in mode order as it arrives (the kernel hands over
-        // every span of mode 0 before mode 1); −0 is the empty sum, as in f64's `Sum`.
+        // each span's modes in increasing order); −0 is the empty sum, as in f64's `Sum`.
         scratch.per_span.clear();
         scratch.per_span.resize(n_spans, -0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
         let mixture = &mut scratch.per_span;
         self.span_probabilities(
+            params.modes(),
             &params.omega,
             &mut scratch.weights,
             &mut scratch.exact,
@@ -294,6 +295,7 @@ impl LnLikelihood {
     /// `exact` (sized to the spans) for the caller's exact path.
     fn span_probabilities(
         &self,
+        modes: usize,
         omegas: &[f64],
         scratch: &mut Vec<f64>,
         exact: &mut [bool],
@@ -301,6 +303,7 @@ impl LnLikelihood {
     ) {
         crate::simd::fast(SpanProbabilities {
             blocks: &self.blocks,
+            modes,
             omegas,
             scratch,
             exact,
@@ -319,11 +322,13 @@ impl LnLikelihood {
     ) {
         assert_eq!(out.len(), self.answers.len(), "one output per answer");
         let n_spans = self.spans.len();
+        scratch.per_span.clear();
         scratch.per_span.resize(n_spans, 0.0);
         scratch.exact.clear();
         scratch.exact.resize(n_spans, false);
         let per_span = &mut scratch.per_span;
         self.span_probabilities(
+            1,
             omega,
             &mut scratch.weights,
             &mut scratch.exact,

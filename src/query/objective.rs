@@ -102,7 +102,7 @@ impl<'a> Objective<'a> {
         })
     }
 
-    // Inlined into the AVX2 copy that `loss` runs.
+    // Inlined into the vector copies that `loss` runs.
     #[inline(always)]
     fn loss_of(
         &self,
@@ -403,7 +403,7 @@ impl<'a> Objective<'a> {
     }
 }
 
-/// [`Objective::loss`]'s arguments, for its AVX2 copy.
+/// [`Objective::loss`]'s arguments, for its vector copies.
 struct Loss<'o, 'a> {
     objective: &'o Objective<'a>,
     query: &'o [usize],
@@ -523,7 +523,7 @@ mod tests {
         let (n, d, k) = (40, 4, 6);
         let mut rng = crate::rng::seeded(5);
         let features = Features::new(n, d, (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect());
-        // 13 samples × 2 modes = 26 lanes: one full block of 16 and a tail.
+        // 13 samples × 2 modes = 26 lanes: a block of 16, one of 8 and two single lanes.
         let samples = (0..13)
             .map(|_| {
                 let a: f64 = rng.gen_range(0.1..0.9);
