@@ -67,6 +67,9 @@ pub struct BenchReport {
     pub repeats: usize,
     /// Worker threads available.
     pub threads: usize,
+    /// The vector instructions the hot loops ran with (`avx512`, `avx2` or `baseline`; the
+    /// results are the same bits at each, the speed is not).
+    pub vectors: String,
     /// The learner's departures from the paper ([`EngineConfig::departures`]; empty for the
     /// paper's learner).
     pub learner: Vec<String>,
@@ -181,6 +184,7 @@ pub fn run(
         query_size: config.engine.query_size,
         repeats: config.repeats.max(1),
         threads: rayon::current_num_threads(),
+        vectors: crate::simd::level().name().to_string(),
         learner: config.engine.departures(),
         posterior_ms: Timing::of(&post),
         query_ms: (!engine.answers().is_empty()

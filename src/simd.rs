@@ -24,6 +24,15 @@ pub enum Level {
 }
 
 impl Level {
+    /// Its name in `mixrank bench`'s report.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Level::Baseline => "baseline",
+            Level::Avx2 => "avx2",
+            Level::Avx512 => "avx512",
+        }
+    }
+
     /// Every level this processor can run, narrowest first (for tests that compare them).
     pub fn available() -> Vec<Level> {
         [Level::Baseline, Level::Avx2, Level::Avx512]

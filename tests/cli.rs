@@ -647,6 +647,11 @@ fn bench_prints_json() {
     assert_eq!(v["samples"], 20);
     assert_eq!(v["modes_label"], "2");
     assert_eq!(v["learner"], serde_json::json!([]));
+    let vectors = v["vectors"].as_str().unwrap();
+    assert!(
+        ["avx512", "avx2", "baseline"].contains(&vectors),
+        "{vectors}"
+    );
     // With no answers the first query is drawn, not searched: no IG time in either output.
     let none = |json: bool| {
         let mut cmd = mixrank();

@@ -36,7 +36,7 @@ pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
         out!("{}", serde_json::to_string(&report)?);
     } else {
         out!(
-            "{}: {} items × {} features · history {} · N = {} · M = {} · K = {} · {} repeats · {} threads",
+            "{}: {} items × {} features · history {} · N = {} · M = {} · K = {} · {} repeats · {} threads · {} vectors",
             report.dataset,
             report.items,
             report.features,
@@ -45,7 +45,8 @@ pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
             report.modes_label,
             report.query_size,
             report.repeats,
-            report.threads
+            report.threads,
+            report.vectors
         );
         if !report.learner.is_empty() {
             out!("learner: {}", report.learner.join(" · "));
