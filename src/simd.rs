@@ -136,15 +136,10 @@ pub fn exp_nonpositive_in_place_at(level: Level, xs: &mut [f64]) {
     }
 }
 
-/// Values per pass of both vector exponentials: a divisor of what the hot loops pass at the
-/// paper's sizes (the likelihood's 48 values per mode and block of eight six-item orders, the
-/// information-gain loss's 1200 at N = 100, M = 2, K = 6).
-#[cfg(target_arch = "x86_64")]
-const EXP_BLOCK: usize = 48;
-
-/// The two vector exponentials: the same steps, at two widths. `VECTORS` vectors of `$width`
-/// doubles make one block of [`EXP_BLOCK`]; the last block is padded with zeros (e^0 = 1,
-/// thrown away), so that every pass has all its chains in flight.
+/// The two vector exponentials: the same steps, at two widths. A pass takes 12 vectors of
+/// `$width` doubles (48 or 96 values), each step applied to all of them before the next, so
+/// that enough independent chains are in flight to keep the arithmetic units busy; a short last
+/// block is padded with zeros (e^0 = 1, thrown away) to 6 or 12 vectors.
 #[cfg(target_arch = "x86_64")]
 macro_rules! vector_exp {
     ($module:ident, $feature:literal, $width:literal, $load:ident, $store:ident,
@@ -153,42 +148,52 @@ macro_rules! vector_exp {
         mod $module {
             use std::arch::x86_64::*;
 
-            use super::EXP_BLOCK;
             use crate::model::fast_exp::{COEFFICIENTS, LN2_HI, LN2_LO, LOG2E, ROUNDER};
 
-            const VECTORS: usize = EXP_BLOCK / $width;
+            /// Vectors per full pass.
+            const VECTORS: usize = 12;
+            /// Values per full pass.
+            const BLOCK: usize = VECTORS * $width;
+            /// Values per half pass, for a short last block.
+            const HALF: usize = BLOCK / 2;
 
             #[target_feature(enable = $feature)]
             pub(super) unsafe fn in_place(xs: &mut [f64]) {
                 // No closures here: they might not inherit the target feature.
-                let mut blocks = xs.chunks_exact_mut(EXP_BLOCK);
+                let mut blocks = xs.chunks_exact_mut(BLOCK);
                 for block in &mut blocks {
                     // SAFETY: a whole block.
-                    unsafe { pass(block.as_mut_ptr()) };
+                    unsafe { pass::<VECTORS>(block.as_mut_ptr()) };
                 }
                 let rest = blocks.into_remainder();
-                if !rest.is_empty() {
-                    let mut padded = [0.0; EXP_BLOCK];
-                    padded[..rest.len()].copy_from_slice(rest);
-                    // SAFETY: a whole block.
-                    unsafe { pass(padded.as_mut_ptr()) };
-                    rest.copy_from_slice(&padded[..rest.len()]);
+                if rest.is_empty() {
+                    return;
                 }
+                let mut padded = [0.0; BLOCK];
+                padded[..rest.len()].copy_from_slice(rest);
+                if rest.len() <= HALF {
+                    // SAFETY: half a block.
+                    unsafe { pass::<{ VECTORS / 2 }>(padded.as_mut_ptr()) };
+                } else {
+                    // SAFETY: a whole block.
+                    unsafe { pass::<VECTORS>(padded.as_mut_ptr()) };
+                }
+                rest.copy_from_slice(&padded[..rest.len()]);
             }
 
-            /// The exponential of the [`EXP_BLOCK`] values at `ptr`, in place, each step
-            /// applied to every vector before the next.
+            /// The exponential of the `N` vectors at `ptr`, in place, each step applied to
+            /// every vector before the next.
             ///
             /// # Safety
-            /// `ptr` points to [`EXP_BLOCK`] values (unaligned loads and stores).
+            /// `ptr` points to `N` × `$width` values (unaligned loads and stores).
             #[inline]
             #[target_feature(enable = $feature)]
-            unsafe fn pass(ptr: *mut f64) {
+            unsafe fn pass<const N: usize>(ptr: *mut f64) {
                 let (lo, hi) = ($set1(-708.0), $set1(0.0));
                 let (log2e, rounder) = ($set1(LOG2E), $set1(ROUNDER));
                 let (ln2_hi, ln2_lo) = ($set1(LN2_HI), $set1(LN2_LO));
-                let (mut t, mut r) = ([$set1(0.0); VECTORS], [$set1(0.0); VECTORS]);
-                for j in 0..VECTORS {
+                let (mut t, mut r) = ([$set1(0.0); N], [$set1(0.0); N]);
+                for j in 0..N {
                     // SAFETY: within the block.
                     let x = unsafe { $load(ptr.add($width * j)) };
                     // f64::clamp keeps NaN; max and min return their second operand when
@@ -199,15 +204,15 @@ macro_rules! vector_exp {
                     let a = $sub(v, $mul(k, ln2_hi));
                     r[j] = $sub(a, $mul(k, ln2_lo));
                 }
-                let mut p = [$set1(COEFFICIENTS[0]); VECTORS];
+                let mut p = [$set1(COEFFICIENTS[0]); N];
                 for &c in &COEFFICIENTS[1..] {
                     let c = $set1(c);
-                    for j in 0..VECTORS {
+                    for j in 0..N {
                         p[j] = $add($mul(p[j], r[j]), c);
                     }
                 }
                 let bias = $set1_epi64(1023);
-                for j in 0..VECTORS {
+                for j in 0..N {
                     let bits = $slli_epi64::<52>($add_epi64($to_int(t[j]), bias));
                     // SAFETY: within the block.
                     unsafe { $store(ptr.add($width * j), $mul(p[j], $to_double(bits))) };

@@ -70,14 +70,31 @@ mod tests {
 
     #[test]
     fn the_vectorised_exponential_gives_the_same_bits() {
-        // Whole blocks and a padded remainder, and lengths below one block; the clamped
-        // ends, −0 and NaN included.
-        let all: Vec<f64> = (0..113)
+        // The clamped ends, −0 and NaN included.
+        let all: Vec<f64> = (0..153)
             .map(|i| -(i as f64).powf(1.9) * 0.37)
             .chain([0.0, -0.0, -708.0, -709.5, -1e9, 3.0, f64::NAN])
             .collect();
         let levels = crate::simd::Level::available();
-        for len in [0, 1, 7, 47, 48, 49, 96, all.len()] {
+        // Whole passes of 48 (AVX2) or 96 (AVX-512) values, half passes and padded rests.
+        for len in [
+            0,
+            1,
+            7,
+            23,
+            24,
+            25,
+            47,
+            48,
+            49,
+            95,
+            96,
+            97,
+            120,
+            144,
+            145,
+            all.len(),
+        ] {
             let xs = &all[all.len() - len..];
             for &level in &levels {
                 let mut fast = xs.to_vec();
