@@ -46,6 +46,12 @@ impl Level {
 /// its copies are compiled with, and the ones below it: the compiler's `avx512f` brings AVX2,
 /// FMA and F16C along (the copies never fuse a multiply and an add; Rust does not contract).
 pub fn level() -> Level {
+    // Looked up once: every kernel call asks.
+    static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
+    *LEVEL.get_or_init(detected)
+}
+
+fn detected() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::is_x86_feature_detected as has;

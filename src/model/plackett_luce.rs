@@ -272,10 +272,15 @@ impl LnLikelihood {
         let mut total = 0.0;
         let mut product = 1.0;
         for (a, &(first, count)) in self.answers.iter().enumerate() {
-            let spans = first..first + count;
-            let p: f64 = scratch.per_span[spans.clone()].iter().sum();
+            // One order per answer unless it has ties (a one-term sum is that term).
+            let (p, exact) = if count == 1 {
+                (scratch.per_span[first], scratch.exact[first])
+            } else {
+                let spans = first..first + count;
+                let p: f64 = scratch.per_span[spans.clone()].iter().sum();
+                (p, scratch.exact[spans].contains(&true))
+            };
             // A NaN or underflowing probability takes the exact path too.
-            let exact = scratch.exact[spans].contains(&true);
             if exact || p.partial_cmp(&1e-250) != Some(std::cmp::Ordering::Greater) {
                 total += self.ln_answer_exact(params, a);
                 continue;
