@@ -874,26 +874,27 @@ fn method_names_keep_their_aliases() {
 /// against random ones, as JSON; it needs a session or a set.
 #[test]
 fn diagnose_reports_sampler_map_and_query_checks() {
-    let out = Command::cargo_bin("mixrank")
-        .unwrap()
-        .args([
-            "diagnose",
-            "--dataset",
-            "synthetic",
-            "--history",
-            "4",
-            "--samples",
-            "20",
-            "--random-queries",
-            "50",
-            "--json",
-        ])
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let d: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let diagnose = |dir: Option<&std::path::Path>, args: &[&str]| -> String {
+        let mut command = Command::cargo_bin("mixrank").unwrap();
+        if let Some(dir) = dir {
+            command.current_dir(dir);
+        }
+        let out = command.arg("diagnose").args(args).assert().success();
+        String::from_utf8(out.get_output().stdout.clone()).unwrap()
+    };
+    let synthetic = [
+        "--dataset",
+        "synthetic",
+        "--history",
+        "4",
+        "--samples",
+        "20",
+    ];
+    let out = diagnose(
+        None,
+        &[&synthetic[..], &["--random-queries", "50", "--json"]].concat(),
+    );
+    let d: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(d["answers"], 4);
     let params = d["parameters"].as_array().unwrap();
     assert_eq!(
@@ -913,22 +914,6 @@ fn diagnose_reports_sampler_map_and_query_checks() {
     assert_eq!(d["blind_directions"], serde_json::json!([]));
     // The text says how to read an R̂ above 1.1 (the paper's chains never mix), and a chosen
     // query that most random ones beat, exactly when the numbers call for it.
-    let diagnose = |dir: Option<&std::path::Path>, args: &[&str]| -> String {
-        let mut command = Command::cargo_bin("mixrank").unwrap();
-        if let Some(dir) = dir {
-            command.current_dir(dir);
-        }
-        let out = command.arg("diagnose").args(args).assert().success();
-        String::from_utf8(out.get_output().stdout.clone()).unwrap()
-    };
-    let synthetic = [
-        "--dataset",
-        "synthetic",
-        "--history",
-        "4",
-        "--samples",
-        "20",
-    ];
     let text = diagnose(
         None,
         &[&synthetic[..], &["--random-queries", "50"]].concat(),
