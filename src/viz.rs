@@ -577,15 +577,11 @@ impl Recorder {
             .iter()
             .map(|id| self.motion.as_ref().and_then(|m| m.get(id)))
             .collect();
-        let lunar_bounds: Vec<[[f32; 2]; 2]> = motions
-            .iter()
-            .map(|m| {
-                lunar::bounds(match m {
-                    Some(Motion::LunarLander(m)) => Some(*m),
-                    _ => None,
-                })
-            })
-            .collect();
+        // One box for every view of a query, so its landers keep one scale.
+        let lunar_box = lunar::shared_bounds(motions.iter().map(|m| match m {
+            Some(Motion::LunarLander(m)) => Some(*m),
+            _ => None,
+        }));
         let fetch_bounds = fetch::bounds(motions.iter().filter_map(|m| match m {
             Some(Motion::Fetch(m)) => Some(*m),
             _ => None,
@@ -619,7 +615,7 @@ impl Recorder {
                 generic_bounds,
             )
         } else {
-            self.blueprint(&ids, &prefixes, &lunar_bounds, fetch_bounds)
+            self.blueprint(&ids, &prefixes, lunar_box, fetch_bounds)
         };
         let set_dir = self.set_dir();
         send_blueprint(rec, blueprint, &properties).map_err(err)?;
@@ -642,7 +638,7 @@ impl Recorder {
             .map_err(err)?;
             match motion {
                 Some(Motion::LunarLander(m)) => {
-                    lunar::log(rec, prefix, m, color, &label, lunar_bounds[i])
+                    lunar::log(rec, prefix, m, color, &label, lunar_box)
                 }
                 Some(Motion::Fetch(m)) => fetch::log(rec, prefix, m, color, &label, fetch_bounds),
                 Some(Motion::Generic(m)) => generic::log(
@@ -720,13 +716,13 @@ impl Recorder {
     /// The layout: one spatial view per trajectory side by side, the time series below, the
     /// features below them; playback starts at once and stops on the last frame. Also the view settings the
     /// layout API cannot express, as (blueprint entity, archetype) pairs: each LunarLander view's
-    /// fixed 2D bounds (the screen, grown to hold its lander's path), the fixed Fetch camera, the plot legends hidden
+    /// fixed 2D bounds (the screen, grown to hold every lander's path of the query, the same for all its views), the fixed Fetch camera, the plot legends hidden
     /// (the colours are the views' colours, named in each view's corner).
     fn blueprint(
         &self,
         ids: &[&str],
         prefixes: &[String],
-        lunar_bounds: &[[[f32; 2]; 2]],
+        lunar_box: [[f32; 2]; 2],
         fetch_bounds: [[f32; 3]; 2],
     ) -> (Blueprint, Vec<ViewProperty>) {
         let mut properties: Vec<ViewProperty> = Vec::new();
@@ -747,7 +743,7 @@ impl Recorder {
                 .map(|i| {
                     let origin = format!("/{}", prefixes[i]);
                     if is_lunar {
-                        let [lo, hi] = lunar_bounds[i];
+                        let [lo, hi] = lunar_box;
                         let bounds = VisualBounds2D::new(Range2D {
                             x_range: Range1D([f64::from(lo[0]), f64::from(hi[0])]),
                             y_range: Range1D([f64::from(lo[1]), f64::from(hi[1])]),

@@ -130,6 +130,21 @@ pub fn bounds(m: Option<&LunarMotion>) -> [[f32; 2]; 2] {
     [lo, hi]
 }
 
+/// The box every view of a query frames: the smallest that holds each lander's [`bounds`], so
+/// that the views keep one scale and can be compared side by side (a lander that flies above the
+/// screen grows every view, not only its own).
+pub fn shared_bounds<'a>(ms: impl IntoIterator<Item = Option<&'a LunarMotion>>) -> [[f32; 2]; 2] {
+    ms.into_iter()
+        .map(bounds)
+        .reduce(|[lo, hi], [l, h]| {
+            [
+                [lo[0].min(l[0]), lo[1].min(l[1])],
+                [hi[0].max(h[0]), hi[1].max(h[1])],
+            ]
+        })
+        .unwrap_or_else(|| bounds(None))
+}
+
 /// A closed circle of `radius` around `(cx, cy)` in screen space.
 fn ring([cx, cy]: [f32; 2], radius: f32) -> Vec<[f32; 2]> {
     (0..=24)
@@ -340,6 +355,36 @@ mod tests {
         let before = bounds(Some(&broken));
         broken.y[1] = 1e30;
         assert_eq!(bounds(Some(&broken)), before);
+    }
+
+    #[test]
+    fn the_views_of_a_query_share_the_box_of_all_its_landers() {
+        let set = crate::dataset::load("lunar_lander").unwrap();
+        let Some(crate::dataset::MotionSet::LunarLander { trajectories, .. }) =
+            set.motion().unwrap()
+        else {
+            panic!("lunar_lander has LunarLander motion");
+        };
+        let screen_box = bounds(None);
+        let kept = trajectories
+            .values()
+            .find(|m| bounds(Some(m)) == screen_box)
+            .expect("a lander that stays on the screen");
+        let grown = trajectories
+            .values()
+            .find(|m| bounds(Some(m))[0][1] < screen_box[0][1])
+            .expect("a lander that flies above the screen");
+        let shared = shared_bounds([Some(kept), Some(grown)]);
+        // The lander that stayed on the screen is shown at the scale of the one that left it.
+        assert_eq!(shared, bounds(Some(grown)));
+        assert_ne!(shared, bounds(Some(kept)));
+        for m in [kept, grown] {
+            let [lo, hi] = bounds(Some(m));
+            assert!((0..2).all(|i| shared[0][i] <= lo[i] && hi[i] <= shared[1][i]));
+        }
+        // A view without motion, or no view at all, keeps the screen.
+        assert_eq!(shared_bounds([None, Some(kept)]), screen_box);
+        assert_eq!(shared_bounds(std::iter::empty()), screen_box);
     }
 
     #[test]
