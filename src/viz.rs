@@ -55,7 +55,7 @@ pub use viewer::{
 };
 
 /// Bumped whenever what a recording contains changes, so cached files are remade.
-pub const RECORDING_FORMAT_VERSION: u32 = 6;
+pub const RECORDING_FORMAT_VERSION: u32 = 7;
 /// The one timeline every recording uses: seconds since the start of the motion.
 pub const TIMELINE: &str = "time";
 /// Entity of a query's feature comparison table.
