@@ -4,7 +4,6 @@
 //! instruction. Each order's arithmetic is the same operations in the same order as one order
 //! at a time, so the probabilities are bit-for-bit the same.
 
-use super::fast_exp::exp_nonpositive_in_place;
 use super::plackett_luce::FAST_PATH_MIN_LOG;
 
 /// Orders per block.
@@ -80,6 +79,9 @@ impl OrderBlocks {
 /// ([`crate::simd::fast`]). Each step runs over every mode and block of a shape before the
 /// next, so that their chains overlap instead of waiting on each other's latency.
 pub(super) struct SpanProbabilities<'a, S> {
+    /// The level the kernel runs at ([`crate::simd::at`]'s), for the helpers with copies of
+    /// their own: the rewards and the exponential.
+    pub level: crate::simd::Level,
     pub blocks: &'a OrderBlocks,
     /// How many reward vectors `omegas` holds.
     pub modes: usize,
@@ -100,6 +102,7 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
     #[inline(always)]
     fn run(self) {
         let SpanProbabilities {
+            level,
             blocks,
             modes,
             omegas,
@@ -121,43 +124,15 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
             let index = |m: usize, b: usize| (m * n_blocks + b) * per;
             let lanes_of =
                 |b: usize| &group.spans[b * LANES..group.spans.len().min((b + 1) * LANES)];
-            // Rewards: each is 0 + x_0·ω_0 + x_1·ω_1 + … in feature order.
+            // Rewards, each 0 + x_0·ω_0 + x_1·ω_1 + … in feature order, shifted by the
+            // maximum so that the weights lie in (0, 1].
             for m in 0..modes {
                 let omega = &omegas[m * d..(m + 1) * d];
                 for b in 0..n_blocks {
                     let e = &mut all[index(m, b)..][..per];
-                    for (pos, r) in e.chunks_exact_mut(LANES).enumerate() {
-                        let mut acc = [0.0f64; LANES];
-                        let first = (b * k + pos) * d * LANES;
-                        for (x, &w) in group.x[first..first + d * LANES]
-                            .chunks_exact(LANES)
-                            .zip(omega)
-                        {
-                            for l in 0..LANES {
-                                acc[l] += x[l] * w;
-                            }
-                        }
-                        r.copy_from_slice(&acc);
-                    }
-                }
-            }
-            // Shift by the maximum, so the weights lie in (0, 1].
-            for m in 0..modes {
-                for b in 0..n_blocks {
-                    let e = &mut all[index(m, b)..][..per];
-                    let mut mx = [f64::NEG_INFINITY; LANES];
-                    for r in e.chunks_exact(LANES) {
-                        for l in 0..LANES {
-                            mx[l] = mx[l].max(r[l]);
-                        }
-                    }
-                    let mut lowest = [0.0f64; LANES];
-                    for r in e.chunks_exact_mut(LANES) {
-                        for l in 0..LANES {
-                            r[l] -= mx[l];
-                            lowest[l] = lowest[l].min(r[l]);
-                        }
-                    }
+                    let x = &group.x[b * k * d * LANES..][..k * d * LANES];
+                    let lowest = crate::simd::shifted_rewards_at(level, x, omega, e)
+                        .unwrap_or_else(|| shifted_rewards(x, omega, e));
                     for (&span, low) in lanes_of(b).iter().zip(lowest) {
                         // Written so that NaN also takes the exact path.
                         let above = low.partial_cmp(&FAST_PATH_MIN_LOG);
@@ -167,7 +142,7 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
                     }
                 }
             }
-            exp_nonpositive_in_place(all);
+            crate::simd::exp_nonpositive_in_place_at(level, all);
             // Π_i e_i / Π_i S_i, the suffix sums S_i built from the unranked end.
             for m in 0..modes {
                 for b in 0..n_blocks {
@@ -195,6 +170,36 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
     }
 }
 
+/// The rewards of one block, shifted by their maximum, into `e`; the lowest shifted value of
+/// each order (what [`crate::simd::shifted_rewards_at`] does with its own copies).
+#[inline(always)]
+fn shifted_rewards(x: &[f64], omega: &[f64], e: &mut [f64]) -> [f64; LANES] {
+    let d = omega.len();
+    for (x, r) in x.chunks_exact(d * LANES).zip(e.chunks_exact_mut(LANES)) {
+        let mut acc = [0.0f64; LANES];
+        for (x, &w) in x.chunks_exact(LANES).zip(omega) {
+            for l in 0..LANES {
+                acc[l] += x[l] * w;
+            }
+        }
+        r.copy_from_slice(&acc);
+    }
+    let mut mx = [f64::NEG_INFINITY; LANES];
+    for r in e.chunks_exact(LANES) {
+        for l in 0..LANES {
+            mx[l] = mx[l].max(r[l]);
+        }
+    }
+    let mut lowest = [0.0f64; LANES];
+    for r in e.chunks_exact_mut(LANES) {
+        for l in 0..LANES {
+            r[l] -= mx[l];
+            lowest[l] = lowest[l].min(r[l]);
+        }
+    }
+    lowest
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +218,7 @@ mod tests {
         let modes = omega.len() / blocks.d;
         let mut out = vec![0u64; spans * modes];
         let kernel = SpanProbabilities {
+            level,
             blocks,
             modes,
             omegas: omega,
@@ -227,7 +233,13 @@ mod tests {
 
     #[test]
     fn the_vector_copies_give_the_same_bits_as_the_baseline() {
-        let d = 5;
+        // Feature counts with a copy of their own at AVX-512 and one without.
+        for d in [5, 8, 17] {
+            vector_copies_match_at(d);
+        }
+    }
+
+    fn vector_copies_match_at(d: usize) {
         let mut rng = crate::rng::seeded(11);
         let mut blocks = OrderBlocks::new(d);
         // Three shapes, none filling its last block; at the largest scale some rewards reach
@@ -251,10 +263,10 @@ mod tests {
             // The exact-path flags follow the probabilities: none at the smallest scale, some
             // at the largest, so the comparison covers them both ways.
             let flagged = baseline[spans * modes..].contains(&1);
-            assert_eq!(flagged, scale > 10.0, "scale {scale}");
+            assert_eq!(flagged, scale > 10.0, "d = {d}, scale {scale}");
             for level in Level::available() {
                 let fast = probabilities(&blocks, &omega, spans, level);
-                assert_eq!(fast, baseline, "{level:?}, scale {scale}");
+                assert_eq!(fast, baseline, "{level:?}, d = {d}, scale {scale}");
             }
         }
         if Level::available().len() < 3 {

@@ -306,14 +306,19 @@ impl LnLikelihood {
         exact: &mut [bool],
         store: impl FnMut(usize, usize, f64),
     ) {
-        crate::simd::fast(SpanProbabilities {
-            blocks: &self.blocks,
-            modes,
-            omegas,
-            scratch,
-            exact,
-            store,
-        })
+        let level = crate::simd::level();
+        crate::simd::at(
+            level,
+            SpanProbabilities {
+                level,
+                blocks: &self.blocks,
+                modes,
+                omegas,
+                scratch,
+                exact,
+                store,
+            },
+        )
     }
 
     /// ln P(x_a | Q_a, ω) of every answer `a` under the single reward vector `omega` (one
