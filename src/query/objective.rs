@@ -141,23 +141,7 @@ impl<'a> Objective<'a> {
             let alpha_i = &self.alpha[i * self.modes..(i + 1) * self.modes];
             let mode = pick(alpha_i, u[0]);
             let lane = i * self.modes + mode;
-            ranking.clear();
-            remaining.clear();
-            remaining.extend(0..k);
-            for &uj in &u[1..] {
-                let total_w: f64 = remaining.iter().map(|&p| scaled[p * n_lanes + lane]).sum();
-                let mut target = uj * total_w;
-                let mut chosen = remaining.len() - 1;
-                for (idx, &p) in remaining.iter().enumerate() {
-                    target -= scaled[p * n_lanes + lane];
-                    if target < 0.0 {
-                        chosen = idx;
-                        break;
-                    }
-                }
-                ranking.push(remaining.remove(chosen));
-            }
-            ranking.extend(remaining.iter().copied());
+            draw_ranking(scaled, n_lanes, lane, &u[1..], k, ranking, remaining);
 
             let fast = if safe {
                 // An answer drawn before in this evaluation has the same lane sum and
@@ -444,9 +428,14 @@ fn lane_sum(
     weights: &[f64],
     product: &mut [f64],
 ) -> f64 {
-    // Blocks of 16 lanes, then one of 8 (N = 100 with M = 2 leaves 8), then single lanes.
+    // Blocks of 32 lanes, one of 16 and one of 8 for what is left (N = 100 with M = 2
+    // leaves 8), then single lanes.
+    let widest = n_lanes / 32 * 32;
+    for start in (0..widest).step_by(32) {
+        suffix_products::<32>(ranking, n_lanes, scaled, start, &mut product[start..][..32]);
+    }
     let wide = n_lanes / 16 * 16;
-    for start in (0..wide).step_by(16) {
+    for start in (widest..wide).step_by(16) {
         suffix_products::<16>(ranking, n_lanes, scaled, start, &mut product[start..][..16]);
     }
     let narrow = n_lanes / 8 * 8;
@@ -494,6 +483,81 @@ fn suffix_products<const B: usize>(
         }
     }
     out.copy_from_slice(&p);
+}
+
+/// The answer of `lane` into `ranking` (query positions, best first): each of the K − 1 picks
+/// takes the remaining position whose cumulative weight (`scaled`, in the order the positions
+/// remain) first exceeds its uniform times the remaining total. Queries of up to 16 items keep
+/// the positions left and their weights in arrays on the stack (a `Vec::remove` calls memmove).
+#[inline(always)]
+fn draw_ranking(
+    scaled: &[f64],
+    n_lanes: usize,
+    lane: usize,
+    uniforms: &[f64],
+    k: usize,
+    ranking: &mut Vec<usize>,
+    remaining: &mut Vec<usize>,
+) {
+    if k > 16 {
+        return draw_ranking_long(scaled, n_lanes, lane, uniforms, k, ranking, remaining);
+    }
+    ranking.clear();
+    let (mut left, mut weight) = ([0usize; 16], [0.0f64; 16]);
+    for p in 0..k {
+        left[p] = p;
+        weight[p] = scaled[p * n_lanes + lane];
+    }
+    let mut len = k;
+    for &uj in uniforms {
+        // Summed from −0 in order, as f64's `Sum` does.
+        let total_w = weight[..len].iter().fold(-0.0, |a, &w| a + w);
+        let mut target = uj * total_w;
+        let mut chosen = len - 1;
+        for (idx, &w) in weight[..len].iter().enumerate() {
+            target -= w;
+            if target < 0.0 {
+                chosen = idx;
+                break;
+            }
+        }
+        ranking.push(left[chosen]);
+        for j in chosen..len - 1 {
+            left[j] = left[j + 1];
+            weight[j] = weight[j + 1];
+        }
+        len -= 1;
+    }
+    ranking.extend_from_slice(&left[..len]);
+}
+
+/// [`draw_ranking`] for a query of any size, the positions left in a `Vec`.
+fn draw_ranking_long(
+    scaled: &[f64],
+    n_lanes: usize,
+    lane: usize,
+    uniforms: &[f64],
+    k: usize,
+    ranking: &mut Vec<usize>,
+    remaining: &mut Vec<usize>,
+) {
+    ranking.clear();
+    remaining.clear();
+    remaining.extend(0..k);
+    for &uj in uniforms {
+        let total_w: f64 = remaining.iter().map(|&p| scaled[p * n_lanes + lane]).sum();
+        let mut target = uj * total_w;
+        let mut chosen = remaining.len() - 1;
+        for (idx, &p) in remaining.iter().enumerate() {
+            target -= scaled[p * n_lanes + lane];
+            if target < 0.0 {
+                chosen = idx;
+                break;
+            }
+        }
+        ranking.push(remaining.remove(chosen));
+    }
+    ranking.extend(remaining.iter().copied());
 }
 
 /// The index whose cumulative weight first exceeds `u` times the total. Not
@@ -558,6 +622,30 @@ mod tests {
                 for level in Level::available() {
                     assert_eq!(at(level), baseline, "{level:?}, {kind:?} {query:?}");
                 }
+            }
+        }
+    }
+
+    /// The stack-array draw of queries up to 16 items picks what the `Vec` draw picks, for
+    /// uniforms anywhere in [0, 1) and weights of many scales (one is 1, as after the shift).
+    #[test]
+    fn both_answer_draws_pick_the_same_ranking() {
+        let mut rng = crate::rng::seeded(21);
+        let n_lanes = 3;
+        for k in 2..=16 {
+            for _ in 0..200 {
+                let mut scaled: Vec<f64> = (0..k * n_lanes)
+                    .map(|_| (-rng.gen_range(0.0..30.0f64)).exp())
+                    .collect();
+                scaled[rng.gen_range(0..k) * n_lanes + 1] = 1.0;
+                let uniforms: Vec<f64> = (0..k - 1).map(|_| rng.gen()).collect();
+                let (mut short, mut long, mut rest) = (Vec::new(), Vec::new(), Vec::new());
+                draw_ranking(&scaled, n_lanes, 1, &uniforms, k, &mut short, &mut rest);
+                draw_ranking_long(&scaled, n_lanes, 1, &uniforms, k, &mut long, &mut rest);
+                assert_eq!(short, long, "k = {k}");
+                let mut sorted = short.clone();
+                sorted.sort_unstable();
+                assert_eq!(sorted, (0..k).collect::<Vec<_>>());
             }
         }
     }
