@@ -167,7 +167,7 @@ impl EngineConfig {
                 "query size",
                 format!(
                     "{} is more than the {n_items} items of the set: a query's items are \
-                     distinct",
+                     distinct (choose a --query-size of {n_items} or less)",
                     self.query_size
                 ),
             ));

@@ -141,6 +141,8 @@ fn a_set_of_k_items_completes_after_its_only_query() {
         .unwrap();
     assert!(engines.is_complete());
     assert!(engines.step(&|| false, &mut |_| {}).unwrap().is_none());
+    // Complete, but not a study: nothing to evaluate, so no study result is stored or shown.
+    assert!(engines.study_result(&|| false).unwrap().is_none());
 }
 
 /// Honest answers: `t` submits the picks so far as the best ones (top-k), `x` skips a query

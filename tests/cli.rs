@@ -791,6 +791,43 @@ fn small_set_names_the_file_and_the_real_constraint() {
     simulate_fails(&p, &["--methods", "random"], "small.csv");
 }
 
+/// `bench` and `diagnose` on a set too small for their queries name the file and the flag that
+/// fits it.
+#[test]
+fn bench_and_diagnose_on_a_small_set_name_the_file_and_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let three = small_csv(dir.path(), 3);
+    for command in ["bench", "diagnose"] {
+        let out = mixrank()
+            .args([command, "--dataset", three.as_str()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{command}: {err}");
+        for part in [
+            "small.csv",
+            "more than the 3 items",
+            "--query-size of 3 or less",
+        ] {
+            assert!(
+                err.contains(part),
+                "{command}: `{part}` missing from: {err}"
+            );
+        }
+    }
+    // Seven items make seven distinct queries of 6: fifteen answered ones cannot be drawn.
+    let seven = small_csv(dir.path(), 7);
+    let out = mixrank()
+        .args(["bench", "--dataset", seven.as_str(), "--repeats", "1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    for part in ["small.csv with --history 15", "a smaller --history fits"] {
+        assert!(err.contains(part), "`{part}` missing from: {err}");
+    }
+}
+
 #[test]
 fn unwritable_outputs_are_refused_before_the_work() {
     let dir = tempfile::tempdir().unwrap();

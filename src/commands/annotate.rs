@@ -63,8 +63,26 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
             ..paper
         },
     );
-    for warning in engine.validate(set.len())? {
+    let shown = set.source.display().to_string();
+    for warning in engine
+        .validate(set.len())
+        .with_context(|| format!("cannot annotate {shown}"))?
+    {
         eprintln!("{warning}");
+    }
+    if args.study {
+        // A study asks this many distinct queries; a set with fewer would strand it.
+        let needed = session::protocol::schedule(0).len();
+        let distinct = mixrank::query::binomial(set.len(), engine.query_size);
+        if distinct < needed as u128 {
+            bail!(
+                "cannot run a study on {shown}: its protocol asks {needed} distinct queries, \
+                 and {} items make only {distinct} distinct queries of {} (a smaller \
+                 --query-size or a larger set makes more)",
+                set.len(),
+                engine.query_size
+            );
+        }
     }
     let seed = args.seed.unwrap_or_else(|| {
         std::time::SystemTime::now()

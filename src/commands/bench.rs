@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 
 use crate::cli::BenchArgs;
 use mixrank::bench::{self, BenchConfig};
@@ -21,7 +21,11 @@ pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
         None => dataset::load_bundled("synthetic")?,
     };
     let engine = super::checked_learner(args.modes, &args.auto, &args.learner)?;
-    for warning in engine.validate(set.len())? {
+    let shown = set.source.display().to_string();
+    for warning in engine
+        .validate(set.len())
+        .with_context(|| format!("cannot bench on {shown}"))?
+    {
         eprintln!("{warning}");
     }
     let config = BenchConfig {
@@ -31,7 +35,16 @@ pub(super) fn bench_command(args: BenchArgs) -> Result<()> {
         seed: args.seed,
     };
     let features = Arc::new(set.features(&set.standardizer()));
-    let report = bench::run(&set.name, features, &set.feature_names, &config)?;
+    let report = match bench::run(&set.name, features, &set.feature_names, &config) {
+        // The simulated answers before the timed step are distinct queries too.
+        Err(e @ mixrank::Error::QueriesExhausted(_)) => {
+            return Err(anyhow::Error::new(e).context(format!(
+                "cannot bench on {shown} with --history {}: a smaller --history fits",
+                args.history
+            )))
+        }
+        report => report.with_context(|| format!("cannot bench on {shown}"))?,
+    };
     if args.json {
         out!("{}", serde_json::to_string(&report)?);
     } else {

@@ -57,12 +57,19 @@ pub(super) fn diagnose_command(args: DiagnoseArgs) -> Result<()> {
                 &crate::cli::AutoArgs::default(),
                 &args.learner,
             )?;
-            for warning in engine_config.validate(set.len())? {
+            let shown = set.source.display().to_string();
+            for warning in engine_config
+                .validate(set.len())
+                .with_context(|| format!("cannot diagnose {shown}"))?
+            {
                 eprintln!("{warning}");
             }
             let features = Arc::new(set.features(&set.standardizer()));
             let (engine, state) =
-                bench::simulated_engine(features, &engine_config, args.history, args.seed)?;
+                bench::simulated_engine(features, &engine_config, args.history, args.seed)
+                    .with_context(|| {
+                        format!("cannot diagnose {shown} with --history {}", args.history)
+                    })?;
             rng = state;
             (set, engine)
         }

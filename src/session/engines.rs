@@ -315,7 +315,9 @@ impl SessionEngines {
 
     /// The study's evaluation (None for an ordinary or unfinished session, or when cancelled).
     pub fn study_result(&self, cancelled: &dyn Fn() -> bool) -> Result<Option<StudyResult>> {
-        if !self.is_complete() {
+        // An ordinary session that has asked every distinct query is complete, with no study
+        // to evaluate.
+        if self.total().is_none() || !self.is_complete() {
             return Ok(None);
         }
         study::evaluate(&self.features, &self.config, &self.answers, cancelled)

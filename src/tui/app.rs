@@ -817,7 +817,14 @@ impl App {
                         self.study = Some(result.clone());
                         Effect::StoreStudy(result)
                     }
-                    None => Effect::None,
+                    None => {
+                        self.status = Some(
+                            "every distinct query of this set has been asked: the session is \
+                             complete (q quits)"
+                                .into(),
+                        );
+                        Effect::None
+                    }
                 }
             }
             WorkerEvent::Failed { message, .. } => {

@@ -259,7 +259,10 @@ fn waiting(app: &App, area: Rect, buf: &mut Buffer) {
                          --stop-below, or without it, to go on.",
                     ),
                 ],
-                None => vec![Line::raw("Session complete. Press q to quit.")],
+                None => vec![Line::raw(
+                    "Session complete: every distinct query of this set has been asked, and \
+                     every answer is saved. Press q to quit.",
+                )],
             },
         },
         WorkerState::Failed(m) => vec![Line::styled(format!("error: {m}"), super::BAD)],
