@@ -630,7 +630,8 @@ pub struct SimulateArgs {
 /// `mixrank bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// A bundled set's name, or a file (default: lunar_lander when bundled, else synthetic).
+    /// A bundled set's name, a JSON/CSV file, or a set folder (default: lunar_lander when
+    /// bundled, else synthetic).
     #[arg(long)]
     pub dataset: Option<String>,
     /// Answered queries before the timed step.
@@ -669,12 +670,12 @@ pub enum DatasetsAction {
     List,
     /// Feature names, instructions and per-feature summary statistics of a set.
     Show {
-        /// A bundled set's name or a file.
+        /// A bundled set's name, a JSON/CSV file, or a set folder.
         name: String,
     },
     /// Write a set in the single-file JSON import format.
     Export {
-        /// A bundled set's name or a file.
+        /// A bundled set's name, a JSON/CSV file, or a set folder.
         name: String,
         /// Output file (default: standard output).
         #[arg(long)]
@@ -685,7 +686,8 @@ pub enum DatasetsAction {
 /// `mixrank annotate`.
 #[derive(Debug, Args)]
 pub struct AnnotateArgs {
-    /// A bundled set's name or a file (default: lunar_lander; on resume, the session's set).
+    /// A bundled set's name, a JSON/CSV file, or a set folder (default: lunar_lander; on
+    /// resume, the session's set).
     #[arg(long)]
     pub dataset: Option<String>,
     /// The session file: resumed when it exists, created otherwise (default: a new file under

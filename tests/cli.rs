@@ -125,9 +125,7 @@ fn names_mixrank_chooses_mean_the_bundled_sets_whatever_is_here() {
         .args(["datasets", "show", "fetch"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains(
-            "names both this and the bundled set",
-        ));
+        .stderr(predicate::str::contains("here and the bundled set"));
 }
 
 #[test]

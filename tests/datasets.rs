@@ -464,6 +464,11 @@ fn files_as_other_tools_write_them() {
         "line 3 (id `y`), column `a`: is empty (a missing value?",
     );
     bad(
+        "trailing_comma.csv",
+        b"id,speed,\na,1,\nb,2,\n",
+        "line 1: header column 3 has no name (a trailing comma?)",
+    );
+    bad(
         "other.csv",
         b"name,a\nx,1\ny,2\n",
         "the header starts with `name`, not `id`",
@@ -616,9 +621,7 @@ fn a_local_set_named_like_a_bundled_one_is_not_shadowed() {
         .args(["datasets", "show", "reach"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains(
-            "names both this and the bundled set",
-        ))
+        .stderr(predicate::str::contains("here and the bundled set"))
         .stderr(predicate::str::contains("write ./reach"));
     mixrank()
         .current_dir(dir.path())
@@ -631,9 +634,7 @@ fn a_local_set_named_like_a_bundled_one_is_not_shadowed() {
         .args(["features", "--dataset", "reach"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains(
-            "names both this and the bundled set",
-        ));
+        .stderr(predicate::str::contains("here and the bundled set"));
     assert_eq!(
         std::fs::read(&table).unwrap(),
         before,

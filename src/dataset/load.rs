@@ -119,8 +119,8 @@ pub fn bundled_folder(spec: &str) -> Result<Option<PathBuf>> {
         return Err(Error::data(
             local,
             format!(
-                "`{spec}` names both this and the bundled set {}; write ./{spec} for this \
-                 one, or the bundled set's path for that one",
+                "`{spec}` names both ./{spec} here and the bundled set {}; write ./{spec} \
+                 for the one here, or the bundled set's path for that one",
                 bundled.display()
             ),
         ));
@@ -333,6 +333,22 @@ fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
         return Err(Error::data(path, bad_header(text, &header)));
     }
     let feature_names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
+    // Named here, before any row can be blamed for it (a trailing comma leaves the last one
+    // empty).
+    if let Some(f) = feature_names.iter().position(|n| n.trim().is_empty()) {
+        let trailing = if f + 1 == feature_names.len() {
+            " (a trailing comma?)"
+        } else {
+            ""
+        };
+        return Err(Error::data(
+            path,
+            format!(
+                "line 1: header column {} has no name{trailing}; every feature column needs one",
+                f + 2
+            ),
+        ));
+    }
     // One row per line: reserving once keeps a million-row set from being copied as it grows.
     let lines = text.bytes().filter(|&b| b == b'\n').count();
     let mut trajectories = Vec::with_capacity(lines);

@@ -51,11 +51,10 @@ pub fn summary(set: &Dataset) -> String {
         "\n{:<width$} {:>11} {:>11} {:>11} {:>11} {:>11}",
         "feature", "mean", "std", "min", "median", "max"
     );
-    // The model's own statistics, which stay finite for values near the largest double; the
-    // table gives the sample standard deviation (the model z-scores by the population one).
+    // The model's own statistics, which stay finite for values near the largest double. The
+    // std is the one the model z-scores by (over the n items, not n − 1), so the σ the
+    // annotator shows beside a value reads off this table.
     let stats = set.standardizer();
-    let n = set.len() as f64;
-    let sample = if n > 1.0 { (n / (n - 1.0)).sqrt() } else { 0.0 };
     for (f, name) in set.feature_names.iter().enumerate() {
         let col: Vec<f64> = set.trajectories.iter().map(|t| t.features[f]).collect();
         let name = crate::text::escape_control(name);
@@ -64,7 +63,7 @@ pub fn summary(set: &Dataset) -> String {
             "{} {:>11} {:>11} {:>11} {:>11} {:>11}",
             crate::text::pad_to_width(&name, width),
             table_number(stats.mean[f]),
-            table_number(stats.std[f] * sample),
+            table_number(stats.std[f]),
             table_number(quantile(&col, 0.0)),
             table_number(quantile(&col, 0.5)),
             table_number(quantile(&col, 1.0))
