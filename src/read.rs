@@ -49,22 +49,29 @@ pub fn strip_byte_order_mark(bytes: &[u8]) -> &[u8] {
 }
 
 /// serde_json's message for `e`, parsing `text`, with what a user needs to fix it: at a NaN or
-/// Infinity (which JSON does not allow but Python's `json.dump` writes by default) it says so,
-/// and names the `"id"` of the object around it, which in a set's trajectory list is the
-/// trajectory's.
+/// Infinity (which JSON does not allow but Python's `json.dump` writes by default), or a null
+/// where a number belongs (Python's None), it says so, and names the `"id"` of the object
+/// around it, which in a set's trajectory list is the trajectory's.
 pub fn json_error(text: &str, e: &serde_json::Error) -> String {
     let plain = e.to_string();
-    if !e.is_syntax() {
-        return plain;
-    }
     // serde's line and column (1-based, the column in bytes) point at the token it could not
-    // read.
+    // read, or just past the value of the wrong type.
     let line_start: usize = text
         .split_inclusive('\n')
         .take(e.line().saturating_sub(1))
         .map(str::len)
         .sum();
     let at = floor_boundary(text, line_start + e.column().saturating_sub(1));
+    if e.is_data() && plain.starts_with("invalid type: null") {
+        let whose = id_around(text, at).map_or(String::new(), |id| format!(" (trajectory `{id}`)"));
+        return format!(
+            "{plain}: a value there{whose} is null (Python's json writes None as null); every \
+             value must be a finite number"
+        );
+    }
+    if !e.is_syntax() {
+        return plain;
+    }
     let token = &text[floor_boundary(text, at.saturating_sub(1))..floor_boundary(text, at + 9)];
     if !["NaN", "Infinity"].iter().any(|t| token.contains(t)) {
         return plain;

@@ -464,6 +464,26 @@ fn files_as_other_tools_write_them() {
         "line 3 (id `y`), column `a`: is empty (a missing value?",
     );
     bad(
+        "null.json",
+        br#"{"feature_names":["a","b"],"trajectories":[{"id":"x","features":[1,2]},{"id":"y","features":[null,5]}]}"#,
+        "(trajectory `y`) is null (Python's json writes None as null)",
+    );
+    bad(
+        "array.json",
+        br#"[{"id":"x","features":[1,2]}]"#,
+        "the file holds a JSON array, not an object: a JSON set is an object",
+    );
+    bad(
+        "blank.json",
+        b"  \n",
+        "the file is empty: a JSON set is an object",
+    );
+    bad(
+        "table.txt",
+        b"id,a\nx,1\n",
+        "reads like CSV, and a file is read as CSV only when it ends in .csv",
+    );
+    bad(
         "trailing_comma.csv",
         b"id,speed,\na,1,\nb,2,\n",
         "line 1: header column 3 has no name (a trailing comma?)",

@@ -297,9 +297,8 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
     let dataset = if is_csv {
         parse_csv(path, &text, stem)?
     } else {
-        let set: JsonSet = serde_json::from_str(&text).map_err(|e| {
-            Error::data(path, format!("invalid JSON set: {}", json_error(&text, &e)))
-        })?;
+        let set: JsonSet = serde_json::from_str(&text)
+            .map_err(|e| Error::data(path, json_set_error(&text, &e)))?;
         Dataset {
             name: set.name.unwrap_or(stem),
             description: set.description.unwrap_or_default(),
@@ -317,6 +316,37 @@ pub fn load_file(path: &Path) -> Result<Dataset> {
     drop(text);
     validate(&dataset, path)?;
     Ok(dataset)
+}
+
+/// What is wrong with a file read as a JSON set, with the format where the file is not one at
+/// all (empty, an array, CSV under another extension).
+fn json_set_error(text: &str, e: &serde_json::Error) -> String {
+    const FORMAT: &str = "a JSON set is an object {\"feature_names\": [...], \"trajectories\": \
+                          [{\"id\": \"...\", \"features\": [...]}, ...]}";
+    let start = text.trim_start();
+    if start.is_empty() {
+        return format!("the file is empty: {FORMAT}");
+    }
+    if start.starts_with('[') {
+        return format!("the file holds a JSON array, not an object: {FORMAT}");
+    }
+    if !start.starts_with('{') {
+        let first = start.lines().next().unwrap_or_default();
+        let first: String = first.chars().take(60).collect();
+        let first = crate::text::escape_control(&first).into_owned();
+        if first.contains(',') {
+            return format!(
+                "not JSON: its first line `{first}` reads like CSV, and a file is read as CSV \
+                 only when it ends in .csv"
+            );
+        }
+        return format!("not JSON (its first line is `{first}`): {FORMAT}");
+    }
+    let message = json_error(text, e);
+    if e.is_data() && message.starts_with("missing field") {
+        return format!("invalid JSON set: {message}: {FORMAT}");
+    }
+    format!("invalid JSON set: {message}")
 }
 
 fn parse_csv(path: &Path, text: &str, name: String) -> Result<Dataset> {
