@@ -318,6 +318,15 @@ fn broken_sets_get_clear_errors() {
         err.contains("motion.json.gz") && err.contains("no motion for trajectory `top_s0_g0_p00`"),
         "{err}"
     );
+    // `datasets show` says so at once, rather than the first replay.
+    let shown = dataset::summary::summary(&loaded);
+    assert!(
+        shown.contains("motion: cannot be replayed: ")
+            && shown.contains("no motion for trajectory `top_s0_g0_p00`"),
+        "{shown}"
+    );
+    let intact = dataset::summary::summary(&dataset::load("fetch").unwrap());
+    assert!(!intact.contains("cannot be replayed"), "{intact}");
 
     // A motion whose series disagree in length.
     if let dataset::MotionSet::Fetch { trajectories } = &mut motion {

@@ -69,9 +69,18 @@ pub fn summary(set: &Dataset) -> String {
             table_number(quantile(&col, 1.0))
         );
     }
-    let motion = match &set.motion_path {
-        Some(p) => format!("motion: {}", p.display()),
-        None => "motion: none (items can be shown as points only)".into(),
+    // Read and checked here, as replaying reads it, so a broken file shows now rather than at
+    // the first replay.
+    let motion = match (&set.motion_path, set.motion_and_missing()) {
+        (None, _) => "motion: none (items can be shown as points only)".into(),
+        (Some(p), Ok((_, missing))) if missing.is_empty() => format!("motion: {}", p.display()),
+        (Some(p), Ok((_, missing))) => format!(
+            "motion: {} (media files of {} are missing; replays leave them out)",
+            p.display(),
+            crate::text::count(missing.len(), "trajectory")
+        ),
+        // The error names the file.
+        (Some(_), Err(e)) => format!("motion: cannot be replayed: {e}"),
     };
     let _ = writeln!(s, "\n{motion}");
     s
