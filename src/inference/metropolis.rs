@@ -297,8 +297,10 @@ fn run_chain<R: Rng>(
         }
         let target = likelihood.ln_likelihood_with(&proposal, &mut scratch)
             + prior.ln_omega(&proposal.omega);
-        let ln_u = rng.gen::<f64>().ln();
-        if ln_u < target - current_target {
+        // ln u < 0 for every u in [0, 1), so a step that does not lower the target is taken
+        // without the logarithm (u is drawn all the same, keeping the stream).
+        let (u, gain) = (rng.gen::<f64>(), target - current_target);
+        if gain >= 0.0 || u.ln() < gain {
             std::mem::swap(&mut current, &mut proposal);
             current_target = target;
             accepted += 1;
