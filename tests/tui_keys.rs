@@ -264,13 +264,17 @@ fn a_ranking_that_ties_everything_is_not_submitted() {
         app.update(Action::Pick(p));
     }
     assert!(app.complete());
+    assert!(!app.all_tied(), "the last place is still apart");
     app.update(Action::Tie);
     assert_eq!(app.ties, [1, 2, 3, 4, 5]);
+    // The ranking panel offers no Enter for it.
+    assert!(app.all_tied());
     assert_eq!(app.update(Action::Confirm), Effect::None);
     let status = app.status.clone().unwrap_or_default();
     assert!(status.starts_with("every trajectory ties"), "{status}");
     app.update(Action::Tie);
     assert_eq!(app.ties, [1, 2, 3, 4]);
+    assert!(!app.all_tied());
     let Effect::Submit(s) = app.update(Action::Confirm) else {
         panic!("a ranking with a last place apart submits");
     };

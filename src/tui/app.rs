@@ -314,6 +314,12 @@ impl App {
         self.rows() > 0 && self.picks.len() == self.rows()
     }
 
+    /// Whether the picks tie every trajectory shown into one place, which Enter refuses to
+    /// submit ([`ALL_TIED`]).
+    pub fn all_tied(&self) -> bool {
+        self.complete() && (1..self.rows()).all(|place| self.ties.contains(&place))
+    }
+
     /// Applies an action; returns what the loop must do.
     pub fn update(&mut self, action: Action) -> Effect {
         if action == Action::Quit {

@@ -10,7 +10,9 @@ use crate::tui::app::App;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     // The hint sits in the bottom border, so it never takes a pick's line.
-    let hint = if app.complete() {
+    let hint = if app.all_tied() {
+        Some(Line::styled(" all tied: = unties · x skips ", super::BAD))
+    } else if app.complete() {
         Some(Line::styled(" Enter submits · u undoes ", GOOD))
     } else if app.tie_next {
         Some(Line::styled(
