@@ -520,4 +520,26 @@ fn a_long_status_wraps_instead_of_being_cut() {
     for whole in ["pip install rerun-sdk==0.36.3", path] {
         assert!(screen.contains(whole), "80×24: `{whole}` is cut:\n{screen}");
     }
+    // After an update the status also carries its times; the message still comes to its end
+    // (the times give way where both do not fit), wrapped at spaces.
+    (app.latency_ms, app.compute_ms) = (Some(123.0), Some(98.0));
+    let words = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    let message = words(app.status.as_deref().unwrap());
+    for (w, h) in [(80, 24), (100, 30), (120, 36)] {
+        let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+        t.draw(|f| f.render_widget(&app, f.area())).expect("draw");
+        let rows: Vec<String> = (0..h)
+            .map(|y| {
+                (0..w)
+                    .map(|x| t.backend().buffer()[(x, y)].symbol().to_string())
+                    .collect()
+            })
+            .collect();
+        let shown = words(&rows.join(" "));
+        assert!(
+            shown.contains(&message),
+            "{w}×{h}: the message is cut:\n{}",
+            rows.join("\n")
+        );
+    }
 }

@@ -24,11 +24,22 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// The status wrapped to `width`, its continuation lines under the text after the state's dot.
+/// A message too long for [`MAX_LINES`] goes without the update's times beside it, then without
+/// the indent, so that its end (often a path or a command to run) is not cut.
 fn status_lines(app: &App, width: u16) -> Vec<Line<'static>> {
-    super::wrap_words_hanging(status_line(app), width, 3)
+    let fits = |lines: &Vec<Line<'static>>| lines.len() <= MAX_LINES as usize;
+    let lines = super::wrap_words_hanging(status_line(app, true), width, 3);
+    if fits(&lines) || app.status.is_none() {
+        return lines;
+    }
+    let untimed = super::wrap_words_hanging(status_line(app, false), width, 3);
+    if fits(&untimed) {
+        return untimed;
+    }
+    super::wrap_words_hanging(status_line(app, false), width, 0)
 }
 
-fn status_line(app: &App) -> Line<'static> {
+fn status_line(app: &App, times: bool) -> Line<'static> {
     let spin = SPINNER[app.spinner % SPINNER.len()];
     let mut spans = match &app.worker {
         WorkerState::Starting => vec![Span::raw(format!(" {spin} starting"))],
@@ -45,7 +56,7 @@ fn status_line(app: &App) -> Line<'static> {
     };
     // In a study the times would tell apart the two learners' queries (a learner whose
     // posterior did not change answers at once), as the posterior panel would.
-    if let Some(ms) = app.latency_ms.filter(|_| !app.info.study) {
+    if let Some(ms) = app.latency_ms.filter(|_| times && !app.info.study) {
         let compute = app
             .compute_ms
             .map_or(String::new(), |c| format!(", compute {c:.0} ms"));
