@@ -62,7 +62,7 @@ pub fn json_error(text: &str, e: &serde_json::Error) -> String {
         .map(str::len)
         .sum();
     let at = floor_boundary(text, line_start + e.column().saturating_sub(1));
-    if e.is_data() && plain.starts_with("invalid type: null") {
+    if e.is_data() && plain.starts_with("invalid type: null, expected f64") {
         let whose = id_around(text, at).map_or(String::new(), |id| format!(" (trajectory `{id}`)"));
         return format!(
             "{plain}: a value there{whose} is null (Python's json writes None as null); every \

@@ -154,10 +154,13 @@ fn run_jobs(
             continue;
         }
         if learner.is_complete() {
-            notify(WorkerEvent::Stage {
-                generation,
-                stage: Stage::Evaluating,
-            });
+            // Only a study has an evaluation to run; an ordinary session is simply complete.
+            if learner.total().is_some() {
+                notify(WorkerEvent::Stage {
+                    generation,
+                    stage: Stage::Evaluating,
+                });
+            }
             match learner.study_result(&stale) {
                 Ok(study) if !stale() => notify(WorkerEvent::Complete { generation, study }),
                 Ok(_) => {}

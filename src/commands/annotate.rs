@@ -71,17 +71,14 @@ pub fn open_session(args: &AnnotateArgs) -> Result<(SessionStore, Arc<Dataset>)>
         eprintln!("{warning}");
     }
     if args.study {
-        // A study asks this many distinct queries; a set with fewer would strand it.
-        let needed = session::protocol::schedule(0).len();
-        let distinct = mixrank::query::binomial(set.len(), engine.query_size);
-        if distinct < needed as u128 {
-            bail!(
-                "cannot run a study on {shown}: its protocol asks {needed} distinct queries, \
-                 and {} items make only {distinct} distinct queries of {} (a smaller \
-                 --query-size or a larger set makes more)",
-                set.len(),
-                engine.query_size
-            );
+        // A set with too few distinct queries would strand the study before its end.
+        let too_few = session::protocol::too_few_queries(
+            set.len(),
+            engine.query_size,
+            crate::cli::MAX_QUERY_SIZE,
+        );
+        if let Some(why) = too_few {
+            bail!("cannot run a study on {shown}: {why}");
         }
     }
     let seed = args.seed.unwrap_or_else(|| {

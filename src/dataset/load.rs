@@ -331,6 +331,15 @@ fn json_set_error(text: &str, e: &serde_json::Error) -> String {
         return format!("the file holds a JSON array, not an object: {FORMAT}");
     }
     if !start.starts_with('{') {
+        if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            let kind = match value {
+                serde_json::Value::Null => "null",
+                serde_json::Value::Bool(_) => "a boolean",
+                serde_json::Value::Number(_) => "a number",
+                _ => "a string",
+            };
+            return format!("the file holds {kind}, not an object: {FORMAT}");
+        }
         let first = start.lines().next().unwrap_or_default();
         let first: String = first.chars().take(60).collect();
         let first = crate::text::escape_control(&first).into_owned();

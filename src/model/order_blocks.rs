@@ -134,7 +134,8 @@ impl<S: FnMut(usize, usize, f64)> crate::simd::Kernel for SpanProbabilities<'_, 
                     let lowest = crate::simd::shifted_rewards_at(level, x, omega, e)
                         .unwrap_or_else(|| shifted_rewards(x, omega, e));
                     for (&span, low) in lanes_of(b).iter().zip(lowest) {
-                        // Written so that NaN also takes the exact path.
+                        // A NaN reward leaves `lowest` as it was (the minimum skips it); its
+                        // probability comes out NaN, which the caller sends to the exact path.
                         let above = low.partial_cmp(&FAST_PATH_MIN_LOG);
                         if above != Some(std::cmp::Ordering::Greater) {
                             exact[span] = true;

@@ -25,7 +25,8 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
 
 /// The status wrapped to `width`, its continuation lines under the text after the state's dot.
 /// A message too long for [`MAX_LINES`] goes without the update's times beside it, then without
-/// the indent, so that its end (often a path or a command to run) is not cut.
+/// the indent, so that its end (often a path or a command to run) is cut only when even that
+/// does not fit.
 fn status_lines(app: &App, width: u16) -> Vec<Line<'static>> {
     let fits = |lines: &Vec<Line<'static>>| lines.len() <= MAX_LINES as usize;
     let lines = super::wrap_words_hanging(status_line(app, true), width, 3);
