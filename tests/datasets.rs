@@ -488,6 +488,11 @@ fn files_as_other_tools_write_them() {
         "the file is empty: a JSON set is an object",
     );
     bad(
+        "number.json",
+        b"42\n",
+        "the file holds a number, not an object",
+    );
+    bad(
         "table.txt",
         b"id,a\nx,1\n",
         "reads like CSV, and a file is read as CSV only when it ends in .csv",
