@@ -160,7 +160,17 @@ pub fn check_writable_file(path: &Path) -> Result<()> {
         // files (opening a pipe here would wait for its reader).
         return Ok(());
     }
-    probe_folder(folder_of(&target)).map_err(|e| Error::io(path, "cannot write into its folder", e))
+    let folder = folder_of(&target);
+    if !folder.exists() {
+        return Err(Error::data(
+            path,
+            format!(
+                "its folder {} does not exist; create it first, or give another path",
+                folder.display()
+            ),
+        ));
+    }
+    probe_folder(folder).map_err(|e| Error::io(path, "cannot write into its folder", e))
 }
 
 /// Checks, before any work, that files can be written into the folder `dir`, creating it (and

@@ -837,9 +837,11 @@ fn unwritable_outputs_are_refused_before_the_work() {
         .arg(&missing)
         .assert()
         .failure()
-        .stderr(predicate::str::contains(
-            "out.json: cannot write into its folder",
-        ));
+        .stderr(
+            predicate::str::contains("out.json: its folder ").and(predicate::str::contains(
+                "no/such does not exist; create it first",
+            )),
+        );
     mixrank()
         .args(["simulate", "--dataset", &p, "--runs", "10000", "--out"])
         .arg(dir.path())

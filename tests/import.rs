@@ -1043,7 +1043,12 @@ fn bad_minari_datasets_are_named() {
         "{e}"
     );
 
+    // A path that is not there is said to be missing, not to be the wrong kind of dataset.
     let e = import_fails("minari", &d.join("nowhere"), d, &[]);
+    assert!(e.contains("nowhere: no such file or folder"), "{e}");
+    let empty = d.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = import_fails("minari", &empty, d, &[]);
     assert!(e.contains("not a Minari dataset"), "{e}");
 }
 
@@ -1561,6 +1566,24 @@ fn extra_columns_join_by_id() {
             );
         }
     }
+    // A CSV the spec names but that is not there says where it was looked for and why.
+    let missing = other.join("spec.toml");
+    std::fs::write(
+        &missing,
+        "extra_columns = \"nope.csv\"\n\n[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(&missing)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("other/nope.csv: no such file"))
+        .stderr(predicates::str::contains(
+            "the spec's extra_columns names it",
+        ));
     // `--out` never writes over what the table is computed from: the spec or its CSV.
     let spec_json = dir.path().join("spec.json");
     std::fs::write(

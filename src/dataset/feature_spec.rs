@@ -646,6 +646,13 @@ impl ExtraColumns {
 
     /// Reads and checks the CSV.
     pub fn read(path: &Path) -> Result<Self> {
+        if !path.exists() {
+            return Err(Error::data(
+                path,
+                "no such file: the spec's extra_columns names it (a path relative to the spec's \
+                 folder)",
+            ));
+        }
         if path.is_dir() {
             return Err(Error::data(
                 path,

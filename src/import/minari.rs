@@ -23,6 +23,9 @@ use crate::{Error, Result};
 /// Where a Minari dataset's files are, from a dataset folder, its `data/` folder or the HDF5
 /// file itself.
 fn locate(path: &Path) -> Result<(PathBuf, Option<PathBuf>)> {
+    if !path.exists() {
+        return Err(Error::data(path, "no such file or folder"));
+    }
     let hdf5 = if path.is_file() {
         path.to_path_buf()
     } else if path.join("data").join("main_data.hdf5").is_file() {
