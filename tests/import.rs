@@ -1449,7 +1449,8 @@ fn extra_columns_join_by_id() {
     let spec = dir.path().join("spec.toml");
     std::fs::write(
         &spec,
-        "extra_columns = \"labels.csv\"\n\n[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n",
+        "# labels from the lab's review\nextra_columns = \"labels.csv\"\n\n[[feature]]\nname = \
+         \"duration\"  # seconds\nreducer = \"duration\"\n",
     )
     .unwrap();
     mixrank()
@@ -1459,6 +1460,11 @@ fn extra_columns_join_by_id() {
         .arg(&spec)
         .assert()
         .success();
+    // The spec is kept word for word, its comments with it.
+    assert_eq!(
+        std::fs::read_to_string(set_dir.join("features.toml")).unwrap(),
+        std::fs::read_to_string(&spec).unwrap()
+    );
     let set = dataset::load(&set_dir.to_string_lossy()).unwrap();
     assert_eq!(
         set.feature_names,

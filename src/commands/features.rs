@@ -113,9 +113,19 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
                 };
                 dataset::bundle::write_table(copy, table, &recomputed.notes)?;
                 if let Some(settled) = settled {
+                    // A TOML spec that settling left as it was is kept word for word, its
+                    // comments with it; one whose CSV path changed (or a JSON one) is written
+                    // afresh.
+                    let toml = spec_path
+                        .extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+                    let text = match std::fs::read_to_string(&spec_path) {
+                        Ok(text) if toml && settled == *spec => text,
+                        _ => settled.to_toml()?,
+                    };
                     write_atomic(
                         &copy.join(dataset::feature_spec::SPEC_FILE),
-                        settled.to_toml()?.as_bytes(),
+                        text.as_bytes(),
                     )?;
                 }
                 Ok(())
