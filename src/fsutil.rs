@@ -640,7 +640,7 @@ mod tests {
         let missing = dir.path().join("no").join("such").join("out.json");
         let err = check_writable_file(&missing).unwrap_err().to_string();
         assert!(
-            err.contains("out.json") && err.contains("cannot write"),
+            err.contains("out.json") && err.contains("no/such does not exist; create it first"),
             "{err}"
         );
         let sub = dir.path().join("a").join("b");

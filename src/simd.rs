@@ -143,8 +143,9 @@ pub fn exp_nonpositive_in_place_at(level: Level, xs: &mut [f64]) {
 }
 
 /// The rewards of one block of eight orders, shifted by their maximum, for a level with a
-/// copy of its own (AVX-512 for up to 16 features, AVX2 for up to 12): `x` holds the block's features as the likelihood lays them out (position
-/// by position, feature by feature, eight orders each), `omega` the reward weights; each
+/// copy of its own (AVX-512 for up to 16 features, AVX2 for up to 12): `x` holds the block's
+/// features as the likelihood lays them out (position by position, feature by feature, eight
+/// orders each), `omega` the reward weights; each
 /// reward 0 + x_0·ω_0 + x_1·ω_1 + … (in feature order, a separate multiply and add each) goes to
 /// `out` (eight values a position) less the maximum over the positions, as `f64::max` takes it.
 /// Returns the lowest shifted value of each order (`f64::min` from 0), or `None` where the level

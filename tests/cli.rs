@@ -860,21 +860,20 @@ fn unwritable_outputs_are_refused_before_the_work() {
 
 #[test]
 fn io_errors_print_their_cause_once() {
+    // A "folder" that is a file: writing into it fails with the system's ENOTDIR.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, b"x").unwrap();
     let out = mixrank()
-        .args([
-            "simulate",
-            "--dataset",
-            "synthetic",
-            "--out",
-            "/nonexistent/dir/out.json",
-        ])
+        .args(["simulate", "--dataset", "synthetic", "--out"])
+        .arg(file.join("out.json"))
         .assert()
         .failure()
         .get_output()
         .stderr
         .clone();
     let text = String::from_utf8_lossy(&out);
-    assert_eq!(text.matches("os error 2").count(), 1, "{text}");
+    assert_eq!(text.matches("os error 20").count(), 1, "{text}");
 }
 
 #[test]
