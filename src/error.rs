@@ -49,8 +49,13 @@ pub enum Error {
     )]
     UnknownDataset { name: String, searched: String },
     /// A trajectory id that the set does not have.
-    #[error("set `{set}` has no trajectory `{id}`")]
-    UnknownTrajectory { set: String, id: String },
+    #[error("set `{set}` has no trajectory `{id}` ({known})")]
+    UnknownTrajectory {
+        set: String,
+        id: String,
+        /// What ids it has, in a few words.
+        known: String,
+    },
     /// The Rerun SDK failed to make a recording.
     #[error("cannot make the Rerun recording {what}: {message}")]
     Recording { what: String, message: String },

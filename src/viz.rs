@@ -334,9 +334,17 @@ impl Recorder {
         }
         for (i, id) in ids.iter().enumerate() {
             if self.dataset.index_of(id).is_none() {
+                let t = &self.dataset.trajectories;
+                let first: Vec<String> = t.iter().take(3).map(|t| format!("`{}`", t.id)).collect();
+                let more = if t.len() > 3 { ", …" } else { "" };
                 return Err(Error::UnknownTrajectory {
                     set: self.dataset.name.clone(),
                     id: id.to_string(),
+                    known: format!(
+                        "it has {}: {}{more}",
+                        crate::text::count(t.len(), "trajectory"),
+                        first.join(", ")
+                    ),
                 });
             }
             if ids[..i].contains(id) {

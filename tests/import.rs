@@ -1614,6 +1614,25 @@ fn extra_columns_join_by_id() {
             .stderr(predicates::str::contains("--out names the input"));
         assert_eq!(std::fs::read(&out).unwrap(), kept, "{}", out.display());
     }
+    // A spec without the CSV leaves the copy the set kept (it may be the user's own file) and
+    // says it is no longer used.
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(
+        &plain,
+        "[[feature]]\nname = \"duration\"\nreducer = \"duration\"\n",
+    )
+    .unwrap();
+    mixrank()
+        .args(["features", "--dataset"])
+        .arg(&set_dir)
+        .arg("--spec")
+        .arg(&plain)
+        .assert()
+        .success()
+        .stderr(predicates::str::contains(
+            "labels.csv is no longer named by the set's spec",
+        ));
+    assert!(set_dir.join("labels.csv").is_file());
 }
 
 /// `simulate` and `experiment` need nothing special for an imported set; a trajectory whose

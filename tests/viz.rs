@@ -198,6 +198,23 @@ fn recordings_are_named_and_filed_by_set_and_kind() {
     assert_eq!(f.application_id, "mixrank_fetch_trajectory");
 }
 
+/// An id the set does not have is named with what the set does have.
+#[test]
+fn an_unknown_id_is_named_with_the_ids_the_set_has() {
+    let cache = tempfile::tempdir().unwrap();
+    let rec = recorder("lunar_lander", cache.path());
+    let t = &rec.dataset().trajectories;
+    let err = rec.summarize_trajectory("nope").unwrap_err().to_string();
+    let want = format!(
+        "has no trajectory `nope` (it has {} trajectories: `{}`, `{}`, `{}`, …)",
+        t.len(),
+        t[0].id,
+        t[1].id,
+        t[2].id
+    );
+    assert!(err.contains(&want), "{err}");
+}
+
 /// Every view of a query frames the same fixed box (set in the layout), names its trajectory
 /// where it hides nothing, and marks how the episode ended; the query's features are one table.
 #[test]

@@ -105,6 +105,10 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
             // Table, manifest, spec and CSV change together: a kill or a full disk midway
             // leaves the set as it was, never a table that its manifest does not describe.
             let inside = super::working_inside(&args.dataset);
+            // The CSV the set's spec named until now, to tell the user when it falls out of use.
+            let earlier_csv = dataset::feature_spec::FeatureSpec::read(&own)
+                .ok()
+                .and_then(|s| s.extra_columns);
             mixrank::fsutil::update_folder(&args.dataset, |copy| {
                 let settled = if same {
                     None
@@ -132,6 +136,20 @@ pub(super) fn features_command(mut args: FeaturesArgs) -> Result<()> {
             })?;
             if inside {
                 super::note_replaced_around_the_shell(&args.dataset);
+            }
+            let now_csv = dataset::feature_spec::FeatureSpec::read(&own)
+                .ok()
+                .and_then(|s| s.extra_columns);
+            if let Some(earlier) = earlier_csv.filter(|e| Some(e) != now_csv.as_ref()) {
+                let left = args.dataset.join(&earlier);
+                if left.is_file() {
+                    // Never deleted here: it may be the user's own file.
+                    eprintln!(
+                        "note: {} is no longer named by the set's spec; delete it if nothing \
+                         else uses it",
+                        left.display()
+                    );
+                }
             }
             if table.content_hash() != recomputed.previous_hash {
                 eprintln!(
