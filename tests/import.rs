@@ -570,6 +570,17 @@ fn bad_lerobot_datasets_are_named_and_nothing_is_written() {
     let e = import_fails("lerobot", &d.join("nowhere"), d, &[]);
     assert!(e.contains("nowhere: no such folder"), "{e}");
 
+    // A data file cut short (a copy that stopped) is said to be, naming the file.
+    let cut = case("cut", Spoil::default());
+    let file = cut.join("data/chunk-000/file-000.parquet");
+    let bytes = std::fs::read(&file).unwrap();
+    std::fs::write(&file, &bytes[..300.min(bytes.len() / 2)]).unwrap();
+    let e = import_fails("lerobot", &cut, d, &[]);
+    assert!(
+        e.contains("file-000.parquet: cut short, or not a parquet file"),
+        "{e}"
+    );
+
     let old = case("old", Spoil::default());
     let mut i = info("v1.6", true);
     i["codebase_version"] = json!("v1.6");

@@ -518,7 +518,17 @@ fn read_parquet(path: &Path) -> Result<Vec<RecordBatch>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
     let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
         .and_then(|b| b.with_batch_size(65536).build())
-        .map_err(|e| Error::data(path, format!("not a readable parquet file: {e}")))?;
+        .map_err(|e| {
+            // The crate's words for a file cut short ("Size is 0 but need 8") say nothing of
+            // the cause.
+            let text = e.to_string();
+            let what = if ["EOF", "magic", "footer"].iter().any(|w| text.contains(w)) {
+                "cut short, or not a parquet file (no parquet footer at its end)"
+            } else {
+                "not a readable parquet file"
+            };
+            Error::data(path, format!("{what}: {e}"))
+        })?;
     reader
         .collect::<std::result::Result<Vec<_>, _>>()
         .map_err(|e| Error::data(path, format!("cannot decode: {e}")))
