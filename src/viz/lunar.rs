@@ -314,14 +314,20 @@ mod tests {
         assert!(right.iter().all(|p| f64::from(p[1]) > H - 5.0));
     }
 
-    #[test]
-    fn a_view_grows_to_hold_a_lander_that_leaves_the_screen() {
+    /// The bundled lunar_lander set's motions, by id.
+    fn bundled_landers() -> std::collections::BTreeMap<String, LunarMotion> {
         let set = crate::dataset::load("lunar_lander").unwrap();
         let Some(crate::dataset::MotionSet::LunarLander { trajectories, .. }) =
             set.motion().unwrap()
         else {
             panic!("lunar_lander has LunarLander motion");
         };
+        trajectories
+    }
+
+    #[test]
+    fn a_view_grows_to_hold_a_lander_that_leaves_the_screen() {
+        let trajectories = bundled_landers();
         let screen_box = bounds(None);
         let (mut grown, mut kept) = (0, 0);
         for m in trajectories.values() {
@@ -359,12 +365,7 @@ mod tests {
 
     #[test]
     fn the_views_of_a_query_share_the_box_of_all_its_landers() {
-        let set = crate::dataset::load("lunar_lander").unwrap();
-        let Some(crate::dataset::MotionSet::LunarLander { trajectories, .. }) =
-            set.motion().unwrap()
-        else {
-            panic!("lunar_lander has LunarLander motion");
-        };
+        let trajectories = bundled_landers();
         let screen_box = bounds(None);
         let kept = trajectories
             .values()
