@@ -267,8 +267,11 @@ fn a_ranking_that_ties_everything_is_not_submitted() {
     assert!(!app.all_tied(), "the last place is still apart");
     app.update(Action::Tie);
     assert_eq!(app.ties, [1, 2, 3, 4, 5]);
-    // The ranking panel offers no Enter for it.
+    // The ranking panel offers no Enter for it, nor does a further digit's note.
     assert!(app.all_tied());
+    app.update(Action::Pick(5));
+    let status = app.status.clone().unwrap_or_default();
+    assert!(status.starts_with("every trajectory ties"), "{status}");
     assert_eq!(app.update(Action::Confirm), Effect::None);
     let status = app.status.clone().unwrap_or_default();
     assert!(status.starts_with("every trajectory ties"), "{status}");

@@ -636,6 +636,10 @@ impl App {
 
     fn pick(&mut self, n: usize) {
         let k = self.rows();
+        if self.all_tied() {
+            self.status = Some(ALL_TIED.into());
+            return;
+        }
         if self.complete() {
             let last = self.picks.last().map_or(k, |r| r + 1);
             self.status = Some(format!(
