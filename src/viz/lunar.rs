@@ -216,9 +216,12 @@ pub fn log(
     // centred on their point, and side by side they overlapped in a query's small views).
     let [lo, hi] = bounds;
     let centre = lo[0] + 0.5 * (hi[0] - lo[0]);
+    // Labels keep their place on the screen: a box grown for a lander that flew high (and
+    // shared by the query's views) moves them apart in proportion, or they would overlap.
+    let sky = |offset: f32| lo[1] + offset * ((hi[1] - lo[1]) / (H as f32 + 1.0)).max(1.0);
     rec.log_static(
         format!("{prefix}/scene/name"),
-        &Points2D::new([[centre, lo[1] + 1.0]])
+        &Points2D::new([[centre, sky(1.0)]])
             .with_colors([color])
             .with_radii([0.15])
             .with_labels([label]),
@@ -284,7 +287,7 @@ pub fn log(
         )?;
         rec.log(
             format!("{prefix}/ended/note"),
-            &Points2D::new([[centre, lo[1] + 2.8]])
+            &Points2D::new([[centre, sky(2.8)]])
                 .with_colors([mark])
                 .with_radii([0.15])
                 .with_labels([format!("ended: {} at {at:.1} s", ending.words())]),
